@@ -1,0 +1,19 @@
+//! adsm-core: the actuated dissipative spring-mass (ADSM) walking model of
+//! Li et al. (J. Biomech. 2019), its two-phase trapezoidal transcription, an SQP
+//! solver on Clarabel, and the results a biomechanist compares with measured GRF.
+//!
+//! Modules, one concept each: [`params`] (validated inputs), [`model`] (dynamics,
+//! generic over the scalar), [`transcription`] (variables, constraints, exact
+//! derivatives), [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`sqp`]
+//! (globalized SQP), [`guess`] (initial guesses and warm starts), [`solution`]
+//! (results), [`check`] (independent feasibility re-check).
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod guess;
+pub mod model;
+pub mod params;
+pub mod transcription;
+
+pub use error::{AdsmError, Range};
+pub use params::{Mesh, Params, ParamsBuilder};

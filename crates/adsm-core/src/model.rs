@@ -1,0 +1,114 @@
+//! The ADSM model (SPEC §1), written once, generic over the scalar so that the same
+//! code gives values (`f64`) and exact first and second derivatives (num-dual).
+
+use crate::params::Params;
+use num_dual::DualNum;
+
+/// Scalar type of the model: `f64` or a num-dual number over `f64`.
+pub trait Scalar: DualNum<Primitive = f64> + Copy {}
+impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+
+/// Physical constants of one problem, copied out of [`Params`] for the hot loops.
+#[derive(Clone, Copy, Debug)]
+pub struct Model {
+    /// Body mass M (kg).
+    pub mass: f64,
+    /// Gravity g (m/s²).
+    pub gravity: f64,
+    /// Stiffness k (N/m).
+    pub k: f64,
+    /// Damping c (N·s/m²).
+    pub c: f64,
+    /// Step length (m): leg 2's foot is at (−Lstep, 0).
+    pub step_length: f64,
+    /// Maximal leg length (m).
+    pub l_max: f64,
+}
+
+impl Model {
+    /// Constants of `p`.
+    pub fn new(p: &Params) -> Model {
+        Model {
+            mass: p.mass,
+            gravity: p.gravity,
+            k: p.k,
+            c: p.c,
+            step_length: p.step_length,
+            l_max: p.l_max,
+        }
+    }
+
+    /// Horizontal foot position of leg `leg` (1 or 2).
+    pub fn foot_x(&self, leg: usize) -> f64 {
+        if leg == 1 {
+            0.0
+        } else {
+            -self.step_length
+        }
+    }
+
+    /// Hunt–Crossley leg force, positive when pushing: F = −s·(k − c·ṡ) (N).
+    pub fn leg_force<D: Scalar>(&self, s: D, sd: D) -> D {
+        -s * (-sd * self.c + self.k)
+    }
+
+    /// Leg length from the foot at `foot_x` to the CoM (m).
+    pub fn leg_length<D: Scalar>(&self, x: D, y: D, foot_x: f64) -> D {
+        let dx = x - foot_x;
+        (dx * dx + y * y).sqrt()
+    }
+
+    /// Rate of change of leg length L̇ (m/s).
+    pub fn leg_rate<D: Scalar>(&self, x: D, y: D, vx: D, vy: D, foot_x: f64) -> D {
+        let dx = x - foot_x;
+        (dx * vx + y * vy) / self.leg_length(x, y, foot_x)
+    }
+
+    /// Actuator power P = F·(L̇ − ṡ) of one leg (W).
+    pub fn leg_power<D: Scalar>(&self, com: &[D; 4], s: D, sd: D, foot_x: f64) -> D {
+        let f = self.leg_force(s, sd);
+        f * (self.leg_rate(com[0], com[1], com[2], com[3], foot_x) - sd)
+    }
+
+    /// Force components (F·e_x, F·e_y) of one leg on the CoM (N).
+    pub fn leg_force_xy<D: Scalar>(&self, x: D, y: D, s: D, sd: D, foot_x: f64) -> (D, D) {
+        let f = self.leg_force(s, sd);
+        let l = self.leg_length(x, y, foot_x);
+        (f * (x - foot_x) / l, f * y / l)
+    }
+
+    /// CoM acceleration (eq. 1) with the legs given as (s, ṡ, foot_x).
+    pub fn com_accel<D: Scalar>(&self, x: D, y: D, legs: &[(D, D, f64)]) -> (D, D) {
+        let mut fx = D::from(0.0);
+        let mut fy = D::from(-self.mass * self.gravity);
+        for &(s, sd, foot) in legs {
+            let (ex, ey) = self.leg_force_xy(x, y, s, sd, foot);
+            fx += ex;
+            fy += ey;
+        }
+        (fx / self.mass, fy / self.mass)
+    }
+
+    /// State derivative in double support. State z = (x, y, ẋ, ẏ, s1, ṡ1, s2, ṡ2),
+    /// controls (s̈1, s̈2).
+    pub fn rhs_ds<D: Scalar>(&self, z: &[D; 8], u1: D, u2: D) -> [D; 8] {
+        let (ax, ay) = self.com_accel(
+            z[0],
+            z[1],
+            &[(z[4], z[5], self.foot_x(1)), (z[6], z[7], self.foot_x(2))],
+        );
+        [z[2], z[3], ax, ay, z[5], u1, z[7], u2]
+    }
+
+    /// State derivative in single support. State z = (x, y, ẋ, ẏ, s1, ṡ1), control s̈1.
+    pub fn rhs_ss<D: Scalar>(&self, z: &[D; 6], u1: D) -> [D; 6] {
+        let (ax, ay) = self.com_accel(z[0], z[1], &[(z[4], z[5], self.foot_x(1))]);
+        [z[2], z[3], ax, ay, z[5], u1]
+    }
+}
+
+/// Collocation-interpolant midpoint of an interval of length h (SPEC §4): for
+/// positions and velocities `(z_j + z_{j+1})/2 + h/8·(ż_j − ż_{j+1})`.
+pub fn hermite_mid<D: Scalar>(a: D, b: D, da: D, db: D, h: D) -> D {
+    (a + b) * 0.5 + h * (da - db) * 0.125
+}

@@ -1,0 +1,233 @@
+//! Exact derivatives against central finite differences, every block, several random points.
+
+use adsm::guess::default_guess;
+use adsm::transcription::{ConstraintEval, Entries, Transcription};
+use adsm::Params;
+
+/// Small deterministic generator (xorshift64*), uniform in [-1, 1].
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let v = self.0.wrapping_mul(0x2545F4914F6CDD1D);
+        (v >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+fn problems() -> Vec<Params> {
+    vec![
+        Params::builder().mesh(4, 6).build().unwrap(),
+        Params::builder()
+            .speed(1.5)
+            .k(7e4)
+            .c(4.2e4)
+            .alpha(0.3)
+            .mesh(3, 5)
+            .build()
+            .unwrap(),
+        Params::builder()
+            .k(2e4)
+            .c(0.0)
+            .alpha(0.0)
+            .mesh(3, 4)
+            .build()
+            .unwrap(),
+        Params::builder().alpha(1.0).mesh(3, 4).build().unwrap(),
+    ]
+}
+
+/// A random point around the default guess, in scaled variables, inside the bounds.
+fn random_point(tr: &Transcription, rng: &mut Rng) -> Vec<f64> {
+    let x = default_guess(tr);
+    let mut xs = tr.scale(&x);
+    for (i, v) in xs.iter_mut().enumerate() {
+        let (lo, hi) = (tr.lo[i] / tr.var_scale[i], tr.hi[i] / tr.var_scale[i]);
+        if lo == hi {
+            continue;
+        }
+        let mut t = *v + 0.3 * rng.next();
+        if hi.is_finite() {
+            t = t.min(hi - 1e-3);
+        }
+        if lo.is_finite() {
+            t = t.max(lo + 1e-3);
+        }
+        *v = t;
+    }
+    xs
+}
+
+fn dense(e: &Entries, nrow: usize, ncol: usize) -> Vec<Vec<f64>> {
+    let mut m = vec![vec![0.0; ncol]; nrow];
+    for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
+        m[r][c] += v;
+    }
+    m
+}
+
+fn assert_close(what: &str, exact: f64, fd: f64, scale: f64) {
+    let tol = 1e-6 * (1.0 + scale) + 1e-5 * exact.abs().max(fd.abs());
+    assert!(
+        (exact - fd).abs() <= tol,
+        "{what}: exact {exact:e} vs finite difference {fd:e}"
+    );
+}
+
+#[test]
+fn constraint_jacobian_matches_finite_differences() {
+    let mut rng = Rng(0x9E3779B97F4A7C15);
+    for p in problems() {
+        let tr = Transcription::new(&p);
+        for _ in 0..3 {
+            let xs = random_point(&tr, &mut rng);
+            let mut ev = ConstraintEval::default();
+            tr.constraints(&xs, true, &mut ev);
+            let jac = dense(&ev.jac, tr.n_rows(), xs.len());
+            let h = 1e-6;
+            for col in 0..xs.len() {
+                let mut xp = xs.clone();
+                let mut xm = xs.clone();
+                xp[col] += h;
+                xm[col] -= h;
+                let (mut ep, mut em) = (ConstraintEval::default(), ConstraintEval::default());
+                tr.constraints(&xp, false, &mut ep);
+                tr.constraints(&xm, false, &mut em);
+                for row in 0..tr.n_rows() {
+                    let fd = (ep.c[row] - em.c[row]) / (2.0 * h);
+                    assert_close(
+                        &format!("d[{}]/dx[{col}]", tr.rows[row].describe()),
+                        jac[row][col],
+                        fd,
+                        ev.c[row].abs(),
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn objective_gradient_matches_finite_differences() {
+    let mut rng = Rng(7);
+    for p in problems() {
+        let tr = Transcription::new(&p);
+        for _ in 0..3 {
+            let xs = random_point(&tr, &mut rng);
+            let g = tr.objective_gradient(&xs);
+            let (f0, _, _) = tr.objective(&xs);
+            let h = 1e-6;
+            for col in 0..xs.len() {
+                let mut xp = xs.clone();
+                let mut xm = xs.clone();
+                xp[col] += h;
+                xm[col] -= h;
+                let fd = (tr.objective(&xp).0 - tr.objective(&xm).0) / (2.0 * h);
+                assert_close(
+                    &format!("df/dx[{col}] alpha={}", p.alpha),
+                    g[col],
+                    fd,
+                    f0.abs(),
+                );
+            }
+        }
+    }
+}
+
+/// Gradient of the scaled Lagrangian f̃ + λ̃ᵀc̃.
+fn lagrangian_gradient(tr: &Transcription, xs: &[f64], lam: &[f64]) -> Vec<f64> {
+    let mut g = tr.objective_gradient(xs);
+    let mut ev = ConstraintEval::default();
+    tr.constraints(xs, true, &mut ev);
+    for ((&r, &c), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals) {
+        g[c] += lam[r] * v;
+    }
+    g
+}
+
+#[test]
+fn exact_lagrangian_hessian_matches_finite_differences() {
+    let mut rng = Rng(12345);
+    for p in problems() {
+        let tr = Transcription::new(&p);
+        for _ in 0..2 {
+            let xs = random_point(&tr, &mut rng);
+            let lam: Vec<f64> = (0..tr.n_rows()).map(|_| rng.next()).collect();
+            let mut e = Entries::default();
+            tr.lagrangian_hessian(&xs, &lam, false, &mut e);
+            let n = xs.len();
+            let mut hd = dense(&e, n, n);
+            for r in 0..n {
+                for c in 0..r {
+                    hd[r][c] = hd[c][r];
+                }
+            }
+            // The subproblem's cone carries the curvature of the norm in J_f; add it here.
+            if p.alpha > 0.0 {
+                let mut je = Entries::default();
+                let r = tr.jf_residuals(&xs, Some(&mut je));
+                let jf = Transcription::jf_from_residuals(&r);
+                let jr = dense(&je, r.len(), n);
+                let jtr: Vec<f64> = (0..n)
+                    .map(|c| (0..r.len()).map(|i| jr[i][c] * r[i]).sum())
+                    .collect();
+                let w = p.alpha / tr.scales.obj / jf;
+                for a in 0..n {
+                    for b in 0..n {
+                        let jtj: f64 = (0..r.len()).map(|i| jr[i][a] * jr[i][b]).sum();
+                        hd[a][b] += w * (jtj - jtr[a] * jtr[b] / (jf * jf));
+                    }
+                }
+            }
+            let l = &tr.layout;
+            let first_slack = l.tds + 1;
+            let h = 1e-5;
+            for col in 0..n {
+                let mut xp = xs.to_vec();
+                let mut xm = xs.to_vec();
+                xp[col] += h;
+                xm[col] -= h;
+                let gp = lagrangian_gradient(&tr, &xp, &lam);
+                let gm = lagrangian_gradient(&tr, &xm, &lam);
+                for row in 0..n {
+                    // The bilinear T_DS × slack term of J_w is left out by design.
+                    let dropped = (row == l.tds && col >= first_slack)
+                        || (col == l.tds && row >= first_slack);
+                    if dropped {
+                        continue;
+                    }
+                    let fd = (gp[row] - gm[row]) / (2.0 * h);
+                    assert_close(
+                        &format!("H[{row}][{col}] alpha={}", p.alpha),
+                        hd[row][col],
+                        fd,
+                        1.0,
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn convexified_hessian_is_positive_semidefinite() {
+    let mut rng = Rng(99);
+    let p = Params::builder().mesh(3, 4).build().unwrap();
+    let tr = Transcription::new(&p);
+    let xs = random_point(&tr, &mut rng);
+    let lam: Vec<f64> = (0..tr.n_rows()).map(|_| 10.0 * rng.next()).collect();
+    let mut e = Entries::default();
+    tr.lagrangian_hessian(&xs, &lam, true, &mut e);
+    let n = xs.len();
+    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
+        m[(r, c)] += v;
+        if r != c {
+            m[(c, r)] += v;
+        }
+    }
+    let eig = nalgebra::SymmetricEigen::new(m.clone());
+    let min = eig.eigenvalues.min();
+    assert!(min >= -1e-9 * m.amax(), "min eigenvalue {min}");
+}
