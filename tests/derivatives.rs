@@ -180,8 +180,6 @@ fn exact_lagrangian_hessian_matches_finite_differences() {
                     }
                 }
             }
-            let l = &tr.layout;
-            let first_slack = l.tds + 1;
             let h = 1e-5;
             for col in 0..n {
                 let mut xp = xs.to_vec();
@@ -191,12 +189,6 @@ fn exact_lagrangian_hessian_matches_finite_differences() {
                 let gp = lagrangian_gradient(&tr, &xp, &lam);
                 let gm = lagrangian_gradient(&tr, &xm, &lam);
                 for row in 0..n {
-                    // The bilinear T_DS × slack term of J_w is left out by design.
-                    let dropped = (row == l.tds && col >= first_slack)
-                        || (col == l.tds && row >= first_slack);
-                    if dropped {
-                        continue;
-                    }
                     let fd = (gp[row] - gm[row]) / (2.0 * h);
                     assert_close(
                         &format!("H[{row}][{col}] alpha={}", p.alpha),

@@ -9,10 +9,13 @@
 //! (results), [`check`] (independent feasibility re-check).
 #![warn(missing_docs)]
 
+pub mod convexify;
 pub mod error;
 pub mod guess;
 pub mod model;
 pub mod params;
+pub mod sqp;
+pub mod subproblem;
 pub mod transcription;
 
 pub use error::{AdsmError, Range};

@@ -947,8 +947,9 @@ impl Transcription {
     /// Entries are upper-triangular (row ≤ col), in a fixed order.
     ///
     /// The J_f part contributes `alpha/J0 · Σ (r_i/J_f)·∇²r_i`; the curvature of the norm
-    /// itself is left to the second-order cone of the subproblem. The bilinear coupling of
-    /// T_DS with the power slacks in J_w (indefinite) is left out.
+    /// itself is left to the second-order cone of the subproblem. Entries in the T_DS row
+    /// stay exact in both modes: the convexified matrix is PSD except possibly through
+    /// T_DS, which [`crate::convexify`] repairs by its Schur complement.
     pub fn lagrangian_hessian(&self, xs: &[f64], lam: &[f64], convexify: bool, out: &mut Entries) {
         let x = self.unscale(xs);
         let l = &self.layout;
@@ -1059,6 +1060,34 @@ impl Transcription {
             }
         }
         debug_assert_eq!(row, self.n_rows());
+        if l.has_slacks {
+            // J_w is bilinear in T_DS and the slacks: exact entries, or zero (same pattern)
+            // in the convexified model: the slacks have no curvature of their own, so no
+            // PSD completion of this coupling exists short of a huge T_DS curvature.
+            let w = (1.0 - self.params.alpha) / self.scales.obj;
+            let (bp, bm) = (self.params.b_pos, self.params.b_neg);
+            let mut coef = vec![0.0; l.n_var];
+            for leg in [1usize, 2] {
+                let n_int = if leg == 1 { l.n() } else { l.n_ds };
+                for j in 0..n_int {
+                    let dh = self.dh_dtds(l.phase(j)) / 6.0;
+                    for (pt, wt) in [(2 * j, 1.0), (2 * j + 1, 4.0), (2 * j + 2, 1.0)] {
+                        let (ip, im) = if leg == 1 {
+                            (l.p1(pt, false), l.p1(pt, true))
+                        } else {
+                            (l.p2(pt, false), l.p2(pt, true))
+                        };
+                        coef[ip] += w * dh * wt / bp;
+                        coef[im] += w * dh * wt / bm;
+                    }
+                }
+            }
+            let st = self.var_scale[l.tds];
+            for (i, &cf) in coef.iter().enumerate().skip(l.tds + 1) {
+                let v = if convexify { 0.0 } else { cf * st * self.var_scale[i] };
+                out.push(l.tds, i, v);
+            }
+        }
         let a = self.params.alpha;
         if a > 0.0 {
             let r = self.jf_residuals(xs, None);
@@ -1092,7 +1121,25 @@ impl Transcription {
                 hs[(a, b)] *= self.var_scale[idx[a]] * self.var_scale[idx[b]];
             }
         }
-        let clipped = if convexify { clip_psd(hs) } else { hs };
+        // T_DS (when present, always the last index) is left exact: clipping it in every
+        // element would pile up curvature on the one variable all elements share. The
+        // model builder restores PSD through the Schur complement of T_DS instead.
+        let tds_last = idx[M - 1] == self.layout.tds;
+        let clipped = if !convexify {
+            hs
+        } else if tds_last {
+            let mut out = hs;
+            let sub = DMatrix::from_fn(M - 1, M - 1, |a, b| hs[(a, b)]);
+            let c = clip_psd_dyn(sub);
+            for a in 0..M - 1 {
+                for b in 0..M - 1 {
+                    out[(a, b)] = c[(a, b)];
+                }
+            }
+            out
+        } else {
+            clip_psd(hs)
+        };
         for a in 0..M {
             for b in a..M {
                 let (r, c) = if idx[a] <= idx[b] {
@@ -1104,6 +1151,24 @@ impl Transcription {
             }
         }
     }
+}
+
+/// Nearest PSD matrix of a dynamic symmetric matrix: negative eigenvalues set to zero.
+pub fn clip_psd_dyn(h: DMatrix<f64>) -> DMatrix<f64> {
+    let m = h.nrows();
+    let sym = (&h + h.transpose()) * 0.5;
+    let eig = SymmetricEigen::new(sym.clone());
+    if eig.eigenvalues.iter().all(|&e| e >= 0.0) {
+        return sym;
+    }
+    let mut out = DMatrix::zeros(m, m);
+    for (k, &e) in eig.eigenvalues.iter().enumerate() {
+        if e > 0.0 {
+            let q = eig.eigenvectors.column(k);
+            out += e * q * q.transpose();
+        }
+    }
+    out
 }
 
 /// Nearest PSD matrix (Frobenius): negative eigenvalues set to zero.

@@ -1,0 +1,168 @@
+//! A positive-semidefinite quadratic model for the subproblem.
+//!
+//! First choice: the exact Lagrangian Hessian made convex by the augmented-Lagrangian
+//! term `ρ·Σ_r w_r ∇c̃_r ∇c̃_rᵀ` over the equality rows and the inequality rows active
+//! in the last subproblem (`w_r ∈ {0, 1}`). On the equality-feasible set of the subproblem
+//! this term only adds a constant, so the step is the exact-Hessian SQP step whenever
+//! the reduced Hessian is positive definite (Finsler's lemma: some ρ then makes the
+//! sum PSD). ρ is found by LDLᵀ inertia tests (QDLDL, as inside Clarabel), starting
+//! from the last successful value. Fallback when no ρ ≤ `RHO_MAX` works: the exact
+//! Hessian convexified element by element (negative eigenvalues clipped).
+
+use crate::subproblem::pattern;
+use crate::transcription::Entries;
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+
+/// Largest augmented-Lagrangian weight tried before falling back to clipping.
+pub const RHO_MAX: f64 = 1e4;
+
+/// Which model the last call produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Model {
+    /// Exact Hessian plus ρ·(active constraint outer products).
+    Augmented(f64),
+    /// Element-wise eigenvalue clipping.
+    Clipped,
+}
+
+/// Builds the model's entries in a fixed pattern: Hessian entries, then the
+/// constraint outer products, then one diagonal entry per variable.
+pub struct Convexifier {
+    n: usize,
+    n_hess: usize,
+    /// per outer-product entry: (row, jacobian entry a, jacobian entry b)
+    pairs: Vec<(usize, usize, usize)>,
+    /// the assembled entries handed to the subproblem
+    pub entries: Entries,
+    csc: CscMatrix<f64>,
+    pos: Vec<usize>,
+    rho: f64,
+    tds: usize,
+}
+
+impl Convexifier {
+    /// Prepare for a Hessian pattern and a Jacobian pattern (fixed across iterations).
+    pub fn new(n: usize, tds: usize, hess: &Entries, jac: &Entries) -> Convexifier {
+        let n_rows = jac.rows.iter().copied().max().map(|r| r + 1).unwrap_or(0);
+        let mut by_row: Vec<Vec<usize>> = vec![Vec::new(); n_rows];
+        for (k, &r) in jac.rows.iter().enumerate() {
+            by_row[r].push(k);
+        }
+        let mut pairs = Vec::new();
+        let mut entries = Entries::default();
+        entries.rows.extend_from_slice(&hess.rows);
+        entries.cols.extend_from_slice(&hess.cols);
+        for (r, ks) in by_row.iter().enumerate() {
+            for (ia, &ka) in ks.iter().enumerate() {
+                for &kb in &ks[ia..] {
+                    let (ca, cb) = (jac.cols[ka], jac.cols[kb]);
+                    entries.rows.push(ca.min(cb));
+                    entries.cols.push(ca.max(cb));
+                    pairs.push((r, ka, kb));
+                }
+            }
+        }
+        for i in 0..n {
+            entries.rows.push(i);
+            entries.cols.push(i);
+        }
+        let pp: Vec<(usize, usize)> = entries.rows.iter().zip(&entries.cols).map(|(&r, &c)| (r, c)).collect();
+        let (csc, pos) = pattern(n, n, &pp);
+        Convexifier {
+            n,
+            n_hess: hess.rows.len(),
+            pairs,
+            entries,
+            csc,
+            pos,
+            rho: 1e-2,
+            tds,
+        }
+    }
+
+    fn fill(&mut self, hess: &Entries, jac: &Entries, row_w: &[f64], var_w: &[f64], rho: f64) {
+        let v = &mut self.entries.vals;
+        v.clear();
+        v.extend_from_slice(&hess.vals);
+        for &(r, ka, kb) in &self.pairs {
+            v.push(rho * row_w[r] * jac.vals[ka] * jac.vals[kb]);
+        }
+        v.extend(var_w.iter().map(|w| rho * w));
+        debug_assert_eq!(v.len(), self.n_hess + self.pairs.len() + self.n);
+    }
+
+    /// Whether the assembled matrix plus `reg`·I is positive definite.
+    fn is_pd(&mut self, reg: f64) -> bool {
+        self.csc.nzval.iter_mut().for_each(|x| *x = 0.0);
+        for (k, &p) in self.pos.iter().enumerate() {
+            self.csc.nzval[p] += self.entries.vals[k];
+        }
+        for c in 0..self.n {
+            // diagonal is the last entry of each column (upper triangle, sorted rows)
+            let last = self.csc.colptr[c + 1] - 1;
+            self.csc.nzval[last] += reg;
+        }
+        let opts = QDLDLSettingsBuilder::default()
+            .regularize_enable(false)
+            .build()
+            .expect("qdldl settings");
+        match QDLDLFactorisation::new(&self.csc, Some(opts)) {
+            Ok(f) => f.D.iter().all(|&d| d > 0.0 && d.is_finite()),
+            Err(_) => false,
+        }
+    }
+
+    /// The clipped model is PSD except through the T_DS row `[A b; bᵀ c]` (left exact).
+    /// Its PSD completion (c ≥ bᵀA⁻¹b) freezes T_DS where A is weak, so the fallback
+    /// decouples T_DS instead: b = 0 and c = max(c, δ), a block-diagonal Newton model in
+    /// which T_DS moves by its own exact curvature.
+    fn repair_tds(&mut self, reg: f64) {
+        let t = self.tds;
+        let mut diag = 0.0;
+        let mut first_diag = None;
+        for k in 0..self.n_hess {
+            let (r, col) = (self.entries.rows[k], self.entries.cols[k]);
+            if r == t && col == t {
+                diag += self.entries.vals[k];
+                self.entries.vals[k] = 0.0;
+                first_diag.get_or_insert(k);
+            } else if r == t || col == t {
+                self.entries.vals[k] = 0.0;
+            }
+        }
+        let k = self.n_hess + self.pairs.len() + t;
+        self.entries.vals[k] = diag.max(reg.max(1e-8));
+    }
+
+    /// Assemble a PSD model from the exact Hessian; `clipped` is called for the fallback.
+    pub fn build(
+        &mut self,
+        exact: &Entries,
+        jac: &Entries,
+        row_w: &[f64],
+        var_w: &[f64],
+        reg: f64,
+        clipped: impl FnOnce() -> Entries,
+    ) -> Model {
+        let mut rho = (self.rho / 4.0).max(1e-4);
+        // ρ = 0 first: the exact Hessian may already be convex.
+        self.fill(exact, jac, row_w, var_w, 0.0);
+        if self.is_pd(reg) {
+            self.rho = rho;
+            return Model::Augmented(0.0);
+        }
+        while rho <= RHO_MAX {
+            self.fill(exact, jac, row_w, var_w, rho);
+            if self.is_pd(reg) {
+                self.rho = rho;
+                return Model::Augmented(rho);
+            }
+            rho *= 10.0;
+        }
+        let h = clipped();
+        self.fill(&h, jac, row_w, var_w, 0.0);
+        self.repair_tds(reg);
+        Model::Clipped
+    }
+}

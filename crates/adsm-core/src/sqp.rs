@@ -1,0 +1,723 @@
+//! Globalized SQP: a block-convexified exact-Hessian quadratic model, linearized
+//! constraints and the J_f second-order cone, solved by Clarabel; an ℓ1 merit
+//! function with backtracking line search and a second-order correction; elastic
+//! mode when the linearization is inconsistent. Stops on a scaled KKT test.
+
+use crate::convexify::{Convexifier, Model as HessModel};
+use crate::error::{AdsmError, Range};
+use crate::subproblem::{ConeData, QpData, Subproblem};
+use crate::transcription::{ConstraintEval, Entries, Transcription, JF_EPS};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Why the SQP stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Status {
+    /// Scaled KKT test passed at the requested tolerance.
+    Converged,
+    /// Passed at the looser acceptable tolerance only (no further progress possible).
+    Acceptable,
+    /// Iteration limit reached.
+    MaxIterations,
+    /// Time limit reached.
+    MaxTime,
+    /// The constraints could not be satisfied: the elastic subproblem stalled at a
+    /// point of nonzero violation (locally infeasible).
+    Infeasible,
+    /// The line search could not decrease the merit function.
+    LineSearchFailed,
+    /// A subproblem failed, or a non-finite value appeared.
+    NumericalError,
+}
+
+impl Status {
+    /// Whether the result may be trusted as a (local) optimum.
+    pub fn is_success(&self) -> bool {
+        matches!(self, Status::Converged | Status::Acceptable)
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{self:?}")
+    }
+}
+
+/// SQP settings; build with [`Settings::builder`] (validated) or use the default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Scaled KKT tolerance (stationarity, complementarity, constraint violation). 1e-6.
+    pub tol: f64,
+    /// Looser tolerance accepted when progress stalls. 1e-4.
+    pub acceptable_tol: f64,
+    /// Maximal SQP iterations. 300.
+    pub max_iter: usize,
+    /// Wall-time limit (s). 60.
+    pub max_time: f64,
+    /// Safeguard box on each scaled step component. 10.
+    pub trust_box: f64,
+    /// Diagonal regularization δ added to the convexified Hessian (scaled). 1e-6.
+    pub hessian_reg: f64,
+    /// Clarabel tolerance for the subproblems. 1e-10.
+    pub qp_tol: f64,
+    /// Clarabel iteration limit per subproblem. 200.
+    pub qp_max_iter: u32,
+    /// Armijo constant of the line search. 1e-4.
+    pub armijo: f64,
+    /// Print one line per iteration to stderr.
+    pub verbose: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            tol: 1e-6,
+            acceptable_tol: 1e-4,
+            max_iter: 300,
+            max_time: 60.0,
+            trust_box: 10.0,
+            hessian_reg: 1e-6,
+            qp_tol: 1e-10,
+            qp_max_iter: 200,
+            armijo: 1e-4,
+            verbose: false,
+        }
+    }
+}
+
+impl Settings {
+    /// Builder from the defaults.
+    pub fn builder() -> SettingsBuilder {
+        SettingsBuilder(Settings::default())
+    }
+
+    /// Check every field, naming the bad one.
+    pub fn validate(&self) -> Result<(), AdsmError> {
+        let bad = |field: &str, value: f64, range: Range| AdsmError::InvalidParameter {
+            field: field.into(),
+            value,
+            range,
+        };
+        let pos = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(field, v, Range::Positive))
+            }
+        };
+        pos("tol", self.tol)?;
+        pos("acceptable_tol", self.acceptable_tol)?;
+        pos("max_time", self.max_time)?;
+        pos("trust_box", self.trust_box)?;
+        pos("qp_tol", self.qp_tol)?;
+        if !(self.hessian_reg.is_finite() && self.hessian_reg >= 0.0) {
+            return Err(bad("hessian_reg", self.hessian_reg, Range::NonNegative));
+        }
+        if !(self.armijo > 0.0 && self.armijo < 0.5) {
+            return Err(bad("armijo", self.armijo, Range::Open(0.0, 0.5)));
+        }
+        if self.max_iter == 0 || self.max_iter > 100_000 {
+            return Err(bad(
+                "max_iter",
+                self.max_iter as f64,
+                Range::IntClosed(1, 100_000),
+            ));
+        }
+        if self.qp_max_iter == 0 || self.qp_max_iter > 10_000 {
+            return Err(bad(
+                "qp_max_iter",
+                self.qp_max_iter as f64,
+                Range::IntClosed(1, 10_000),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Builder for [`Settings`].
+#[derive(Clone, Debug)]
+pub struct SettingsBuilder(Settings);
+
+impl SettingsBuilder {
+    /// KKT tolerance.
+    pub fn tol(mut self, v: f64) -> Self {
+        self.0.tol = v;
+        self
+    }
+    /// Acceptable tolerance.
+    pub fn acceptable_tol(mut self, v: f64) -> Self {
+        self.0.acceptable_tol = v;
+        self
+    }
+    /// Iteration limit.
+    pub fn max_iter(mut self, v: usize) -> Self {
+        self.0.max_iter = v;
+        self
+    }
+    /// Time limit (s).
+    pub fn max_time(mut self, v: f64) -> Self {
+        self.0.max_time = v;
+        self
+    }
+    /// Safeguard box.
+    pub fn trust_box(mut self, v: f64) -> Self {
+        self.0.trust_box = v;
+        self
+    }
+    /// Hessian regularization.
+    pub fn hessian_reg(mut self, v: f64) -> Self {
+        self.0.hessian_reg = v;
+        self
+    }
+    /// Subproblem tolerance.
+    pub fn qp_tol(mut self, v: f64) -> Self {
+        self.0.qp_tol = v;
+        self
+    }
+    /// Subproblem iteration limit.
+    pub fn qp_max_iter(mut self, v: u32) -> Self {
+        self.0.qp_max_iter = v;
+        self
+    }
+    /// Armijo constant.
+    pub fn armijo(mut self, v: f64) -> Self {
+        self.0.armijo = v;
+        self
+    }
+    /// Per-iteration log on stderr.
+    pub fn verbose(mut self, v: bool) -> Self {
+        self.0.verbose = v;
+        self
+    }
+    /// Validate and build.
+    pub fn build(self) -> Result<Settings, AdsmError> {
+        self.0.validate()?;
+        Ok(self.0)
+    }
+}
+
+/// Wall time spent per phase (s).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PhaseTimes {
+    /// Constraint, objective and derivative evaluation.
+    pub evaluation: f64,
+    /// Hessian evaluation and convexification.
+    pub hessian: f64,
+    /// Clarabel (setup and solve).
+    pub subproblem: f64,
+    /// Line search (trial evaluations).
+    pub line_search: f64,
+    /// Total.
+    pub total: f64,
+}
+
+/// What the solver did and how good the result is.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct SolveInfo {
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Total Clarabel iterations.
+    pub qp_iterations: u64,
+    /// Subproblems solved (elastic ones included).
+    pub qp_solves: usize,
+    /// Elastic subproblems solved.
+    pub elastic_solves: usize,
+    /// Iterations whose model fell back to element-wise clipping.
+    pub clipped_models: usize,
+    /// Max scaled constraint violation.
+    pub constraint_violation: f64,
+    /// Worst constraint's violation in physical units.
+    pub worst_violation_physical: f64,
+    /// Unit of `worst_violation_physical`.
+    pub worst_violation_unit: String,
+    /// Which constraint is worst.
+    pub worst_constraint: String,
+    /// Scaled stationarity ‖∇L‖∞ / s_d.
+    pub stationarity: f64,
+    /// Scaled complementarity.
+    pub complementarity: f64,
+    /// Final merit penalty.
+    pub penalty: f64,
+    /// Constraint evaluations.
+    pub constraint_evals: usize,
+    /// Jacobian evaluations.
+    pub jacobian_evals: usize,
+    /// Objective evaluations.
+    pub objective_evals: usize,
+    /// Hessian evaluations.
+    pub hessian_evals: usize,
+    /// Time per phase.
+    pub times: PhaseTimes,
+}
+
+/// Raw SQP output: the scaled point and multipliers.
+#[derive(Clone, Debug)]
+pub struct SqpOutput {
+    /// Why it stopped.
+    pub status: Status,
+    /// Scaled variables.
+    pub xs: Vec<f64>,
+    /// Scaled row multipliers.
+    pub lam: Vec<f64>,
+    /// Diagnostics.
+    pub info: SolveInfo,
+}
+
+/// KKT measures at a point.
+struct Kkt {
+    feas: f64,
+    stat: f64,
+    compl: f64,
+}
+
+/// The SQP solver bound to one transcription.
+pub struct Sqp<'a> {
+    tr: &'a Transcription,
+    settings: &'a Settings,
+    fixed: Vec<bool>,
+    lo_s: Vec<f64>,
+    hi_s: Vec<f64>,
+    /// J_f residual scale (N/s^1.5): r̂ = r / jf_ref.
+    jf_ref: f64,
+    info: SolveInfo,
+}
+
+impl<'a> Sqp<'a> {
+    /// Prepare for `tr`.
+    pub fn new(tr: &'a Transcription, settings: &'a Settings) -> Sqp<'a> {
+        let lo_s: Vec<f64> = tr.lo.iter().zip(&tr.var_scale).map(|(l, s)| l / s).collect();
+        let hi_s: Vec<f64> = tr.hi.iter().zip(&tr.var_scale).map(|(h, s)| h / s).collect();
+        let fixed = lo_s.iter().zip(&hi_s).map(|(l, h)| l == h).collect();
+        let p = &tr.params;
+        Sqp {
+            tr,
+            settings,
+            fixed,
+            lo_s,
+            hi_s,
+            jf_ref: p.weight() / tr.step_time.powf(1.5),
+            info: SolveInfo::default(),
+        }
+    }
+
+    fn viol1(&self, c: &[f64]) -> f64 {
+        let ne = self.tr.n_eq;
+        c[..ne].iter().map(|v| v.abs()).sum::<f64>()
+            + c[ne..].iter().map(|v| v.max(0.0)).sum::<f64>()
+    }
+
+    fn viol_inf(&self, c: &[f64]) -> (f64, usize) {
+        let ne = self.tr.n_eq;
+        let mut worst = (0.0, 0);
+        for (i, &v) in c.iter().enumerate() {
+            let a = if i < ne { v.abs() } else { v.max(0.0) };
+            if a > worst.0 || (i == 0 && a >= worst.0) {
+                worst = (a, i);
+            }
+        }
+        worst
+    }
+
+    /// Scaled objective f̃ (one evaluation).
+    fn objective(&mut self, xs: &[f64]) -> f64 {
+        self.info.objective_evals += 1;
+        self.tr.objective(xs).0
+    }
+
+    fn constraints(&mut self, xs: &[f64], out: &mut ConstraintEval, jac: bool) {
+        if jac {
+            self.info.jacobian_evals += 1;
+        }
+        self.info.constraint_evals += 1;
+        self.tr.constraints(xs, jac, out);
+    }
+
+    fn kkt(&self, xs: &[f64], grad: &[f64], ev: &ConstraintEval, lam: &[f64], zb: &[f64]) -> Kkt {
+        let ne = self.tr.n_eq;
+        let mut r = grad.to_vec();
+        for ((&row, &col), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals) {
+            r[col] += lam[row] * v;
+        }
+        let mut compl: f64 = 0.0;
+        for (i, ri) in r.iter_mut().enumerate() {
+            if self.fixed[i] {
+                *ri = 0.0;
+                continue;
+            }
+            *ri += zb[i];
+            // bound complementarity: z_upper·(hi − x), z_lower·(x − lo)
+            if zb[i] > 0.0 && self.hi_s[i].is_finite() {
+                compl = compl.max(zb[i] * (self.hi_s[i] - xs[i]));
+            } else if zb[i] < 0.0 && self.lo_s[i].is_finite() {
+                compl = compl.max(-zb[i] * (xs[i] - self.lo_s[i]));
+            }
+        }
+        for i in ne..ev.c.len() {
+            compl = compl.max((lam[i] * ev.c[i]).abs());
+            // wrong-signed inequality multipliers count as stationarity error
+        }
+        let lam_norm: f64 = lam.iter().map(|v| v.abs()).sum::<f64>() + zb.iter().map(|v| v.abs()).sum::<f64>();
+        let s_max = 100.0;
+        let sd = ((lam_norm / (lam.len() + zb.len()) as f64) / s_max).max(1.0);
+        let stat = r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / sd;
+        if std::env::var("ADSM_DEBUG").is_ok() {
+            let mut idx: Vec<usize> = (0..r.len()).collect();
+            idx.sort_by(|&a, &b| r[b].abs().partial_cmp(&r[a].abs()).unwrap());
+            let l = &self.tr.layout;
+            for &i in idx.iter().take(6) {
+                eprintln!("   stat[{i}] = {:.3e} (tds {} u1 {} slack {}) x={:.4e} zb={:.3e}", r[i], l.tds, l.u1(0), l.p1(0,false), xs[i], zb[i]);
+            }
+        }
+        let dual_infeas = lam[ne..].iter().fold(0.0f64, |a, &v| a.max(-v));
+        Kkt {
+            feas: self.viol_inf(&ev.c).0,
+            stat: stat.max(dual_infeas),
+            compl: compl / sd,
+        }
+    }
+
+    /// Run from scaled point `xs` with optional scaled multipliers.
+    pub fn run(mut self, mut xs: Vec<f64>, lam0: Option<Vec<f64>>) -> SqpOutput {
+        let t0 = Instant::now();
+        let tr = self.tr;
+        let st = self.settings;
+        let n = xs.len();
+        let m = tr.n_rows();
+        let alpha = tr.params.alpha;
+        let cone_w = alpha * self.jf_ref / tr.scales.obj;
+        let sqrt_eps = JF_EPS.sqrt() / self.jf_ref;
+        for i in 0..n {
+            xs[i] = xs[i].clamp(self.lo_s[i], self.hi_s[i]);
+        }
+        let mut lam = lam0.filter(|l| l.len() == m).unwrap_or_else(|| vec![0.0; m]);
+        let mut zb = vec![0.0; n];
+        let mut ev = ConstraintEval::default();
+        let mut hess = Entries::default();
+        let mut jr = Entries::default();
+        let mut plain: Option<Subproblem> = None;
+        let mut convex: Option<Convexifier> = None;
+        let mut elastic: Option<Subproblem> = None;
+        let mut nu: f64 = 1.0;
+        let mut status = Status::MaxIterations;
+        let mut last_kkt = Kkt { feas: f64::INFINITY, stat: f64::INFINITY, compl: f64::INFINITY };
+        let mut stall = 0usize;
+        let mut trial = ConstraintEval::default();
+
+        let mut iter = 0;
+        loop {
+            // --- evaluate at xs
+            let te = Instant::now();
+            self.constraints(&xs, &mut ev, true);
+            let grad_w = {
+                let mut g = vec![0.0; n];
+                tr.work_objective(&xs, Some(&mut g));
+                g
+            };
+            let r_hat: Vec<f64> = if alpha > 0.0 {
+                let r = tr.jf_residuals(&xs, Some(&mut jr));
+                jr.vals.iter_mut().for_each(|v| *v /= self.jf_ref);
+                r.iter().map(|v| v / self.jf_ref).collect()
+            } else {
+                Vec::new()
+            };
+            let grad_full = tr.objective_gradient(&xs);
+            self.info.objective_evals += 1;
+            self.info.times.evaluation += te.elapsed().as_secs_f64();
+            if ev.c.iter().any(|v| !v.is_finite()) || grad_full.iter().any(|v| !v.is_finite()) {
+                status = Status::NumericalError;
+                break;
+            }
+            // --- convergence test
+            let kkt = self.kkt(&xs, &grad_full, &ev, &lam, &zb);
+            if st.verbose {
+                eprintln!(
+                    "iter {iter:3}  f {:.8e}  feas {:.2e}  stat {:.2e}  compl {:.2e}  nu {:.1e}",
+                    tr.objective(&xs).0,
+                    kkt.feas,
+                    kkt.stat,
+                    kkt.compl
+                    ,nu
+                );
+            }
+            last_kkt = Kkt { ..kkt };
+            if iter > 0 && kkt.feas <= st.tol && kkt.stat <= st.tol && kkt.compl <= st.tol {
+                status = Status::Converged;
+                break;
+            }
+            if iter >= st.max_iter {
+                status = Status::MaxIterations;
+                break;
+            }
+            if t0.elapsed().as_secs_f64() > st.max_time {
+                status = Status::MaxTime;
+                break;
+            }
+            iter += 1;
+            // --- quadratic model
+            let th = Instant::now();
+            tr.lagrangian_hessian(&xs, &lam, false, &mut hess);
+            self.info.hessian_evals += 1;
+            let conv = convex.get_or_insert_with(|| Convexifier::new(n, tr.layout.tds, &hess, &ev.jac));
+            // equality rows and inequality rows active in the last subproblem (λ > 0)
+            // form the augmented term
+            let row_w: Vec<f64> = (0..m)
+                .map(|r| {
+                    let near = r < tr.n_eq || lam[r] > 1e-8;
+                    near as u8 as f64
+                })
+                .collect();
+            // Bounds stay out of the augmented term: a large ρ on a near-active bound
+            // freezes the variable and stalls active-set changes.
+            let var_w = vec![0.0; n];
+            let model = conv.build(&hess, &ev.jac, &row_w, &var_w, st.hessian_reg, || {
+                let mut h = Entries::default();
+                tr.lagrangian_hessian(&xs, &lam, true, &mut h);
+                h
+            });
+            if model == HessModel::Clipped {
+                self.info.clipped_models += 1;
+            }
+            let hess_model = &conv.entries;
+            if std::env::var("ADSM_DEBUG").is_ok() {
+                let t = tr.layout.tds;
+                let dm: f64 = hess_model.rows.iter().zip(&hess_model.cols).zip(&hess_model.vals).filter(|((r, c), _)| **r == t && **c == t).map(|(_, v)| v).sum();
+                let de: f64 = hess.rows.iter().zip(&hess.cols).zip(&hess.vals).filter(|((r, c), _)| **r == t && **c == t).map(|(_, v)| v).sum();
+                eprintln!("   T_DS diag: model {dm:.4e} exact {de:.4e}  model {model:?}");
+            }
+            self.info.times.hessian += th.elapsed().as_secs_f64();
+            let dlo: Vec<f64> = (0..n)
+                .map(|i| (self.lo_s[i] - xs[i]).max(-st.trust_box))
+                .collect();
+            let dhi: Vec<f64> = (0..n)
+                .map(|i| (self.hi_s[i] - xs[i]).min(st.trust_box))
+                .collect();
+            let data = QpData {
+                hess: hess_model,
+                reg: st.hessian_reg,
+                grad: &grad_w,
+                c: &ev.c,
+                jac: &ev.jac,
+                cone: if alpha > 0.0 {
+                    Some(ConeData { r: &r_hat, jac: &jr, sqrt_eps, weight: cone_w })
+                } else {
+                    None
+                },
+                dlo: &dlo,
+                dhi: &dhi,
+            };
+            let tq = Instant::now();
+            let sub = plain.get_or_insert_with(|| {
+                Subproblem::new(
+                    n,
+                    tr.n_eq,
+                    m,
+                    &self.fixed,
+                    hess_model,
+                    &ev.jac,
+                    (alpha > 0.0).then_some((&jr, r_hat.len())),
+                    false,
+                    st.qp_tol,
+                    st.qp_max_iter,
+                )
+            });
+            let mut qp = sub.solve(&data, 0.0);
+            self.info.qp_solves += 1;
+            self.info.qp_iterations += qp.iterations as u64;
+            let mut lin_viol = 0.0;
+            if !qp.usable() {
+                // Inconsistent (or numerically hard) linearization: elastic mode.
+                let sub = elastic.get_or_insert_with(|| {
+                    Subproblem::new(
+                        n,
+                        tr.n_eq,
+                        m,
+                        &self.fixed,
+                        hess_model,
+                        &ev.jac,
+                        (alpha > 0.0).then_some((&jr, r_hat.len())),
+                        true,
+                        st.qp_tol,
+                        st.qp_max_iter,
+                    )
+                });
+                let mut pen = nu.max(10.0);
+                loop {
+                    qp = sub.solve(&data, pen);
+                    self.info.qp_solves += 1;
+                    self.info.elastic_solves += 1;
+                    self.info.qp_iterations += qp.iterations as u64;
+                    if !qp.usable() || qp.elastic_sum <= 1e-9 * (1.0 + self.viol1(&ev.c)) || pen >= 1e8 {
+                        break;
+                    }
+                    pen *= 10.0;
+                }
+                nu = nu.max(pen);
+                lin_viol = qp.elastic_sum;
+            }
+            self.info.times.subproblem += tq.elapsed().as_secs_f64();
+            if !qp.usable() {
+                status = Status::NumericalError;
+                break;
+            }
+            // The augmented term ρ·w_r·∇c_r∇c_rᵀ shifts the subproblem's multipliers of
+            // rows active at its solution by −ρ·w_r·(J_r d): undo it, so λ estimates
+            // the exact-Hessian multipliers.
+            if let HessModel::Augmented(rho) = model {
+                if rho > 0.0 {
+                    let mut jd = vec![0.0; m];
+                    for ((&row, &col), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals) {
+                        jd[row] += v * qp.d[col];
+                    }
+                    for r in 0..m {
+                        if row_w[r] > 0.0 && (r < tr.n_eq || qp.lam[r] > 1e-9) {
+                            qp.lam[r] += rho * jd[r];
+                        }
+                    }
+                    for i in 0..n {
+                        if var_w[i] > 0.0 && qp.z_bound[i].abs() > 1e-9 {
+                            qp.z_bound[i] += rho * qp.d[i];
+                        }
+                    }
+                }
+            }
+            // --- penalty update and line search on φ = f̃ + ν·‖c̃‖₁
+            let lam_max = qp.lam.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if nu < 1.1 * lam_max + 1e-3 {
+                nu = (1.5 * lam_max).max(nu * 2.0).max(1e-2);
+            }
+            let tl = Instant::now();
+            let v0 = self.viol1(&ev.c);
+            let f0 = self.objective(&xs);
+            let phi0 = f0 + nu * v0;
+            let jf0_model = if alpha > 0.0 {
+                cone_w * (r_hat.iter().map(|v| v * v).sum::<f64>() + sqrt_eps * sqrt_eps).sqrt()
+            } else {
+                0.0
+            };
+            let gd: f64 = grad_w.iter().zip(&qp.d).map(|(a, b)| a * b).sum();
+            let model_df = gd + cone_w * qp.tau - jf0_model;
+            let pred = -model_df + nu * (v0 - lin_viol);
+            let d = qp.d.clone();
+            let mut t = 1.0;
+            let mut accepted = false;
+            let mut xt = vec![0.0; n];
+            let mut soc_tried = false;
+            for _ in 0..40 {
+                for i in 0..n {
+                    xt[i] = (xs[i] + t * d[i]).clamp(self.lo_s[i], self.hi_s[i]);
+                }
+                self.constraints(&xt, &mut trial, false);
+                let phit = self.objective(&xt) + nu * self.viol1(&trial.c);
+                if phit.is_finite() && phit <= phi0 - st.armijo * t * pred.max(0.0) {
+                    accepted = true;
+                    break;
+                }
+                if t == 1.0 && !soc_tried && lin_viol == 0.0 {
+                    // Second-order correction (Maratos): shift the constraints by their
+                    // curvature along d and re-solve once.
+                    soc_tried = true;
+                    // c(x + d) − J d: the corrected step d' solves J d' = −c(x+d) + J d.
+                    let mut c_soc = trial.c.clone();
+                    let mut jd = vec![0.0; m];
+                    for ((&row, &col), &v) in
+                        ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals)
+                    {
+                        jd[row] += v * d[col];
+                    }
+                    for i in 0..m {
+                        c_soc[i] -= jd[i];
+                    }
+                    let data2 = QpData { c: &c_soc, ..data_clone(&data) };
+                    let tq2 = Instant::now();
+                    let q2 = plain.as_mut().unwrap().solve(&data2, 0.0);
+                    self.info.qp_solves += 1;
+                    self.info.qp_iterations += q2.iterations as u64;
+                    self.info.times.subproblem += tq2.elapsed().as_secs_f64();
+                    if q2.usable() {
+                        for i in 0..n {
+                            xt[i] = (xs[i] + q2.d[i]).clamp(self.lo_s[i], self.hi_s[i]);
+                        }
+                        self.constraints(&xt, &mut trial, false);
+                        let phit = self.objective(&xt) + nu * self.viol1(&trial.c);
+                        if phit.is_finite() && phit <= phi0 - st.armijo * pred.max(0.0) {
+                            accepted = true;
+                            qp.lam = q2.lam.clone();
+                            qp.z_bound = q2.z_bound.clone();
+                            break;
+                        }
+                    }
+                }
+                t *= 0.5;
+                if t < 1e-12 {
+                    break;
+                }
+            }
+            self.info.times.line_search += tl.elapsed().as_secs_f64();
+            if !accepted {
+                // Accept a tiny step anyway once (nonmonotone rescue), else stop.
+                if kkt.feas <= st.acceptable_tol && kkt.stat <= st.acceptable_tol && kkt.compl <= st.acceptable_tol {
+                    status = Status::Acceptable;
+                } else if lin_viol > 0.0 && kkt.feas > st.acceptable_tol {
+                    status = Status::Infeasible;
+                } else {
+                    status = Status::LineSearchFailed;
+                }
+                break;
+            }
+            // multipliers move with the step
+            let tm = t.min(1.0);
+            for i in 0..m {
+                lam[i] += tm * (qp.lam[i] - lam[i]);
+            }
+            for i in 0..n {
+                zb[i] += tm * (qp.z_bound[i] - zb[i]);
+            }
+            let dx: f64 = (0..n).fold(0.0, |a, i| a.max((xt[i] - xs[i]).abs()));
+            if st.verbose {
+                eprintln!("      step t {t:.3e}  |d|inf {:.3e}  qp_it {}  elastic {}  model {:?}", dx, qp.iterations, lin_viol > 0.0, model);
+            }
+            xs.copy_from_slice(&xt);
+            if dx < 1e-14 {
+                stall += 1;
+                if stall > 3 {
+                    status = if last_kkt.feas <= st.acceptable_tol && last_kkt.stat <= st.acceptable_tol {
+                        Status::Acceptable
+                    } else {
+                        Status::LineSearchFailed
+                    };
+                    break;
+                }
+            } else {
+                stall = 0;
+            }
+        }
+        // final diagnostics at xs
+        let (_, worst) = self.viol_inf(&ev.c);
+        self.info.iterations = iter;
+        self.info.constraint_violation = last_kkt.feas;
+        self.info.stationarity = last_kkt.stat;
+        self.info.complementarity = last_kkt.compl;
+        if !ev.c.is_empty() {
+            self.info.worst_constraint = tr.rows[worst].describe();
+            self.info.worst_violation_unit = tr.rows[worst].unit().into();
+            let v = if worst < tr.n_eq { ev.c[worst].abs() } else { ev.c[worst].max(0.0) };
+            self.info.worst_violation_physical = v * tr.row_scale[worst];
+        }
+        self.info.penalty = nu;
+        self.info.times.total = t0.elapsed().as_secs_f64();
+        SqpOutput { status, xs, lam, info: self.info }
+    }
+}
+
+fn data_clone<'b>(d: &QpData<'b>) -> QpData<'b> {
+    QpData {
+        hess: d.hess,
+        reg: d.reg,
+        grad: d.grad,
+        c: d.c,
+        jac: d.jac,
+        cone: d.cone.as_ref().map(|c| ConeData { r: c.r, jac: c.jac, sqrt_eps: c.sqrt_eps, weight: c.weight }),
+        dlo: d.dlo,
+        dhi: d.dhi,
+    }
+}

@@ -1,0 +1,395 @@
+//! The convex subproblem of one SQP iteration, solved by Clarabel:
+//!
+//! ```text
+//! min  ½ dᵀ(H + δI)d + gᵀd + w·τ  [+ ν·Σ e]
+//! s.t. c_E + A_E d = 0            [− e⁺ + e⁻]   (zero cone)
+//!      c_I + A_I d ≤ 0            [− e]         (nonnegative cone)
+//!      dlo ≤ d ≤ dhi                            (bounds ∩ safeguard box)
+//!      τ ≥ ‖(r̂ + Ĵ d, √ε̂)‖                      (second-order cone: J_f)
+//! ```
+//! in scaled variables. The bracketed elastic variables are present only in the
+//! elastic variant, used when the linearization is inconsistent (ℓ1 penalty ν).
+//! The sparsity pattern is built once; each iteration refills values through
+//! precomputed positions.
+
+use crate::transcription::Entries;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
+    SupportedConeT,
+};
+use std::time::Instant;
+
+/// Values of one subproblem, all scaled.
+pub struct QpData<'a> {
+    /// Hessian entries (upper triangle), pattern fixed across calls.
+    pub hess: &'a Entries,
+    /// Diagonal regularization δ ≥ 0.
+    pub reg: f64,
+    /// Gradient of the smooth part of the objective (J_w).
+    pub grad: &'a [f64],
+    /// Constraint values (equalities first).
+    pub c: &'a [f64],
+    /// Constraint Jacobian entries, pattern fixed across calls.
+    pub jac: &'a Entries,
+    /// J_f cone data: residuals r̂, Jacobian entries Ĵ, √ε̂ and the weight w of τ.
+    pub cone: Option<ConeData<'a>>,
+    /// Lower step bounds (finite: bounds intersected with the safeguard box).
+    pub dlo: &'a [f64],
+    /// Upper step bounds.
+    pub dhi: &'a [f64],
+}
+
+/// The J_f part of a subproblem.
+pub struct ConeData<'a> {
+    /// Scaled residuals r̂.
+    pub r: &'a [f64],
+    /// Their Jacobian entries (row = residual index).
+    pub jac: &'a Entries,
+    /// √ε in the same scale as r̂.
+    pub sqrt_eps: f64,
+    /// Objective weight of τ.
+    pub weight: f64,
+}
+
+/// Result of one subproblem.
+#[derive(Clone, Debug)]
+pub struct QpResult {
+    /// Clarabel's status.
+    pub status: SolverStatus,
+    /// Step d (scaled).
+    pub d: Vec<f64>,
+    /// Multipliers of the constraint rows (scaled, NLP sign convention).
+    pub lam: Vec<f64>,
+    /// Net bound multiplier per variable (upper minus lower).
+    pub z_bound: Vec<f64>,
+    /// Model value of τ (the linearized J_f, scaled like r̂), 0 without cone.
+    pub tau: f64,
+    /// Sum of elastic variables (0 in the plain variant).
+    pub elastic_sum: f64,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Wall time (s), setup included.
+    pub time: f64,
+}
+
+impl QpResult {
+    /// Whether the step can be used.
+    pub fn usable(&self) -> bool {
+        matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+            && self.d.iter().all(|v| v.is_finite())
+    }
+}
+
+/// A subproblem structure (plain or elastic) with its fixed sparsity pattern.
+pub struct Subproblem {
+    n: usize,
+    n_eq: usize,
+    n_rows: usize,
+    fixed: Vec<usize>,
+    free: Vec<usize>,
+    elastic: bool,
+    n_r: usize,
+    has_cone: bool,
+    n_cols: usize,
+    p: CscMatrix<f64>,
+    p_hess: Vec<usize>,
+    p_diag: Vec<usize>,
+    a: CscMatrix<f64>,
+    a_jac: Vec<usize>,
+    a_cone_jac: Vec<usize>,
+    cones: Vec<SupportedConeT<f64>>,
+    settings: DefaultSettings<f64>,
+}
+
+/// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
+/// input pair, its position in `nzval`.
+pub(crate) fn pattern(m: usize, n: usize, pairs: &[(usize, usize)]) -> (CscMatrix<f64>, Vec<usize>) {
+    let mut order: Vec<usize> = (0..pairs.len()).collect();
+    order.sort_by_key(|&k| (pairs[k].1, pairs[k].0));
+    let mut colptr = vec![0usize; n + 1];
+    let mut rowval = Vec::new();
+    let mut pos = vec![0usize; pairs.len()];
+    let mut last: Option<(usize, usize)> = None;
+    for &k in &order {
+        let (r, c) = pairs[k];
+        if last != Some((r, c)) {
+            rowval.push(r);
+            colptr[c + 1] += 1;
+            last = Some((r, c));
+        }
+        pos[k] = rowval.len() - 1;
+    }
+    for c in 0..n {
+        colptr[c + 1] += colptr[c];
+    }
+    let nnz = rowval.len();
+    (CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]), pos)
+}
+
+impl Subproblem {
+    /// Build the structure from the patterns of the first evaluation.
+    /// `fixed[i]`: variable i is fixed (its step is 0).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        n: usize,
+        n_eq: usize,
+        n_rows: usize,
+        is_fixed: &[bool],
+        hess: &Entries,
+        jac: &Entries,
+        cone_jac: Option<(&Entries, usize)>,
+        elastic: bool,
+        qp_tol: f64,
+        qp_max_iter: u32,
+    ) -> Subproblem {
+        let fixed: Vec<usize> = (0..n).filter(|&i| is_fixed[i]).collect();
+        let free: Vec<usize> = (0..n).filter(|&i| !is_fixed[i]).collect();
+        let has_cone = cone_jac.is_some();
+        let n_r = cone_jac.map(|c| c.1).unwrap_or(0);
+        let n_ineq = n_rows - n_eq;
+        let tau_col = n;
+        let e_col0 = n + has_cone as usize;
+        let n_el = if elastic { 2 * n_eq + n_ineq } else { 0 };
+        let n_cols = e_col0 + n_el;
+
+        // P: Hessian pattern plus a diagonal entry for every step variable.
+        let mut ppairs: Vec<(usize, usize)> =
+            hess.rows.iter().zip(&hess.cols).map(|(&r, &c)| (r, c)).collect();
+        let nh = ppairs.len();
+        ppairs.extend((0..n).map(|i| (i, i)));
+        let (p, ppos) = pattern(n_cols, n_cols, &ppairs);
+        let p_hess = ppos[..nh].to_vec();
+        let p_diag = ppos[nh..].to_vec();
+
+        // A rows: [eq | fixed] zero cone, [ineq | bounds(2·free) | elastic ≥ 0] nonneg, cone.
+        let mut apairs: Vec<(usize, usize)> =
+            jac.rows.iter().zip(&jac.cols).map(|(&r, &c)| (r, c)).collect();
+        let n_jac = apairs.len();
+        let row_fixed0 = n_eq;
+        let row_ineq0 = n_eq + fixed.len();
+        let row_bound0 = row_ineq0 + n_ineq;
+        let row_el0 = row_bound0 + 2 * free.len();
+        let row_cone0 = row_el0 + n_el;
+        // remap constraint rows: eq rows keep index, ineq rows shift past the fixed rows
+        for pr in apairs.iter_mut() {
+            if pr.0 >= n_eq {
+                pr.0 += fixed.len();
+            }
+        }
+        for (k, &i) in fixed.iter().enumerate() {
+            apairs.push((row_fixed0 + k, i));
+        }
+        for (k, &i) in free.iter().enumerate() {
+            apairs.push((row_bound0 + 2 * k, i));
+            apairs.push((row_bound0 + 2 * k + 1, i));
+        }
+        if elastic {
+            for r in 0..n_eq {
+                apairs.push((r, e_col0 + 2 * r));
+                apairs.push((r, e_col0 + 2 * r + 1));
+            }
+            for r in 0..n_ineq {
+                apairs.push((row_ineq0 + r, e_col0 + 2 * n_eq + r));
+            }
+            for k in 0..n_el {
+                apairs.push((row_el0 + k, e_col0 + k));
+            }
+        }
+        let mut n_cone_jac = 0;
+        if let Some((cj, _)) = cone_jac {
+            apairs.push((row_cone0, tau_col));
+            for (&r, &c) in cj.rows.iter().zip(&cj.cols) {
+                apairs.push((row_cone0 + 1 + r, c));
+            }
+            n_cone_jac = cj.rows.len();
+        }
+        let m = row_cone0 + if has_cone { n_r + 2 } else { 0 };
+        let (mut a, apos) = pattern(m, n_cols, &apairs);
+        let a_jac = apos[..n_jac].to_vec();
+        // constant entries: fixed rows, bounds, elastic, τ
+        let mut k = n_jac;
+        for _ in &fixed {
+            a.nzval[apos[k]] = 1.0;
+            k += 1;
+        }
+        for _ in &free {
+            a.nzval[apos[k]] = 1.0;
+            a.nzval[apos[k + 1]] = -1.0;
+            k += 2;
+        }
+        if elastic {
+            for _ in 0..n_eq {
+                a.nzval[apos[k]] = -1.0;
+                a.nzval[apos[k + 1]] = 1.0;
+                k += 2;
+            }
+            for _ in 0..n_ineq {
+                a.nzval[apos[k]] = -1.0;
+                k += 1;
+            }
+            for _ in 0..n_el {
+                a.nzval[apos[k]] = -1.0;
+                k += 1;
+            }
+        }
+        let mut a_cone_jac = Vec::new();
+        if has_cone {
+            a.nzval[apos[k]] = -1.0;
+            k += 1;
+            a_cone_jac = apos[k..k + n_cone_jac].to_vec();
+        }
+        let mut cones = vec![
+            SupportedConeT::ZeroConeT(n_eq + fixed.len()),
+            SupportedConeT::NonnegativeConeT(n_ineq + 2 * free.len() + n_el),
+        ];
+        if has_cone {
+            cones.push(SupportedConeT::SecondOrderConeT(n_r + 2));
+        }
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .max_iter(qp_max_iter)
+            .tol_gap_abs(qp_tol)
+            .tol_gap_rel(qp_tol)
+            .tol_feas(qp_tol)
+            .build()
+            .expect("valid Clarabel settings");
+        Subproblem {
+            n,
+            n_eq,
+            n_rows,
+            fixed,
+            free,
+            elastic,
+            n_r,
+            has_cone,
+            n_cols,
+            p,
+            p_hess,
+            p_diag,
+            a,
+            a_jac,
+            a_cone_jac,
+            cones,
+            settings,
+        }
+    }
+
+    /// Whether this is the elastic variant.
+    pub fn is_elastic(&self) -> bool {
+        self.elastic
+    }
+
+    /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables.
+    pub fn solve(&mut self, q: &QpData, penalty: f64) -> QpResult {
+        let start = Instant::now();
+        let n = self.n;
+        let n_eq = self.n_eq;
+        let n_ineq = self.n_rows - n_eq;
+        // P
+        self.p.nzval.iter_mut().for_each(|v| *v = 0.0);
+        for (k, &pos) in self.p_hess.iter().enumerate() {
+            self.p.nzval[pos] += q.hess.vals[k];
+        }
+        for &pos in &self.p_diag {
+            self.p.nzval[pos] += q.reg;
+        }
+        // q vector
+        let mut qv = vec![0.0; self.n_cols];
+        qv[..n].copy_from_slice(q.grad);
+        let e_col0 = n + self.has_cone as usize;
+        if self.has_cone {
+            qv[n] = q.cone.as_ref().map(|c| c.weight).unwrap_or(0.0);
+        }
+        if self.elastic {
+            qv[e_col0..].iter_mut().for_each(|v| *v = penalty);
+        }
+        // A values (the constant entries were set at construction)
+        for &pos in &self.a_jac {
+            self.a.nzval[pos] = 0.0;
+        }
+        for (k, &pos) in self.a_jac.iter().enumerate() {
+            self.a.nzval[pos] += q.jac.vals[k];
+        }
+        if let Some(cd) = &q.cone {
+            for &pos in &self.a_cone_jac {
+                self.a.nzval[pos] = 0.0;
+            }
+            for (k, &pos) in self.a_cone_jac.iter().enumerate() {
+                self.a.nzval[pos] -= cd.jac.vals[k];
+            }
+        }
+        // b
+        let mut b = Vec::with_capacity(self.a.m);
+        b.extend(q.c[..n_eq].iter().map(|v| -v));
+        b.extend(self.fixed.iter().map(|_| 0.0));
+        b.extend(q.c[n_eq..].iter().map(|v| -v));
+        for &i in &self.free {
+            b.push(q.dhi[i]);
+            b.push(-q.dlo[i]);
+        }
+        if self.elastic {
+            b.extend(std::iter::repeat_n(0.0, 2 * n_eq + n_ineq));
+        }
+        if let Some(cd) = &q.cone {
+            b.push(0.0);
+            b.extend_from_slice(cd.r);
+            b.push(cd.sqrt_eps);
+        }
+        debug_assert_eq!(b.len(), self.a.m);
+        let mut solver =
+            match DefaultSolver::new(&self.p, &qv, &self.a, &b, &self.cones, self.settings.clone())
+            {
+                Ok(s) => s,
+                Err(_) => {
+                    return QpResult {
+                        status: SolverStatus::NumericalError,
+                        d: vec![f64::NAN; n],
+                        lam: vec![0.0; self.n_rows],
+                        z_bound: vec![0.0; n],
+                        tau: 0.0,
+                        elastic_sum: 0.0,
+                        iterations: 0,
+                        time: start.elapsed().as_secs_f64(),
+                    }
+                }
+            };
+        solver.solve();
+        let sol = &solver.solution;
+        let z = &sol.z;
+        let mut lam = vec![0.0; self.n_rows];
+        lam[..n_eq].copy_from_slice(&z[..n_eq]);
+        let row_ineq0 = n_eq + self.fixed.len();
+        lam[n_eq..].copy_from_slice(&z[row_ineq0..row_ineq0 + n_ineq]);
+        let mut z_bound = vec![0.0; n];
+        let row_bound0 = row_ineq0 + n_ineq;
+        for (k, &i) in self.free.iter().enumerate() {
+            z_bound[i] = z[row_bound0 + 2 * k] - z[row_bound0 + 2 * k + 1];
+        }
+        for (k, &i) in self.fixed.iter().enumerate() {
+            z_bound[i] = z[n_eq + k];
+        }
+        let elastic_sum = if self.elastic {
+            sol.x[e_col0..].iter().sum()
+        } else {
+            0.0
+        };
+        QpResult {
+            status: sol.status,
+            d: sol.x[..n].to_vec(),
+            lam,
+            z_bound,
+            tau: if self.has_cone { sol.x[n] } else { 0.0 },
+            elastic_sum,
+            iterations: sol.iterations,
+            time: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Number of J_f residuals in the cone (0 without cone).
+    pub fn n_residuals(&self) -> usize {
+        self.n_r
+    }
+}
