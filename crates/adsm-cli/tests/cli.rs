@@ -1,0 +1,180 @@
+//! End-to-end tests of the `adsm` binary: exit codes, error messages, `--out`.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn adsm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_adsm"))
+        .args(args)
+        .output()
+        .expect("run adsm")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("adsm-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn every_invalid_parameter_exits_2_naming_the_field() {
+    // (arguments, field the message must name)
+    let cases: &[(&[&str], &str)] = &[
+        (&["--k", "0"], "k"),
+        (&["--k", "-1"], "k"),
+        (&["--c", "-1"], "c"),
+        (&["--alpha", "1.5"], "alpha"),
+        (&["--alpha", "nan"], "alpha"),
+        (&["--speed", "0"], "speed"),
+        (&["--speed", "1.1"], "step length"),
+        (&["--step-length", "3.0"], "step_length"),
+        (&["--n-ds", "1"], "n_ds"),
+        (&["--n-ss", "1"], "n_ss"),
+    ];
+    for (extra, field) in cases {
+        let mut args = vec!["solve"];
+        args.extend_from_slice(extra);
+        let out = adsm(&args);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: stderr {err}");
+        assert!(
+            err.contains(field),
+            "{extra:?}: stderr does not name {field}: {err}"
+        );
+        assert!(out.stdout.is_empty(), "{extra:?}: no summary expected");
+    }
+}
+
+#[test]
+fn message_names_value_and_range() {
+    let out = adsm(&["solve", "--alpha", "1.5"]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        err.contains("alpha") && err.contains("1.5") && err.contains("[0, 1]"),
+        "{err}"
+    );
+}
+
+#[test]
+fn invalid_settings_exit_2() {
+    let out = adsm(&["solve", "--max-iter", "0"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("max_iter"));
+    let out = adsm(&["solve", "--tol", "-1"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("tol"));
+}
+
+#[test]
+fn bad_init_file_exits_2() {
+    let d = scratch("bad-init");
+    let f = d.join("init.json");
+    std::fs::write(&f, "this is not JSON").unwrap();
+    let out = adsm(&["solve", "--init", f.to_str().unwrap()]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr {err}");
+    assert!(err.contains("initial guess"), "{err}");
+
+    let missing = d.join("missing.json");
+    let out = adsm(&["solve", "--init", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn usage_error_exits_2() {
+    let out = adsm(&["solve", "--no-such-flag"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = adsm(&["solve", "--format", "xml"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn tiny_solve_writes_json_and_csv() {
+    let d = scratch("tiny");
+    let json = d.join("sub/solution.json");
+    let tiny = ["solve", "--n-ds", "3", "--n-ss", "4", "--max-iter", "3"];
+    let mut args = tiny.to_vec();
+    args.extend(["--out", json.to_str().unwrap()]);
+    let out = adsm(&args);
+    let stdout = text(&out.stdout);
+    let code = out.status.code();
+    assert!(
+        code == Some(0) || code == Some(3),
+        "exit {code:?}\nstdout {stdout}\nstderr {}",
+        text(&out.stderr)
+    );
+    let status_line = stdout
+        .lines()
+        .find(|l| l.starts_with("status"))
+        .unwrap_or_else(|| panic!("no status line in {stdout}"));
+    let success = ["Converged", "Acceptable"]
+        .iter()
+        .any(|s| status_line.split_whitespace().nth(1) == Some(s));
+    assert_eq!(code == Some(0), success, "exit {code:?} vs {status_line}");
+    for key in [
+        "iterations",
+        "J_w",
+        "J_f",
+        "T_DS",
+        "T_stance",
+        "peak vGRF",
+        "violation",
+    ] {
+        assert!(stdout.contains(key), "summary lacks {key}: {stdout}");
+    }
+
+    let body = std::fs::read_to_string(&json).expect("--out written");
+    let v: serde_json::Value = serde_json::from_str(&body).expect("valid JSON");
+    assert!(v.get("status").is_some(), "no status in the JSON");
+    let leftovers: Vec<_> = std::fs::read_dir(json.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n != "solution.json")
+        .collect();
+    assert!(leftovers.is_empty(), "temp files left: {leftovers:?}");
+
+    // csv output has the curve header.
+    let csv = d.join("curves.csv");
+    let mut args = tiny.to_vec();
+    args.extend(["--out", csv.to_str().unwrap(), "--format", "csv"]);
+    let out = adsm(&args);
+    let code = out.status.code();
+    assert!(code == Some(0) || code == Some(3), "{}", text(&out.stderr));
+    let body = std::fs::read_to_string(&csv).expect("csv written");
+    assert!(
+        body.starts_with("stance_pct,time_s,vgrf_bw,hgrf_bw\n"),
+        "{body}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A solution written with `--out` must be accepted back by `--init`.
+/// Ignored: adsm-core serializes the NaN entries of `actuator_length` and
+/// `spring_deflection` (leg 2 after lift-off) as JSON `null`, which
+/// `Solution::from_json` then rejects ("invalid type: null, expected f64").
+/// Un-ignore once adsm-core's solution JSON round-trips.
+#[test]
+#[ignore = "adsm-core: NaN fields serialize as null and do not parse back"]
+fn written_solution_is_a_valid_warm_start() {
+    let d = scratch("roundtrip");
+    let json = d.join("solution.json");
+    let tiny = ["solve", "--n-ds", "3", "--n-ss", "4", "--max-iter", "3"];
+    let mut args = tiny.to_vec();
+    args.extend(["--out", json.to_str().unwrap()]);
+    let code = adsm(&args).status.code();
+    assert!(code == Some(0) || code == Some(3));
+    let mut args = tiny.to_vec();
+    args.extend(["--init", json.to_str().unwrap()]);
+    let out = adsm(&args);
+    let code = out.status.code();
+    assert!(code == Some(0) || code == Some(3), "{}", text(&out.stderr));
+    let _ = std::fs::remove_dir_all(&d);
+}
