@@ -203,23 +203,34 @@ fn exact_lagrangian_hessian_matches_finite_differences() {
 }
 
 #[test]
-fn convexified_hessian_is_positive_semidefinite() {
+fn fallback_model_is_positive_semidefinite() {
+    use adsm::convexify::Convexifier;
     let mut rng = Rng(99);
-    let p = Params::builder().mesh(3, 4).build().unwrap();
-    let tr = Transcription::new(&p);
-    let xs = random_point(&tr, &mut rng);
-    let lam: Vec<f64> = (0..tr.n_rows()).map(|_| 10.0 * rng.next()).collect();
-    let mut e = Entries::default();
-    tr.lagrangian_hessian(&xs, &lam, true, &mut e);
-    let n = xs.len();
-    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
-    for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
-        m[(r, c)] += v;
-        if r != c {
-            m[(c, r)] += v;
+    for p in problems() {
+        let tr = Transcription::new(&p);
+        let xs = random_point(&tr, &mut rng);
+        let lam: Vec<f64> = (0..tr.n_rows()).map(|_| 10.0 * rng.next()).collect();
+        let mut h = Entries::default();
+        tr.lagrangian_hessian(&xs, &lam, true, &mut h);
+        let mut ev = ConstraintEval::default();
+        tr.constraints(&xs, true, &mut ev);
+        let n = xs.len();
+        let mut conv = Convexifier::new(n, tr.layout.tds, &h, &ev.jac);
+        conv.use_clipped(&h, &ev.jac, &vec![0.0; tr.n_rows()], &vec![0.0; n], 1e-6);
+        let e = &conv.entries;
+        let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
+            m[(r, c)] += v;
+            if r != c {
+                m[(c, r)] += v;
+            }
         }
+        let eig = nalgebra::SymmetricEigen::new(m.clone());
+        let min = eig.eigenvalues.min();
+        assert!(
+            min >= -1e-9 * m.amax(),
+            "alpha {}: min eigenvalue {min}",
+            p.alpha
+        );
     }
-    let eig = nalgebra::SymmetricEigen::new(m.clone());
-    let min = eig.eigenvalues.min();
-    assert!(min >= -1e-9 * m.amax(), "min eigenvalue {min}");
 }

@@ -162,7 +162,6 @@ fn tiny_solve_writes_json_and_csv() {
 /// `Solution::from_json` then rejects ("invalid type: null, expected f64").
 /// Un-ignore once adsm-core's solution JSON round-trips.
 #[test]
-#[ignore = "adsm-core: NaN fields serialize as null and do not parse back"]
 fn written_solution_is_a_valid_warm_start() {
     let d = scratch("roundtrip");
     let json = d.join("solution.json");

@@ -15,7 +15,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
 /// Largest augmented-Lagrangian weight tried before falling back to clipping.
-pub const RHO_MAX: f64 = 1e4;
+pub const RHO_MAX: f64 = 1e6;
 
 /// Which model the last call produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,7 +67,12 @@ impl Convexifier {
             entries.rows.push(i);
             entries.cols.push(i);
         }
-        let pp: Vec<(usize, usize)> = entries.rows.iter().zip(&entries.cols).map(|(&r, &c)| (r, c)).collect();
+        let pp: Vec<(usize, usize)> = entries
+            .rows
+            .iter()
+            .zip(&entries.cols)
+            .map(|(&r, &c)| (r, c))
+            .collect();
         let (csc, pos) = pattern(n, n, &pp);
         Convexifier {
             n,
@@ -135,6 +140,19 @@ impl Convexifier {
         self.entries.vals[k] = diag.max(reg.max(1e-8));
     }
 
+    /// The fallback model from element-clipped entries, T_DS decoupled (PSD).
+    pub fn use_clipped(
+        &mut self,
+        h: &Entries,
+        jac: &Entries,
+        row_w: &[f64],
+        var_w: &[f64],
+        reg: f64,
+    ) {
+        self.fill(h, jac, row_w, var_w, 0.0);
+        self.repair_tds(reg);
+    }
+
     /// Assemble a PSD model from the exact Hessian; `clipped` is called for the fallback.
     pub fn build(
         &mut self,
@@ -161,8 +179,7 @@ impl Convexifier {
             rho *= 10.0;
         }
         let h = clipped();
-        self.fill(&h, jac, row_w, var_w, 0.0);
-        self.repair_tds(reg);
+        self.use_clipped(&h, jac, row_w, var_w, reg);
         Model::Clipped
     }
 }

@@ -9,14 +9,18 @@
 //! (results), [`check`] (independent feasibility re-check).
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod convexify;
 pub mod error;
 pub mod guess;
 pub mod model;
 pub mod params;
+pub mod solution;
 pub mod sqp;
 pub mod subproblem;
 pub mod transcription;
 
 pub use error::{AdsmError, Range};
 pub use params::{Mesh, Params, ParamsBuilder};
+pub use solution::{solve, Solution};
+pub use sqp::{Settings, SolveInfo, Status};

@@ -285,8 +285,18 @@ pub struct Sqp<'a> {
 impl<'a> Sqp<'a> {
     /// Prepare for `tr`.
     pub fn new(tr: &'a Transcription, settings: &'a Settings) -> Sqp<'a> {
-        let lo_s: Vec<f64> = tr.lo.iter().zip(&tr.var_scale).map(|(l, s)| l / s).collect();
-        let hi_s: Vec<f64> = tr.hi.iter().zip(&tr.var_scale).map(|(h, s)| h / s).collect();
+        let lo_s: Vec<f64> = tr
+            .lo
+            .iter()
+            .zip(&tr.var_scale)
+            .map(|(l, s)| l / s)
+            .collect();
+        let hi_s: Vec<f64> = tr
+            .hi
+            .iter()
+            .zip(&tr.var_scale)
+            .map(|(h, s)| h / s)
+            .collect();
         let fixed = lo_s.iter().zip(&hi_s).map(|(l, h)| l == h).collect();
         let p = &tr.params;
         Sqp {
@@ -356,18 +366,11 @@ impl<'a> Sqp<'a> {
             compl = compl.max((lam[i] * ev.c[i]).abs());
             // wrong-signed inequality multipliers count as stationarity error
         }
-        let lam_norm: f64 = lam.iter().map(|v| v.abs()).sum::<f64>() + zb.iter().map(|v| v.abs()).sum::<f64>();
+        let lam_norm: f64 =
+            lam.iter().map(|v| v.abs()).sum::<f64>() + zb.iter().map(|v| v.abs()).sum::<f64>();
         let s_max = 100.0;
         let sd = ((lam_norm / (lam.len() + zb.len()) as f64) / s_max).max(1.0);
         let stat = r.iter().fold(0.0f64, |a, v| a.max(v.abs())) / sd;
-        if std::env::var("ADSM_DEBUG").is_ok() {
-            let mut idx: Vec<usize> = (0..r.len()).collect();
-            idx.sort_by(|&a, &b| r[b].abs().partial_cmp(&r[a].abs()).unwrap());
-            let l = &self.tr.layout;
-            for &i in idx.iter().take(6) {
-                eprintln!("   stat[{i}] = {:.3e} (tds {} u1 {} slack {}) x={:.4e} zb={:.3e}", r[i], l.tds, l.u1(0), l.p1(0,false), xs[i], zb[i]);
-            }
-        }
         let dual_infeas = lam[ne..].iter().fold(0.0f64, |a, &v| a.max(-v));
         Kkt {
             feas: self.viol_inf(&ev.c).0,
@@ -389,7 +392,10 @@ impl<'a> Sqp<'a> {
         for i in 0..n {
             xs[i] = xs[i].clamp(self.lo_s[i], self.hi_s[i]);
         }
-        let mut lam = lam0.filter(|l| l.len() == m).unwrap_or_else(|| vec![0.0; m]);
+        let warm = lam0.as_ref().is_some_and(|l| l.len() == m);
+        let mut lam = lam0
+            .filter(|l| l.len() == m)
+            .unwrap_or_else(|| vec![0.0; m]);
         let mut zb = vec![0.0; n];
         let mut ev = ConstraintEval::default();
         let mut hess = Entries::default();
@@ -398,8 +404,12 @@ impl<'a> Sqp<'a> {
         let mut convex: Option<Convexifier> = None;
         let mut elastic: Option<Subproblem> = None;
         let mut nu: f64 = 1.0;
-        let mut status = Status::MaxIterations;
-        let mut last_kkt = Kkt { feas: f64::INFINITY, stat: f64::INFINITY, compl: f64::INFINITY };
+        let status;
+        let mut last_kkt = Kkt {
+            feas: f64::INFINITY,
+            stat: f64::INFINITY,
+            compl: f64::INFINITY,
+        };
         let mut stall = 0usize;
         let mut trial = ConstraintEval::default();
 
@@ -428,6 +438,21 @@ impl<'a> Sqp<'a> {
                 break;
             }
             // --- convergence test
+            if iter == 0 && warm {
+                // Warm start: bound multipliers are not stored; estimate them from the
+                // sign-consistent part of the gradient of the Lagrangian at active bounds.
+                let mut r = grad_full.clone();
+                for ((&row, &col), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals) {
+                    r[col] += lam[row] * v;
+                }
+                for i in 0..n {
+                    let at_lo = xs[i] - self.lo_s[i] <= 1e-9;
+                    let at_hi = self.hi_s[i] - xs[i] <= 1e-9;
+                    if self.fixed[i] || (at_lo && r[i] >= 0.0) || (at_hi && r[i] <= 0.0) {
+                        zb[i] = -r[i];
+                    }
+                }
+            }
             let kkt = self.kkt(&xs, &grad_full, &ev, &lam, &zb);
             if st.verbose {
                 eprintln!(
@@ -435,12 +460,13 @@ impl<'a> Sqp<'a> {
                     tr.objective(&xs).0,
                     kkt.feas,
                     kkt.stat,
-                    kkt.compl
-                    ,nu
+                    kkt.compl,
+                    nu
                 );
             }
             last_kkt = Kkt { ..kkt };
-            if iter > 0 && kkt.feas <= st.tol && kkt.stat <= st.tol && kkt.compl <= st.tol {
+            if (iter > 0 || warm) && kkt.feas <= st.tol && kkt.stat <= st.tol && kkt.compl <= st.tol
+            {
                 status = Status::Converged;
                 break;
             }
@@ -457,7 +483,8 @@ impl<'a> Sqp<'a> {
             let th = Instant::now();
             tr.lagrangian_hessian(&xs, &lam, false, &mut hess);
             self.info.hessian_evals += 1;
-            let conv = convex.get_or_insert_with(|| Convexifier::new(n, tr.layout.tds, &hess, &ev.jac));
+            let conv =
+                convex.get_or_insert_with(|| Convexifier::new(n, tr.layout.tds, &hess, &ev.jac));
             // equality rows and inequality rows active in the last subproblem (λ > 0)
             // form the augmented term
             let row_w: Vec<f64> = (0..m)
@@ -478,12 +505,6 @@ impl<'a> Sqp<'a> {
                 self.info.clipped_models += 1;
             }
             let hess_model = &conv.entries;
-            if std::env::var("ADSM_DEBUG").is_ok() {
-                let t = tr.layout.tds;
-                let dm: f64 = hess_model.rows.iter().zip(&hess_model.cols).zip(&hess_model.vals).filter(|((r, c), _)| **r == t && **c == t).map(|(_, v)| v).sum();
-                let de: f64 = hess.rows.iter().zip(&hess.cols).zip(&hess.vals).filter(|((r, c), _)| **r == t && **c == t).map(|(_, v)| v).sum();
-                eprintln!("   T_DS diag: model {dm:.4e} exact {de:.4e}  model {model:?}");
-            }
             self.info.times.hessian += th.elapsed().as_secs_f64();
             let dlo: Vec<f64> = (0..n)
                 .map(|i| (self.lo_s[i] - xs[i]).max(-st.trust_box))
@@ -498,7 +519,12 @@ impl<'a> Sqp<'a> {
                 c: &ev.c,
                 jac: &ev.jac,
                 cone: if alpha > 0.0 {
-                    Some(ConeData { r: &r_hat, jac: &jr, sqrt_eps, weight: cone_w })
+                    Some(ConeData {
+                        r: &r_hat,
+                        jac: &jr,
+                        sqrt_eps,
+                        weight: cone_w,
+                    })
                 } else {
                     None
                 },
@@ -546,7 +572,10 @@ impl<'a> Sqp<'a> {
                     self.info.qp_solves += 1;
                     self.info.elastic_solves += 1;
                     self.info.qp_iterations += qp.iterations as u64;
-                    if !qp.usable() || qp.elastic_sum <= 1e-9 * (1.0 + self.viol1(&ev.c)) || pen >= 1e8 {
+                    if !qp.usable()
+                        || qp.elastic_sum <= 1e-9 * (1.0 + self.viol1(&ev.c))
+                        || pen >= 1e8
+                    {
                         break;
                     }
                     pen *= 10.0;
@@ -565,7 +594,8 @@ impl<'a> Sqp<'a> {
             if let HessModel::Augmented(rho) = model {
                 if rho > 0.0 {
                     let mut jd = vec![0.0; m];
-                    for ((&row, &col), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals) {
+                    for ((&row, &col), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals)
+                    {
                         jd[row] += v * qp.d[col];
                     }
                     for r in 0..m {
@@ -608,7 +638,12 @@ impl<'a> Sqp<'a> {
                 }
                 self.constraints(&xt, &mut trial, false);
                 let phit = self.objective(&xt) + nu * self.viol1(&trial.c);
-                if phit.is_finite() && phit <= phi0 - st.armijo * t * pred.max(0.0) {
+                // (a step whose predicted decrease is at rounding level is taken as is)
+                let noise = 1e-12 * phi0.abs().max(1.0);
+                if phit.is_finite()
+                    && (phit <= phi0 - st.armijo * t * pred.max(0.0)
+                        || (pred <= noise && phit <= phi0 + noise))
+                {
                     accepted = true;
                     break;
                 }
@@ -619,15 +654,17 @@ impl<'a> Sqp<'a> {
                     // c(x + d) − J d: the corrected step d' solves J d' = −c(x+d) + J d.
                     let mut c_soc = trial.c.clone();
                     let mut jd = vec![0.0; m];
-                    for ((&row, &col), &v) in
-                        ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals)
+                    for ((&row, &col), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals)
                     {
                         jd[row] += v * d[col];
                     }
                     for i in 0..m {
                         c_soc[i] -= jd[i];
                     }
-                    let data2 = QpData { c: &c_soc, ..data_clone(&data) };
+                    let data2 = QpData {
+                        c: &c_soc,
+                        ..data_clone(&data)
+                    };
                     let tq2 = Instant::now();
                     let q2 = plain.as_mut().unwrap().solve(&data2, 0.0);
                     self.info.qp_solves += 1;
@@ -655,7 +692,10 @@ impl<'a> Sqp<'a> {
             self.info.times.line_search += tl.elapsed().as_secs_f64();
             if !accepted {
                 // Accept a tiny step anyway once (nonmonotone rescue), else stop.
-                if kkt.feas <= st.acceptable_tol && kkt.stat <= st.acceptable_tol && kkt.compl <= st.acceptable_tol {
+                if kkt.feas <= st.acceptable_tol
+                    && kkt.stat <= st.acceptable_tol
+                    && kkt.compl <= st.acceptable_tol
+                {
                     status = Status::Acceptable;
                 } else if lin_viol > 0.0 && kkt.feas > st.acceptable_tol {
                     status = Status::Infeasible;
@@ -674,13 +714,21 @@ impl<'a> Sqp<'a> {
             }
             let dx: f64 = (0..n).fold(0.0, |a, i| a.max((xt[i] - xs[i]).abs()));
             if st.verbose {
-                eprintln!("      step t {t:.3e}  |d|inf {:.3e}  qp_it {}  elastic {}  model {:?}", dx, qp.iterations, lin_viol > 0.0, model);
+                eprintln!(
+                    "      step t {t:.3e}  |d|inf {:.3e}  qp_it {}  elastic {}  model {:?}",
+                    dx,
+                    qp.iterations,
+                    lin_viol > 0.0,
+                    model
+                );
             }
             xs.copy_from_slice(&xt);
             if dx < 1e-14 {
                 stall += 1;
                 if stall > 3 {
-                    status = if last_kkt.feas <= st.acceptable_tol && last_kkt.stat <= st.acceptable_tol {
+                    status = if last_kkt.feas <= st.acceptable_tol
+                        && last_kkt.stat <= st.acceptable_tol
+                    {
                         Status::Acceptable
                     } else {
                         Status::LineSearchFailed
@@ -700,12 +748,21 @@ impl<'a> Sqp<'a> {
         if !ev.c.is_empty() {
             self.info.worst_constraint = tr.rows[worst].describe();
             self.info.worst_violation_unit = tr.rows[worst].unit().into();
-            let v = if worst < tr.n_eq { ev.c[worst].abs() } else { ev.c[worst].max(0.0) };
+            let v = if worst < tr.n_eq {
+                ev.c[worst].abs()
+            } else {
+                ev.c[worst].max(0.0)
+            };
             self.info.worst_violation_physical = v * tr.row_scale[worst];
         }
         self.info.penalty = nu;
         self.info.times.total = t0.elapsed().as_secs_f64();
-        SqpOutput { status, xs, lam, info: self.info }
+        SqpOutput {
+            status,
+            xs,
+            lam,
+            info: self.info,
+        }
     }
 }
 
@@ -716,7 +773,12 @@ fn data_clone<'b>(d: &QpData<'b>) -> QpData<'b> {
         grad: d.grad,
         c: d.c,
         jac: d.jac,
-        cone: d.cone.as_ref().map(|c| ConeData { r: c.r, jac: c.jac, sqrt_eps: c.sqrt_eps, weight: c.weight }),
+        cone: d.cone.as_ref().map(|c| ConeData {
+            r: c.r,
+            jac: c.jac,
+            sqrt_eps: c.sqrt_eps,
+            weight: c.weight,
+        }),
         dlo: d.dlo,
         dhi: d.dhi,
     }

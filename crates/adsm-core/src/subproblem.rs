@@ -15,8 +15,7 @@
 use crate::transcription::Entries;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-    SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use std::time::Instant;
 
@@ -76,8 +75,10 @@ pub struct QpResult {
 impl QpResult {
     /// Whether the step can be used.
     pub fn usable(&self) -> bool {
-        matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-            && self.d.iter().all(|v| v.is_finite())
+        matches!(
+            self.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) && self.d.iter().all(|v| v.is_finite())
     }
 }
 
@@ -104,7 +105,11 @@ pub struct Subproblem {
 
 /// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
 /// input pair, its position in `nzval`.
-pub(crate) fn pattern(m: usize, n: usize, pairs: &[(usize, usize)]) -> (CscMatrix<f64>, Vec<usize>) {
+pub(crate) fn pattern(
+    m: usize,
+    n: usize,
+    pairs: &[(usize, usize)],
+) -> (CscMatrix<f64>, Vec<usize>) {
     let mut order: Vec<usize> = (0..pairs.len()).collect();
     order.sort_by_key(|&k| (pairs[k].1, pairs[k].0));
     let mut colptr = vec![0usize; n + 1];
@@ -154,8 +159,12 @@ impl Subproblem {
         let n_cols = e_col0 + n_el;
 
         // P: Hessian pattern plus a diagonal entry for every step variable.
-        let mut ppairs: Vec<(usize, usize)> =
-            hess.rows.iter().zip(&hess.cols).map(|(&r, &c)| (r, c)).collect();
+        let mut ppairs: Vec<(usize, usize)> = hess
+            .rows
+            .iter()
+            .zip(&hess.cols)
+            .map(|(&r, &c)| (r, c))
+            .collect();
         let nh = ppairs.len();
         ppairs.extend((0..n).map(|i| (i, i)));
         let (p, ppos) = pattern(n_cols, n_cols, &ppairs);
@@ -163,8 +172,12 @@ impl Subproblem {
         let p_diag = ppos[nh..].to_vec();
 
         // A rows: [eq | fixed] zero cone, [ineq | bounds(2·free) | elastic ≥ 0] nonneg, cone.
-        let mut apairs: Vec<(usize, usize)> =
-            jac.rows.iter().zip(&jac.cols).map(|(&r, &c)| (r, c)).collect();
+        let mut apairs: Vec<(usize, usize)> = jac
+            .rows
+            .iter()
+            .zip(&jac.cols)
+            .map(|(&r, &c)| (r, c))
+            .collect();
         let n_jac = apairs.len();
         let row_fixed0 = n_eq;
         let row_ineq0 = n_eq + fixed.len();
@@ -339,23 +352,28 @@ impl Subproblem {
             b.push(cd.sqrt_eps);
         }
         debug_assert_eq!(b.len(), self.a.m);
-        let mut solver =
-            match DefaultSolver::new(&self.p, &qv, &self.a, &b, &self.cones, self.settings.clone())
-            {
-                Ok(s) => s,
-                Err(_) => {
-                    return QpResult {
-                        status: SolverStatus::NumericalError,
-                        d: vec![f64::NAN; n],
-                        lam: vec![0.0; self.n_rows],
-                        z_bound: vec![0.0; n],
-                        tau: 0.0,
-                        elastic_sum: 0.0,
-                        iterations: 0,
-                        time: start.elapsed().as_secs_f64(),
-                    }
+        let mut solver = match DefaultSolver::new(
+            &self.p,
+            &qv,
+            &self.a,
+            &b,
+            &self.cones,
+            self.settings.clone(),
+        ) {
+            Ok(s) => s,
+            Err(_) => {
+                return QpResult {
+                    status: SolverStatus::NumericalError,
+                    d: vec![f64::NAN; n],
+                    lam: vec![0.0; self.n_rows],
+                    z_bound: vec![0.0; n],
+                    tau: 0.0,
+                    elastic_sum: 0.0,
+                    iterations: 0,
+                    time: start.elapsed().as_secs_f64(),
                 }
-            };
+            }
+        };
         solver.solve();
         let sol = &solver.solution;
         let z = &sol.z;

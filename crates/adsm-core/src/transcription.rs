@@ -1084,7 +1084,11 @@ impl Transcription {
             }
             let st = self.var_scale[l.tds];
             for (i, &cf) in coef.iter().enumerate().skip(l.tds + 1) {
-                let v = if convexify { 0.0 } else { cf * st * self.var_scale[i] };
+                let v = if convexify {
+                    0.0
+                } else {
+                    cf * st * self.var_scale[i]
+                };
                 out.push(l.tds, i, v);
             }
         }

@@ -1,0 +1,80 @@
+//! End-to-end solves checked by code separate from the transcription.
+
+use adsm::check::{energy_balance, recheck};
+use adsm::{solve, Params, Settings, Status};
+
+/// The damping sweep's reference point at c = 2e4 (alpha = 0): converges from the
+/// default guess at the default mesh.
+fn damped_case() -> adsm::Solution {
+    let p = Params::builder()
+        .speed(1.25)
+        .k(2e4)
+        .c(2e4)
+        .alpha(0.0)
+        .build()
+        .unwrap();
+    solve(&p, &Settings::default(), None).unwrap()
+}
+
+#[test]
+fn damped_case_converges_feasible_periodic_and_balances_energy() {
+    let sol = damped_case();
+    assert_eq!(sol.status, Status::Converged, "{:?}", sol.info);
+    assert!(sol.info.constraint_violation <= 1e-6);
+    let rep = recheck(&sol);
+    assert!(
+        rep.max_scaled <= 1e-6,
+        "independent re-check: {} at {}",
+        rep.max_scaled,
+        rep.worst
+    );
+    // J_w recomputed from the trajectory (not the slacks) matches the objective
+    assert!((sol.j - sol.j_w).abs() <= 1e-9 * sol.j_w.max(1.0));
+    // energy: net actuator work equals damper dissipation over the periodic step
+    let (w, d) = energy_balance(&sol, 64);
+    assert!(d > 0.0);
+    let rel = (w - d).abs() / d;
+    eprintln!("work {w} J, dissipation {d} J, relative gap {rel:e}");
+    assert!(rel < 0.03, "work {w} vs dissipation {d}");
+    // GRF sanity: stance = T + T_DS, curves start and end near zero load
+    assert!((sol.t_stance - (sol.t_step + sol.t_ds)).abs() < 1e-12);
+    assert_eq!(sol.vgrf_101.len(), 101);
+    assert!(sol.vgrf[0].abs() < 1e-9 && sol.vgrf.last().unwrap().abs() < 1e-9);
+    // JSON round trip and warm start from itself converges at once
+    let back = adsm::Solution::from_json(&sol.to_json()).unwrap();
+    assert_eq!(back.j, sol.j);
+    let warm = solve(&sol.params, &Settings::default(), Some(&back)).unwrap();
+    assert_eq!(warm.status, Status::Converged);
+    assert!(
+        warm.info.iterations <= 3,
+        "warm start took {} iterations",
+        warm.info.iterations
+    );
+    assert!(((warm.j - sol.j) / sol.j).abs() < 1e-6);
+}
+
+#[test]
+fn failed_solve_is_a_status_not_a_panic() {
+    // A 2-iteration budget cannot converge: the result must say so.
+    let p = Params::builder().mesh(4, 6).build().unwrap();
+    let st = Settings::builder().max_iter(2).build().unwrap();
+    let sol = solve(&p, &st, None).unwrap();
+    assert!(!sol.status.is_success());
+    assert!(sol.j.is_finite());
+}
+
+#[test]
+fn invalid_settings_are_rejected_by_name() {
+    let e = Settings::builder()
+        .tol(-1.0)
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tol"), "{e}");
+    let e = Settings::builder()
+        .max_iter(0)
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("max_iter"), "{e}");
+}
