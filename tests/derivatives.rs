@@ -215,7 +215,11 @@ fn fallback_model_is_positive_semidefinite() {
         let mut ev = ConstraintEval::default();
         tr.constraints(&xs, true, &mut ev);
         let n = xs.len();
-        let mut conv = Convexifier::new(n, tr.layout.tds, &h, &ev.jac);
+        let mut norm = Entries::default();
+        if p.alpha > 0.0 {
+            tr.jf_norm_curvature(&xs, false, &mut norm);
+        }
+        let mut conv = Convexifier::new(n, tr.layout.tds, &h, &norm, &ev.jac);
         conv.use_clipped(&h, &ev.jac, &vec![0.0; tr.n_rows()], &vec![0.0; n], 1e-6);
         let e = &conv.entries;
         let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);

@@ -1,13 +1,15 @@
 //! A positive-semidefinite quadratic model for the subproblem.
 //!
-//! First choice: the exact Lagrangian Hessian made convex by the augmented-Lagrangian
+//! First choice: the exact Lagrangian Hessian (J_f's norm curvature included, so the
+//! subproblem models J_f by its quadratic, without the cone) made convex by the augmented-Lagrangian
 //! term `ρ·Σ_r w_r ∇c̃_r ∇c̃_rᵀ` over the equality rows and the inequality rows active
 //! in the last subproblem (`w_r ∈ {0, 1}`). On the equality-feasible set of the subproblem
 //! this term only adds a constant, so the step is the exact-Hessian SQP step whenever
 //! the reduced Hessian is positive definite (Finsler's lemma: some ρ then makes the
 //! sum PSD). ρ is found by LDLᵀ inertia tests (QDLDL, as inside Clarabel), starting
 //! from the last successful value. Fallback when no ρ ≤ `RHO_MAX` works: the exact
-//! Hessian convexified element by element (negative eigenvalues clipped).
+//! Hessian convexified element by element (negative eigenvalues clipped), with T_DS
+//! decoupled, and J_f kept as the second-order cone of its linearization.
 
 use crate::subproblem::pattern;
 use crate::transcription::Entries;
@@ -31,6 +33,7 @@ pub enum Model {
 pub struct Convexifier {
     n: usize,
     n_hess: usize,
+    n_norm: usize,
     /// per outer-product entry: (row, jacobian entry a, jacobian entry b)
     pairs: Vec<(usize, usize, usize)>,
     /// the assembled entries handed to the subproblem
@@ -43,7 +46,9 @@ pub struct Convexifier {
 
 impl Convexifier {
     /// Prepare for a Hessian pattern and a Jacobian pattern (fixed across iterations).
-    pub fn new(n: usize, tds: usize, hess: &Entries, jac: &Entries) -> Convexifier {
+    /// `norm`: the pattern of J_f's norm curvature (empty at alpha = 0), used with the
+    /// exact model only; the fallback keeps J_f as a cone and zeros these entries.
+    pub fn new(n: usize, tds: usize, hess: &Entries, norm: &Entries, jac: &Entries) -> Convexifier {
         let n_rows = jac.rows.iter().copied().max().map(|r| r + 1).unwrap_or(0);
         let mut by_row: Vec<Vec<usize>> = vec![Vec::new(); n_rows];
         for (k, &r) in jac.rows.iter().enumerate() {
@@ -53,6 +58,8 @@ impl Convexifier {
         let mut entries = Entries::default();
         entries.rows.extend_from_slice(&hess.rows);
         entries.cols.extend_from_slice(&hess.cols);
+        entries.rows.extend_from_slice(&norm.rows);
+        entries.cols.extend_from_slice(&norm.cols);
         for (r, ks) in by_row.iter().enumerate() {
             for (ia, &ka) in ks.iter().enumerate() {
                 for &kb in &ks[ia..] {
@@ -77,6 +84,7 @@ impl Convexifier {
         Convexifier {
             n,
             n_hess: hess.rows.len(),
+            n_norm: norm.rows.len(),
             pairs,
             entries,
             csc,
@@ -86,15 +94,30 @@ impl Convexifier {
         }
     }
 
-    fn fill(&mut self, hess: &Entries, jac: &Entries, row_w: &[f64], var_w: &[f64], rho: f64) {
+    fn fill(
+        &mut self,
+        hess: &Entries,
+        norm: Option<&Entries>,
+        jac: &Entries,
+        row_w: &[f64],
+        var_w: &[f64],
+        rho: f64,
+    ) {
         let v = &mut self.entries.vals;
         v.clear();
         v.extend_from_slice(&hess.vals);
+        match norm {
+            Some(e) => v.extend_from_slice(&e.vals),
+            None => v.extend(std::iter::repeat_n(0.0, self.n_norm)),
+        }
         for &(r, ka, kb) in &self.pairs {
             v.push(rho * row_w[r] * jac.vals[ka] * jac.vals[kb]);
         }
         v.extend(var_w.iter().map(|w| rho * w));
-        debug_assert_eq!(v.len(), self.n_hess + self.pairs.len() + self.n);
+        debug_assert_eq!(
+            v.len(),
+            self.n_hess + self.n_norm + self.pairs.len() + self.n
+        );
     }
 
     /// Whether the assembled matrix plus `reg`·I is positive definite.
@@ -136,7 +159,7 @@ impl Convexifier {
                 self.entries.vals[k] = 0.0;
             }
         }
-        let k = self.n_hess + self.pairs.len() + t;
+        let k = self.n_hess + self.n_norm + self.pairs.len() + t;
         self.entries.vals[k] = diag.max(reg.max(1e-8));
     }
 
@@ -149,7 +172,7 @@ impl Convexifier {
         var_w: &[f64],
         reg: f64,
     ) {
-        self.fill(h, jac, row_w, var_w, 0.0);
+        self.fill(h, None, jac, row_w, var_w, 0.0);
         self.repair_tds(reg);
     }
 
@@ -157,6 +180,7 @@ impl Convexifier {
     pub fn build(
         &mut self,
         exact: &Entries,
+        norm: &Entries,
         jac: &Entries,
         row_w: &[f64],
         var_w: &[f64],
@@ -165,13 +189,13 @@ impl Convexifier {
     ) -> Model {
         let mut rho = (self.rho / 4.0).max(1e-4);
         // ρ = 0 first: the exact Hessian may already be convex.
-        self.fill(exact, jac, row_w, var_w, 0.0);
+        self.fill(exact, Some(norm), jac, row_w, var_w, 0.0);
         if self.is_pd(reg) {
             self.rho = rho;
             return Model::Augmented(0.0);
         }
         while rho <= RHO_MAX {
-            self.fill(exact, jac, row_w, var_w, rho);
+            self.fill(exact, Some(norm), jac, row_w, var_w, rho);
             if self.is_pd(reg) {
                 self.rho = rho;
                 return Model::Augmented(rho);

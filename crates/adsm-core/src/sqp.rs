@@ -10,6 +10,12 @@ use crate::transcription::{ConstraintEval, Entries, Transcription, JF_EPS};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
+/// Smallest step box (scaled units).
+const MIN_RADIUS: f64 = 1e-6;
+
+/// Scaled distance at which a bound or inequality counts as active.
+const BOUND_ACTIVE: f64 = 1e-7;
+
 /// Why the SQP stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Status {
@@ -54,7 +60,8 @@ pub struct Settings {
     pub max_iter: usize,
     /// Wall-time limit (s). 60.
     pub max_time: f64,
-    /// Safeguard box on each scaled step component. 10.
+    /// Largest box on each scaled step component; the box adapts below it to the
+    /// steps the line search accepts. 10.
     pub trust_box: f64,
     /// Diagonal regularization δ added to the convexified Hessian (scaled). 1e-6.
     pub hessian_reg: f64,
@@ -400,10 +407,12 @@ impl<'a> Sqp<'a> {
         let mut ev = ConstraintEval::default();
         let mut hess = Entries::default();
         let mut jr = Entries::default();
-        let mut plain: Option<Subproblem> = None;
+        // subproblem structures: [quadratic J_f, cone J_f] × [plain, elastic]
+        let mut subs: [Option<Subproblem>; 4] = [None, None, None, None];
         let mut convex: Option<Convexifier> = None;
-        let mut elastic: Option<Subproblem> = None;
+        let mut norm = Entries::default();
         let mut nu: f64 = 1.0;
+        let mut radius = st.trust_box;
         let status;
         let mut last_kkt = Kkt {
             feas: f64::INFINITY,
@@ -483,56 +492,72 @@ impl<'a> Sqp<'a> {
             let th = Instant::now();
             tr.lagrangian_hessian(&xs, &lam, false, &mut hess);
             self.info.hessian_evals += 1;
-            let conv =
-                convex.get_or_insert_with(|| Convexifier::new(n, tr.layout.tds, &hess, &ev.jac));
-            // equality rows and inequality rows active in the last subproblem (λ > 0)
-            // form the augmented term
+            if alpha > 0.0 {
+                tr.jf_norm_curvature(&xs, false, &mut norm);
+            }
+            let conv = convex
+                .get_or_insert_with(|| Convexifier::new(n, tr.layout.tds, &hess, &norm, &ev.jac));
+            // The augmented term spans the rows and bounds that are active: equality
+            // rows, inequality rows at zero or with a positive multiplier, and bounds
+            // that hold exactly. On that set the reduced Hessian is positive definite
+            // at a strict local minimum, so a finite ρ makes the whole model PSD.
             let row_w: Vec<f64> = (0..m)
                 .map(|r| {
-                    let near = r < tr.n_eq || lam[r] > 1e-8;
-                    near as u8 as f64
+                    let active = r < tr.n_eq || lam[r] > 1e-8 || ev.c[r] > -BOUND_ACTIVE;
+                    active as u8 as f64
                 })
                 .collect();
-            // Bounds stay out of the augmented term: a large ρ on a near-active bound
-            // freezes the variable and stalls active-set changes.
-            let var_w = vec![0.0; n];
-            let model = conv.build(&hess, &ev.jac, &row_w, &var_w, st.hessian_reg, || {
-                let mut h = Entries::default();
-                tr.lagrangian_hessian(&xs, &lam, true, &mut h);
-                h
-            });
+            let var_w: Vec<f64> = (0..n)
+                .map(|i| {
+                    let active = self.fixed[i]
+                        || xs[i] - self.lo_s[i] <= BOUND_ACTIVE
+                        || self.hi_s[i] - xs[i] <= BOUND_ACTIVE;
+                    active as u8 as f64
+                })
+                .collect();
+            let model = conv.build(
+                &hess,
+                &norm,
+                &ev.jac,
+                &row_w,
+                &var_w,
+                st.hessian_reg,
+                || {
+                    let mut h = Entries::default();
+                    tr.lagrangian_hessian(&xs, &lam, true, &mut h);
+                    h
+                },
+            );
             if model == HessModel::Clipped {
                 self.info.clipped_models += 1;
             }
             let hess_model = &conv.entries;
             self.info.times.hessian += th.elapsed().as_secs_f64();
             let dlo: Vec<f64> = (0..n)
-                .map(|i| (self.lo_s[i] - xs[i]).max(-st.trust_box))
+                .map(|i| (self.lo_s[i] - xs[i]).max(-radius))
                 .collect();
-            let dhi: Vec<f64> = (0..n)
-                .map(|i| (self.hi_s[i] - xs[i]).min(st.trust_box))
-                .collect();
+            let dhi: Vec<f64> = (0..n).map(|i| (self.hi_s[i] - xs[i]).min(radius)).collect();
+            // Exact model: J_f enters as its quadratic (gradient in q, curvature in P).
+            // Fallback: J_f as the second-order cone of its linearization.
+            let use_cone = alpha > 0.0 && model == HessModel::Clipped;
             let data = QpData {
                 hess: hess_model,
                 reg: st.hessian_reg,
-                grad: &grad_w,
+                grad: if use_cone { &grad_w } else { &grad_full },
                 c: &ev.c,
                 jac: &ev.jac,
-                cone: if alpha > 0.0 {
-                    Some(ConeData {
-                        r: &r_hat,
-                        jac: &jr,
-                        sqrt_eps,
-                        weight: cone_w,
-                    })
-                } else {
-                    None
-                },
+                cone: use_cone.then_some(ConeData {
+                    r: &r_hat,
+                    jac: &jr,
+                    sqrt_eps,
+                    weight: cone_w,
+                }),
                 dlo: &dlo,
                 dhi: &dhi,
             };
             let tq = Instant::now();
-            let sub = plain.get_or_insert_with(|| {
+            let slot = use_cone as usize;
+            let sub = subs[slot].get_or_insert_with(|| {
                 Subproblem::new(
                     n,
                     tr.n_eq,
@@ -540,7 +565,7 @@ impl<'a> Sqp<'a> {
                     &self.fixed,
                     hess_model,
                     &ev.jac,
-                    (alpha > 0.0).then_some((&jr, r_hat.len())),
+                    use_cone.then_some((&jr, r_hat.len())),
                     false,
                     st.qp_tol,
                     st.qp_max_iter,
@@ -552,7 +577,7 @@ impl<'a> Sqp<'a> {
             let mut lin_viol = 0.0;
             if !qp.usable() {
                 // Inconsistent (or numerically hard) linearization: elastic mode.
-                let sub = elastic.get_or_insert_with(|| {
+                let sub = subs[2 + slot].get_or_insert_with(|| {
                     Subproblem::new(
                         n,
                         tr.n_eq,
@@ -560,27 +585,20 @@ impl<'a> Sqp<'a> {
                         &self.fixed,
                         hess_model,
                         &ev.jac,
-                        (alpha > 0.0).then_some((&jr, r_hat.len())),
+                        use_cone.then_some((&jr, r_hat.len())),
                         true,
                         st.qp_tol,
                         st.qp_max_iter,
                     )
                 });
-                let mut pen = nu.max(10.0);
-                loop {
-                    qp = sub.solve(&data, pen);
-                    self.info.qp_solves += 1;
-                    self.info.elastic_solves += 1;
-                    self.info.qp_iterations += qp.iterations as u64;
-                    if !qp.usable()
-                        || qp.elastic_sum <= 1e-9 * (1.0 + self.viol1(&ev.c))
-                        || pen >= 1e8
-                    {
-                        break;
-                    }
-                    pen *= 10.0;
-                }
-                nu = nu.max(pen);
+                // Sℓ1QP: the elastic variables carry the merit penalty ν itself, so the
+                // step reduces the linearized violation as far as the box allows.
+                let pen = nu.max(10.0);
+                qp = sub.solve(&data, pen);
+                self.info.qp_solves += 1;
+                self.info.elastic_solves += 1;
+                self.info.qp_iterations += qp.iterations as u64;
+                nu = pen;
                 lin_viol = qp.elastic_sum;
             }
             self.info.times.subproblem += tq.elapsed().as_secs_f64();
@@ -619,13 +637,17 @@ impl<'a> Sqp<'a> {
             let v0 = self.viol1(&ev.c);
             let f0 = self.objective(&xs);
             let phi0 = f0 + nu * v0;
-            let jf0_model = if alpha > 0.0 {
+            let jf0_model = if use_cone {
                 cone_w * (r_hat.iter().map(|v| v * v).sum::<f64>() + sqrt_eps * sqrt_eps).sqrt()
             } else {
                 0.0
             };
-            let gd: f64 = grad_w.iter().zip(&qp.d).map(|(a, b)| a * b).sum();
-            let model_df = gd + cone_w * qp.tau - jf0_model;
+            let model_df = if use_cone {
+                let gd: f64 = grad_w.iter().zip(&qp.d).map(|(a, b)| a * b).sum();
+                gd + cone_w * qp.tau - jf0_model
+            } else {
+                grad_full.iter().zip(&qp.d).map(|(a, b)| a * b).sum()
+            };
             let pred = -model_df + nu * (v0 - lin_viol);
             let d = qp.d.clone();
             let mut t = 1.0;
@@ -666,7 +688,7 @@ impl<'a> Sqp<'a> {
                         ..data_clone(&data)
                     };
                     let tq2 = Instant::now();
-                    let q2 = plain.as_mut().unwrap().solve(&data2, 0.0);
+                    let q2 = subs[slot].as_mut().expect("built above").solve(&data2, 0.0);
                     self.info.qp_solves += 1;
                     self.info.qp_iterations += q2.iterations as u64;
                     self.info.times.subproblem += tq2.elapsed().as_secs_f64();
@@ -705,6 +727,14 @@ impl<'a> Sqp<'a> {
                 break;
             }
             // multipliers move with the step
+            // Adapt the box to the step the merit function accepted: a cut step means
+            // the model was trusted too far; a full step at the box edge may go further.
+            let d_inf = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if t < 1.0 {
+                radius = (t * d_inf).max(MIN_RADIUS);
+            } else if d_inf >= 0.99 * radius {
+                radius = (2.0 * radius).min(st.trust_box);
+            }
             let tm = t.min(1.0);
             for i in 0..m {
                 lam[i] += tm * (qp.lam[i] - lam[i]);
