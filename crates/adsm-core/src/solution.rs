@@ -77,6 +77,8 @@ pub struct Solution {
     pub trajectory: NodeTrajectory,
     /// Scaled constraint multipliers (warm start on the same mesh).
     pub multipliers: Vec<f64>,
+    /// Scaled bound multipliers (warm start on the same mesh).
+    pub bound_multipliers: Vec<f64>,
 }
 
 /// Solve the problem `p` from the default guess, or warm-started from `init`.
@@ -95,15 +97,22 @@ pub fn solve(
             let same = s.trajectory.n_ds == p.mesh.n_ds
                 && s.trajectory.n_ss == p.mesh.n_ss
                 && s.multipliers.len() == tr.n_rows()
-                && s.multipliers.iter().all(|v| v.is_finite());
-            (x, same.then(|| s.multipliers.clone()))
+                && s.bound_multipliers.len() == tr.layout.n_var
+                && s.multipliers
+                    .iter()
+                    .chain(&s.bound_multipliers)
+                    .all(|v| v.is_finite());
+            (
+                x,
+                same.then(|| (s.multipliers.clone(), s.bound_multipliers.clone())),
+            )
         }
         None => (default_guess(&tr), None),
     };
     let out = Sqp::new(&tr, settings).run(tr.scale(&x0), lam0);
     let x = tr.unscale(&out.xs);
     Ok(build_solution(
-        &tr, settings, &x, out.status, out.info, out.lam,
+        &tr, settings, &x, out.status, out.info, out.lam, out.zb,
     ))
 }
 
@@ -115,6 +124,7 @@ pub fn build_solution(
     status: Status,
     info: SolveInfo,
     multipliers: Vec<f64>,
+    bound_multipliers: Vec<f64>,
 ) -> Solution {
     let p = &tr.params;
     let l = &tr.layout;
@@ -216,6 +226,7 @@ pub fn build_solution(
         hgrf_101,
         trajectory: traj,
         multipliers,
+        bound_multipliers,
     }
 }
 

@@ -266,6 +266,8 @@ pub struct SqpOutput {
     pub xs: Vec<f64>,
     /// Scaled row multipliers.
     pub lam: Vec<f64>,
+    /// Scaled net bound multipliers (upper minus lower).
+    pub zb: Vec<f64>,
     /// Diagnostics.
     pub info: SolveInfo,
 }
@@ -386,8 +388,8 @@ impl<'a> Sqp<'a> {
         }
     }
 
-    /// Run from scaled point `xs` with optional scaled multipliers.
-    pub fn run(mut self, mut xs: Vec<f64>, lam0: Option<Vec<f64>>) -> SqpOutput {
+    /// Run from scaled point `xs` with optional scaled multipliers (rows, bounds).
+    pub fn run(mut self, mut xs: Vec<f64>, warm0: Option<(Vec<f64>, Vec<f64>)>) -> SqpOutput {
         let t0 = Instant::now();
         let tr = self.tr;
         let st = self.settings;
@@ -399,11 +401,9 @@ impl<'a> Sqp<'a> {
         for i in 0..n {
             xs[i] = xs[i].clamp(self.lo_s[i], self.hi_s[i]);
         }
-        let warm = lam0.as_ref().is_some_and(|l| l.len() == m);
-        let mut lam = lam0
-            .filter(|l| l.len() == m)
-            .unwrap_or_else(|| vec![0.0; m]);
-        let mut zb = vec![0.0; n];
+        let warm0 = warm0.filter(|(l, z)| l.len() == m && z.len() == n);
+        let warm = warm0.is_some();
+        let (mut lam, mut zb) = warm0.unwrap_or_else(|| (vec![0.0; m], vec![0.0; n]));
         let mut ev = ConstraintEval::default();
         let mut hess = Entries::default();
         let mut jr = Entries::default();
@@ -447,21 +447,6 @@ impl<'a> Sqp<'a> {
                 break;
             }
             // --- convergence test
-            if iter == 0 && warm {
-                // Warm start: bound multipliers are not stored; estimate them from the
-                // sign-consistent part of the gradient of the Lagrangian at active bounds.
-                let mut r = grad_full.clone();
-                for ((&row, &col), &v) in ev.jac.rows.iter().zip(&ev.jac.cols).zip(&ev.jac.vals) {
-                    r[col] += lam[row] * v;
-                }
-                for i in 0..n {
-                    let at_lo = xs[i] - self.lo_s[i] <= 1e-9;
-                    let at_hi = self.hi_s[i] - xs[i] <= 1e-9;
-                    if self.fixed[i] || (at_lo && r[i] >= 0.0) || (at_hi && r[i] <= 0.0) {
-                        zb[i] = -r[i];
-                    }
-                }
-            }
             let kkt = self.kkt(&xs, &grad_full, &ev, &lam, &zb);
             if st.verbose {
                 eprintln!(
@@ -791,6 +776,7 @@ impl<'a> Sqp<'a> {
             status,
             xs,
             lam,
+            zb,
             info: self.info,
         }
     }
