@@ -78,3 +78,48 @@ fn invalid_settings_are_rejected_by_name() {
         .to_string();
     assert!(e.contains("max_iter"), "{e}");
 }
+
+/// The paper's three best fits (Fig. 4) from the default guess at the default mesh:
+/// converged, every constraint re-checked independently to 1e-6 (periodicity included).
+fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
+    let p = Params::builder()
+        .speed(speed)
+        .k(k)
+        .c(c)
+        .alpha(alpha)
+        .build()
+        .unwrap();
+    let sol = solve(&p, &Settings::default(), None).unwrap();
+    assert_eq!(sol.status, Status::Converged, "{speed} m/s: {:?}", sol.info);
+    let rep = recheck(&sol);
+    assert!(
+        rep.max_scaled <= 1e-6,
+        "{speed} m/s: {} at {}",
+        rep.max_scaled,
+        rep.worst
+    );
+    let (w, d) = energy_balance(&sol, 64);
+    assert!(
+        (w - d).abs() / d < 0.03,
+        "{speed} m/s: work {w} vs dissipation {d}"
+    );
+    eprintln!(
+        "{speed} m/s: {} iterations, J {:.6}, J_w {:.4}, J_f {:.1}, T_DS {:.4}, T_stance {:.4}, peak {:.4} BW, {} peaks, {:.1} s",
+        sol.info.iterations, sol.j, sol.j_w, sol.j_f, sol.t_ds, sol.t_stance, sol.peak_vgrf, sol.n_peaks, sol.info.times.total
+    );
+}
+
+#[test]
+fn fig4_1_00() {
+    fig4(1.0, 4e4, 1e4, 2.2e-4);
+}
+
+#[test]
+fn fig4_1_25() {
+    fig4(1.25, 5e4, 2e4, 2.2e-4);
+}
+
+#[test]
+fn fig4_1_50() {
+    fig4(1.5, 7e4, 4.2e4, 1.9e-4);
+}

@@ -56,9 +56,9 @@ pub struct Settings {
     pub tol: f64,
     /// Looser tolerance accepted when progress stalls. 1e-4.
     pub acceptable_tol: f64,
-    /// Maximal SQP iterations. 300.
+    /// Maximal SQP iterations. 1000.
     pub max_iter: usize,
-    /// Wall-time limit (s). 60.
+    /// Wall-time limit (s). 300.
     pub max_time: f64,
     /// Largest box on each scaled step component; the box adapts below it to the
     /// steps the line search accepts. 10.
@@ -80,8 +80,8 @@ impl Default for Settings {
         Settings {
             tol: 1e-6,
             acceptable_tol: 1e-4,
-            max_iter: 300,
-            max_time: 60.0,
+            max_iter: 1000,
+            max_time: 300.0,
             trust_box: 10.0,
             hessian_reg: 1e-6,
             qp_tol: 1e-10,
