@@ -101,6 +101,7 @@ pub struct Subproblem {
     a_cone_jac: Vec<usize>,
     cones: Vec<SupportedConeT<f64>>,
     settings: DefaultSettings<f64>,
+    solver: Option<DefaultSolver<f64>>,
 }
 
 /// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
@@ -287,6 +288,7 @@ impl Subproblem {
             a_cone_jac,
             cones,
             settings,
+            solver: None,
         }
     }
 
@@ -352,29 +354,51 @@ impl Subproblem {
             b.push(cd.sqrt_eps);
         }
         debug_assert_eq!(b.len(), self.a.m);
-        let mut solver = match DefaultSolver::new(
-            &self.p,
-            &qv,
-            &self.a,
-            &b,
-            &self.cones,
-            self.settings.clone(),
-        ) {
-            Ok(s) => s,
-            Err(_) => {
-                return QpResult {
-                    status: SolverStatus::NumericalError,
-                    d: vec![f64::NAN; n],
-                    lam: vec![0.0; self.n_rows],
-                    z_bound: vec![0.0; n],
-                    tau: 0.0,
-                    elastic_sum: 0.0,
-                    iterations: 0,
-                    time: start.elapsed().as_secs_f64(),
+        // Reuse the solver (its symbolic factorization and equilibration) across
+        // iterations: only values change. A fresh solver is built on first use and
+        // whenever the reused one does not solve.
+        let mut reused = false;
+        if let Some(solver) = self.solver.as_mut() {
+            let ok = solver.update_P(&self.p.nzval).is_ok()
+                && solver.update_q(&qv).is_ok()
+                && solver.update_A(&self.a.nzval).is_ok()
+                && solver.update_b(&b).is_ok();
+            if ok {
+                solver.solve();
+                reused = matches!(
+                    solver.solution.status,
+                    SolverStatus::Solved | SolverStatus::AlmostSolved
+                );
+            }
+        }
+        if !reused {
+            match DefaultSolver::new(
+                &self.p,
+                &qv,
+                &self.a,
+                &b,
+                &self.cones,
+                self.settings.clone(),
+            ) {
+                Ok(mut s) => {
+                    s.solve();
+                    self.solver = Some(s);
+                }
+                Err(_) => {
+                    return QpResult {
+                        status: SolverStatus::NumericalError,
+                        d: vec![f64::NAN; n],
+                        lam: vec![0.0; self.n_rows],
+                        z_bound: vec![0.0; n],
+                        tau: 0.0,
+                        elastic_sum: 0.0,
+                        iterations: 0,
+                        time: start.elapsed().as_secs_f64(),
+                    }
                 }
             }
-        };
-        solver.solve();
+        }
+        let solver = self.solver.as_ref().expect("solver built above");
         let sol = &solver.solution;
         let z = &sol.z;
         let mut lam = vec![0.0; self.n_rows];
