@@ -1,0 +1,486 @@
+//! Python bindings for `adsm-core`: the extension module `adsm._adsm`.
+//!
+//! The bindings convert and call, nothing more: every number comes from the core.
+//! `solve` releases the GIL (`Python::detach`) while the core solves, so solves in a
+//! Python thread pool run in parallel. Errors map to Python exceptions in
+//! [`error`].
+
+use adsm_core::{AdsmError, Params, Settings};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple, PyType};
+
+mod error;
+
+/// Result of one solve: status, objective, timings, peaks and the trajectory.
+///
+/// Returned by :func:`adsm.solve`; never constructed directly (use
+/// :meth:`Solution.from_json` to load one). Immutable. Every array property
+/// returns a fresh ``numpy.float64`` array (a copy: writing to it does not
+/// change the solution). ``N = n_ds + n_ss`` is the number of intervals; the
+/// stance curves have ``N + 1 + n_ds`` points (leg 1 over the step, then leg 2
+/// over its double support).
+///
+/// Supports ``==``, :func:`pickle` (through JSON) and :func:`copy.deepcopy`.
+#[pyclass(module = "adsm", name = "Solution", frozen, eq)]
+#[derive(PartialEq)]
+pub struct Solution {
+    inner: adsm_core::Solution,
+}
+
+/// An `(n, C)` float64 array from rows of `C` columns.
+fn rows<'py, const C: usize>(py: Python<'py>, r: &[[f64; C]]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = r.iter().flatten().copied().collect();
+    Array2::from_shape_vec((r.len(), C), flat)
+        .expect("rows have C columns")
+        .into_pyarray(py)
+}
+
+/// A float64 vector.
+fn vector<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}
+
+/// A serde value as plain Python objects (dicts, lists, floats), through JSON.
+fn to_python<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+#[pymethods]
+impl Solution {
+    /// Why the solver stopped: ``"Converged"``, ``"Acceptable"``, ``"MaxIterations"``,
+    /// ``"MaxTime"``, ``"Infeasible"``, ``"LineSearchFailed"`` or ``"NumericalError"``.
+    #[getter]
+    fn status(&self) -> String {
+        self.inner.status.to_string()
+    }
+
+    /// Whether the result is a trusted local optimum (status ``"Converged"`` or
+    /// ``"Acceptable"``).
+    #[getter]
+    fn converged(&self) -> bool {
+        self.inner.status.is_success()
+    }
+
+    /// SQP iterations taken.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.info.iterations
+    }
+
+    /// Objective J = (1 − alpha)·J_w + alpha·J_f.
+    #[getter(J)]
+    fn j(&self) -> f64 {
+        self.inner.j
+    }
+
+    /// Positive/negative actuator work cost J_w (J).
+    #[getter(J_w)]
+    fn j_w(&self) -> f64 {
+        self.inner.j_w
+    }
+
+    /// Force-rate cost J_f (N/s^1.5).
+    #[getter(J_f)]
+    fn j_f(&self) -> f64 {
+        self.inner.j_f
+    }
+
+    /// Double-support time T_DS (s).
+    #[getter(T_DS)]
+    fn t_ds(&self) -> f64 {
+        self.inner.t_ds
+    }
+
+    /// Step time T = step_length / speed (s).
+    #[getter(T_step)]
+    fn t_step(&self) -> f64 {
+        self.inner.t_step
+    }
+
+    /// Stance time T + T_DS (s).
+    #[getter(T_stance)]
+    fn t_stance(&self) -> f64 {
+        self.inner.t_stance
+    }
+
+    /// Maximal per-leg vertical GRF over the stance (body weights).
+    #[getter]
+    fn peak_vgrf(&self) -> f64 {
+        self.inner.peak_vgrf
+    }
+
+    /// Number of peaks of ``vgrf_101`` with prominence >= 0.02 BW.
+    #[getter]
+    fn n_peaks(&self) -> usize {
+        self.inner.n_peaks
+    }
+
+    /// Node times of the step, shape ``(N + 1,)`` (s).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.t)
+    }
+
+    /// Time through one leg's whole stance, shape ``(N + 1 + n_ds,)`` (s).
+    #[getter]
+    fn stance_time<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.stance_time)
+    }
+
+    /// ``stance_time`` in % of stance, shape ``(N + 1 + n_ds,)``.
+    #[getter]
+    fn stance_pct<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.stance_pct)
+    }
+
+    /// Per-leg vertical GRF over the stance, shape ``(N + 1 + n_ds,)`` (BW).
+    #[getter]
+    fn vgrf<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.vgrf)
+    }
+
+    /// Per-leg horizontal GRF over the stance, shape ``(N + 1 + n_ds,)`` (BW).
+    #[getter]
+    fn hgrf<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.hgrf)
+    }
+
+    /// vGRF at 0, 1, ..., 100 % stance, shape ``(101,)`` (BW).
+    #[getter]
+    fn vgrf_101<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.vgrf_101)
+    }
+
+    /// hGRF at 0, 1, ..., 100 % stance, shape ``(101,)`` (BW).
+    #[getter]
+    fn hgrf_101<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.hgrf_101)
+    }
+
+    /// States ``(x, y, ẋ, ẏ, s1, ṡ1)`` at every node, shape ``(N + 1, 6)`` (m, m/s).
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.inner.states)
+    }
+
+    /// Leg-2 spring states ``(s2, ṡ2)`` at the double-support nodes, shape
+    /// ``(n_ds + 1, 2)`` (m, m/s).
+    #[getter]
+    fn leg2_states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.inner.leg2_states)
+    }
+
+    /// Controls ``(s̈1, s̈2)`` per interval, shape ``(N, 2)`` (m/s²; s̈2 = 0 in single
+    /// support).
+    #[getter]
+    fn controls<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.inner.controls)
+    }
+
+    /// Leg forces ``(F1, F2)`` at every node, shape ``(N + 1, 2)`` (N; F2 = 0 in single
+    /// support).
+    #[getter]
+    fn leg_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.inner.leg_forces)
+    }
+
+    /// Actuator lengths ``a_i = L_i − s_i`` at every node, shape ``(N + 1, 2)`` (m; leg 2
+    /// is 0 after lift-off).
+    #[getter]
+    fn actuator_length<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.inner.actuator_length)
+    }
+
+    /// Spring deflections ``s_i`` at every node, shape ``(N + 1, 2)`` (m; leg 2 is 0
+    /// after lift-off).
+    #[getter]
+    fn spring_deflection<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.inner.spring_deflection)
+    }
+
+    /// Actuator powers ``P_i`` at every node, shape ``(N + 1, 2)`` (W; leg 2 is 0 after
+    /// lift-off).
+    #[getter]
+    fn leg_power<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.inner.leg_power)
+    }
+
+    /// Solver diagnostics as a dict: iterations, constraint violation (scaled and
+    /// physical), the worst constraint's name, stationarity, evaluation counts, timings.
+    #[getter]
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner.info)
+    }
+
+    /// The parameters solved, as a dict (mass, speed, step_length, k, c, alpha, mesh, ...).
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner.params)
+    }
+
+    /// The solver settings used, as a dict.
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner.settings)
+    }
+
+    /// The whole solution as plain Python objects.
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    ///     The same keys and values as :meth:`to_json` (``"j"``, ``"t_ds"``,
+    ///     ``"states"``, ``"trajectory"``, ...): arrays are nested lists of floats
+    ///     here (use the properties for numpy arrays).
+    ///     ``Solution.from_dict(s.to_dict()) == s``.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner)
+    }
+
+    /// The whole solution as JSON text.
+    ///
+    /// Returns
+    /// -------
+    /// str
+    ///     The format that ``adsm solve --out FILE.json`` writes and ``--init`` reads.
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// Load a solution from JSON text (:meth:`to_json`, or a CLI ``--out`` file).
+    ///
+    /// Parameters
+    /// ----------
+    /// text : str
+    ///     The JSON text.
+    ///
+    /// Returns
+    /// -------
+    /// Solution
+    ///
+    /// Raises
+    /// ------
+    /// InvalidGuessError
+    ///     If the text is not a solution.
+    #[classmethod]
+    fn from_json(_cls: &Bound<'_, PyType>, text: &str) -> PyResult<Self> {
+        adsm_core::Solution::from_json(text)
+            .map(|inner| Solution { inner })
+            .map_err(error::to_py)
+    }
+
+    /// Rebuild a solution from :meth:`to_dict`'s output.
+    ///
+    /// Parameters
+    /// ----------
+    /// d : dict
+    ///     A dict as returned by :meth:`to_dict`.
+    ///
+    /// Returns
+    /// -------
+    /// Solution
+    ///
+    /// Raises
+    /// ------
+    /// InvalidGuessError
+    ///     If the dict is not a solution.
+    #[classmethod]
+    fn from_dict(cls: &Bound<'_, PyType>, d: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let text: String = cls
+            .py()
+            .import("json")?
+            .call_method1("dumps", (d,))?
+            .extract()?;
+        Self::from_json(cls, &text)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let text = serde_json::to_string(&slf.get().inner)
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        let load = slf.get_type().getattr("from_json")?;
+        PyTuple::new(py, [load.into_any(), PyTuple::new(py, [text])?.into_any()])
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner;
+        format!(
+            "Solution(status='{}', J={:.6e}, T_DS={:.4}, iterations={}, speed={}, k={}, c={}, alpha={}, n_ds={}, n_ss={})",
+            s.status,
+            s.j,
+            s.t_ds,
+            s.info.iterations,
+            s.params.speed,
+            s.params.k,
+            s.params.c,
+            s.params.alpha,
+            s.params.mesh.n_ds,
+            s.params.mesh.n_ss
+        )
+    }
+}
+
+/// A count argument: negative values become 0 (which the core rejects) and are put
+/// back in the error afterwards, so the message shows what the user passed.
+struct Count {
+    field: &'static str,
+    given: i64,
+}
+
+impl Count {
+    fn new(field: &'static str, given: i64) -> Self {
+        Count { field, given }
+    }
+    fn get(&self) -> usize {
+        usize::try_from(self.given).unwrap_or(0)
+    }
+    fn fix(&self, e: AdsmError) -> AdsmError {
+        match e {
+            AdsmError::InvalidParameter { field, range, .. }
+                if field == self.field && self.given < 0 =>
+            {
+                AdsmError::InvalidParameter {
+                    field,
+                    value: self.given as f64,
+                    range,
+                }
+            }
+            other => other,
+        }
+    }
+}
+
+/// Solve one ADSM walking problem (trajectory optimization by SQP).
+///
+/// The GIL is released while the core solves: solves in a thread pool run in
+/// parallel.
+///
+/// Parameters
+/// ----------
+/// speed : float, default 1.25
+///     Walking speed v (m/s). At 1.0, 1.25 and 1.5 the paper's step length is used
+///     unless ``step_length`` is given.
+/// k : float, default 5e4
+///     Leg stiffness (N/m), > 0.
+/// c : float, default 2e4
+///     Leg damping (N·s/m², Hunt–Crossley), >= 0.
+/// alpha : float, default 2.2e-4
+///     Objective weight in [0, 1]: J = (1 − alpha)·J_w + alpha·J_f.
+/// step_length : float, optional
+///     Step length (m) in (0, 2·l_max); required at speeds other than 1.0, 1.25, 1.5.
+/// n_ds, n_ss : int, default 20, 40
+///     Collocation intervals in double and single support, each in [2, 2000].
+/// init : Solution, optional
+///     Earlier solution to warm-start from (any mesh; on the same mesh its
+///     multipliers are reused too).
+/// max_iter : int, optional
+///     Maximal SQP iterations (default 1000).
+/// tol : float, optional
+///     Scaled KKT tolerance (default 1e-6).
+/// acceptable_tol : float, optional
+///     Looser tolerance accepted when progress stalls (default 1e-4).
+/// max_time : float, optional
+///     Wall-time limit in seconds (default 300).
+/// verbose : bool, default False
+///     Print one line per SQP iteration to stderr.
+/// raise_on_failure : bool, default False
+///     Raise :class:`SolveError` instead of returning a solution that did not
+///     converge.
+///
+/// Returns
+/// -------
+/// Solution
+///     Check ``solution.converged`` (or ``status``) unless ``raise_on_failure``.
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     A parameter or setting out of range; ``field`` names it.
+/// InvalidGuessError
+///     ``init`` cannot be used as a guess.
+/// SolveError
+///     Only with ``raise_on_failure=True``, when the solve did not converge.
+///
+/// Examples
+/// --------
+/// >>> import adsm
+/// >>> sol = adsm.solve(k=5e4, c=2e4, n_ds=3, n_ss=4, max_iter=20)
+/// >>> sol.states.shape
+/// (8, 6)
+#[pyfunction]
+#[pyo3(signature = (
+    speed = 1.25, k = 5e4, c = 2e4, alpha = 2.2e-4, step_length = None,
+    n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
+    acceptable_tol = None, max_time = None, verbose = false, raise_on_failure = false
+))]
+#[allow(clippy::too_many_arguments)]
+fn solve(
+    py: Python<'_>,
+    speed: f64,
+    k: f64,
+    c: f64,
+    alpha: f64,
+    step_length: Option<f64>,
+    n_ds: i64,
+    n_ss: i64,
+    init: Option<Bound<'_, Solution>>,
+    max_iter: Option<i64>,
+    tol: Option<f64>,
+    acceptable_tol: Option<f64>,
+    max_time: Option<f64>,
+    verbose: bool,
+    raise_on_failure: bool,
+) -> PyResult<Py<Solution>> {
+    let (n_ds, n_ss) = (Count::new("n_ds", n_ds), Count::new("n_ss", n_ss));
+    let params = Params::builder()
+        .speed(speed)
+        .k(k)
+        .c(c)
+        .alpha(alpha)
+        .step_length_opt(step_length)
+        .mesh(n_ds.get(), n_ss.get())
+        .build()
+        .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
+    let defaults = Settings::default();
+    let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
+    let settings = Settings::builder()
+        .max_iter(max_iter.get())
+        .tol(tol.unwrap_or(defaults.tol))
+        .acceptable_tol(acceptable_tol.unwrap_or(defaults.acceptable_tol))
+        .max_time(max_time.unwrap_or(defaults.max_time))
+        .verbose(verbose)
+        .build()
+        .map_err(|e| error::to_py(max_iter.fix(e)))?;
+    let guess = init.as_ref().map(|s| &s.get().inner);
+    let inner = py
+        .detach(|| adsm_core::solve(&params, &settings, guess))
+        .map_err(error::to_py)?;
+    let failed = !inner.status.is_success();
+    let message = format!(
+        "solve did not converge: status {} after {} iterations (worst constraint {}, \
+         scaled violation {:.3e}; stationarity {:.3e})",
+        inner.status,
+        inner.info.iterations,
+        inner.info.worst_constraint,
+        inner.info.constraint_violation,
+        inner.info.stationarity
+    );
+    let solution = Py::new(py, Solution { inner })?;
+    if raise_on_failure && failed {
+        return Err(error::solve_error(py, message, solution.into_any()));
+    }
+    Ok(solution)
+}
+
+/// Extension module `adsm._adsm`; import `adsm` instead.
+#[pymodule]
+fn _adsm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Solution>()?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
