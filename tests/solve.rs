@@ -123,3 +123,40 @@ fn fig4_1_25() {
 fn fig4_1_50() {
     fig4(1.5, 7e4, 4.2e4, 1.9e-4);
 }
+
+#[test]
+fn reintegration_error_shrinks_as_the_mesh_is_refined() {
+    use adsm::check::reintegrate;
+    let mut errs = Vec::new();
+    for (a, b) in [(10, 20), (20, 40)] {
+        let p = Params::builder()
+            .speed(1.25)
+            .k(2e4)
+            .c(2e4)
+            .alpha(0.0)
+            .mesh(a, b)
+            .build()
+            .unwrap();
+        let sol = solve(&p, &Settings::default(), None).unwrap();
+        assert_eq!(
+            sol.status,
+            Status::Converged,
+            "mesh ({a}, {b}): {:?}",
+            sol.info
+        );
+        // RK4 with 50 sub-steps per interval is far more accurate than the mesh
+        let e = reintegrate(&sol, 50);
+        let e_fine = reintegrate(&sol, 100);
+        assert!(
+            (e - e_fine).abs() < 1e-3 * e.max(1e-9) + 1e-12,
+            "RK4 not resolved: {e} vs {e_fine}"
+        );
+        eprintln!("mesh ({a}, {b}): re-integration error {e:.3e} m");
+        errs.push(e);
+    }
+    assert!(
+        errs[1] < 0.6 * errs[0],
+        "errors {errs:?} do not shrink with the mesh"
+    );
+    assert!(errs[1] < 0.01, "CoM path off by {} m", errs[1]);
+}

@@ -198,3 +198,68 @@ pub fn energy_balance(sol: &Solution, sub: usize) -> (f64, f64) {
     }
     (work, diss)
 }
+
+/// Forward-integrate the CoM equations (RK4, `sub` steps per collocation interval)
+/// from the solution's initial CoM state, driven by the optimized spring trajectory
+/// (exact for interval-constant controls: quadratic s, linear ṡ). Returns the largest
+/// distance (m) between the integrated and the optimized CoM position at the nodes:
+/// the transcription's integration error, which must shrink as the mesh is refined.
+pub fn reintegrate(sol: &Solution, sub: usize) -> f64 {
+    let p = &sol.params;
+    let (m, g, k, c) = (p.mass, p.gravity, p.k, p.c);
+    let n_ds = p.mesh.n_ds;
+    let n = sol.states.len() - 1;
+    let sub = sub.max(1);
+    // spring state of each stance leg at time τ into interval j
+    let springs = |j: usize, tau: f64| -> Vec<(f64, f64, f64)> {
+        let z = sol.states[j];
+        let u = sol.controls[j];
+        let mut v = vec![(
+            z[4] + z[5] * tau + 0.5 * u[0] * tau * tau,
+            z[5] + u[0] * tau,
+            0.0,
+        )];
+        if j < n_ds {
+            let [s2, sd2] = sol.leg2_states[j];
+            v.push((
+                s2 + sd2 * tau + 0.5 * u[1] * tau * tau,
+                sd2 + u[1] * tau,
+                -p.step_length,
+            ));
+        }
+        v
+    };
+    let rhs = |q: [f64; 4], legs: &[(f64, f64, f64)]| -> [f64; 4] {
+        let (mut fx, mut fy) = (0.0, -m * g);
+        for &(s, sd, foot) in legs {
+            let dx = q[0] - foot;
+            let l = (dx * dx + q[1] * q[1]).sqrt();
+            let f = -s * k + c * s * sd;
+            fx += f * dx / l;
+            fy += f * q[1] / l;
+        }
+        [q[2], q[3], fx / m, fy / m]
+    };
+    let z0 = sol.states[0];
+    let mut q = [z0[0], z0[1], z0[2], z0[3]];
+    let mut worst = 0.0f64;
+    for j in 0..n {
+        let h = (sol.t[j + 1] - sol.t[j]) / sub as f64;
+        for s in 0..sub {
+            let t0 = s as f64 * h;
+            let add = |a: [f64; 4], b: [f64; 4], w: f64| -> [f64; 4] {
+                std::array::from_fn(|i| a[i] + w * b[i])
+            };
+            let k1 = rhs(q, &springs(j, t0));
+            let k2 = rhs(add(q, k1, 0.5 * h), &springs(j, t0 + 0.5 * h));
+            let k3 = rhs(add(q, k2, 0.5 * h), &springs(j, t0 + 0.5 * h));
+            let k4 = rhs(add(q, k3, h), &springs(j, t0 + h));
+            q = std::array::from_fn(|i| {
+                q[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+        }
+        let z = sol.states[j + 1];
+        worst = worst.max(((q[0] - z[0]).powi(2) + (q[1] - z[1]).powi(2)).sqrt());
+    }
+    worst
+}
