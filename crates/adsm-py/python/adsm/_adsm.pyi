@@ -5,6 +5,7 @@ from typing import Any, Dict, Optional, final
 import numpy as np
 import numpy.typing as npt
 
+__all__ = ["Solution", "solve", "__version__"]
 __version__: str
 
 _F64 = npt.NDArray[np.float64]
@@ -112,7 +113,7 @@ class Solution:
     def from_dict(cls, d: Dict[str, Any]) -> "Solution":
         """Rebuild a solution from :meth:`to_dict`'s output."""
     def __reduce__(self) -> tuple[Any, ...]: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
 def solve(
     speed: float = 1.25,
