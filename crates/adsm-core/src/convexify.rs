@@ -177,8 +177,11 @@ impl Convexifier {
     }
 
     /// Assemble a PSD model from the exact Hessian; `clipped` is called for the fallback.
+    /// `allow_exact = false` goes straight to the fallback.
+    #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
+        allow_exact: bool,
         exact: &Entries,
         norm: &Entries,
         jac: &Entries,
@@ -189,6 +192,11 @@ impl Convexifier {
     ) -> Model {
         let mut rho = (self.rho / 4.0).max(1e-4);
         // ρ = 0 first: the exact Hessian may already be convex.
+        if !allow_exact {
+            let h = clipped();
+            self.use_clipped(&h, jac, row_w, var_w, reg);
+            return Model::Clipped;
+        }
         self.fill(exact, Some(norm), jac, row_w, var_w, 0.0);
         if self.is_pd(reg) {
             self.rho = rho;

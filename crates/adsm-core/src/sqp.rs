@@ -413,6 +413,7 @@ impl<'a> Sqp<'a> {
         let mut norm = Entries::default();
         let mut nu: f64 = 1.0;
         let mut radius = st.trust_box;
+        let mut retry_clipped = false;
         let status;
         let mut last_kkt = Kkt {
             feas: f64::INFINITY,
@@ -501,6 +502,7 @@ impl<'a> Sqp<'a> {
                 })
                 .collect();
             let model = conv.build(
+                !retry_clipped,
                 &hess,
                 &norm,
                 &ev.jac,
@@ -697,8 +699,13 @@ impl<'a> Sqp<'a> {
                 }
             }
             self.info.times.line_search += tl.elapsed().as_secs_f64();
+            if !accepted && model != HessModel::Clipped && !retry_clipped {
+                // The exact model's step failed: retry this iterate once with the
+                // convexified fallback model before giving up.
+                retry_clipped = true;
+                continue;
+            }
             if !accepted {
-                // Accept a tiny step anyway once (nonmonotone rescue), else stop.
                 if kkt.feas <= st.acceptable_tol
                     && kkt.stat <= st.acceptable_tol
                     && kkt.compl <= st.acceptable_tol
@@ -711,7 +718,7 @@ impl<'a> Sqp<'a> {
                 }
                 break;
             }
-            // multipliers move with the step
+            retry_clipped = false;
             // Adapt the box to the step the merit function accepted: a cut step means
             // the model was trusted too far; a full step at the box edge may go further.
             let d_inf = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
