@@ -1,21 +1,23 @@
-//! `adsm`: solve one ADSM walking problem from the command line.
+//! `adsm`: solve one ADSM walking problem, or the paper's sweeps, from the command line.
 //!
 //! Exit codes: 0 converged or acceptable; 2 bad input (invalid parameter, unreadable
-//! or invalid `--init` file, clap usage errors); 3 the solve did not converge (the
-//! summary is still printed and `--out` still written); 1 any other failure (e.g. the
-//! output file cannot be written).
+//! or invalid `--init` or `--reference` file, clap usage errors); 3 the solve (or any
+//! point of a sweep) did not converge (the summary is still printed and `--out` still
+//! written); 1 any other failure (e.g. the output file cannot be written).
 
+mod sweep_cmd;
+
+use adsm_core::io::write_atomic;
 use adsm_core::{AdsmError, Params, Settings, Solution};
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Exit code for bad input.
-const EXIT_BAD_INPUT: u8 = 2;
+pub(crate) const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code for a solve that did not converge.
-const EXIT_NOT_CONVERGED: u8 = 3;
+pub(crate) const EXIT_NOT_CONVERGED: u8 = 3;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -32,6 +34,10 @@ struct Cli {
 enum Command {
     /// Solve one optimal-control problem and print a summary.
     Solve(SolveArgs),
+    /// Sweep k, c or alpha (default: the paper's Table 1 values), or all three (--table1).
+    Sweep(sweep_cmd::SweepArgs),
+    /// Solve the paper's three Fig. 4 best fits (1.0, 1.25, 1.5 m/s) and their r.
+    Bestfit(sweep_cmd::BestfitArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -86,9 +92,11 @@ enum Format {
 }
 
 /// A failure that maps to an exit code.
-enum Failure {
+pub(crate) enum Failure {
     /// Bad user input (exit 2).
     Input(AdsmError),
+    /// A bad flag value, with a message naming the flag (exit 2).
+    Usage(String),
     /// Anything else (exit 1).
     Other(anyhow::Error),
 }
@@ -109,11 +117,17 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Solve(args) => run_solve(&args),
+        Command::Sweep(args) => sweep_cmd::run_sweep_cmd(&args),
+        Command::Bestfit(args) => sweep_cmd::run_bestfit_cmd(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),
         Err(Failure::Input(e)) => {
             eprintln!("error: {e}");
+            ExitCode::from(EXIT_BAD_INPUT)
+        }
+        Err(Failure::Usage(m)) => {
+            eprintln!("error: {m}");
             ExitCode::from(EXIT_BAD_INPUT)
         }
         Err(Failure::Other(e)) => {
@@ -216,36 +230,4 @@ fn summary(s: &Solution) -> String {
     line("stationarity", format!("{:.3e}", i.stationarity));
     line("wall time", format!("{:.3} s", i.times.total));
     o
-}
-
-/// Write `bytes` to `path` via a temporary file in the same directory and a rename,
-/// so a reader never sees a half-written file.
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp.{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> anyhow::Result<()> {
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }

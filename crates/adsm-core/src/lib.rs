@@ -13,11 +13,14 @@ pub mod check;
 pub mod convexify;
 pub mod error;
 pub mod guess;
+pub mod io;
 pub mod model;
 pub mod params;
+pub mod reference;
 pub mod solution;
 pub mod sqp;
 pub mod subproblem;
+pub mod sweep;
 pub mod transcription;
 
 pub use error::{AdsmError, Range};

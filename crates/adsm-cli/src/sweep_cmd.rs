@@ -1,0 +1,467 @@
+//! `adsm sweep` and `adsm bestfit`: the paper's Table 1 sweeps and Fig. 4 best fits.
+
+use crate::Failure;
+use adsm_core::reference::{load_reference, template, Reference};
+use adsm_core::sweep::{
+    run_sweeps, table1_held, table1_values, with_threads, write_outputs, PointEvent, SweepParam,
+    SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED, TABLE1_STEP_LENGTH,
+};
+use adsm_core::{Mesh, Params, Settings};
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Options shared by `sweep` and `bestfit`.
+#[derive(clap::Args, Debug)]
+pub struct RunOpts {
+    /// Collocation intervals in double support.
+    #[arg(long, default_value_t = 20)]
+    n_ds: usize,
+    /// Collocation intervals in single support.
+    #[arg(long, default_value_t = 40)]
+    n_ss: usize,
+    /// Solve every point from the default guess (no continuation).
+    #[arg(long)]
+    cold: bool,
+    /// Worker threads for the independent chains (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Write summary.csv, curves.csv and results.json into this directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Maximal SQP iterations per solve.
+    #[arg(long)]
+    max_iter: Option<usize>,
+    /// Scaled KKT tolerance.
+    #[arg(long, allow_negative_numbers = true)]
+    tol: Option<f64>,
+}
+
+/// `adsm sweep`.
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// The swept parameter; by default over its 20 Table 1 values.
+    #[arg(long, value_parser = parse_param, required_unless_present = "table1")]
+    param: Option<SweepParam>,
+    /// Run all three Table 1 sweeps (stiffness, damping, weight).
+    #[arg(long, conflicts_with_all = ["param", "values", "range", "k", "c", "alpha"])]
+    table1: bool,
+    /// Explicit values, comma separated (e.g. 5e3,1e4,1.5e4).
+    #[arg(long, conflicts_with = "range", allow_hyphen_values = true)]
+    values: Option<String>,
+    /// START:STOP:N, N evenly spaced values (geometric with --log).
+    #[arg(long, allow_hyphen_values = true)]
+    range: Option<String>,
+    /// Space --range geometrically.
+    #[arg(long, requires = "range")]
+    log: bool,
+    /// Walking speed (m/s).
+    #[arg(long, default_value_t = TABLE1_SPEED, allow_negative_numbers = true)]
+    speed: f64,
+    /// Step length (m); default 0.62 at 1.25 m/s, the paper's at 1.0 and 1.5 m/s.
+    #[arg(long, allow_negative_numbers = true)]
+    step_length: Option<f64>,
+    /// Held stiffness k (N/m); default the Table 1 value of the sweep.
+    #[arg(long, allow_negative_numbers = true)]
+    k: Option<f64>,
+    /// Held damping c (N·s/m²); default the Table 1 value of the sweep.
+    #[arg(long, allow_negative_numbers = true)]
+    c: Option<f64>,
+    /// Held weight alpha; default the Table 1 value of the sweep.
+    #[arg(long, allow_negative_numbers = true)]
+    alpha: Option<f64>,
+    /// Split each sweep into N independent chains (each starts cold); they run in
+    /// parallel. Results depend on N, never on --threads.
+    #[arg(long, default_value_t = 1)]
+    segments: usize,
+    /// Measured vGRF CSV (stance_pct,mean_bw[,sd_bw]); default: the template curve.
+    #[arg(long, value_name = "FILE")]
+    reference: Option<PathBuf>,
+    #[command(flatten)]
+    run: RunOpts,
+}
+
+/// `adsm bestfit`.
+#[derive(clap::Args, Debug)]
+pub struct BestfitArgs {
+    /// Directory with vgrf_1.0.csv, vgrf_1.25.csv and vgrf_1.5.csv (measured vGRF);
+    /// default: the template curves.
+    #[arg(long, value_name = "DIR")]
+    reference_dir: Option<PathBuf>,
+    #[command(flatten)]
+    run: RunOpts,
+}
+
+fn parse_param(s: &str) -> Result<SweepParam, String> {
+    s.parse()
+}
+
+fn usage(msg: impl Into<String>) -> Failure {
+    Failure::Usage(msg.into())
+}
+
+fn parse_values(s: &str) -> Result<Vec<f64>, Failure> {
+    let mut v = Vec::new();
+    for (i, part) in s.split(',').enumerate() {
+        let part = part.trim();
+        let x: f64 = part
+            .parse()
+            .map_err(|_| usage(format!("--values: item {} `{part}` is not a number", i + 1)))?;
+        if !x.is_finite() {
+            return Err(usage(format!(
+                "--values: item {} `{part}` is not finite",
+                i + 1
+            )));
+        }
+        v.push(x);
+    }
+    Ok(v)
+}
+
+fn parse_range(s: &str, log: bool) -> Result<Vec<f64>, Failure> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        return Err(usage(format!("--range `{s}`: expected START:STOP:N")));
+    }
+    let num = |p: &str, what: &str| -> Result<f64, Failure> {
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| usage(format!("--range: {what} `{p}` is not a finite number")))
+    };
+    let a = num(parts[0], "START")?;
+    let b = num(parts[1], "STOP")?;
+    let n: usize = parts[2]
+        .trim()
+        .parse()
+        .ok()
+        .filter(|&n| (1..=10_000).contains(&n))
+        .ok_or_else(|| {
+            usage(format!(
+                "--range: N `{}` must be an integer in [1, 10000]",
+                parts[2]
+            ))
+        })?;
+    if log && !(a > 0.0 && b > 0.0) {
+        return Err(usage("--range with --log: START and STOP must be > 0"));
+    }
+    if n == 1 {
+        return Ok(vec![a]);
+    }
+    Ok((0..n)
+        .map(|i| {
+            let t = i as f64 / (n - 1) as f64;
+            if i == n - 1 {
+                b
+            } else if log {
+                (a.ln() + t * (b.ln() - a.ln())).exp()
+            } else {
+                a + t * (b - a)
+            }
+        })
+        .collect())
+}
+
+fn settings(o: &RunOpts) -> Result<Settings, Failure> {
+    let d = Settings::default();
+    Ok(Settings::builder()
+        .max_iter(o.max_iter.unwrap_or(d.max_iter))
+        .tol(o.tol.unwrap_or(d.tol))
+        .build()?)
+}
+
+fn mesh(o: &RunOpts) -> Mesh {
+    Mesh {
+        n_ds: o.n_ds,
+        n_ss: o.n_ss,
+    }
+}
+
+/// Step length at `speed`: the flag, else 0.62 m at 1.25 m/s (Table 1), else the
+/// paper's (None lets the builder fill it or refuse).
+fn step_length(speed: f64, flag: Option<f64>) -> Option<f64> {
+    flag.or(((speed - TABLE1_SPEED).abs() < 1e-12).then_some(TABLE1_STEP_LENGTH))
+}
+
+fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
+    let (hk, hc, ha) = table1_held(param);
+    let given = match param {
+        SweepParam::K => a.k,
+        SweepParam::C => a.c,
+        SweepParam::Alpha => a.alpha,
+    };
+    if given.is_some() && !a.table1 {
+        return Err(usage(format!(
+            "--{param} is the swept parameter: give its values with --values or --range"
+        )));
+    }
+    let base: Params = Params::builder()
+        .speed(a.speed)
+        .step_length_opt(step_length(a.speed, a.step_length))
+        .k(a.k.unwrap_or(hk))
+        .c(a.c.unwrap_or(hc))
+        .alpha(a.alpha.unwrap_or(ha))
+        .mesh(a.run.n_ds, a.run.n_ss)
+        .build()?;
+    let values = match (&a.values, &a.range) {
+        (Some(v), _) => parse_values(v)?,
+        (None, Some(r)) => parse_range(r, a.log)?,
+        (None, None) => table1_values(param),
+    };
+    let mut spec = SweepSpec::new(param, values, base);
+    spec.warm = !a.run.cold;
+    if a.segments == 0 || a.segments > spec.values.len() {
+        return Err(usage(format!(
+            "--segments {}: must be in [1, {}] (the number of points)",
+            a.segments,
+            spec.values.len()
+        )));
+    }
+    spec.segments = a.segments;
+    // Name the flag for a bad swept value.
+    for i in 0..spec.values.len() {
+        if let Err(e) = spec.point_params(i) {
+            let flag = if a.values.is_some() {
+                "--values"
+            } else {
+                "--range"
+            };
+            return Err(usage(format!("{flag}: {e}")));
+        }
+    }
+    Ok(spec)
+}
+
+fn load(path: &Path) -> Result<Reference, Failure> {
+    Ok(load_reference(path)?)
+}
+
+/// `adsm sweep`.
+pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
+    let params: Vec<SweepParam> = if a.table1 {
+        SweepParam::ALL.to_vec()
+    } else {
+        vec![a.param.expect("clap requires --param or --table1")]
+    };
+    let settings = settings(&a.run)?;
+    let measured = a.reference.as_deref().map(load).transpose()?;
+    let mut jobs = Vec::new();
+    for &p in &params {
+        let spec = sweep_spec(a, p)?;
+        let reference = measured
+            .clone()
+            .unwrap_or_else(|| template(spec.base.speed));
+        jobs.push((spec, Some(reference)));
+    }
+    run_and_report(&jobs, &settings, &a.run, false)
+}
+
+/// `adsm bestfit`.
+pub fn run_bestfit_cmd(a: &BestfitArgs) -> Result<u8, Failure> {
+    let settings = settings(&a.run)?;
+    let mut jobs = Vec::new();
+    for mut spec in SweepSpec::bestfit(mesh(&a.run))? {
+        spec.warm = !a.run.cold;
+        let v = spec.base.speed;
+        let reference = match &a.reference_dir {
+            Some(d) => load(&d.join(format!("vgrf_{v:?}.csv")))?,
+            None => template(v),
+        };
+        jobs.push((spec, Some(reference)));
+    }
+    run_and_report(&jobs, &settings, &a.run, true)
+}
+
+fn run_and_report(
+    jobs: &[(SweepSpec, Option<Reference>)],
+    settings: &Settings,
+    o: &RunOpts,
+    bestfit: bool,
+) -> Result<u8, Failure> {
+    let total: usize = jobs.iter().map(|(s, _)| s.values.len()).sum();
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} points, {msg}, ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b.set_message("0 failed");
+        b
+    });
+    let failed = AtomicUsize::new(0);
+    let on_point = |e: &PointEvent| {
+        if !e.success {
+            failed.fetch_add(1, Ordering::Relaxed);
+        }
+        if let Some(b) = &bar {
+            b.set_message(format!("{} failed", failed.load(Ordering::Relaxed)));
+            b.inc(1);
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let results = with_threads(o.threads, || run_sweeps(jobs, settings, &on_point))??;
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if bestfit {
+        print!("{}", bestfit_table(&results));
+    } else {
+        for r in &results {
+            print!("{}", sweep_table(r));
+        }
+    }
+    let n_failed: usize = results.iter().map(|r| r.failed()).sum();
+    println!(
+        "{total} points, {n_failed} failed, {:.2} s wall ({:.2} s summed over points)",
+        wall,
+        results.iter().map(|r| r.total_time()).sum::<f64>()
+    );
+    if let Some(dir) = &o.out {
+        let files = write_outputs(dir, &results, settings)
+            .map_err(anyhow::Error::from)
+            .with_context(|| format!("writing into {}", dir.display()))?;
+        for f in files {
+            println!("wrote {}", f.display());
+        }
+    }
+    Ok(if n_failed > 0 {
+        crate::EXIT_NOT_CONVERGED
+    } else {
+        0
+    })
+}
+
+/// A compact number: plain for ordinary magnitudes, exponent otherwise.
+fn num(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() < 1e-3 || v.abs() >= 1e6 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+fn reference_line(r: &SweepResult) -> String {
+    match &r.reference {
+        Some(s) if s.starts_with(adsm_core::reference::TEMPLATE_LABEL) => format!(
+            "r, rmse against a TEMPLATE curve (not measured data; give --reference FILE): {s}"
+        ),
+        Some(s) => format!("r, rmse against measured vGRF {s}"),
+        None => "no reference: r not computed".into(),
+    }
+}
+
+const COLS: &str = "status         iters  J            J_w (J)      J_f          T_DS (s) T_st (s) peak  pk r       rmse   time (s) start";
+
+fn row_tail(r: &SweepRow) -> String {
+    let o = |v: Option<f64>, p: usize| v.map(|x| format!("{x:.p$}")).unwrap_or("-".into());
+    format!(
+        "{:<14} {:>5}  {:<12.6} {:<12.6} {:<12.4} {:<8.4} {:<8.4} {:<5.3} {:>2} {:<7} {:<6} {:<8.2} {}",
+        r.status.to_string(),
+        r.iterations,
+        r.j,
+        r.j_w,
+        r.j_f,
+        r.t_ds,
+        r.t_stance,
+        r.peak_vgrf,
+        r.n_peaks,
+        o(r.r, 4),
+        o(r.rmse, 3),
+        r.time,
+        r.start
+    )
+}
+
+/// The table of one sweep, with a header naming the held parameters and the
+/// reference.
+pub fn sweep_table(r: &SweepResult) -> String {
+    let s = &r.spec;
+    let b = &s.base;
+    let held: Vec<String> = SweepParam::ALL
+        .iter()
+        .filter(|&&p| p != s.param)
+        .map(|&p| format!("{p} = {}", num(p.get(b))))
+        .collect();
+    let mut o = format!(
+        "# {} sweep over {} ({}): {}, speed {} m/s, step {} m, mesh ({}, {}), {}\n# {}\n",
+        s.param.sweep_name(),
+        s.param,
+        s.param.unit(),
+        held.join(", "),
+        b.speed,
+        b.step_length,
+        b.mesh.n_ds,
+        b.mesh.n_ss,
+        if s.warm {
+            "warm continuation"
+        } else {
+            "every point cold"
+        },
+        reference_line(r)
+    );
+    o.push_str(&format!("{:<9} {COLS}\n", s.param.name()));
+    for row in &r.rows {
+        o.push_str(&format!("{:<9} {}\n", num(row.value), row_tail(row)));
+    }
+    o
+}
+
+/// The table of the Fig. 4 cases, with the paper's r beside ours.
+pub fn bestfit_table(results: &[SweepResult]) -> String {
+    let mut o = String::from("# the paper's best fits (Fig. 4)\n");
+    for r in results {
+        o.push_str(&format!(
+            "# {} m/s: {}\n",
+            r.spec.base.speed,
+            reference_line(r)
+        ));
+    }
+    o.push_str(&format!("speed k      c       alpha   r_paper {COLS}\n"));
+    for r in results {
+        for row in &r.rows {
+            let p = &row.solution.params;
+            let paper = FIG4_CASES
+                .iter()
+                .find(|c| (c.0 - p.speed).abs() < 1e-9)
+                .map(|c| format!("{:.3}", c.4))
+                .unwrap_or("-".into());
+            o.push_str(&format!(
+                "{:<5.2} {:<6} {:<7} {:<7} {:<7} {}\n",
+                p.speed,
+                num(p.k),
+                num(p.c),
+                num(p.alpha),
+                paper,
+                row_tail(row)
+            ));
+        }
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges() {
+        let v = parse_range("1:3:3", false).ok().unwrap();
+        assert_eq!(v, vec![1.0, 2.0, 3.0]);
+        let v = parse_range("1e3:1e5:3", true).ok().unwrap();
+        assert!((v[1] - 1e4).abs() < 1e-6 && v[2] == 1e5);
+        assert!(parse_range("1:2", false).is_err());
+        assert!(parse_range("0:2:3", true).is_err());
+        assert!(parse_range("1:2:0", false).is_err());
+        assert!(parse_values("1,x").is_err());
+        assert_eq!(parse_values("1, 2.5e3").ok().unwrap(), vec![1.0, 2500.0]);
+    }
+}

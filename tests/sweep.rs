@@ -1,0 +1,219 @@
+//! Sweeps on a tiny mesh (fast): one row per point, warm vs cold, failed points,
+//! thread-count independence, and the output files.
+
+use adsm::reference::template;
+use adsm::sweep::{
+    no_progress, run_sweep, run_sweeps, with_threads, write_outputs, Retry, Start, SweepParam,
+    SweepResult, SweepSpec, SUMMARY_HEADER,
+};
+use adsm::{AdsmError, Params, Settings, Solution, Status};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+fn tiny_base() -> Params {
+    Params::builder()
+        .speed(1.25)
+        .step_length(0.62)
+        .k(2e4)
+        .c(100.0)
+        .alpha(0.0)
+        .mesh(3, 4)
+        .build()
+        .unwrap()
+}
+
+fn k_spec(warm: bool) -> SweepSpec {
+    let mut s = SweepSpec::new(SweepParam::K, vec![1e4, 1.5e4, 2e4], tiny_base());
+    s.warm = warm;
+    s
+}
+
+fn same_numbers(a: &SweepResult, b: &SweepResult) {
+    assert_eq!(a.rows.len(), b.rows.len());
+    for (x, y) in a.rows.iter().zip(&b.rows) {
+        assert_eq!(x.value, y.value);
+        assert_eq!(x.status, y.status);
+        assert_eq!(x.total_iterations, y.total_iterations);
+        assert_eq!(x.j, y.j);
+        assert_eq!(x.start, y.start);
+        assert_eq!(x.solution.vgrf_101, y.solution.vgrf_101);
+    }
+}
+
+#[test]
+fn three_point_sweep_warm_and_cold() {
+    let settings = Settings::default();
+    let reference = template(1.25);
+    let count = AtomicUsize::new(0);
+    let progress = |_: &adsm::sweep::PointEvent| {
+        count.fetch_add(1, Ordering::Relaxed);
+    };
+    let warm = run_sweep(&k_spec(true), &settings, Some(&reference), &progress).unwrap();
+    assert_eq!(count.load(Ordering::Relaxed), 3);
+    let cold = run_sweep(&k_spec(false), &settings, Some(&reference), &no_progress).unwrap();
+    assert_eq!(warm.rows.len(), 3);
+    assert_eq!(cold.rows.len(), 3);
+    for (w, c) in warm.rows.iter().zip(&cold.rows) {
+        assert_eq!(w.value, c.value);
+        assert_eq!(w.solution.params.k, w.value);
+        assert_eq!(w.param, SweepParam::K);
+        // same points converge either way
+        assert_eq!(w.is_success(), c.is_success(), "k = {}", w.value);
+        assert!(w.is_success(), "k = {}: {}", w.value, w.status);
+        // continuation never ends above the cold solve
+        assert!(
+            w.j <= c.j * (1.0 + 1e-6),
+            "k = {}: warm J {} vs cold J {}",
+            w.value,
+            w.j,
+            c.j
+        );
+        assert_eq!(c.start, Start::Cold);
+        assert_eq!(c.attempts.len(), 1);
+        let r = w.r.expect("r against the template");
+        assert!((-1.0..=1.0).contains(&r));
+        assert!(w.rmse.unwrap() >= 0.0);
+        assert_eq!(w.attempts.last().unwrap().time <= w.time, true);
+        // a retry is recorded iff a cold attempt follows the warm one
+        assert_eq!(w.attempts.len() == 2, w.retry != Retry::None);
+    }
+    assert_eq!(
+        warm.rows[0].start,
+        Start::Cold,
+        "the first point has no neighbour"
+    );
+    assert_eq!(warm.rows[1].attempts[0].start, Start::Neighbour);
+    assert_eq!(warm.failed(), 0);
+}
+
+#[test]
+fn a_failed_point_is_a_row_with_its_status() {
+    // One SQP iteration cannot converge: every point fails, the sweep goes on.
+    let settings = Settings::builder().max_iter(1).build().unwrap();
+    let res = run_sweep(&k_spec(true), &settings, None, &no_progress).unwrap();
+    assert_eq!(res.rows.len(), 3);
+    assert_eq!(res.failed(), 3);
+    for row in &res.rows {
+        assert_eq!(row.status, Status::MaxIterations);
+        assert!(!row.is_success());
+        assert!(row.r.is_none(), "no reference, no r");
+        // no converged neighbour to start from
+        assert_eq!(row.start, Start::Cold);
+        assert_eq!(row.attempts.len(), 1);
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let settings = Settings::default();
+    let mut c = SweepSpec::new(SweepParam::C, vec![0.0, 1e3], tiny_base());
+    c.segments = 2;
+    let jobs = vec![(k_spec(true), Some(template(1.25))), (c, None)];
+    let one = with_threads(Some(1), || run_sweeps(&jobs, &settings, &no_progress))
+        .unwrap()
+        .unwrap();
+    let two = with_threads(Some(2), || run_sweeps(&jobs, &settings, &no_progress))
+        .unwrap()
+        .unwrap();
+    assert_eq!(one.len(), 2);
+    for (a, b) in one.iter().zip(&two) {
+        same_numbers(a, b);
+    }
+    // two segments: each chain starts cold
+    assert!(one[1].rows.iter().all(|r| r.start == Start::Cold));
+    assert!(one[1].reference.is_none());
+    assert!(matches!(
+        with_threads(Some(0), || ()),
+        Err(AdsmError::InvalidParameter { field, .. }) if field == "threads"
+    ));
+}
+
+#[test]
+fn invalid_specs_are_refused_before_solving() {
+    let settings = Settings::default();
+    let mut s = k_spec(true);
+    s.values = vec![];
+    assert!(run_sweep(&s, &settings, None, &no_progress).is_err());
+    let mut s = k_spec(true);
+    s.values = vec![1e4, -5.0];
+    match run_sweep(&s, &settings, None, &no_progress) {
+        Err(AdsmError::InvalidParameter { field, value, .. }) => {
+            assert_eq!((field.as_str(), value), ("k", -5.0))
+        }
+        other => panic!("expected an invalid k, got {other:?}"),
+    }
+    let mut s = SweepSpec::new(SweepParam::Alpha, vec![0.5, 1.5], tiny_base());
+    s.warm = false;
+    assert!(run_sweep(&s, &settings, None, &no_progress).is_err());
+}
+
+#[test]
+fn outputs_are_written_atomically_and_parse_back() {
+    let settings = Settings::default();
+    let res = run_sweep(
+        &k_spec(true),
+        &settings,
+        Some(&template(1.25)),
+        &no_progress,
+    )
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("adsm-sweep-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let files = write_outputs(&dir, std::slice::from_ref(&res), &settings).unwrap();
+    assert_eq!(files.len(), 3);
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["curves.csv", "results.json", "summary.csv"],
+        "no temp files left"
+    );
+
+    // summary.csv: header and one line per point, numbers round-trip
+    let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    let lines: Vec<&str> = summary.lines().collect();
+    assert_eq!(lines[0], SUMMARY_HEADER);
+    assert_eq!(lines.len(), 4);
+    let cols: Vec<&str> = SUMMARY_HEADER.split(',').collect();
+    for (line, row) in lines[1..].iter().zip(&res.rows) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), cols.len(), "{line}");
+        let get = |name: &str| f[cols.iter().position(|c| *c == name).unwrap()];
+        assert_eq!(get("param"), "k");
+        assert_eq!(get("value").parse::<f64>().unwrap(), row.value);
+        assert_eq!(get("j").parse::<f64>().unwrap(), row.j);
+        assert_eq!(get("status"), row.status.to_string());
+        assert_eq!(get("r").parse::<f64>().unwrap(), row.r.unwrap());
+        assert_eq!(get("start"), row.start.to_string());
+    }
+
+    // curves.csv: long format, 101 points per row
+    let curves = std::fs::read_to_string(dir.join("curves.csv")).unwrap();
+    let lines: Vec<&str> = curves.lines().collect();
+    assert_eq!(lines[0], "param,value,stance_pct,vgrf_bw");
+    assert_eq!(lines.len(), 1 + 3 * 101);
+    let f: Vec<&str> = lines[1 + 101 + 50].split(',').collect();
+    assert_eq!(f[1].parse::<f64>().unwrap(), 1.5e4);
+    assert_eq!(f[2], "50");
+    assert_eq!(
+        f[3].parse::<f64>().unwrap(),
+        res.rows[1].solution.vgrf_101[50]
+    );
+
+    // results.json: version, settings, every row's solution
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(json["settings"]["max_iter"], settings.max_iter);
+    let rows = json["sweeps"][0]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    assert_eq!(json["sweeps"][0]["spec"]["param"], "k");
+    for (v, row) in rows.iter().zip(&res.rows) {
+        let sol: Solution = serde_json::from_value(v["solution"].clone()).unwrap();
+        assert_eq!(sol.j, row.j);
+        assert_eq!(sol.vgrf_101, row.solution.vgrf_101);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
