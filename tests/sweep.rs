@@ -74,15 +74,29 @@ fn three_point_sweep_warm_and_cold() {
         assert!(w.rmse.unwrap() >= 0.0);
         assert_eq!(w.attempts.last().unwrap().time <= w.time, true);
         // a retry is recorded iff a cold attempt follows the warm one
-        assert_eq!(w.attempts.len() == 2, w.retry != Retry::None);
+        let cold_retry = w.attempts.iter().skip(1).any(|a| a.start == Start::Cold);
+        assert_eq!(cold_retry, w.retry != Retry::None);
+        assert!(w.attempts.iter().any(|a| a.start == w.start));
     }
     assert_eq!(
-        warm.rows[0].start,
+        warm.rows[0].attempts[0].start,
         Start::Cold,
-        "the first point has no neighbour"
+        "the first point has no previous neighbour"
     );
     assert_eq!(warm.rows[1].attempts[0].start, Start::Neighbour);
     assert_eq!(warm.failed(), 0);
+    // the backward pass tries the next neighbour before a checked point
+    for i in 0..2 {
+        if warm.rows[i + 1].retry != Retry::None {
+            assert!(
+                warm.rows[i]
+                    .attempts
+                    .iter()
+                    .any(|a| a.start == Start::NextNeighbour),
+                "point {i}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -16,10 +16,20 @@
 //!
 //! Of the attempts, a successful one beats a failed one, and among successful ones
 //! the lower J wins (ties: the neighbour). Between failures the lower constraint
-//! violation wins. The row records which start won ([`Start`]), why a cold retry
-//! was made ([`Retry`]) and every attempt. Cost: one extra cold solve per checked
-//! point, i.e. about the `--cold` cost at those points only; points that pass the
-//! check cost one warm solve. With `warm = false` every point is solved cold once.
+//! violation wins.
+//!
+//! After the forward pass a backward pass tries the *other* neighbour: point i is
+//! re-solved warm from point i+1's kept solution when i failed, when i+1 was
+//! checked (a cold retry was made there) or when i+1 was itself improved by the
+//! backward pass; the result replaces i's only if it is better by more than
+//! [`BACKWARD_GAIN`] relative in J (or converges where i had failed). This repairs
+//! a chain that followed a worse local optimum before a jump.
+//!
+//! The row records which start won ([`Start`]), why a cold retry was made
+//! ([`Retry`]) and every attempt. Cost: one extra cold solve per checked point (the
+//! `--cold` cost at those points only) plus one warm solve per backward try; points
+//! that pass the check cost one warm solve. With `warm = false` every point is
+//! solved cold once, with no backward pass.
 //!
 //! A point never aborts the sweep: a failed solve is a row with its status.
 //!
@@ -45,6 +55,10 @@ pub const J_JUMP_REL: f64 = 0.5;
 /// Change of T_DS or T_stance (s) against the previous converged point that counts
 /// as a jump.
 pub const TIME_JUMP_S: f64 = 0.05;
+
+/// Relative J decrease that makes a backward (next-neighbour) re-solve replace a
+/// point's solution.
+pub const BACKWARD_GAIN: f64 = 1e-9;
 
 /// Speed of the paper's Table 1 sweeps (m/s).
 pub const TABLE1_SPEED: f64 = 1.25;
@@ -279,6 +293,8 @@ pub enum Start {
     Cold,
     /// The chain's previous converged solution.
     Neighbour,
+    /// The next point's solution (the backward pass).
+    NextNeighbour,
 }
 
 impl std::fmt::Display for Start {
@@ -286,6 +302,7 @@ impl std::fmt::Display for Start {
         f.write_str(match self {
             Start::Cold => "cold",
             Start::Neighbour => "neighbour",
+            Start::NextNeighbour => "next_neighbour",
         })
     }
 }
@@ -460,8 +477,8 @@ fn better(a: &Solution, b: &Solution) -> bool {
 }
 
 fn make_row(
-    spec: &SweepSpec,
-    i: usize,
+    param: SweepParam,
+    value: f64,
     sol: Solution,
     start: Start,
     retry: Retry,
@@ -472,8 +489,8 @@ fn make_row(
     let r = reference.and_then(|rf| finite(pearson_r(&sol.vgrf_101, rf)));
     let e = reference.and_then(|rf| finite(rmse(&sol.vgrf_101, rf)));
     SweepRow {
-        param: spec.param,
-        value: spec.values[i],
+        param,
+        value,
         status: sol.status,
         iterations: sol.info.iterations,
         total_iterations: attempts.iter().map(|a| a.iterations).sum(),
@@ -511,7 +528,15 @@ fn run_chain(
             None => {
                 let (s, t) = timed_solve(&p, settings, None)?;
                 let a = vec![attempt(Start::Cold, &s, t)];
-                make_row(spec, i, s, Start::Cold, Retry::None, a, reference)
+                make_row(
+                    spec.param,
+                    spec.values[i],
+                    s,
+                    Start::Cold,
+                    Retry::None,
+                    a,
+                    reference,
+                )
             }
             Some(prev) => {
                 let (w, tw) = timed_solve(&p, settings, Some(prev))?;
@@ -524,7 +549,15 @@ fn run_chain(
                     Retry::None
                 };
                 if retry == Retry::None {
-                    make_row(spec, i, w, Start::Neighbour, retry, attempts, reference)
+                    make_row(
+                        spec.param,
+                        spec.values[i],
+                        w,
+                        Start::Neighbour,
+                        retry,
+                        attempts,
+                        reference,
+                    )
                 } else {
                     let (c, tc) = timed_solve(&p, settings, None)?;
                     attempts.push(attempt(Start::Cold, &c, tc));
@@ -533,7 +566,15 @@ fn run_chain(
                     } else {
                         (w, Start::Neighbour)
                     };
-                    make_row(spec, i, s, start, retry, attempts, reference)
+                    make_row(
+                        spec.param,
+                        spec.values[i],
+                        s,
+                        start,
+                        retry,
+                        attempts,
+                        reference,
+                    )
                 }
             }
         };
@@ -548,7 +589,55 @@ fn run_chain(
         });
         rows.push(row);
     }
+    if spec.warm {
+        backward_pass(spec, &mut rows, settings, reference)?;
+    }
     Ok(rows)
+}
+
+/// The backward (next-neighbour) pass of the continuation policy, in place.
+fn backward_pass(
+    spec: &SweepSpec,
+    rows: &mut [SweepRow],
+    settings: &Settings,
+    reference: Option<&Reference>,
+) -> Result<(), AdsmError> {
+    let n = rows.len();
+    let mut improved_next = false;
+    for i in (0..n.saturating_sub(1)).rev() {
+        let next = &rows[i + 1];
+        let suspect = !rows[i].is_success() || next.retry != Retry::None || improved_next;
+        improved_next = false;
+        if !(suspect && next.is_success()) {
+            continue;
+        }
+        let p = rows[i].solution.params.clone();
+        let (b, tb) = timed_solve(&p, settings, Some(&next.solution))?;
+        let cur = &rows[i];
+        let wins = b.status.is_success()
+            && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs());
+        let mut attempts = cur.attempts.clone();
+        attempts.push(attempt(Start::NextNeighbour, &b, tb));
+        if wins {
+            let retry = cur.retry.clone();
+            rows[i] = make_row(
+                spec.param,
+                cur.value,
+                b,
+                Start::NextNeighbour,
+                retry,
+                attempts,
+                reference,
+            );
+            improved_next = true;
+        } else {
+            let row = &mut rows[i];
+            row.total_iterations += b.info.iterations;
+            row.time += tb;
+            row.attempts = attempts;
+        }
+    }
+    Ok(())
 }
 
 /// Run one sweep (its chains in parallel on the current rayon pool). The only
