@@ -319,6 +319,8 @@ def test_python_and_cli_agree(case: Dict[str, float], tmp_path: Path) -> None:
     assert run.returncode in (0, 3), run.stderr
     cli = json.loads(out.read_text())
     py = adsm.solve(n_ds=3, n_ss=4, max_iter=20, **case)  # type: ignore[arg-type]
+    # A mismatch here usually means the installed package is stale: reinstall it with
+    # `python3 -m pip install ./crates/adsm-py` after changing the core.
     assert py.status == cli["status"]
     assert py.iterations == cli["info"]["iterations"]
     assert math.isclose(py.J, cli["j"], rel_tol=1e-12, abs_tol=0.0)
@@ -358,3 +360,30 @@ def test_typed_example_runs() -> None:
         [sys.executable, "typed_example.py"], cwd=HERE, capture_output=True, text=True, timeout=300
     )
     assert run.returncode == 0, run.stdout + run.stderr
+
+
+def _readme_python_examples() -> str:
+    """The ```python blocks of the README's "## Python" section, joined."""
+    readme = REPO / "README.md"
+    if not readme.is_file():
+        return ""
+    section = readme.read_text(encoding="utf-8").split("\n## Python", 1)
+    if len(section) < 2:
+        return ""
+    body = section[1].split("\n## ", 1)[0]
+    blocks = [b.split("```", 1)[0] for b in body.split("```python\n")[1:]]
+    return "\n".join(blocks)
+
+
+def test_readme_examples_run_and_type_check(tmp_path: Path) -> None:
+    code = _readme_python_examples()
+    if not code:
+        pytest.skip("README has no Python examples")
+    example = tmp_path / "readme_example.py"
+    example.write_text(code, encoding="utf-8")
+    run = subprocess.run(
+        [sys.executable, str(example)], capture_output=True, text=True, timeout=300
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    checked = _mypy("mypy", "--strict", "--no-incremental", str(example))
+    assert checked.returncode == 0, checked.stdout + checked.stderr
