@@ -10,6 +10,9 @@ use crate::transcription::{ConstraintEval, Entries, Transcription, JF_EPS};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
+/// Factor by which the box shrinks after a cut step (the cut step itself is taken).
+const RADIUS_CUT: f64 = 0.5;
+
 /// Smallest step box (scaled units).
 const MIN_RADIUS: f64 = 1e-6;
 
@@ -723,7 +726,7 @@ impl<'a> Sqp<'a> {
             // the model was trusted too far; a full step at the box edge may go further.
             let d_inf = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if t < 1.0 {
-                radius = (t * d_inf).max(MIN_RADIUS);
+                radius = (RADIUS_CUT * d_inf).max(t * d_inf).max(MIN_RADIUS);
             } else if d_inf >= 0.99 * radius {
                 radius = (2.0 * radius).min(st.trust_box);
             }
