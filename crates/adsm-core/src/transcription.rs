@@ -925,57 +925,31 @@ impl Transcription {
         (((1.0 - a) * jw + a * jf) / self.scales.obj, jw, jf)
     }
 
-    /// Variables J_f depends on: (s, ṡ) of every force sample, then T_DS.
-    pub fn jf_vars(&self) -> Vec<usize> {
-        let l = &self.layout;
-        let mut v: Vec<usize> = (0..l.n_force_samples())
-            .flat_map(|q| {
-                let (a, b) = l.force_sample(q);
-                [a, b]
-            })
-            .collect();
-        v.push(l.tds);
-        v
-    }
-
-    /// The curvature of the norm in J_f = sqrt(|r|² + ε) (scaled, upper triangle,
-    /// dense over [`Self::jf_vars`]): `alpha/J0 · (JᵀJ − g gᵀ/J_f²)/J_f` with
-    /// `g = Jᵀr`. Together with [`Self::lagrangian_hessian`] this is the exact Hessian
-    /// of the objective; the subproblem uses it when it models J_f by a quadratic
-    /// instead of the second-order cone. Zero entries (same pattern) when `zero`.
+    /// Curvature of the norm in J_f = sqrt(|r|² + ε) (scaled, upper triangle):
+    /// `alpha/J0 · JᵀJ/J_f`, banded (each residual couples three force samples and
+    /// T_DS). The exact curvature subtracts the rank-one `g gᵀ/J_f³` (`g = Jᵀr`), which
+    /// would make the block dense over all force samples and the subproblem several
+    /// times slower to factor; leaving it out over-estimates the curvature along the one
+    /// direction g only, keeps the block PSD, and does not change the converged point.
+    /// Together with [`Self::lagrangian_hessian`] this models J_f by a quadratic in place
+    /// of the second-order cone. Zero entries (same pattern) when `zero`.
     pub fn jf_norm_curvature(&self, xs: &[f64], zero: bool, out: &mut Entries) {
         out.start();
-        let vars = self.jf_vars();
-        let nv = vars.len();
-        let mut jd = vec![vec![0.0; nv]; 0];
-        let mut r = Vec::new();
-        if !zero && self.params.alpha > 0.0 {
-            let mut e = Entries::default();
-            r = self.jf_residuals(xs, Some(&mut e));
-            let mut col_of = vec![usize::MAX; self.layout.n_var];
-            for (k, &v) in vars.iter().enumerate() {
-                col_of[v] = k;
-            }
-            jd = vec![vec![0.0; nv]; r.len()];
-            for ((&row, &col), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
-                jd[row][col_of[col]] += v;
-            }
-        }
-        let jf = Self::jf_from_residuals(&r);
-        let w = self.params.alpha / self.scales.obj / jf;
-        let g: Vec<f64> = (0..nv)
-            .map(|a| jd.iter().zip(&r).map(|(row, ri)| row[a] * ri).sum())
-            .collect();
-        for a in 0..nv {
-            for b in a..nv {
-                let v = if jd.is_empty() {
-                    0.0
-                } else {
-                    let jtj: f64 = jd.iter().map(|row| row[a] * row[b]).sum();
-                    w * (jtj - g[a] * g[b] / (jf * jf))
-                };
-                let (ra, rb) = (vars[a].min(vars[b]), vars[a].max(vars[b]));
-                out.push(ra, rb, v);
+        let mut e = Entries::default();
+        let r = self.jf_residuals(xs, Some(&mut e));
+        let w = if zero || self.params.alpha == 0.0 {
+            0.0
+        } else {
+            self.params.alpha / self.scales.obj / Self::jf_from_residuals(&r)
+        };
+        // entries of each residual row are consecutive (7 per row) in `e`
+        for row in e.vals.chunks(7).zip(e.cols.chunks(7)) {
+            let (vals, cols) = row;
+            for a in 0..cols.len() {
+                for b in a..cols.len() {
+                    let (ra, rb) = (cols[a].min(cols[b]), cols[a].max(cols[b]));
+                    out.push(ra, rb, w * vals[a] * vals[b]);
+                }
             }
         }
     }
