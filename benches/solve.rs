@@ -15,29 +15,55 @@ const FIG4: [(f64, f64, f64, f64); 3] = [
 fn bench(c: &mut Criterion) {
     let settings = Settings::default();
     let mut g = c.benchmark_group("fig4_cold");
-    g.sample_size(10).measurement_time(Duration::from_secs(5)).warm_up_time(Duration::from_millis(1));
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(5))
+        .warm_up_time(Duration::from_millis(1));
     for (v, k, cc, a) in FIG4 {
-        let p = Params::builder().speed(v).k(k).c(cc).alpha(a).build().unwrap();
+        let p = Params::builder()
+            .speed(v)
+            .k(k)
+            .c(cc)
+            .alpha(a)
+            .build()
+            .unwrap();
         let s = solve(&p, &settings, None).unwrap();
         eprintln!(
             "{v} m/s cold: {:?}, {} SQP iterations, {} QP iterations, {:.3} s",
             s.status, s.info.iterations, s.info.qp_iterations, s.info.times.total
         );
-        g.bench_function(format!("{v}"), |b| b.iter(|| solve(&p, &settings, None).unwrap()));
+        g.bench_function(format!("{v}"), |b| {
+            b.iter(|| solve(&p, &settings, None).unwrap())
+        });
     }
     g.finish();
     let mut g = c.benchmark_group("warm_k_plus_1pct");
-    g.sample_size(10).measurement_time(Duration::from_secs(5)).warm_up_time(Duration::from_millis(1));
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(5))
+        .warm_up_time(Duration::from_millis(1));
     for (v, k, cc, a) in FIG4 {
-        let p = Params::builder().speed(v).k(k).c(cc).alpha(a).build().unwrap();
+        let p = Params::builder()
+            .speed(v)
+            .k(k)
+            .c(cc)
+            .alpha(a)
+            .build()
+            .unwrap();
         let base = solve(&p, &settings, None).unwrap();
-        let p2 = Params::builder().speed(v).k(1.01 * k).c(cc).alpha(a).build().unwrap();
+        let p2 = Params::builder()
+            .speed(v)
+            .k(1.01 * k)
+            .c(cc)
+            .alpha(a)
+            .build()
+            .unwrap();
         let s = solve(&p2, &settings, Some(&base)).unwrap();
         eprintln!(
             "{v} m/s warm (k +1 %): {:?}, {} SQP iterations, {} QP iterations, {:.3} s",
             s.status, s.info.iterations, s.info.qp_iterations, s.info.times.total
         );
-        g.bench_function(format!("{v}"), |b| b.iter(|| solve(&p2, &settings, Some(&base)).unwrap()));
+        g.bench_function(format!("{v}"), |b| {
+            b.iter(|| solve(&p2, &settings, Some(&base)).unwrap())
+        });
     }
     g.finish();
 }
