@@ -5,6 +5,7 @@
 //! point of a sweep) did not converge (the summary is still printed and `--out` still
 //! written); 1 any other failure (e.g. the output file cannot be written).
 
+mod plot_cmd;
 mod sweep_cmd;
 
 use adsm_core::io::write_atomic;
@@ -38,6 +39,9 @@ enum Command {
     Sweep(sweep_cmd::SweepArgs),
     /// Solve the paper's three Fig. 4 best fits (1.0, 1.25, 1.5 m/s) and their r.
     Bestfit(sweep_cmd::BestfitArgs),
+    /// Draw a figure (SVG and PNG): vGRF with the reference, trajectory panels, a
+    /// sweep's vGRF family or its summary.
+    Plot(plot_cmd::PlotArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -119,6 +123,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => run_solve(&args),
         Command::Sweep(args) => sweep_cmd::run_sweep_cmd(&args),
         Command::Bestfit(args) => sweep_cmd::run_bestfit_cmd(&args),
+        Command::Plot(args) => plot_cmd::run_plot_cmd(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),
