@@ -77,7 +77,9 @@ pub struct Solution {
     pub trajectory: NodeTrajectory,
     /// Scaled constraint multipliers (warm start on the same mesh).
     pub multipliers: Vec<f64>,
-    /// Scaled bound multipliers (warm start on the same mesh).
+    /// Scaled bound multipliers (warm start on the same mesh; absent in files written
+    /// before they were stored, then the warm start estimates nothing and iterates).
+    #[serde(default)]
     pub bound_multipliers: Vec<f64>,
 }
 
