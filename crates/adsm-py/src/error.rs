@@ -4,7 +4,7 @@
 //! this module only picks the class and fills in its fields.
 
 use adsm_core::AdsmError;
-use pyo3::exceptions::{PyOSError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyPermissionError, PyValueError};
 use pyo3::prelude::*;
 
 /// Python module holding the exception classes.
@@ -49,7 +49,13 @@ pub fn to_py(e: AdsmError) -> PyErr {
                 "ReferenceFileError",
                 (message.clone(), path.clone(), *line),
             ),
-            AdsmError::Io { .. } => return PyOSError::new_err(message),
+            AdsmError::Io { source, .. } => {
+                return match source.kind() {
+                    std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
+                    std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(message),
+                    _ => PyOSError::new_err(message),
+                }
+            }
         };
         made.unwrap_or_else(|import_failure| {
             // The package layout is broken; still report the original error.
@@ -61,4 +67,16 @@ pub fn to_py(e: AdsmError) -> PyErr {
 /// Raise `adsm.SolveError(message, solution)`.
 pub fn solve_error(py: Python<'_>, message: String, solution: Py<PyAny>) -> PyErr {
     raise(py, "SolveError", (message, solution)).unwrap_or_else(|e| e)
+}
+
+/// Raise `adsm.InvalidParameterError(message, field, value, range)` for a check made
+/// in the bindings (an argument the core has no field for, e.g. `sweep`'s `param`).
+pub fn invalid_parameter(
+    py: Python<'_>,
+    message: String,
+    field: &str,
+    value: Option<f64>,
+    range: &str,
+) -> PyErr {
+    raise(py, "InvalidParameterError", (message, field, value, range)).unwrap_or_else(|e| e)
 }

@@ -2,7 +2,8 @@
 //!
 //! The bindings convert and call, nothing more: every number comes from the core.
 //! `solve` releases the GIL (`Python::detach`) while the core solves, so solves in a
-//! Python thread pool run in parallel. Errors map to Python exceptions in
+//! Python thread pool run in parallel; `sweep` and `load_reference` release it too.
+//! Errors map to Python exceptions in
 //! [`error`].
 
 use adsm_core::{AdsmError, Params, Settings};
@@ -12,6 +13,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
 mod error;
+mod reference;
+mod sweep;
 
 /// Result of one solve: status, objective, timings, peaks and the trajectory.
 ///
@@ -481,6 +484,8 @@ fn solve(
 fn _adsm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Solution>()?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
+    reference::register(m)?;
+    sweep::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

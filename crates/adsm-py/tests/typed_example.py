@@ -47,6 +47,20 @@ def main() -> None:
     except adsm.SolveError as e:
         failed: adsm.Solution = e.solution
         print(e.status, failed.status)
+    template: adsm.Reference = adsm.template(1.25)
+    r: float = adsm.correlation(sol, template)
+    err: float = adsm.rmse(sol, template)
+    mean: npt.NDArray[np.float64] = template.mean_bw
+    sd: Optional[npt.NDArray[np.float64]] = template.sd_bw
+    res: adsm.SweepResult = adsm.sweep("k", [4e4, 5e4], reference=template, n_ds=3, n_ss=4, threads=1)
+    rows: List[Dict[str, Any]] = res.rows
+    curves: npt.NDArray[np.float64] = res.curves
+    kept: List[adsm.Solution] = res.solutions
+    try:
+        adsm.load_reference("no-such-file.csv")
+    except OSError:
+        pass
+    print(r, err, mean.shape, sd, len(rows), curves.shape, len(kept))
     lock = threading.Lock()
     with lock:
         print(status, ok, iters, parts, peaks, curve.shape, states.shape, len(sols))

@@ -14,11 +14,25 @@ Functions
 ---------
 solve
     Solve one problem; returns a :class:`Solution`.
+sweep
+    Sweep k, c or alpha with continuation (the paper's Table 1); returns a
+    :class:`SweepResult`.
+load_reference
+    Read a measured vGRF CSV file; returns a :class:`Reference`.
+template
+    The template vGRF curve at a speed (not a measurement); a :class:`Reference`.
+correlation, rmse
+    Pearson r and RMSE of a solution's vGRF against a reference (101 points).
 
 Classes
 -------
 Solution
     Status, objective parts, timings, GRF curves and the trajectory as numpy arrays.
+Reference
+    A vGRF curve over % stance (``stance_pct``, ``mean_bw``, ``sd_bw``, ``source``).
+SweepResult
+    A sweep's ``rows`` (dicts), ``curves`` (2-D array), ``solutions`` and
+    ``to_pandas()``.
 
 Exceptions
 ----------
@@ -34,7 +48,18 @@ SolveError
     Raised by ``solve(..., raise_on_failure=True)`` when the solve did not converge.
 """
 
-from ._adsm import Solution, __version__, solve
+from ._adsm import (
+    Reference,
+    Solution,
+    SweepResult,
+    __version__,
+    correlation,
+    load_reference,
+    rmse,
+    solve,
+    sweep,
+    template,
+)
 from ._errors import (
     AdsmError,
     InvalidGuessError,
@@ -47,9 +72,16 @@ __all__ = [
     "AdsmError",
     "InvalidGuessError",
     "InvalidParameterError",
+    "Reference",
     "ReferenceFileError",
     "Solution",
     "SolveError",
+    "SweepResult",
     "__version__",
+    "correlation",
+    "load_reference",
+    "rmse",
     "solve",
+    "sweep",
+    "template",
 ]

@@ -1,11 +1,23 @@
 """Type stubs of the extension module ``adsm._adsm`` (see its docstrings at runtime)."""
 
-from typing import Any, Dict, Optional, final
+import os
+from typing import Any, Dict, List, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Solution", "solve", "__version__"]
+__all__ = [
+    "Reference",
+    "Solution",
+    "SweepResult",
+    "__version__",
+    "correlation",
+    "load_reference",
+    "rmse",
+    "solve",
+    "sweep",
+    "template",
+]
 __version__: str
 
 _F64 = npt.NDArray[np.float64]
@@ -133,3 +145,109 @@ def solve(
     raise_on_failure: bool = False,
 ) -> Solution:
     """Solve one ADSM walking problem; releases the GIL while solving."""
+
+@final
+class Reference:
+    """A per-leg vertical GRF curve over stance (BW): measured or template; immutable."""
+
+    @property
+    def stance_pct(self) -> _F64:
+        """% stance, strictly increasing within [0, 100], shape ``(n,)``."""
+    @property
+    def mean_bw(self) -> _F64:
+        """Mean vGRF (BW) at each ``stance_pct``, shape ``(n,)``."""
+    @property
+    def sd_bw(self) -> Optional[_F64]:
+        """SD (BW) at each ``stance_pct``, shape ``(n,)``; None without the column."""
+    @property
+    def source(self) -> str:
+        """The file path, or the template's description."""
+    @property
+    def is_template(self) -> bool:
+        """Whether this is a generated template rather than a measurement."""
+    def resampled_101(self) -> _F64:
+        """``mean_bw`` resampled linearly at 0..100 % stance, shape ``(101,)``."""
+    def to_json(self) -> str:
+        """The reference as JSON text."""
+    @classmethod
+    def from_json(cls, text: str) -> "Reference":
+        """Load a reference from :meth:`to_json`'s text."""
+    def __reduce__(self) -> tuple[Any, ...]: ...
+    def __len__(self) -> int: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class SweepResult:
+    """A finished sweep: one row per swept value, in order; immutable."""
+
+    @property
+    def param(self) -> str:
+        """The swept parameter: ``"k"``, ``"c"`` or ``"alpha"``."""
+    @property
+    def values(self) -> _F64:
+        """The swept values, shape ``(n,)``."""
+    @property
+    def warm(self) -> bool:
+        """Whether continuation from the neighbour was used."""
+    @property
+    def base(self) -> Dict[str, Any]:
+        """The base (held) parameters."""
+    @property
+    def reference(self) -> Optional[str]:
+        """``source`` of the reference compared with."""
+    @property
+    def rows(self) -> List[Dict[str, Any]]:
+        """One dict per point: value, status, iterations, total_iterations, J, J_w,
+        J_f, T_DS, T_stance, peak_vgrf, n_peaks, r, rmse, time, start, retry."""
+    @property
+    def curves(self) -> _F64:
+        """vGRF at 0..100 % stance per point, shape ``(n, 101)`` (BW)."""
+    @property
+    def solutions(self) -> List[Solution]:
+        """The kept solution of every point."""
+    @property
+    def failed(self) -> int:
+        """Number of points that did not converge."""
+    def to_pandas(self) -> Any:
+        """:attr:`rows` as a ``pandas.DataFrame``; ImportError without pandas."""
+    def to_json(self) -> str:
+        """The whole sweep as JSON (an element of ``results.json``'s ``sweeps``)."""
+    @classmethod
+    def from_json(cls, text: str) -> "SweepResult":
+        """Load a sweep from :meth:`to_json`'s text."""
+    def __reduce__(self) -> tuple[Any, ...]: ...
+    def __len__(self) -> int: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+def load_reference(path: Union[str, "os.PathLike[str]"]) -> Reference:
+    """Read a measured vGRF CSV (stance_pct, mean_bw[, sd_bw]); ReferenceFileError if malformed."""
+
+def template(speed: float = 1.25) -> Reference:
+    """The template vGRF curve at ``speed`` (not a measurement)."""
+
+def correlation(solution: Solution, reference: Reference) -> float:
+    """Pearson r of ``solution.vgrf_101`` and ``reference.resampled_101()``."""
+
+def rmse(solution: Solution, reference: Reference) -> float:
+    """RMSE (BW) of ``solution.vgrf_101`` against ``reference.resampled_101()``."""
+
+def sweep(
+    param: str = "k",
+    values: Optional[Sequence[float]] = None,
+    reference: Union[Reference, str, "os.PathLike[str]", None] = None,
+    warm: bool = True,
+    threads: Optional[int] = None,
+    progress: bool = False,
+    speed: float = 1.25,
+    step_length: Optional[float] = None,
+    k: Optional[float] = None,
+    c: Optional[float] = None,
+    alpha: Optional[float] = None,
+    n_ds: int = 20,
+    n_ss: int = 40,
+    max_iter: Optional[int] = None,
+    *,
+    segments: int = 1,
+    tol: Optional[float] = None,
+) -> SweepResult:
+    """Sweep k, c or alpha with continuation; releases the GIL while solving."""

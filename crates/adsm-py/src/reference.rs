@@ -1,0 +1,217 @@
+//! `Reference`, `load_reference`, `template`, `correlation` and `rmse`: thin wrappers
+//! of `adsm_core::reference` (every number comes from the core).
+
+use crate::{error, vector, Solution};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyTuple, PyType};
+use std::path::PathBuf;
+
+/// A per-leg vertical GRF curve over stance (body weights): measured or template.
+///
+/// Returned by :func:`adsm.load_reference` and :func:`adsm.template`; never
+/// constructed directly. Immutable; every array property returns a fresh
+/// ``numpy.float64`` copy. Supports ``==``, :func:`pickle` and :func:`copy.deepcopy`.
+#[pyclass(module = "adsm", name = "Reference", frozen, eq)]
+#[derive(PartialEq)]
+pub struct Reference {
+    pub(crate) inner: adsm_core::reference::Reference,
+}
+
+#[pymethods]
+impl Reference {
+    /// % stance of each point, strictly increasing within [0, 100], shape ``(n,)``.
+    #[getter]
+    fn stance_pct<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.stance_pct)
+    }
+
+    /// Mean vertical GRF (BW) at each ``stance_pct``, shape ``(n,)``.
+    #[getter]
+    fn mean_bw<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.mean_bw)
+    }
+
+    /// Standard deviation (BW) at each ``stance_pct``, shape ``(n,)``; ``None`` when
+    /// the file has no ``sd_bw`` column (and for templates).
+    #[getter]
+    fn sd_bw<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.sd_bw.as_deref().map(|v| vector(py, v))
+    }
+
+    /// Where the curve comes from: the file path, or the template's description
+    /// (starting with ``"TEMPLATE, not measured"``).
+    #[getter]
+    fn source(&self) -> String {
+        self.inner.source.clone()
+    }
+
+    /// Whether this is a generated template rather than a measurement.
+    #[getter]
+    fn is_template(&self) -> bool {
+        self.inner.is_template()
+    }
+
+    /// The mean curve resampled linearly at 0, 1, ..., 100 % stance.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray
+    ///     float64, shape ``(101,)`` (BW); clamped to the first / last value outside
+    ///     the file's range. The curve :func:`adsm.correlation` compares with.
+    fn resampled_101<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.resampled_101())
+    }
+
+    /// The reference as JSON text (``stance_pct``, ``mean_bw``, ``sd_bw``, ``source``).
+    ///
+    /// Returns
+    /// -------
+    /// str
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner)
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    }
+
+    /// Load a reference from :meth:`to_json`'s text.
+    ///
+    /// Parameters
+    /// ----------
+    /// text : str
+    ///     The JSON text.
+    ///
+    /// Returns
+    /// -------
+    /// Reference
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     If the text is not a reference.
+    #[classmethod]
+    fn from_json(_cls: &Bound<'_, PyType>, text: &str) -> PyResult<Self> {
+        serde_json::from_str(text)
+            .map(|inner| Reference { inner })
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("not a reference: {e}")))
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let text = slf.get().to_json()?;
+        let load = slf.get_type().getattr("from_json")?;
+        PyTuple::new(py, [load.into_any(), PyTuple::new(py, [text])?.into_any()])
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.stance_pct.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Reference(points={}, sd_bw={}, source={:?})",
+            self.inner.stance_pct.len(),
+            if self.inner.sd_bw.is_some() { "yes" } else { "no" },
+            self.inner.source
+        )
+    }
+}
+
+/// Read a measured vGRF reference CSV file.
+///
+/// Lines starting with ``#`` are comments, blank lines are skipped; the header must
+/// name ``stance_pct`` and ``mean_bw`` and may name ``sd_bw`` (other columns are
+/// ignored). ``stance_pct`` must be strictly increasing within [0, 100]; at least two
+/// data rows. The shape of ``shared/reference/vgrf_*.csv``.
+///
+/// Parameters
+/// ----------
+/// path : str or os.PathLike
+///     The CSV file.
+///
+/// Returns
+/// -------
+/// Reference
+///
+/// Raises
+/// ------
+/// ReferenceFileError
+///     The file cannot be parsed; ``path`` and ``line`` (1-based, 0: the file as a
+///     whole) locate the fault.
+/// OSError
+///     The file cannot be read (``FileNotFoundError`` if it does not exist).
+#[pyfunction]
+fn load_reference(py: Python<'_>, path: PathBuf) -> PyResult<Reference> {
+    py.detach(|| adsm_core::reference::load_reference(&path))
+        .map(|inner| Reference { inner })
+        .map_err(error::to_py)
+}
+
+/// The template vGRF curve at a speed (not a measurement).
+///
+/// A generic normal-walking curve on 0, 1, ..., 100 % stance: monotone cubic
+/// (PCHIP) through 0 BW at 0 %, two peaks, a mid-stance trough and 0 BW at 100 %,
+/// landmarks interpolated between 1.0, 1.25 and 1.5 m/s (clamped outside). Its
+/// ``source`` starts with ``"TEMPLATE, not measured"``.
+///
+/// Parameters
+/// ----------
+/// speed : float, default 1.25
+///     Walking speed (m/s).
+///
+/// Returns
+/// -------
+/// Reference
+#[pyfunction]
+#[pyo3(signature = (speed = 1.25))]
+fn template(speed: f64) -> Reference {
+    Reference {
+        inner: adsm_core::reference::template(speed),
+    }
+}
+
+/// Pearson correlation of a solution's vGRF with a reference (SPEC §6).
+///
+/// Compares ``solution.vgrf_101`` with ``reference.resampled_101()``: 101 points at
+/// 0, 1, ..., 100 % stance.
+///
+/// Parameters
+/// ----------
+/// solution : Solution
+/// reference : Reference
+///
+/// Returns
+/// -------
+/// float
+///     Pearson r in [-1, 1]; ``nan`` if a curve is constant.
+#[pyfunction]
+fn correlation(solution: PyRef<'_, Solution>, reference: PyRef<'_, Reference>) -> f64 {
+    adsm_core::reference::pearson_r(&solution.inner.vgrf_101, &reference.inner)
+}
+
+/// Root-mean-square difference of a solution's vGRF from a reference (BW).
+///
+/// Over the 101 points of ``solution.vgrf_101`` and ``reference.resampled_101()``.
+///
+/// Parameters
+/// ----------
+/// solution : Solution
+/// reference : Reference
+///
+/// Returns
+/// -------
+/// float
+///     RMSE in body weights.
+#[pyfunction]
+fn rmse(solution: PyRef<'_, Solution>, reference: PyRef<'_, Reference>) -> f64 {
+    adsm_core::reference::rmse(&solution.inner.vgrf_101, &reference.inner)
+}
+
+/// Register this module's classes and functions.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Reference>()?;
+    m.add_function(wrap_pyfunction!(load_reference, m)?)?;
+    m.add_function(wrap_pyfunction!(template, m)?)?;
+    m.add_function(wrap_pyfunction!(correlation, m)?)?;
+    m.add_function(wrap_pyfunction!(rmse, m)?)?;
+    Ok(())
+}

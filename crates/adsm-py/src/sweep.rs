@@ -1,0 +1,424 @@
+//! `sweep` and `SweepResult`: a thin wrapper of `adsm_core::sweep` (the continuation
+//! policy, the chains and their parallel run all live in the core).
+
+use crate::reference::Reference;
+use crate::{error, vector, Count, Solution};
+use adsm_core::reference::template;
+use adsm_core::sweep::{
+    run_sweep, table1_held, table1_values, with_threads, PointEvent, Retry, SweepParam,
+    SweepSpec, TABLE1_SPEED, TABLE1_STEP_LENGTH,
+};
+use adsm_core::{Params, Settings};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::{PyImportError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple, PyType};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A finished parameter sweep: one row per swept value, in order.
+///
+/// Returned by :func:`adsm.sweep`. Immutable; ``rows``, ``curves`` and
+/// ``solutions`` are built fresh on every access. Supports ``len()``, ``==`` and
+/// :func:`pickle` (through JSON).
+#[pyclass(module = "adsm", name = "SweepResult", frozen, eq)]
+#[derive(PartialEq)]
+pub struct SweepResult {
+    inner: adsm_core::sweep::SweepResult,
+}
+
+fn retry_text(r: &Retry) -> Option<String> {
+    match r {
+        Retry::None => None,
+        Retry::WarmFailed => Some("warm_failed".into()),
+        Retry::Jump(what) => Some(format!("jump: {what}")),
+    }
+}
+
+#[pymethods]
+impl SweepResult {
+    /// The swept parameter: ``"k"``, ``"c"`` or ``"alpha"``.
+    #[getter]
+    fn param(&self) -> &'static str {
+        self.inner.spec.param.name()
+    }
+
+    /// The swept values in sweep order, float64 shape ``(n,)``.
+    #[getter]
+    fn values<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vector(py, &self.inner.spec.values)
+    }
+
+    /// Whether points were warm-started from their neighbour (continuation).
+    #[getter]
+    fn warm(&self) -> bool {
+        self.inner.spec.warm
+    }
+
+    /// The base parameters (the held values; the swept field is overwritten per
+    /// point), as a dict.
+    #[getter]
+    fn base<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::to_python(py, &self.inner.spec.base)
+    }
+
+    /// ``source`` of the reference that ``r`` and ``rmse`` compare with (None: none).
+    #[getter]
+    fn reference(&self) -> Option<String> {
+        self.inner.reference.clone()
+    }
+
+    /// One dict per point, in sweep order.
+    ///
+    /// Keys: ``value`` (float), ``status`` (str), ``iterations`` (int, of the kept
+    /// solve), ``total_iterations`` (int, of every attempt), ``J``, ``J_w``, ``J_f``,
+    /// ``T_DS``, ``T_stance``, ``peak_vgrf`` (float), ``n_peaks`` (int), ``r`` and
+    /// ``rmse`` (float, or None when undefined), ``time`` (s, all attempts),
+    /// ``start`` (``"cold"``, ``"neighbour"`` or ``"next_neighbour"``: where the kept
+    /// solve started) and ``retry`` (None, ``"warm_failed"`` or ``"jump: ..."``: why
+    /// a warm-started point was also solved cold).
+    #[getter]
+    fn rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for r in &self.inner.rows {
+            let d = PyDict::new(py);
+            d.set_item("value", r.value)?;
+            d.set_item("status", r.status.to_string())?;
+            d.set_item("iterations", r.iterations)?;
+            d.set_item("total_iterations", r.total_iterations)?;
+            d.set_item("J", r.j)?;
+            d.set_item("J_w", r.j_w)?;
+            d.set_item("J_f", r.j_f)?;
+            d.set_item("T_DS", r.t_ds)?;
+            d.set_item("T_stance", r.t_stance)?;
+            d.set_item("peak_vgrf", r.peak_vgrf)?;
+            d.set_item("n_peaks", r.n_peaks)?;
+            d.set_item("r", r.r)?;
+            d.set_item("rmse", r.rmse)?;
+            d.set_item("time", r.time)?;
+            d.set_item("start", r.start.to_string())?;
+            d.set_item("retry", retry_text(&r.retry))?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// vGRF at 0, 1, ..., 100 % stance of every point: float64 shape ``(n, 101)``
+    /// (BW), row ``i`` is ``solutions[i].vgrf_101``.
+    #[getter]
+    fn curves<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let rows = &self.inner.rows;
+        let flat: Vec<f64> = rows
+            .iter()
+            .flat_map(|r| r.solution.vgrf_101.iter().copied())
+            .collect();
+        Array2::from_shape_vec((rows.len(), flat.len() / rows.len().max(1)), flat)
+            .expect("every curve has 101 points")
+            .into_pyarray(py)
+    }
+
+    /// The kept solution of every point (a list of :class:`Solution`).
+    #[getter]
+    fn solutions(&self, py: Python<'_>) -> PyResult<Vec<Py<Solution>>> {
+        self.inner
+            .rows
+            .iter()
+            .map(|r| {
+                Py::new(
+                    py,
+                    Solution {
+                        inner: r.solution.clone(),
+                    },
+                )
+            })
+            .collect()
+    }
+
+    /// Number of points that did not converge.
+    #[getter]
+    fn failed(&self) -> usize {
+        self.inner.failed()
+    }
+
+    /// :attr:`rows` as a ``pandas.DataFrame`` (one row per point, the dict keys as
+    /// columns).
+    ///
+    /// Returns
+    /// -------
+    /// pandas.DataFrame
+    ///
+    /// Raises
+    /// ------
+    /// ImportError
+    ///     If pandas is not installed (it is optional: ``pip install pandas``).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|e| {
+            PyImportError::new_err(format!(
+                "SweepResult.to_pandas() needs pandas, which is not installed \
+                 (pip install pandas); use SweepResult.rows for plain dicts ({e})"
+            ))
+        })?;
+        pandas.getattr("DataFrame")?.call1((self.rows(py)?,))
+    }
+
+    /// The whole sweep (spec, reference source, rows with their solutions) as JSON.
+    ///
+    /// Returns
+    /// -------
+    /// str
+    ///     One element of the ``sweeps`` array of the CLI's ``results.json``.
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Load a sweep from :meth:`to_json`'s text (or one element of the ``sweeps``
+    /// array of ``adsm sweep --out``'s ``results.json``).
+    ///
+    /// Parameters
+    /// ----------
+    /// text : str
+    ///
+    /// Returns
+    /// -------
+    /// SweepResult
+    ///
+    /// Raises
+    /// ------
+    /// ValueError
+    ///     If the text is not a sweep.
+    #[classmethod]
+    fn from_json(_cls: &Bound<'_, PyType>, text: &str) -> PyResult<Self> {
+        serde_json::from_str(text)
+            .map(|inner| SweepResult { inner })
+            .map_err(|e| PyValueError::new_err(format!("not a sweep result: {e}")))
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let text = slf.get().to_json()?;
+        let load = slf.get_type().getattr("from_json")?;
+        PyTuple::new(py, [load.into_any(), PyTuple::new(py, [text])?.into_any()])
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.rows.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner.spec;
+        let b = &s.base;
+        let held: Vec<String> = [("k", b.k), ("c", b.c), ("alpha", b.alpha)]
+            .iter()
+            .filter(|(name, _)| *name != s.param.name())
+            .map(|(name, v)| format!("{name}={v}"))
+            .collect();
+        let (lo, hi) = s.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+        format!(
+            "SweepResult(param='{}', points={}, range=[{lo}, {hi}], failed={}, speed={}, {}, n_ds={}, n_ss={})",
+            s.param,
+            self.inner.rows.len(),
+            self.inner.failed(),
+            b.speed,
+            held.join(", "),
+            b.mesh.n_ds,
+            b.mesh.n_ss
+        )
+    }
+}
+
+/// The `reference=` argument: None (the template at `speed`), a Reference, or a path.
+fn reference_arg(
+    py: Python<'_>,
+    arg: Option<&Bound<'_, PyAny>>,
+    speed: f64,
+) -> PyResult<adsm_core::reference::Reference> {
+    let Some(arg) = arg else {
+        return Ok(template(speed));
+    };
+    if let Ok(r) = arg.cast::<Reference>() {
+        return Ok(r.get().inner.clone());
+    }
+    let path: PathBuf = arg.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "reference must be None, an adsm.Reference or a path, not {}",
+            arg.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        ))
+    })?;
+    py.detach(|| adsm_core::reference::load_reference(&path))
+        .map_err(error::to_py)
+}
+
+/// Sweep one parameter with continuation (the paper's Table 1 sweeps, SPEC §7).
+///
+/// Each point is a full solve; with ``warm=True`` a point starts from the previous
+/// converged point and is re-solved cold when that fails or jumps (the core's
+/// continuation policy, as ``adsm sweep``). The GIL is released while solving.
+/// Results (all but wall times) do not depend on ``threads``.
+///
+/// Parameters
+/// ----------
+/// param : {"k", "c", "alpha"}, default "k"
+///     The swept parameter.
+/// values : sequence of float, optional
+///     Its values in sweep order; default the paper's 20 Table 1 values.
+/// reference : Reference or str or os.PathLike, optional
+///     Measured vGRF for the rows' ``r`` and ``rmse`` (a path is read with
+///     :func:`load_reference`); default the template at ``speed``
+///     (:func:`template`), as the CLI.
+/// warm : bool, default True
+///     Continuation from the neighbour; False solves every point cold.
+/// threads : int, optional
+///     Worker threads for the independent chains, in [1, 1024]; default all cores.
+/// progress : bool, default False
+///     Print one line per finished point to stderr.
+/// speed : float, default 1.25
+///     Walking speed (m/s).
+/// step_length : float, optional
+///     Step length (m); default 0.62 at 1.25 m/s (Table 1), the paper's at 1.0 and
+///     1.5 m/s; required at other speeds.
+/// k, c, alpha : float, optional
+///     The held parameters; default the Table 1 values of the sweep (stiffness:
+///     c = 100, alpha = 0; damping: k = 2e4, alpha = 0; weight: k = 5e4, c = 100).
+///     The swept one must not be given.
+/// n_ds, n_ss : int, default 20, 40
+///     Collocation intervals in double and single support, each in [2, 2000].
+/// max_iter : int, optional
+///     Maximal SQP iterations per solve (default 1000).
+/// segments : int, default 1
+///     Split the values into this many independent contiguous chains (each starts
+///     cold), run in parallel. Results depend on ``segments``, never on ``threads``.
+/// tol : float, optional
+///     Scaled KKT tolerance (default 1e-6).
+///
+/// Returns
+/// -------
+/// SweepResult
+///     A point that does not converge is a row with its status, never an error.
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     A parameter out of range (``field`` names it: ``"param"``, ``"values"``,
+///     ``"k"``, ``"threads"``, ...), or the swept parameter given as held.
+/// ReferenceFileError
+///     ``reference`` is a path to a malformed file.
+///
+/// Examples
+/// --------
+/// >>> import adsm
+/// >>> res = adsm.sweep("k", [4e4, 5e4], n_ds=3, n_ss=4)
+/// >>> res.curves.shape
+/// (2, 101)
+#[pyfunction]
+#[pyo3(signature = (
+    param = "k", values = None, reference = None, warm = true, threads = None,
+    progress = false, speed = 1.25, step_length = None, k = None, c = None,
+    alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn sweep(
+    py: Python<'_>,
+    param: &str,
+    values: Option<Vec<f64>>,
+    reference: Option<Bound<'_, PyAny>>,
+    warm: bool,
+    threads: Option<i64>,
+    progress: bool,
+    speed: f64,
+    step_length: Option<f64>,
+    k: Option<f64>,
+    c: Option<f64>,
+    alpha: Option<f64>,
+    n_ds: i64,
+    n_ss: i64,
+    max_iter: Option<i64>,
+    segments: i64,
+    tol: Option<f64>,
+) -> PyResult<SweepResult> {
+    let p: SweepParam = param.parse().map_err(|m: String| {
+        error::invalid_parameter(py, m, "param", None, "one of \"k\", \"c\", \"alpha\"")
+    })?;
+    let given = match p {
+        SweepParam::K => k,
+        SweepParam::C => c,
+        SweepParam::Alpha => alpha,
+    };
+    if let Some(v) = given {
+        return Err(error::invalid_parameter(
+            py,
+            format!("{p} = {v} given, but {p} is the swept parameter: give its values with values="),
+            p.name(),
+            Some(v),
+            "not given when it is the swept parameter",
+        ));
+    }
+    let (hk, hc, ha) = table1_held(p);
+    let (n_ds, n_ss) = (Count::new("n_ds", n_ds), Count::new("n_ss", n_ss));
+    let step_length =
+        step_length.or(((speed - TABLE1_SPEED).abs() < 1e-12).then_some(TABLE1_STEP_LENGTH));
+    let base = Params::builder()
+        .speed(speed)
+        .step_length_opt(step_length)
+        .k(k.unwrap_or(hk))
+        .c(c.unwrap_or(hc))
+        .alpha(alpha.unwrap_or(ha))
+        .mesh(n_ds.get(), n_ss.get())
+        .build()
+        .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
+    let defaults = Settings::default();
+    let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
+    let settings = Settings::builder()
+        .max_iter(max_iter.get())
+        .tol(tol.unwrap_or(defaults.tol))
+        .acceptable_tol(defaults.acceptable_tol)
+        .max_time(defaults.max_time)
+        .build()
+        .map_err(|e| error::to_py(max_iter.fix(e)))?;
+    let values = values.unwrap_or_else(|| table1_values(p));
+    let mut spec = SweepSpec::new(p, values, base);
+    spec.warm = warm;
+    let segments = Count::new("segments", segments);
+    spec.segments = segments.get();
+    let threads = threads.map(|t| Count::new("threads", t));
+    let reference = reference_arg(py, reference.as_ref(), speed)?;
+
+    let total = spec.values.len();
+    let done = AtomicUsize::new(0);
+    let on_point = |e: &PointEvent| {
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        if progress {
+            eprintln!(
+                "adsm.sweep: {n}/{total} points ({} = {}: {})",
+                e.param,
+                e.value,
+                if e.success { "converged" } else { "failed" }
+            );
+        }
+    };
+    let n_threads = threads.as_ref().map(|t| t.get());
+    let result = py
+        .detach(|| {
+            with_threads(n_threads, || {
+                run_sweep(&spec, &settings, Some(&reference), &on_point)
+            })
+        })
+        .and_then(|r| r)
+        .map_err(|e| {
+            let e = segments.fix(e);
+            error::to_py(match &threads {
+                Some(t) => t.fix(e),
+                None => e,
+            })
+        })?;
+    Ok(SweepResult { inner: result })
+}
+
+/// Register this module's classes and functions.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<SweepResult>()?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    Ok(())
+}
