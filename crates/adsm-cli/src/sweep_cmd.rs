@@ -3,8 +3,9 @@
 use crate::Failure;
 use adsm_core::reference::{load_reference, template, Reference};
 use adsm_core::sweep::{
-    run_sweeps, table1_held, table1_values, with_threads, write_outputs, PointEvent, SweepParam,
-    SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED, TABLE1_STEP_LENGTH,
+    run_sweeps_checkpointed, table1_held, table1_values, with_threads, write_outputs, Checkpoint,
+    PointEvent, SweepParam, SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED,
+    TABLE1_STEP_LENGTH,
 };
 use adsm_core::{Mesh, Params, Settings};
 use anyhow::Context;
@@ -28,9 +29,14 @@ pub struct RunOpts {
     /// Worker threads for the independent chains (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Write summary.csv, curves.csv and results.json into this directory.
+    /// Write summary.csv, curves.csv and results.json into this directory (finished
+    /// points are also kept in DIR/checkpoint as they complete).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Continue an interrupted run into the same --out DIR: points already finished
+    /// there with the same parameters and settings are reused, not solved again.
+    #[arg(long, requires = "out")]
+    resume: bool,
     /// Maximal SQP iterations per solve.
     #[arg(long)]
     max_iter: Option<usize>,
@@ -304,8 +310,18 @@ fn run_and_report(
             b.inc(1);
         }
     };
+    let checkpoint = o.out.as_deref().map(Checkpoint::new);
+    if let Some(cp) = &checkpoint {
+        if !o.resume && cp.dir().exists() {
+            // A fresh run never reuses an earlier run's points.
+            std::fs::remove_dir_all(cp.dir())
+                .with_context(|| format!("clearing {}", cp.dir().display()))?;
+        }
+    }
     let t0 = std::time::Instant::now();
-    let results = with_threads(o.threads, || run_sweeps(jobs, settings, &on_point))??;
+    let results = with_threads(o.threads, || {
+        run_sweeps_checkpointed(jobs, settings, &on_point, checkpoint.as_ref())
+    })??;
     let wall = t0.elapsed().as_secs_f64();
     if let Some(b) = &bar {
         b.finish_and_clear();

@@ -511,6 +511,77 @@ fn make_row(
     }
 }
 
+/// Where a sweep keeps finished points so that an interrupted run can resume:
+/// `DIR/checkpoint/<param>-<index>.json` per point of the forward pass and
+/// `DIR/checkpoint/<param>-<first>-<last>.chain.json` once a chain (backward pass
+/// included) is final. Each file is written atomically and holds the row together with
+/// its exact parameters and settings; a file that does not match the run is ignored.
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    dir: PathBuf,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Saved<T> {
+    settings: Settings,
+    warm: bool,
+    item: T,
+}
+
+impl Checkpoint {
+    /// Checkpoints under `out_dir/checkpoint`.
+    pub fn new(out_dir: &Path) -> Checkpoint {
+        Checkpoint {
+            dir: out_dir.join("checkpoint"),
+        }
+    }
+
+    fn point_path(&self, param: SweepParam, i: usize) -> PathBuf {
+        self.dir.join(format!("{}-{i}.json", param.name()))
+    }
+
+    fn chain_path(&self, param: SweepParam, r: &std::ops::Range<usize>) -> PathBuf {
+        self.dir
+            .join(format!("{}-{}-{}.chain.json", param.name(), r.start, r.end))
+    }
+
+    fn save<T: Serialize>(
+        &self,
+        path: &Path,
+        settings: &Settings,
+        warm: bool,
+        item: T,
+    ) -> Result<(), AdsmError> {
+        std::fs::create_dir_all(&self.dir).map_err(|e| AdsmError::Io {
+            path: self.dir.display().to_string(),
+            source: e,
+        })?;
+        let text = serde_json::to_string(&Saved {
+            settings: settings.clone(),
+            warm,
+            item,
+        })
+        .expect("rows serialize");
+        write_atomic(path, text.as_bytes())
+    }
+
+    fn load<T: for<'de> Deserialize<'de>>(
+        &self,
+        path: &Path,
+        settings: &Settings,
+        warm: bool,
+    ) -> Option<T> {
+        let text = std::fs::read_to_string(path).ok()?;
+        let saved: Saved<T> = serde_json::from_str(&text).ok()?;
+        (saved.settings == *settings && saved.warm == warm).then_some(saved.item)
+    }
+
+    /// The checkpoint directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+}
+
 /// Run one chain (points `range` of `spec`) sequentially.
 fn run_chain(
     spec: &SweepSpec,
@@ -518,10 +589,51 @@ fn run_chain(
     settings: &Settings,
     reference: Option<&Reference>,
     progress: Progress,
+    checkpoint: Option<&Checkpoint>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
+    let matches = |row: &SweepRow, i: usize| -> bool {
+        spec.point_params(i).is_ok_and(|p| row.solution.params == p)
+            && row.value.to_bits() == spec.values[i].to_bits()
+            && row.param == spec.param
+    };
+    if let Some(cp) = checkpoint {
+        let path = cp.chain_path(spec.param, &range);
+        if let Some(rows) = cp.load::<Vec<SweepRow>>(&path, settings, spec.warm) {
+            if rows.len() == range.len()
+                && rows.iter().zip(range.clone()).all(|(r, i)| matches(r, i))
+            {
+                for (row, i) in rows.iter().zip(range.clone()) {
+                    progress(&PointEvent {
+                        param: spec.param,
+                        index: i,
+                        value: row.value,
+                        success: row.is_success(),
+                    });
+                }
+                return Ok(rows);
+            }
+        }
+    }
     let mut rows: Vec<SweepRow> = Vec::with_capacity(range.len());
     let mut last_good: Option<Solution> = None;
+    let chain_range = range.clone();
     for i in range {
+        if let Some(row) = checkpoint.and_then(|cp| {
+            cp.load::<SweepRow>(&cp.point_path(spec.param, i), settings, spec.warm)
+                .filter(|r| matches(r, i))
+        }) {
+            if row.is_success() {
+                last_good = Some(row.solution.clone());
+            }
+            progress(&PointEvent {
+                param: spec.param,
+                index: i,
+                value: row.value,
+                success: row.is_success(),
+            });
+            rows.push(row);
+            continue;
+        }
         let p = spec.point_params(i)?;
         let neighbour = if spec.warm { last_good.as_ref() } else { None };
         let row = match neighbour {
@@ -581,6 +693,9 @@ fn run_chain(
         if row.is_success() {
             last_good = Some(row.solution.clone());
         }
+        if let Some(cp) = checkpoint {
+            cp.save(&cp.point_path(spec.param, i), settings, spec.warm, &row)?;
+        }
         progress(&PointEvent {
             param: spec.param,
             index: i,
@@ -591,6 +706,14 @@ fn run_chain(
     }
     if spec.warm {
         backward_pass(spec, &mut rows, settings, reference)?;
+    }
+    if let Some(cp) = checkpoint {
+        cp.save(
+            &cp.chain_path(spec.param, &chain_range),
+            settings,
+            spec.warm,
+            &rows,
+        )?;
     }
     Ok(rows)
 }
@@ -660,6 +783,18 @@ pub fn run_sweeps(
     settings: &Settings,
     progress: Progress,
 ) -> Result<Vec<SweepResult>, AdsmError> {
+    run_sweeps_checkpointed(jobs, settings, progress, None)
+}
+
+/// [`run_sweeps`] that keeps every finished point in `checkpoint` and reuses the
+/// points (and final chains) found there from an earlier, interrupted run of the same
+/// sweep with the same settings: nothing finished is solved again.
+pub fn run_sweeps_checkpointed(
+    jobs: &[(SweepSpec, Option<Reference>)],
+    settings: &Settings,
+    progress: Progress,
+    checkpoint: Option<&Checkpoint>,
+) -> Result<Vec<SweepResult>, AdsmError> {
     settings.validate()?;
     for (spec, _) in jobs {
         spec.validate()?;
@@ -673,7 +808,14 @@ pub fn run_sweeps(
         .par_iter()
         .map(|(j, r)| {
             let (spec, reference) = &jobs[*j];
-            run_chain(spec, r.clone(), settings, reference.as_ref(), progress)
+            run_chain(
+                spec,
+                r.clone(),
+                settings,
+                reference.as_ref(),
+                progress,
+                checkpoint,
+            )
         })
         .collect();
     let mut results: Vec<SweepResult> = jobs
