@@ -148,56 +148,41 @@ impl Settings {
 #[derive(Clone, Debug)]
 pub struct SettingsBuilder(Settings);
 
+/// One builder setter per settings field: `$name(value)` sets `Settings::$name`.
+macro_rules! setters {
+    ($($(#[$doc:meta])* $name:ident: $ty:ty;)*) => {
+        $(
+            $(#[$doc])*
+            pub fn $name(mut self, v: $ty) -> Self {
+                self.0.$name = v;
+                self
+            }
+        )*
+    };
+}
+
 impl SettingsBuilder {
-    /// KKT tolerance.
-    pub fn tol(mut self, v: f64) -> Self {
-        self.0.tol = v;
-        self
-    }
-    /// Acceptable tolerance.
-    pub fn acceptable_tol(mut self, v: f64) -> Self {
-        self.0.acceptable_tol = v;
-        self
-    }
-    /// Iteration limit.
-    pub fn max_iter(mut self, v: usize) -> Self {
-        self.0.max_iter = v;
-        self
-    }
-    /// Time limit (s).
-    pub fn max_time(mut self, v: f64) -> Self {
-        self.0.max_time = v;
-        self
-    }
-    /// Safeguard box.
-    pub fn trust_box(mut self, v: f64) -> Self {
-        self.0.trust_box = v;
-        self
-    }
-    /// Hessian regularization.
-    pub fn hessian_reg(mut self, v: f64) -> Self {
-        self.0.hessian_reg = v;
-        self
-    }
-    /// Subproblem tolerance.
-    pub fn qp_tol(mut self, v: f64) -> Self {
-        self.0.qp_tol = v;
-        self
-    }
-    /// Subproblem iteration limit.
-    pub fn qp_max_iter(mut self, v: u32) -> Self {
-        self.0.qp_max_iter = v;
-        self
-    }
-    /// Armijo constant.
-    pub fn armijo(mut self, v: f64) -> Self {
-        self.0.armijo = v;
-        self
-    }
-    /// Per-iteration log on stderr.
-    pub fn verbose(mut self, v: bool) -> Self {
-        self.0.verbose = v;
-        self
+    setters! {
+        /// KKT tolerance.
+        tol: f64;
+        /// Acceptable tolerance.
+        acceptable_tol: f64;
+        /// Iteration limit.
+        max_iter: usize;
+        /// Time limit (s).
+        max_time: f64;
+        /// Largest step box.
+        trust_box: f64;
+        /// Hessian regularization.
+        hessian_reg: f64;
+        /// Subproblem tolerance.
+        qp_tol: f64;
+        /// Subproblem iteration limit.
+        qp_max_iter: u32;
+        /// Armijo constant.
+        armijo: f64;
+        /// Per-iteration log on stderr.
+        verbose: bool;
     }
     /// Validate and build.
     pub fn build(self) -> Result<Settings, AdsmError> {
