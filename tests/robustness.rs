@@ -89,3 +89,28 @@ fn solves_are_bit_identical() {
         .zip(&b.multipliers)
         .all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+/// A point made to fail (k = 1 N/m cannot carry the body: the static deflection is
+/// 684 m) is a row with its failure status, and every other point's result is exactly
+/// what the sweep gives without it.
+#[test]
+fn failing_point_leaves_the_other_points_intact() {
+    use adsm::sweep::{no_progress, run_sweep, table1_base, SweepParam, SweepSpec};
+    let base = table1_base(SweepParam::K, adsm::Mesh { n_ds: 3, n_ss: 4 }).unwrap();
+    let st = Settings::builder().max_iter(200).build().unwrap();
+    let with_bad = SweepSpec::new(SweepParam::K, vec![2e4, 1.0, 3e4], base.clone());
+    let without = SweepSpec::new(SweepParam::K, vec![2e4, 3e4], base);
+    let a = run_sweep(&with_bad, &st, None, &no_progress).unwrap();
+    let b = run_sweep(&without, &st, None, &no_progress).unwrap();
+    assert_eq!(a.rows.len(), 3);
+    assert!(
+        !a.rows[1].is_success(),
+        "k = 1 N/m should fail, got {:?}",
+        a.rows[1].status
+    );
+    for (ra, rb) in [(&a.rows[0], &b.rows[0]), (&a.rows[2], &b.rows[1])] {
+        assert_eq!(ra.value, rb.value);
+        assert_eq!(ra.status, rb.status);
+        assert_eq!(ra.j.to_bits(), rb.j.to_bits(), "k = {}", ra.value);
+    }
+}
