@@ -1,0 +1,45 @@
+//! `adsm sweep` refuses bad input with exit code 2 and a message naming it, before
+//! any solve.
+
+use std::process::Command;
+
+fn sweep(args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
+        .arg("sweep")
+        .args(args)
+        .args(["--n-ds", "3", "--n-ss", "4"])
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+#[test]
+fn bad_sweep_input_exits_2_naming_it() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--param", "x"], "x"),
+        (&["--param", "k", "--values", "1e4,abc"], "abc"),
+        (&["--param", "k", "--values", "-5"], "k"),
+        (&["--param", "c", "--values", "-1"], "c"),
+        (&["--param", "alpha", "--values", "2"], "alpha"),
+        (&["--param", "k", "--range", "1e4:2e4"], "range"),
+        (&["--param", "k", "--range", "0:1e4:3", "--log"], "log"),
+        (&["--param", "k", "--segments", "0"], "segments"),
+        (&["--param", "k", "--threads", "0"], "threads"),
+        (&["--param", "k", "--resume"], "out"),
+        (
+            &["--param", "k", "--reference", "/nonexistent/ref.csv"],
+            "ref.csv",
+        ),
+    ];
+    for (args, needle) in cases {
+        let (code, err) = sweep(args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(
+            err.to_lowercase().contains(&needle.to_lowercase()),
+            "{args:?}: stderr does not name {needle}: {err}"
+        );
+    }
+}
