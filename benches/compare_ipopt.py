@@ -1,0 +1,628 @@
+#!/usr/bin/env python3
+"""adsm against CasADi + IPOPT on the same transcription (SPEC v2, issue 5).
+
+The NLP below replicates ``crates/adsm-core/src/transcription.rs`` exactly: mesh
+(N_DS, N_SS) = (20, 40), the variable layout (node states, leg-2 states,
+interval-constant controls, T_DS, power slacks at nodes and interval midpoints), the
+fixed values s1(0) = ṡ1(0) = 0 and s2(T_DS) = ṡ2(T_DS) = 0, trapezoidal defects,
+Simpson J_w with Hermite midpoint states, J_f from second divided differences with
+ε = 1, periodicity, path constraints once per physical node, the T_DS and safety
+bounds, the variable / row scales of ``Scales`` and the objective divided by J0.
+The default initial guess is guess.rs's ``default_guess``; warm starts copy the
+neighbour's node trajectory, clamp it into the bounds and refill the slacks
+(guess.rs's ``warm_start`` on the same mesh).
+
+The NLP is built once per structure (slacks for alpha < 1, none at alpha = 1) with
+(k, c, alpha, speed, step length) as CasADi parameters, so graph building is timed
+separately from the solves. IPOPT (MUMPS, exact Hessian) at tol 1e-8; adsm through
+its Python bindings, same process, default settings.
+
+Every adsm solution is also evaluated in this NLP (constraint violation and J), which
+validates the CasADi transcription against adsm's on every case.
+
+    python3 benches/compare_ipopt.py --cases fig4 --modes cold,warm --out fig4.csv
+    python3 benches/compare_ipopt.py --cases all --modes cold,warm --out results.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Tuple
+
+import casadi as ca
+import numpy as np
+
+import adsm
+
+# ----- constants (params.rs defaults, SPEC §1) -----
+MASS, GRAV, LMAX = 69.7, 9.81, 1.21
+B_POS, B_NEG = 0.25, 1.20
+JF_EPS = 1.0
+N_DS, N_SS = 20, 40
+TDS_FRACTION = 0.2
+STEP_LENGTHS = {1.00: 0.53, 1.25: 0.62, 1.50: 0.69}
+TIE_REL = 1e-6
+FEAS_TOL = 1e-6  # scaled constraint violation for a solution to count as feasible
+
+
+# ----- cases (SPEC §7; sweep.rs table1_values / FIG4_CASES) -----
+@dataclass
+class Case:
+    name: str
+    chain: str  # warm-start chain ("k", "c", "alpha", or "fig4")
+    speed: float
+    step: float
+    k: float
+    c: float
+    alpha: float
+
+
+def table1_cases() -> List[Case]:
+    c_vals = [0.0, 1e3] + [2.5e3 * i for i in range(1, 17)] + [5e4, 6e4]
+    a_vals = [0.0, 1e-6, 5e-6, 1e-5, 2.5e-5, 5e-5, 7.5e-5, 1e-4, 2.5e-4, 5e-4, 7.5e-4,
+              1e-3, 2.5e-3, 5e-3, 7.5e-3, 1e-2, 5e-2, 1e-1, 5e-1, 1.0]
+    out = [Case(f"k={5e3 * i:g}", "k", 1.25, 0.62, 5e3 * i, 100.0, 0.0) for i in range(1, 21)]
+    out += [Case(f"c={c:g}", "c", 1.25, 0.62, 2e4, c, 0.0) for c in c_vals]
+    out += [Case(f"alpha={a:g}", "alpha", 1.25, 0.62, 5e4, 100.0, a) for a in a_vals]
+    return out
+
+
+def fig4_cases() -> List[Case]:
+    return [Case(f"fig4 v={v:.2f}", "fig4", v, STEP_LENGTHS[v], k, c, a)
+            for v, k, c, a in [(1.00, 4e4, 1e4, 2.2e-4), (1.25, 5e4, 2e4, 2.2e-4),
+                               (1.50, 7e4, 4.2e4, 1.9e-4)]]
+
+
+# ----- layout (transcription.rs Layout) -----
+class Layout:
+    def __init__(self, n_ds: int, n_ss: int, has_slacks: bool):
+        self.n_ds, self.n_ss, self.has_slacks = n_ds, n_ss, has_slacks
+        n = self.n = n_ds + n_ss
+        self.off_z2 = 6 * (n + 1)
+        self.off_u1 = self.off_z2 + 2 * (n_ds + 1)
+        self.off_u2 = self.off_u1 + n
+        self.tds = self.off_u2 + n_ds
+        self.off_p1 = self.tds + 1
+        if has_slacks:
+            self.off_p2 = self.off_p1 + 2 * (2 * n + 1)
+            self.n_var = self.off_p2 + 2 * (2 * n_ds + 1)
+        else:
+            self.off_p2 = self.n_var = self.off_p1
+        self.n_core = self.tds + 1
+
+    def z1(self, node: int, k: int) -> int:
+        return 6 * node + k
+
+    def z2(self, node: int, k: int) -> int:
+        return self.off_z2 + 2 * node + k
+
+    def u1(self, j: int) -> int:
+        return self.off_u1 + j
+
+    def u2(self, j: int) -> int:
+        return self.off_u2 + j
+
+    def p(self, leg: int, pt: int, neg: bool) -> int:
+        return (self.off_p1 if leg == 1 else self.off_p2) + 2 * pt + int(neg)
+
+    def is_ds(self, j: int) -> bool:
+        return j < self.n_ds
+
+    def ds_state(self, node: int) -> List[int]:
+        return [self.z1(node, k) for k in range(6)] + [self.z2(node, 0), self.z2(node, 1)]
+
+    def ss_state(self, node: int) -> List[int]:
+        return [self.z1(node, k) for k in range(6)]
+
+    def n_force_samples(self) -> int:
+        return self.n + 1 + self.n_ds
+
+    def force_sample(self, q: int) -> Tuple[int, int]:
+        if q <= self.n:
+            return self.z1(q, 4), self.z1(q, 5)
+        return self.z2(q - self.n, 0), self.z2(q - self.n, 1)
+
+    def gap_is_ds(self, g: int) -> bool:
+        return self.is_ds(g) if g < self.n else True
+
+
+# ----- scales (transcription.rs Scales); works on floats and CasADi expressions -----
+def scales(k, alpha, speed, step):
+    t = step / speed
+    w = MASS * GRAV
+    s = w / k
+    return dict(pos=0.1, vel=0.1, s=s, sd=5.0 * s / t, u=25.0 * s / (t * t), tds=0.1 * t,
+                power=w * 0.1, force=w, obj=(1.0 - alpha) * w * 0.01 + alpha * w / t ** 1.5)
+
+
+def var_scale_list(lay: Layout, sc) -> list:
+    vs = [1.0] * lay.n_var
+    st = [sc["pos"], sc["pos"], sc["vel"], sc["vel"], sc["s"], sc["sd"]]
+    for node in range(lay.n + 1):
+        for k in range(6):
+            vs[lay.z1(node, k)] = st[k]
+    for node in range(lay.n_ds + 1):
+        vs[lay.z2(node, 0)] = sc["s"]
+        vs[lay.z2(node, 1)] = sc["sd"]
+    for j in range(lay.n):
+        vs[lay.u1(j)] = sc["u"]
+    for j in range(lay.n_ds):
+        vs[lay.u2(j)] = sc["u"]
+    vs[lay.tds] = sc["tds"]
+    for i in range(lay.off_p1, lay.n_var):
+        vs[i] = sc["power"]
+    return vs
+
+
+def row_scale_list(lay: Layout, sc) -> list:
+    cs = [sc["pos"], sc["pos"], sc["vel"], sc["vel"], sc["s"], sc["sd"], sc["s"], sc["sd"]]
+    rows = []
+    for j in range(lay.n):
+        rows += cs[: 8 if lay.is_ds(j) else 6]
+    rows += cs[:6]
+    if lay.has_slacks:
+        rows += [sc["power"]] * (2 * lay.n + 1 + 2 * lay.n_ds + 1)
+    rows += [sc["pos"]] * (lay.n + 1 + lay.n_ds)
+    rows += [sc["force"]] * (lay.n + lay.n_ds - 1)
+    return rows
+
+
+def bounds(lay: Layout, step: float, speed: float) -> Tuple[np.ndarray, np.ndarray]:
+    """Physical bounds (transcription.rs Transcription::new)."""
+    lo = np.full(lay.n_var, -np.inf)
+    hi = np.full(lay.n_var, np.inf)
+    for node in range(lay.n + 1):
+        lo[lay.z1(node, 1)], hi[lay.z1(node, 1)] = 0.3 * LMAX, LMAX
+        lo[lay.z1(node, 4)], hi[lay.z1(node, 4)] = -0.5 * LMAX, 0.0
+    for node in range(lay.n_ds + 1):
+        lo[lay.z2(node, 0)], hi[lay.z2(node, 0)] = -0.5 * LMAX, 0.0
+    for i in [lay.z1(0, 4), lay.z1(0, 5), lay.z2(lay.n_ds, 0), lay.z2(lay.n_ds, 1)]:
+        lo[i] = hi[i] = 0.0
+    lo[lay.tds], hi[lay.tds] = 0.005, 0.9 * step / speed
+    lo[lay.off_p1:] = 0.0
+    return lo, hi
+
+
+# ----- model (model.rs), symbolic -----
+def leg_force(s, sd, k, c):
+    return -s * (k - c * sd)
+
+
+def leg_length(x, y, foot):
+    return ca.sqrt((x - foot) ** 2 + y ** 2)
+
+
+def leg_power(com, s, sd, foot, k, c):
+    x, y, vx, vy = com
+    ldot = ((x - foot) * vx + y * vy) / leg_length(x, y, foot)
+    return leg_force(s, sd, k, c) * (ldot - sd)
+
+
+def com_accel(x, y, legs, k, c):
+    fx, fy = 0.0, -MASS * GRAV
+    for s, sd, foot in legs:
+        f = leg_force(s, sd, k, c)
+        ll = leg_length(x, y, foot)
+        fx = fx + f * (x - foot) / ll
+        fy = fy + f * y / ll
+    return fx / MASS, fy / MASS
+
+
+def rhs_ds(z, u1, u2, k, c, step):
+    ax, ay = com_accel(z[0], z[1], [(z[4], z[5], 0.0), (z[6], z[7], -step)], k, c)
+    return [z[2], z[3], ax, ay, z[5], u1, z[7], u2]
+
+
+def rhs_ss(z, u1, k, c):
+    ax, ay = com_accel(z[0], z[1], [(z[4], z[5], 0.0)], k, c)
+    return [z[2], z[3], ax, ay, z[5], u1]
+
+
+def hermite_mid(a, b, da, db, h):
+    return (a + b) * 0.5 + h * (da - db) * 0.125
+
+
+class Structure:
+    """One NLP (mesh and slack structure) with parameters p = (k, c, alpha, speed, step)."""
+
+    def __init__(self, n_ds: int, n_ss: int, has_slacks: bool, ipopt_opts: dict):
+        t0 = time.perf_counter()
+        lay = self.lay = Layout(n_ds, n_ss, has_slacks)
+        xs = ca.SX.sym("xs", lay.n_var)
+        p = ca.SX.sym("p", 5)
+        k, c, alpha, speed, step = (p[i] for i in range(5))
+        T = step / speed
+        sc = scales(k, alpha, speed, step)
+        vs = ca.vertcat(*var_scale_list(lay, sc))
+        rs = ca.vertcat(*row_scale_list(lay, sc))
+        x = xs * vs
+        X = [x[i] for i in range(lay.n_var)]
+        tds = X[lay.tds]
+        h_ds = tds / n_ds
+        h_ss = (T - tds) / n_ss
+        hj = lambda j: h_ds if lay.is_ds(j) else h_ss  # noqa: E731
+        n = lay.n
+        g = []
+        # collocation defects
+        for j in range(n):
+            if lay.is_ds(j):
+                za = [X[i] for i in lay.ds_state(j)]
+                zb = [X[i] for i in lay.ds_state(j + 1)]
+                u1, u2 = X[lay.u1(j)], X[lay.u2(j)]
+                fa = rhs_ds(za, u1, u2, k, c, step)
+                fb = rhs_ds(zb, u1, u2, k, c, step)
+                g += [zb[q] - za[q] - h_ds * 0.5 * (fa[q] + fb[q]) for q in range(8)]
+            else:
+                za = [X[i] for i in lay.ss_state(j)]
+                zb = [X[i] for i in lay.ss_state(j + 1)]
+                u1 = X[lay.u1(j)]
+                fa, fb = rhs_ss(za, u1, k, c), rhs_ss(zb, u1, k, c)
+                g += [zb[q] - za[q] - h_ss * 0.5 * (fa[q] + fb[q]) for q in range(6)]
+        # periodicity
+        a0 = [X[lay.z1(0, q)] for q in range(4)] + [X[lay.z2(0, 0)], X[lay.z2(0, 1)]]
+        aN = [X[lay.z1(n, q)] for q in range(6)]
+        per = [aN[q] - a0[q] for q in range(6)]
+        per[0] = per[0] - step
+        g += per
+        # powers at nodes and midpoints (the slack definitions)
+        powers = []
+        for leg, n_int in [(1, n), (2, n_ds)]:
+            foot = 0.0 if leg == 1 else -step
+            for pt in range(2 * n_int + 1):
+                if pt % 2 == 0:
+                    node = pt // 2
+                    com = [X[lay.z1(node, q)] for q in range(4)]
+                    if leg == 1:
+                        s, sd = X[lay.z1(node, 4)], X[lay.z1(node, 5)]
+                    else:
+                        s, sd = X[lay.z2(node, 0)], X[lay.z2(node, 1)]
+                else:
+                    j = pt // 2
+                    h = hj(j)
+                    if lay.is_ds(j):
+                        za = [X[i] for i in lay.ds_state(j)]
+                        zb = [X[i] for i in lay.ds_state(j + 1)]
+                        fa = rhs_ds(za, 0.0, 0.0, k, c, step)
+                        fb = rhs_ds(zb, 0.0, 0.0, k, c, step)
+                    else:
+                        za = [X[i] for i in lay.ss_state(j)]
+                        zb = [X[i] for i in lay.ss_state(j + 1)]
+                        fa, fb = rhs_ss(za, 0.0, k, c), rhs_ss(zb, 0.0, k, c)
+                    com = [hermite_mid(za[q], zb[q], fa[q], fb[q], h) for q in range(4)]
+                    i_s, i_sd = (4, 5) if leg == 1 else (6, 7)
+                    s = hermite_mid(za[i_s], zb[i_s], za[i_sd], zb[i_sd], h)
+                    sd = (za[i_sd] + zb[i_sd]) * 0.5
+                powers.append((leg, pt, leg_power(com, s, sd, foot, k, c)))
+        if has_slacks:
+            for leg, pt, pw in powers:
+                g.append(pw - X[lay.p(leg, pt, False)] + X[lay.p(leg, pt, True)])
+        self.n_eq = len(g)
+        # path constraints, once per physical node
+        for node in range(n + 1):
+            g.append(leg_length(X[lay.z1(node, 0)], X[lay.z1(node, 1)], 0.0) - LMAX)
+        for node in range(1, n_ds + 1):
+            g.append(leg_length(X[lay.z1(node, 0)], X[lay.z1(node, 1)], -step) - LMAX)
+        for node in range(1, n + 1):
+            g.append(-leg_force(X[lay.z1(node, 4)], X[lay.z1(node, 5)], k, c))
+        for node in range(1, n_ds):
+            g.append(-leg_force(X[lay.z2(node, 0)], X[lay.z2(node, 1)], k, c))
+        gs = ca.vertcat(*g) / rs
+        self.n_g = len(g)
+        # J_w (Simpson over slacks) and J_f (second divided differences)
+        def simpson(pp, pm):
+            total = 0.0
+            for leg, n_int in [(1, n), (2, n_ds)]:
+                for j in range(n_int):
+                    acc = 0.0
+                    for pt, wt in [(2 * j, 1.0), (2 * j + 1, 4.0), (2 * j + 2, 1.0)]:
+                        acc = acc + wt * (pp(leg, pt) / B_POS + pm(leg, pt) / B_NEG)
+                    total = total + hj(j) / 6.0 * acc
+            return total
+
+        pw_of = {(leg, pt): pw for leg, pt, pw in powers}
+        jw_traj = simpson(lambda leg, pt: ca.fmax(pw_of[leg, pt], 0.0),
+                          lambda leg, pt: ca.fmax(-pw_of[leg, pt], 0.0))
+        ksamp = lay.n_force_samples()
+        forces = [leg_force(X[a], X[b], k, c) for a, b in map(lay.force_sample, range(ksamp))]
+        gap_h = [h_ds if lay.gap_is_ds(q) else h_ss for q in range(ksamp - 1)]
+        r2 = 0.0
+        for i in range(1, ksamp - 1):
+            h0, h1 = gap_h[i - 1], gap_h[i]
+            d2 = ((forces[i + 1] - forces[i]) / h1 - (forces[i] - forces[i - 1]) / h0) * 2.0 / (h0 + h1)
+            r2 = r2 + (h0 + h1) * 0.5 * d2 ** 2
+        jf = ca.sqrt(r2 + JF_EPS)
+        if has_slacks:
+            jw = simpson(lambda leg, pt: X[lay.p(leg, pt, False)],
+                         lambda leg, pt: X[lay.p(leg, pt, True)])
+            f = ((1.0 - alpha) * jw + alpha * jf) / sc["obj"]
+        else:
+            f = alpha * jf / sc["obj"]
+        self.f_fn = ca.Function("f", [xs, p], [f])
+        self.g_fn = ca.Function("g", [xs, p], [gs])
+        # J recomputed from the trajectory (J_w from |P| itself, not from the slacks)
+        self.parts_fn = ca.Function("parts", [xs, p], [jw_traj, jf])
+        self.power_fn = ca.Function("powers", [xs, p], [ca.vertcat(*[pw for _, _, pw in powers])])
+        self.solver = ca.nlpsol("ipopt", "ipopt", {"x": xs, "p": p, "f": f, "g": gs}, ipopt_opts)
+        self.build_time = time.perf_counter() - t0
+        self.lbg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_g - self.n_eq, -np.inf)])
+        self.ubg = np.zeros(self.n_g)
+
+    # --- numeric helpers ---
+    def scale_vec(self, case: Case) -> np.ndarray:
+        return np.array(var_scale_list(self.lay, scales(case.k, case.alpha, case.speed, case.step)),
+                        dtype=float)
+
+    def pvec(self, case: Case) -> np.ndarray:
+        return np.array([case.k, case.c, case.alpha, case.speed, case.step])
+
+    def fill_slacks(self, x_phys: np.ndarray, case: Case) -> np.ndarray:
+        """guess.rs fill_slacks: P⁺ = max(P, 0), P⁻ = max(−P, 0) of the trajectory."""
+        x = x_phys.copy()
+        lay = self.lay
+        if not lay.has_slacks:
+            return x
+        vs = self.scale_vec(case)
+        pw = np.array(self.power_fn(x / vs, self.pvec(case))).ravel()
+        pts = [(1, pt) for pt in range(2 * lay.n + 1)] + [(2, pt) for pt in range(2 * lay.n_ds + 1)]
+        for (leg, pt), v in zip(pts, pw):
+            x[lay.p(leg, pt, False)] = max(v, 0.0)
+            x[lay.p(leg, pt, True)] = max(-v, 0.0)
+        return x
+
+    def default_guess(self, case: Case) -> np.ndarray:
+        """guess.rs default_guess, physical."""
+        lay = self.lay
+        t = case.step / case.speed
+        tds = TDS_FRACTION * t
+        v = case.speed
+        s_static = -MASS * GRAV / case.k
+        x_at = lambda tm: -0.5 * case.step + v * (tm - 0.5 * tds)  # noqa: E731
+        x0 = x_at(0.0)
+        y0 = (0.99 * LMAX) ** 2 - x0 * x0
+        y0 = math.sqrt(y0) if y0 > 0.0 else 0.5 * LMAX
+        w = math.pi / tds
+        s1 = lambda tm: 0.5 * s_static * (1.0 - math.cos(w * tm)) if tm < tds else s_static  # noqa: E731
+        sd1 = lambda tm: 0.5 * s_static * w * math.sin(w * tm) if tm < tds else 0.0  # noqa: E731
+        u1 = lambda tm: 0.5 * s_static * w * w * math.cos(w * tm) if tm < tds else 0.0  # noqa: E731
+        h_ds = tds / lay.n_ds
+        h_ss = (t - tds) / lay.n_ss
+        t_node = lambda nd: nd * h_ds if nd <= lay.n_ds else tds + (nd - lay.n_ds) * h_ss  # noqa: E731
+        t_mid = lambda j: 0.5 * (t_node(j) + t_node(j + 1))  # noqa: E731
+        x = np.zeros(lay.n_var)
+        for nd in range(lay.n + 1):
+            tm = t_node(nd)
+            for q, val in enumerate([x_at(tm), y0, v, 0.0, s1(tm), sd1(tm)]):
+                x[lay.z1(nd, q)] = val
+        for nd in range(lay.n_ds + 1):
+            tm = t_node(nd)
+            x[lay.z2(nd, 0)] = s_static - s1(tm)
+            x[lay.z2(nd, 1)] = -sd1(tm)
+        for j in range(lay.n):
+            x[lay.u1(j)] = u1(t_mid(j))
+        for j in range(lay.n_ds):
+            x[lay.u2(j)] = -u1(t_mid(j))
+        x[lay.tds] = tds
+        return self.fill_slacks(x, case)
+
+    def warm_guess(self, core_phys: np.ndarray, case: Case) -> np.ndarray:
+        """guess.rs warm_start on the same mesh: copy, clamp into bounds, refill slacks."""
+        x = np.zeros(self.lay.n_var)
+        x[: self.lay.n_core] = core_phys[: self.lay.n_core]
+        lo, hi = bounds(self.lay, case.step, case.speed)
+        x = np.clip(x, lo, hi)
+        return self.fill_slacks(x, case)
+
+    def from_adsm(self, sol) -> np.ndarray:
+        """Physical variable vector of an adsm Solution (slacks recomputed from the power)."""
+        lay = self.lay
+        x = np.zeros(lay.n_var)
+        st, l2, u = np.asarray(sol.states), np.asarray(sol.leg2_states), np.asarray(sol.controls)
+        for nd in range(lay.n + 1):
+            for q in range(6):
+                x[lay.z1(nd, q)] = st[nd, q]
+        for nd in range(lay.n_ds + 1):
+            x[lay.z2(nd, 0)], x[lay.z2(nd, 1)] = l2[nd, 0], l2[nd, 1]
+        for j in range(lay.n):
+            x[lay.u1(j)] = u[j, 0]
+        for j in range(lay.n_ds):
+            x[lay.u2(j)] = u[j, 1]
+        x[lay.tds] = sol.T_DS
+        p = sol.params
+        case = Case("", "", p["speed"], p["step_length"], p["k"], p["c"], p["alpha"])
+        return self.fill_slacks(x, case)
+
+    def evaluate(self, x_phys: np.ndarray, case: Case) -> Dict[str, float]:
+        """Scaled max violation (rows and bounds), J from the slacks and from the trajectory."""
+        vs = self.scale_vec(case)
+        xs = x_phys / vs
+        pv = self.pvec(case)
+        gv = np.array(self.g_fn(xs, pv)).ravel()
+        viol_eq = float(np.max(np.abs(gv[: self.n_eq]))) if self.n_eq else 0.0
+        viol_in = float(max(0.0, np.max(gv[self.n_eq:])))
+        lo, hi = bounds(self.lay, case.step, case.speed)
+        viol_b = float(max(0.0, np.max((lo - x_phys) / vs), np.max((x_phys - hi) / vs)))
+        j0 = scales(case.k, case.alpha, case.speed, case.step)["obj"]
+        f = float(self.f_fn(xs, pv))
+        jw, jf = (float(v) for v in self.parts_fn(xs, pv))
+        a = case.alpha
+        j_traj = (1.0 - a) * jw + a * jf if a > 0 else jw
+        return dict(viol=max(viol_eq, viol_in, viol_b), viol_eq=viol_eq, viol_ineq=viol_in,
+                    viol_bounds=viol_b, J_obj=f * j0, J=j_traj, J_w=jw, J_f=jf)
+
+    def solve(self, x0_phys: np.ndarray, case: Case) -> dict:
+        vs = self.scale_vec(case)
+        lo, hi = bounds(self.lay, case.step, case.speed)
+        t0 = time.perf_counter()
+        res = self.solver(x0=x0_phys / vs, p=self.pvec(case), lbx=lo / vs, ubx=hi / vs,
+                          lbg=self.lbg, ubg=self.ubg)
+        t_call = time.perf_counter() - t0
+        st = self.solver.stats()
+        x = np.array(res["x"]).ravel() * vs
+        return dict(x=x, status=st["return_status"], iters=st["iter_count"],
+                    t_wall=st.get("t_wall_total", float("nan")), t_call=t_call,
+                    success=bool(st["success"]))
+
+
+class Ipopt:
+    def __init__(self, n_ds: int, n_ss: int, max_wall: float):
+        self.n_ds, self.n_ss = n_ds, n_ss
+        self.opts = {"ipopt.tol": 1e-8, "ipopt.print_level": 0, "print_time": False,
+                     "record_time": True, "ipopt.sb": "yes",
+                     "ipopt.linear_solver": "mumps", "ipopt.max_wall_time": max_wall}
+        self.structs: Dict[bool, Structure] = {}
+
+    def get(self, alpha: float) -> Structure:
+        key = alpha < 1.0
+        if key not in self.structs:
+            self.structs[key] = Structure(self.n_ds, self.n_ss, key, self.opts)
+            s = self.structs[key]
+            print(f"# built CasADi NLP (slacks={key}): {s.lay.n_var} variables, {s.n_g} rows "
+                  f"({s.n_eq} equalities), graph building {s.build_time:.2f} s", flush=True)
+        return self.structs[key]
+
+
+def rel_gap(a: float, b: float) -> float:
+    return (a - b) / max(abs(b), 1e-300)
+
+
+def winner(ad_ok: bool, ad_j: float, ip_ok: bool, ip_j: float) -> str:
+    if ad_ok and ip_ok:
+        g = rel_gap(ip_j, ad_j)
+        return "tie" if abs(g) <= TIE_REL else ("adsm" if ad_j < ip_j else "ipopt")
+    return "adsm" if ad_ok else ("ipopt" if ip_ok else "none")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cases", choices=["table1", "fig4", "all"], default="all")
+    ap.add_argument("--modes", default="cold,warm")
+    ap.add_argument("--limit", type=int, default=None, help="first N cases only")
+    ap.add_argument("--out", default=None, help="CSV of the per-case results")
+    ap.add_argument("--n-ds", type=int, default=N_DS)
+    ap.add_argument("--n-ss", type=int, default=N_SS)
+    ap.add_argument("--max-wall", type=float, default=300.0, help="per-solve limit (s), both solvers")
+    args = ap.parse_args()
+    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+    if any(m not in ("cold", "warm") for m in modes):
+        ap.error("--modes: cold, warm")
+    cases = {"table1": table1_cases(), "fig4": fig4_cases(),
+             "all": table1_cases() + fig4_cases()}[args.cases]
+    if args.limit is not None:
+        cases = cases[: args.limit]
+
+    ip = Ipopt(args.n_ds, args.n_ss, args.max_wall)
+    print(f"# adsm {adsm.__version__}, casadi {ca.__version__}; mesh ({args.n_ds}, {args.n_ss}); "
+          f"{len(cases)} cases, modes {modes}", flush=True)
+    rows: List[dict] = []
+    hdr = (f"{'mode':4} {'case':20} {'start':5} {'J_adsm':>12} {'J_ipopt':>12} {'rel_gap':>9} "
+           f"{'it_a':>5} {'it_i':>5} {'t_adsm':>7} {'t_ipopt':>7} {'t_ip+bld':>8} {'ratio':>6} "
+           f"{'viol_a':>8} {'viol_i':>8} {'dJ_val':>8}  status_adsm / status_ipopt")
+    # cold solutions of each solver, reused to warm-start the perturbed Fig. 4 cases
+    cold_sols: Dict[str, Tuple[object, np.ndarray]] = {}
+    for mode in modes:
+        print(f"\n## mode {mode}\n{hdr}", flush=True)
+        prev: Dict[str, Tuple[Optional[object], Optional[np.ndarray]]] = {}
+        for case in cases:
+            start = "cold"
+            ad_init, ip_init = None, None
+            if mode == "warm" and case.chain == "fig4":
+                # warm re-solve after a 1 % change of k, from each solver's own cold solution
+                if case.name not in cold_sols:
+                    st0 = ip.get(case.alpha)
+                    s0 = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
+                                    alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss,
+                                    max_time=args.max_wall)
+                    cold_sols[case.name] = (s0, st0.solve(st0.default_guess(case), case)["x"])
+                ad_init, ip_init = cold_sols[case.name]
+                case = Case(case.name + " k+1%", case.chain, case.speed, case.step,
+                            case.k * 1.01, case.c, case.alpha)
+                start = "warm"
+            elif mode == "warm":
+                ad_prev, ip_prev = prev.get(case.chain, (None, None))
+                if ad_prev is not None:
+                    ad_init, start = ad_prev, "warm"
+                if ip_prev is not None:
+                    ip_init, start = ip_prev, "warm"
+            st = ip.get(case.alpha)
+            # adsm
+            t0 = time.perf_counter()
+            sol = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
+                             alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss, init=ad_init,
+                             max_time=args.max_wall)
+            t_ad = time.perf_counter() - t0
+            # IPOPT
+            x0 = st.default_guess(case) if ip_init is None else st.warm_guess(ip_init, case)
+            r = st.solve(x0, case)
+            # both solutions evaluated in the CasADi NLP
+            ev_a = st.evaluate(st.from_adsm(sol), case)
+            ev_i = st.evaluate(r["x"], case)
+            ad_ok = sol.converged and ev_a["viol"] <= FEAS_TOL
+            ip_ok = r["success"] and ev_i["viol"] <= FEAS_TOL
+            if mode == "cold":
+                cold_sols[case.name] = (sol, r["x"])
+            if mode == "warm":
+                a_keep = sol if sol.converged else prev.get(case.chain, (None, None))[0]
+                i_keep = r["x"] if r["success"] else prev.get(case.chain, (None, None))[1]
+                prev[case.chain] = (a_keep, i_keep)
+            gap = rel_gap(ev_i["J"], sol.J)
+            dj_val = rel_gap(ev_a["J"], sol.J)  # adsm's J re-evaluated by the CasADi NLP
+            dj_obj = rel_gap(ev_a["J_obj"], sol.J)  # ... and through the scaled objective f·J0
+            t_bld = r["t_call"] + st.build_time
+            row = dict(mode=mode, case=case.name, chain=case.chain, speed=case.speed, k=case.k,
+                       c=case.c, alpha=case.alpha, start=start,
+                       J_adsm=sol.J, J_ipopt=ev_i["J"], rel_gap=gap,
+                       iter_adsm=sol.iterations, iter_ipopt=r["iters"],
+                       t_adsm=t_ad, t_adsm_info=sol.info["times"]["total"],
+                       t_ipopt=r["t_wall"], t_ipopt_call=r["t_call"], t_build=st.build_time,
+                       t_ipopt_with_build=t_bld, ratio=r["t_wall"] / t_ad,
+                       ratio_with_build=t_bld / t_ad,
+                       status_adsm=sol.status, status_ipopt=r["status"],
+                       viol_adsm=ev_a["viol"], viol_ipopt=ev_i["viol"],
+                       J_adsm_in_casadi=ev_a["J"], J_adsm_casadi_obj=ev_a["J_obj"],
+                       validation_rel_gap=dj_val, validation_obj_rel_gap=dj_obj, winner=winner(ad_ok, sol.J, ip_ok, ev_i["J"]))
+            rows.append(row)
+            print(f"{mode:4} {case.name:20} {start:5} {sol.J:12.6g} {ev_i['J']:12.6g} {gap:9.2e} "
+                  f"{sol.iterations:5d} {r['iters']:5d} {t_ad:7.2f} {r['t_wall']:7.2f} {t_bld:8.2f} "
+                  f"{row['ratio']:6.2f} {ev_a['viol']:8.1e} {ev_i['viol']:8.1e} {dj_val:8.1e}  "
+                  f"{sol.status} / {r['status']}", flush=True)
+            if args.out:
+                write_csv(args.out, rows)
+
+    print("\n## summary (ratio = IPOPT time / adsm time; > 1: adsm faster)")
+    for mode in modes:
+        rs = [r for r in rows if r["mode"] == mode]
+        timed = [r for r in rs if mode == "cold" or r["start"] == "warm"]
+        if not rs:
+            continue
+        med = statistics.median([r["ratio"] for r in timed]) if timed else float("nan")
+        medb = statistics.median([r["ratio_with_build"] for r in timed]) if timed else float("nan")
+        wins = {w: sum(r["winner"] == w for r in rs) for w in ("adsm", "ipopt", "tie", "none")}
+        print(f"{mode}: {len(rs)} cases ({len(timed)} timed); median t_adsm {statistics.median([r['t_adsm'] for r in timed]):.2f} s, "
+              f"t_ipopt {statistics.median([r['t_ipopt'] for r in timed]):.2f} s; median ratio {med:.2f} "
+              f"(with graph building {medb:.2f}); lower J: adsm {wins['adsm']}, IPOPT {wins['ipopt']}, "
+              f"tie {wins['tie']}, neither feasible {wins['none']}; adsm equal-or-lower "
+              f"{wins['adsm'] + wins['tie']}/{len(rs)}; max |J re-eval gap| "
+              f"{max(abs(r['validation_rel_gap']) for r in rs):.1e} (objective f*J0: "
+              f"{max(abs(r['validation_obj_rel_gap']) for r in rs):.1e}), max adsm viol in CasADi "
+              f"{max(r['viol_adsm'] for r in rs):.1e}")
+    return 0
+
+
+def write_csv(path: str, rows: List[dict]) -> None:
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    import os
+    os.replace(tmp, path)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
