@@ -464,7 +464,8 @@ class Structure:
         t_call = time.perf_counter() - t0
         st = self.solver.stats()
         x = np.array(res["x"]).ravel() * vs
-        return dict(x=x, status=st["return_status"], iters=st["iter_count"],
+        t_eval = sum(v for kk, v in st.items() if kk.startswith("t_wall_nlp_"))
+        return dict(x=x, status=st["return_status"], iters=st["iter_count"], t_eval=t_eval,
                     t_wall=st.get("t_wall_total", float("nan")), t_call=t_call,
                     success=bool(st["success"]))
 
@@ -579,7 +580,12 @@ def main() -> int:
                        J_adsm=sol.J, J_ipopt=ev_i["J"], rel_gap=gap,
                        iter_adsm=sol.iterations, iter_ipopt=r["iters"],
                        t_adsm=t_ad, t_adsm_info=sol.info["times"]["total"],
-                       t_ipopt=r["t_wall"], t_ipopt_call=r["t_call"], t_build=st.build_time,
+                       qp_iter_adsm=sol.info["qp_iterations"],
+                       t_adsm_subproblem=sol.info["times"]["subproblem"],
+                       t_adsm_hessian=sol.info["times"]["hessian"],
+                       t_adsm_line_search=sol.info["times"]["line_search"],
+                       t_adsm_evaluation=sol.info["times"]["evaluation"],
+                       t_ipopt=r["t_wall"], t_ipopt_nlp_eval=r["t_eval"], t_ipopt_call=r["t_call"], t_build=st.build_time,
                        t_ipopt_with_build=t_bld, ratio=r["t_wall"] / t_ad,
                        ratio_with_build=t_bld / t_ad,
                        status_adsm=sol.status, status_ipopt=r["status"],
