@@ -301,6 +301,45 @@ impl Solution {
         Self::from_json(cls, &text)
     }
 
+    /// Plot the solution with matplotlib (optional: ``pip install matplotlib``).
+    ///
+    /// The same as :func:`adsm.plot_solution` (see there for the figures).
+    ///
+    /// Parameters
+    /// ----------
+    /// reference : Reference, optional
+    ///     Measured vGRF for ``kind="grf"``; None: the template at the solution's speed
+    ///     (labelled as a template).
+    /// kind : {"grf", "trajectory"}
+    ///     ``"grf"``: vGRF against % stance with the reference mean ± sd (Fig. 4);
+    ///     ``"trajectory"``: CoM path, actuator length, spring deflection, leg forces and
+    ///     leg power (Fig. 5).
+    /// ax : matplotlib.axes.Axes, optional
+    ///     Draw into these axes (``kind="grf"`` only).
+    ///
+    /// Returns
+    /// -------
+    /// matplotlib.figure.Figure
+    ///
+    /// Raises
+    /// ------
+    /// ImportError
+    ///     If matplotlib is not installed.
+    /// ValueError
+    ///     For an unknown ``kind``, or ``ax`` with ``kind="trajectory"``.
+    #[pyo3(signature = (reference=None, kind="grf", ax=None))]
+    fn plot<'py>(
+        slf: &Bound<'py, Self>,
+        reference: Option<Bound<'py, PyAny>>,
+        kind: &str,
+        ax: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("adsm.plotting")?
+            .getattr("plot_solution")?
+            .call1((slf, reference, kind, ax))
+    }
+
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
         let py = slf.py();
         let text = serde_json::to_string(&slf.get().inner)

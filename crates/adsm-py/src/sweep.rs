@@ -194,6 +194,44 @@ impl SweepResult {
             .map_err(|e| PyValueError::new_err(format!("not a sweep result: {e}")))
     }
 
+    /// Plot the sweep with matplotlib (optional: ``pip install matplotlib``).
+    ///
+    /// The same as :func:`adsm.plot_sweep` (see there for the figures).
+    ///
+    /// Parameters
+    /// ----------
+    /// kind : {"family", "summary"}
+    ///     ``"family"``: the vGRF curve of every point against % stance (Fig. 2);
+    ///     ``"summary"``: r, J_w, T_stance and peak vGRF against the swept value
+    ///     (Fig. 3; log axis for alpha).
+    /// reference : Reference, optional
+    ///     Drawn as mean ± sd behind the family (``kind="family"`` only).
+    /// ax : matplotlib.axes.Axes, optional
+    ///     Draw into these axes (``kind="family"`` only).
+    ///
+    /// Returns
+    /// -------
+    /// matplotlib.figure.Figure
+    ///
+    /// Raises
+    /// ------
+    /// ImportError
+    ///     If matplotlib is not installed.
+    /// ValueError
+    ///     For an unknown ``kind``, or ``reference``/``ax`` with ``kind="summary"``.
+    #[pyo3(signature = (kind="family", reference=None, ax=None))]
+    fn plot<'py>(
+        slf: &Bound<'py, Self>,
+        kind: &str,
+        reference: Option<Bound<'py, PyAny>>,
+        ax: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("adsm.plotting")?
+            .getattr("plot_sweep")?
+            .call1((slf, kind, reference, ax))
+    }
+
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
         let py = slf.py();
         let text = slf.get().to_json()?;

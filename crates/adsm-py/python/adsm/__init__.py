@@ -23,6 +23,11 @@ template
     The template vGRF curve at a speed (not a measurement); a :class:`Reference`.
 correlation, rmse
     Pearson r and RMSE of a solution's vGRF against a reference (101 points).
+plot_solution, plot_sweep
+    matplotlib figures (optional dependency) of a solution (vGRF with the reference
+    band, or the trajectory panels) and of a sweep (vGRF family, or r, J_w, T_stance
+    and peak vGRF against the swept value); also ``Solution.plot()`` and
+    ``SweepResult.plot()``.
 
 Classes
 -------
@@ -60,6 +65,7 @@ from ._adsm import (
     sweep,
     template,
 )
+from .plotting import plot_solution, plot_sweep
 from ._errors import (
     AdsmError,
     InvalidGuessError,
@@ -80,6 +86,8 @@ __all__ = [
     "__version__",
     "correlation",
     "load_reference",
+    "plot_solution",
+    "plot_sweep",
     "rmse",
     "solve",
     "sweep",

@@ -124,6 +124,11 @@ class Solution:
     @classmethod
     def from_dict(cls, d: Dict[str, Any]) -> "Solution":
         """Rebuild a solution from :meth:`to_dict`'s output."""
+    def plot(
+        self, reference: Optional["Reference"] = None, kind: str = "grf", ax: Any = None
+    ) -> Any:
+        """matplotlib Figure of the vGRF (``"grf"``) or the trajectory (``"trajectory"``);
+        see :func:`adsm.plot_solution`."""
     def __reduce__(self) -> tuple[Any, ...]: ...
     def __eq__(self, value: object, /) -> bool: ...
 
@@ -208,6 +213,11 @@ class SweepResult:
     @property
     def failed(self) -> int:
         """Number of points that did not converge."""
+    def plot(
+        self, kind: str = "family", reference: Optional[Reference] = None, ax: Any = None
+    ) -> Any:
+        """matplotlib Figure of the vGRF family (``"family"``) or the summaries
+        (``"summary"``); see :func:`adsm.plot_sweep`."""
     def to_pandas(self) -> Any:
         """:attr:`rows` as a ``pandas.DataFrame``; ImportError without pandas."""
     def to_json(self) -> str:
