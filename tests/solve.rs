@@ -64,6 +64,31 @@ fn failed_solve_is_a_status_not_a_panic() {
 }
 
 #[test]
+fn every_invalid_setting_is_rejected_by_name() {
+    let b = Settings::builder;
+    let cases: Vec<(adsm::sqp::SettingsBuilder, &str)> = vec![
+        (b().tol(0.0), "tol"),
+        (b().tol(f64::NAN), "tol"),
+        (b().acceptable_tol(-1.0), "acceptable_tol"),
+        (b().max_time(f64::INFINITY), "max_time"),
+        (b().trust_box(0.0), "trust_box"),
+        (b().qp_tol(-1e-9), "qp_tol"),
+        (b().hessian_reg(-1.0), "hessian_reg"),
+        (b().hessian_reg(f64::NAN), "hessian_reg"),
+        (b().armijo(0.5), "armijo"),
+        (b().armijo(0.0), "armijo"),
+        (b().max_iter(0), "max_iter"),
+        (b().max_iter(200_000), "max_iter"),
+        (b().qp_max_iter(0), "qp_max_iter"),
+        (b().qp_max_iter(20_000), "qp_max_iter"),
+    ];
+    for (builder, field) in cases {
+        let e = builder.build().unwrap_err().to_string();
+        assert!(e.contains(&format!("invalid {field} =")), "{field}: {e}");
+    }
+}
+
+#[test]
 fn invalid_settings_are_rejected_by_name() {
     let e = Settings::builder()
         .tol(-1.0)
