@@ -110,7 +110,11 @@ impl Reference {
         format!(
             "Reference(points={}, sd_bw={}, source={:?})",
             self.inner.stance_pct.len(),
-            if self.inner.sd_bw.is_some() { "yes" } else { "no" },
+            if self.inner.sd_bw.is_some() {
+                "yes"
+            } else {
+                "no"
+            },
             self.inner.source
         )
     }

@@ -5,8 +5,8 @@ use crate::reference::Reference;
 use crate::{error, vector, Count, Solution};
 use adsm_core::reference::template;
 use adsm_core::sweep::{
-    run_sweep, table1_held, table1_values, with_threads, PointEvent, Retry, SweepParam,
-    SweepSpec, TABLE1_SPEED, TABLE1_STEP_LENGTH,
+    run_sweep, table1_held, table1_values, with_threads, PointEvent, Retry, SweepParam, SweepSpec,
+    TABLE1_SPEED, TABLE1_STEP_LENGTH,
 };
 use adsm_core::{Params, Settings};
 use numpy::ndarray::Array2;
@@ -251,9 +251,12 @@ impl SweepResult {
             .filter(|(name, _)| *name != s.param.name())
             .map(|(name, v)| format!("{name}={v}"))
             .collect();
-        let (lo, hi) = s.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
+        let (lo, hi) = s
+            .values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
         format!(
             "SweepResult(param='{}', points={}, range=[{lo}, {hi}], failed={}, speed={}, {}, n_ds={}, n_ss={})",
             s.param,
@@ -282,7 +285,10 @@ fn reference_arg(
     let path: PathBuf = arg.extract().map_err(|_| {
         PyTypeError::new_err(format!(
             "reference must be None, an adsm.Reference or a path, not {}",
-            arg.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+            arg.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
         ))
     })?;
     py.detach(|| adsm_core::reference::load_reference(&path))
@@ -387,7 +393,9 @@ pub fn sweep(
     if let Some(v) = given {
         return Err(error::invalid_parameter(
             py,
-            format!("{p} = {v} given, but {p} is the swept parameter: give its values with values="),
+            format!(
+                "{p} = {v} given, but {p} is the swept parameter: give its values with values="
+            ),
             p.name(),
             Some(v),
             "not given when it is the swept parameter",
