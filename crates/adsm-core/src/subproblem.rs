@@ -90,7 +90,6 @@ pub struct Subproblem {
     fixed: Vec<usize>,
     free: Vec<usize>,
     elastic: bool,
-    n_r: usize,
     has_cone: bool,
     n_cols: usize,
     p: CscMatrix<f64>,
@@ -277,7 +276,6 @@ impl Subproblem {
             fixed,
             free,
             elastic,
-            n_r,
             has_cone,
             n_cols,
             p,
@@ -290,11 +288,6 @@ impl Subproblem {
             settings,
             solver: None,
         }
-    }
-
-    /// Whether this is the elastic variant.
-    pub fn is_elastic(&self) -> bool {
-        self.elastic
     }
 
     /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables.
@@ -428,10 +421,5 @@ impl Subproblem {
             iterations: sol.iterations,
             time: start.elapsed().as_secs_f64(),
         }
-    }
-
-    /// Number of J_f residuals in the cone (0 without cone).
-    pub fn n_residuals(&self) -> usize {
-        self.n_r
     }
 }

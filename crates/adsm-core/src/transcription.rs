@@ -25,7 +25,7 @@
 use crate::model::{hermite_mid, Model, Scalar};
 use crate::params::Params;
 use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
-use num_dual::{hessian, jacobian, Dual2SVec64, DualSVec64};
+use num_dual::{hessian, jacobian};
 use serde::{Deserialize, Serialize};
 
 /// Regularization of J_f = sqrt(Σ w·D2² + ε) (N²/s³), SPEC §4.
@@ -1235,9 +1235,3 @@ pub fn clip_psd<const M: usize>(h: SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
     }
     out
 }
-
-/// Convenience for tests: dual type aliases used by the element macros.
-#[doc(hidden)]
-pub type _Dual<const M: usize> = DualSVec64<M>;
-#[doc(hidden)]
-pub type _Dual2<const M: usize> = Dual2SVec64<M>;
