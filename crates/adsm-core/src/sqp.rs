@@ -219,6 +219,12 @@ pub struct SolveInfo {
     pub elastic_solves: usize,
     /// Iterations whose model fell back to element-wise clipping.
     pub clipped_models: usize,
+    /// Second-order corrections tried (one extra subproblem each).
+    #[serde(default)]
+    pub soc_tried: usize,
+    /// Second-order corrections accepted by the line search.
+    #[serde(default)]
+    pub soc_accepted: usize,
     /// Max scaled constraint violation.
     pub constraint_violation: f64,
     /// Worst constraint's violation in physical units.
@@ -648,6 +654,7 @@ impl<'a> Sqp<'a> {
                     // Second-order correction (Maratos): shift the constraints by their
                     // curvature along d and re-solve once.
                     soc_tried = true;
+                    self.info.soc_tried += 1;
                     // c(x + d) − J d: the corrected step d' solves J d' = −c(x+d) + J d.
                     let mut c_soc = trial.c.clone();
                     let mut jd = vec![0.0; m];
@@ -675,6 +682,7 @@ impl<'a> Sqp<'a> {
                         let phit = self.objective(&xt) + nu * self.viol1(&trial.c);
                         if phit.is_finite() && phit <= phi0 - st.armijo * pred.max(0.0) {
                             accepted = true;
+                            self.info.soc_accepted += 1;
                             qp.lam = q2.lam.clone();
                             qp.z_bound = q2.z_bound.clone();
                             break;
