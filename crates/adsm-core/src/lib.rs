@@ -4,9 +4,12 @@
 //!
 //! Modules, one concept each: [`params`] (validated inputs), [`model`] (dynamics,
 //! generic over the scalar), [`transcription`] (variables, constraints, exact
-//! derivatives), [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`sqp`]
-//! (globalized SQP), [`guess`] (initial guesses and warm starts), [`solution`]
-//! (results), [`check`] (independent feasibility re-check).
+//! derivatives), [`convexify`] (the PSD quadratic model of each iteration),
+//! [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`sqp`] (globalized SQP),
+//! [`guess`] (initial guesses and warm starts), [`solution`] (results), [`check`]
+//! (independent feasibility re-check, energy balance, re-integration), [`reference`]
+//! (measured GRF files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with
+//! guarded continuation), [`io`] (atomic file writes), [`error`] (input errors).
 #![warn(missing_docs)]
 
 pub mod check;
