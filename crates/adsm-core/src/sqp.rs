@@ -538,7 +538,7 @@ impl<'a> Sqp<'a> {
             };
             let tq = Instant::now();
             let slot = use_cone as usize;
-            let sub = subs[slot].get_or_insert_with(|| {
+            let build = |elastic: bool| {
                 Subproblem::new(
                     n,
                     tr.n_eq,
@@ -547,31 +547,19 @@ impl<'a> Sqp<'a> {
                     hess_model,
                     &ev.jac,
                     use_cone.then_some((&jr, r_hat.len())),
-                    false,
+                    elastic,
                     st.qp_tol,
                     st.qp_max_iter,
                 )
-            });
+            };
+            let sub = subs[slot].get_or_insert_with(|| build(false));
             let mut qp = sub.solve(&data, 0.0);
             self.info.qp_solves += 1;
             self.info.qp_iterations += qp.iterations as u64;
             let mut lin_viol = 0.0;
             if !qp.usable() {
                 // Inconsistent (or numerically hard) linearization: elastic mode.
-                let sub = subs[2 + slot].get_or_insert_with(|| {
-                    Subproblem::new(
-                        n,
-                        tr.n_eq,
-                        m,
-                        &self.fixed,
-                        hess_model,
-                        &ev.jac,
-                        use_cone.then_some((&jr, r_hat.len())),
-                        true,
-                        st.qp_tol,
-                        st.qp_max_iter,
-                    )
-                });
+                let sub = subs[2 + slot].get_or_insert_with(|| build(true));
                 // Sℓ1QP: the elastic variables carry the merit penalty ν itself, so the
                 // step reduces the linearized violation as far as the box allows.
                 let pen = nu.max(10.0);
