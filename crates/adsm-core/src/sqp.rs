@@ -13,6 +13,10 @@ use std::time::Instant;
 /// Factor by which the box shrinks after a cut step (the cut step itself is taken).
 const RADIUS_CUT: f64 = 0.5;
 
+/// Relative predicted merit decrease below which a feasible full step is taken even
+/// if the merit function, at rounding level, does not decrease.
+const NOISE_PRED: f64 = 1e-10;
+
 /// Smallest step box (scaled units).
 const MIN_RADIUS: f64 = 1e-6;
 
@@ -571,6 +575,12 @@ impl<'a> Sqp<'a> {
                 lin_viol = qp.elastic_sum;
             }
             self.info.times.subproblem += tq.elapsed().as_secs_f64();
+            if !qp.usable() && model != HessModel::Clipped && !retry_clipped {
+                // The exact model's subproblem failed numerically: retry this iterate
+                // with the convexified fallback model.
+                retry_clipped = true;
+                continue;
+            }
             if !qp.usable() {
                 status = Status::NumericalError;
                 break;
@@ -631,9 +641,16 @@ impl<'a> Sqp<'a> {
                 let phit = self.objective(&xt) + nu * self.viol1(&trial.c);
                 // (a step whose predicted decrease is at rounding level is taken as is)
                 let noise = 1e-12 * phi0.abs().max(1.0);
+                // Near a solution the predicted decrease sinks below what the merit
+                // function resolves: a full step then counts as accepted when it keeps
+                // the iterate feasible to the tolerance (the KKT test decides).
+                let resolved_out = t == 1.0
+                    && pred <= NOISE_PRED * phi0.abs().max(1.0)
+                    && self.viol_inf(&trial.c).0 <= st.tol.max(kkt.feas);
                 if phit.is_finite()
                     && (phit <= phi0 - st.armijo * t * pred.max(0.0)
-                        || (pred <= noise && phit <= phi0 + noise))
+                        || (pred <= noise && phit <= phi0 + noise)
+                        || resolved_out)
                 {
                     accepted = true;
                     break;
