@@ -420,6 +420,18 @@ pub struct PointEvent {
     pub success: bool,
 }
 
+impl PointEvent {
+    /// The event for finished row `row`, point `index` of its sweep.
+    pub fn of(row: &SweepRow, index: usize) -> PointEvent {
+        PointEvent {
+            param: row.param,
+            index,
+            value: row.value,
+            success: row.is_success(),
+        }
+    }
+}
+
 /// A progress callback (called from worker threads).
 pub type Progress<'a> = &'a (dyn Fn(&PointEvent) + Sync);
 
@@ -603,12 +615,7 @@ fn run_chain(
                 && rows.iter().zip(range.clone()).all(|(r, i)| matches(r, i))
             {
                 for (row, i) in rows.iter().zip(range.clone()) {
-                    progress(&PointEvent {
-                        param: spec.param,
-                        index: i,
-                        value: row.value,
-                        success: row.is_success(),
-                    });
+                    progress(&PointEvent::of(row, i));
                 }
                 return Ok(rows);
             }
@@ -618,90 +625,78 @@ fn run_chain(
     let mut last_good: Option<Solution> = None;
     let chain_range = range.clone();
     for i in range {
-        if let Some(row) = checkpoint.and_then(|cp| {
+        let saved = checkpoint.and_then(|cp| {
             cp.load::<SweepRow>(&cp.point_path(spec.param, i), settings, spec.warm)
                 .filter(|r| matches(r, i))
-        }) {
-            if row.is_success() {
-                last_good = Some(row.solution.clone());
-            }
-            progress(&PointEvent {
-                param: spec.param,
-                index: i,
-                value: row.value,
-                success: row.is_success(),
-            });
-            rows.push(row);
-            continue;
-        }
+        });
+        let resumed = saved.is_some();
         let p = spec.point_params(i)?;
         let neighbour = if spec.warm { last_good.as_ref() } else { None };
-        let row = match neighbour {
-            None => {
-                let (s, t) = timed_solve(&p, settings, None)?;
-                let a = vec![attempt(Start::Cold, &s, t)];
-                make_row(
-                    spec.param,
-                    spec.values[i],
-                    s,
-                    Start::Cold,
-                    Retry::None,
-                    a,
-                    reference,
-                )
-            }
-            Some(prev) => {
-                let (w, tw) = timed_solve(&p, settings, Some(prev))?;
-                let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
-                let retry = if !w.status.is_success() {
-                    Retry::WarmFailed
-                } else if let Some(what) = jump(prev, &w) {
-                    Retry::Jump(what)
-                } else {
-                    Retry::None
-                };
-                if retry == Retry::None {
-                    make_row(
-                        spec.param,
-                        spec.values[i],
-                        w,
-                        Start::Neighbour,
-                        retry,
-                        attempts,
-                        reference,
-                    )
-                } else {
-                    let (c, tc) = timed_solve(&p, settings, None)?;
-                    attempts.push(attempt(Start::Cold, &c, tc));
-                    let (s, start) = if better(&c, &w) {
-                        (c, Start::Cold)
-                    } else {
-                        (w, Start::Neighbour)
-                    };
+        let row = if let Some(row) = saved {
+            row
+        } else {
+            match neighbour {
+                None => {
+                    let (s, t) = timed_solve(&p, settings, None)?;
+                    let a = vec![attempt(Start::Cold, &s, t)];
                     make_row(
                         spec.param,
                         spec.values[i],
                         s,
-                        start,
-                        retry,
-                        attempts,
+                        Start::Cold,
+                        Retry::None,
+                        a,
                         reference,
                     )
+                }
+                Some(prev) => {
+                    let (w, tw) = timed_solve(&p, settings, Some(prev))?;
+                    let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
+                    let retry = if !w.status.is_success() {
+                        Retry::WarmFailed
+                    } else if let Some(what) = jump(prev, &w) {
+                        Retry::Jump(what)
+                    } else {
+                        Retry::None
+                    };
+                    if retry == Retry::None {
+                        make_row(
+                            spec.param,
+                            spec.values[i],
+                            w,
+                            Start::Neighbour,
+                            retry,
+                            attempts,
+                            reference,
+                        )
+                    } else {
+                        let (c, tc) = timed_solve(&p, settings, None)?;
+                        attempts.push(attempt(Start::Cold, &c, tc));
+                        let (s, start) = if better(&c, &w) {
+                            (c, Start::Cold)
+                        } else {
+                            (w, Start::Neighbour)
+                        };
+                        make_row(
+                            spec.param,
+                            spec.values[i],
+                            s,
+                            start,
+                            retry,
+                            attempts,
+                            reference,
+                        )
+                    }
                 }
             }
         };
         if row.is_success() {
             last_good = Some(row.solution.clone());
         }
-        if let Some(cp) = checkpoint {
+        if let (Some(cp), false) = (checkpoint, resumed) {
             cp.save(&cp.point_path(spec.param, i), settings, spec.warm, &row)?;
         }
-        progress(&PointEvent {
-            param: spec.param,
-            index: i,
-            value: row.value,
-            success: row.is_success(),
-        });
+        progress(&PointEvent::of(&row, i));
         rows.push(row);
     }
     if spec.warm {
