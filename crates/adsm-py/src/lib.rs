@@ -46,6 +46,16 @@ fn vector<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 }
 
 /// A serde value as plain Python objects (dicts, lists, floats), through JSON.
+/// `__reduce__` for classes pickled through their JSON: `(type(obj).from_json, (text,))`.
+pub(crate) fn reduce_via_json<'py, T: pyo3::PyClass>(
+    slf: &Bound<'py, T>,
+    text: String,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let py = slf.py();
+    let load = slf.as_any().get_type().getattr("from_json")?;
+    PyTuple::new(py, [load.into_any(), PyTuple::new(py, [text])?.into_any()])
+}
+
 fn to_python<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(v)
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
@@ -341,11 +351,9 @@ impl Solution {
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
-        let py = slf.py();
         let text = serde_json::to_string(&slf.get().inner)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-        let load = slf.get_type().getattr("from_json")?;
-        PyTuple::new(py, [load.into_any(), PyTuple::new(py, [text])?.into_any()])
+        reduce_via_json(slf, text)
     }
 
     fn __repr__(&self) -> String {

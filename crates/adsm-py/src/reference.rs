@@ -96,10 +96,7 @@ impl Reference {
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
-        let py = slf.py();
-        let text = slf.get().to_json()?;
-        let load = slf.get_type().getattr("from_json")?;
-        PyTuple::new(py, [load.into_any(), PyTuple::new(py, [text])?.into_any()])
+        crate::reduce_via_json(slf, slf.get().to_json()?)
     }
 
     fn __len__(&self) -> usize {
