@@ -5,7 +5,7 @@
 //! Modules, one concept each: [`params`] (validated inputs), [`model`] (dynamics,
 //! generic over the scalar), [`transcription`] (variables, constraints, exact
 //! derivatives), [`convexify`] (the PSD quadratic model of each iteration),
-//! [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`sqp`] (globalized SQP),
+//! [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`sqp`] (globalized SQP), [`filter`] (its line-search filter),
 //! [`guess`] (initial guesses and warm starts), [`solution`] (results), [`check`]
 //! (independent feasibility re-check, energy balance, re-integration), [`reference`]
 //! (measured GRF files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with
@@ -15,6 +15,7 @@
 pub mod check;
 pub mod convexify;
 pub mod error;
+pub mod filter;
 pub mod guess;
 pub mod io;
 pub mod model;
@@ -29,4 +30,4 @@ pub mod transcription;
 pub use error::{AdsmError, Range};
 pub use params::{Mesh, Params, ParamsBuilder};
 pub use solution::{solve, Solution};
-pub use sqp::{Settings, SolveInfo, Status};
+pub use sqp::{Globalization, Settings, SolveInfo, Status};

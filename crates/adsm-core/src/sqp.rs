@@ -4,6 +4,7 @@
 //! mode when the linearization is inconsistent. Stops on a scaled KKT test.
 
 use crate::convexify::{Convexifier, Model as HessModel};
+use crate::filter::{Filter, Verdict};
 use crate::error::{AdsmError, Range};
 use crate::subproblem::{ConeData, QpData, Subproblem};
 use crate::transcription::{ConstraintEval, Entries, Transcription, JF_EPS};
@@ -56,6 +57,16 @@ impl std::fmt::Display for Status {
     }
 }
 
+/// How the line search decides whether a trial point is good enough.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Globalization {
+    /// Filter (IPOPT's rules); the ℓ1 merit decides where the filter rejects.
+    #[default]
+    Filter,
+    /// ℓ1 merit function f + ν·‖c‖₁ with Armijo backtracking only.
+    Merit,
+}
+
 /// SQP settings; build with [`Settings::builder`] (validated) or use the default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -78,6 +89,9 @@ pub struct Settings {
     pub qp_max_iter: u32,
     /// Armijo constant of the line search. 1e-4.
     pub armijo: f64,
+    /// Step acceptance: filter (default) or ℓ1 merit only.
+    #[serde(default)]
+    pub globalization: Globalization,
     /// Print one line per iteration to stderr.
     pub verbose: bool,
 }
@@ -94,6 +108,7 @@ impl Default for Settings {
             qp_tol: 1e-10,
             qp_max_iter: 200,
             armijo: 1e-4,
+            globalization: Globalization::Filter,
             verbose: false,
         }
     }
@@ -185,6 +200,8 @@ impl SettingsBuilder {
         qp_max_iter: u32;
         /// Armijo constant.
         armijo: f64;
+        /// Step acceptance rule.
+        globalization: Globalization;
         /// Per-iteration log on stderr.
         verbose: bool;
     }
@@ -420,6 +437,8 @@ impl<'a> Sqp<'a> {
         };
         let mut stall = 0usize;
         let mut trial = ConstraintEval::default();
+        let mut filter: Option<Filter> = None;
+        let use_filter = st.globalization == Globalization::Filter;
 
         let mut iter = 0;
         loop {
@@ -628,9 +647,11 @@ impl<'a> Sqp<'a> {
                 grad_full.iter().zip(&qp.d).map(|(a, b)| a * b).sum()
             };
             let pred = -model_df + nu * (v0 - lin_viol);
+            let filt = filter.get_or_insert_with(|| Filter::new(v0));
             let d = qp.d.clone();
             let mut t = 1.0;
             let mut accepted = false;
+            let mut verdict = Verdict::Rejected;
             let mut xt = vec![0.0; n];
             let mut soc_tried = false;
             for _ in 0..40 {
@@ -638,7 +659,15 @@ impl<'a> Sqp<'a> {
                     xt[i] = (xs[i] + t * d[i]).clamp(self.lo_s[i], self.hi_s[i]);
                 }
                 self.constraints(&xt, &mut trial, false);
-                let phit = self.objective(&xt) + nu * self.viol1(&trial.c);
+                let (ft, vt) = (self.objective(&xt), self.viol1(&trial.c));
+                let phit = ft + nu * vt;
+                if use_filter {
+                    verdict = filt.judge((v0, f0), model_df, t, (vt, ft));
+                    if verdict != Verdict::Rejected {
+                        accepted = true;
+                        break;
+                    }
+                }
                 // (a step whose predicted decrease is at rounding level is taken as is)
                 let noise = 1e-12 * phi0.abs().max(1.0);
                 // Near a solution the predicted decrease sinks below what the merit
@@ -684,8 +713,14 @@ impl<'a> Sqp<'a> {
                             xt[i] = (xs[i] + q2.d[i]).clamp(self.lo_s[i], self.hi_s[i]);
                         }
                         self.constraints(&xt, &mut trial, false);
-                        let phit = self.objective(&xt) + nu * self.viol1(&trial.c);
-                        if phit.is_finite() && phit <= phi0 - st.armijo * pred.max(0.0) {
+                        let (ft, vt) = (self.objective(&xt), self.viol1(&trial.c));
+                        let phit = ft + nu * vt;
+                        if use_filter {
+                            verdict = filt.judge((v0, f0), model_df, 1.0, (vt, ft));
+                        }
+                        if verdict != Verdict::Rejected
+                            || (phit.is_finite() && phit <= phi0 - st.armijo * pred.max(0.0))
+                        {
                             accepted = true;
                             self.info.soc_accepted += 1;
                             qp.lam = q2.lam.clone();
@@ -720,6 +755,15 @@ impl<'a> Sqp<'a> {
                 break;
             }
             retry_clipped = false;
+            if use_filter {
+                match verdict {
+                    Verdict::HType => filt.add((v0, f0)),
+                    Verdict::FType => {}
+                    // taken on the merit function's word: the filter's history no
+                    // longer describes the path, start it afresh
+                    Verdict::Rejected => filt.clear(),
+                }
+            }
             // Adapt the box to the step the merit function accepted: a cut step means
             // the model was trusted too far; a full step at the box edge may go further.
             let d_inf = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
