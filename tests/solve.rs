@@ -185,3 +185,78 @@ fn reintegration_error_shrinks_as_the_mesh_is_refined() {
     );
     assert!(errs[1] < 0.01, "CoM path off by {} m", errs[1]);
 }
+
+/// Mesh convergence on the 1.25 m/s Fig. 4 case: every mesh converges cold, passes
+/// the independent re-check, and J changes monotonically and by less than 1.5 % from
+/// (20, 40) to (80, 160).
+#[test]
+fn mesh_convergence_1_25() {
+    let mut js = Vec::new();
+    for (a, b) in [(20, 40), (40, 80), (80, 160)] {
+        let p = Params::builder()
+            .speed(1.25)
+            .k(5e4)
+            .c(2e4)
+            .alpha(2.2e-4)
+            .mesh(a, b)
+            .build()
+            .unwrap();
+        let sol = solve(&p, &Settings::default(), None).unwrap();
+        assert_eq!(
+            sol.status,
+            Status::Converged,
+            "mesh ({a}, {b}): {:?}",
+            sol.info
+        );
+        let rep = recheck(&sol);
+        assert!(
+            rep.max_scaled <= 1e-6,
+            "mesh ({a}, {b}): {} at {}",
+            rep.max_scaled,
+            rep.worst
+        );
+        eprintln!(
+            "mesh ({a}, {b}): J {:.6} in {} iterations, {:.1} s",
+            sol.j, sol.info.iterations, sol.info.times.total
+        );
+        js.push(sol.j);
+    }
+    let (d1, d2) = (js[1] - js[0], js[2] - js[1]);
+    assert!(d1 * d2 > 0.0, "J not monotone over the meshes: {js:?}");
+    let rel = ((js[2] - js[0]) / js[0]).abs();
+    assert!(
+        rel < 0.015,
+        "J changes by {:.2} % from (20, 40) to (80, 160): {js:?}",
+        100.0 * rel
+    );
+}
+
+/// The ℓ1-merit globalization (the alternative to the default filter) reaches the
+/// same optimum on the 1.00 m/s Fig. 4 case (coarse mesh). (At alpha = 0 the two
+/// may stop at different local optima.)
+#[test]
+fn merit_and_filter_globalization_agree() {
+    let p = Params::builder()
+        .speed(1.0)
+        .k(4e4)
+        .c(1e4)
+        .alpha(2.2e-4)
+        .mesh(10, 20)
+        .build()
+        .unwrap();
+    let filter = solve(&p, &Settings::default(), None).unwrap();
+    let st = Settings::builder()
+        .globalization(adsm::Globalization::Merit)
+        .build()
+        .unwrap();
+    let merit = solve(&p, &st, None).unwrap();
+    assert_eq!(filter.status, Status::Converged, "{:?}", filter.info);
+    assert_eq!(merit.status, Status::Converged, "{:?}", merit.info);
+    assert!(recheck(&merit).max_scaled <= 1e-6);
+    assert!(
+        ((filter.j - merit.j) / filter.j).abs() < 1e-6,
+        "filter J {} vs merit J {}",
+        filter.j,
+        merit.j
+    );
+}

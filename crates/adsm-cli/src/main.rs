@@ -9,7 +9,7 @@ mod plot_cmd;
 mod sweep_cmd;
 
 use adsm_core::io::write_atomic;
-use adsm_core::{AdsmError, Params, Settings, Solution};
+use adsm_core::{AdsmError, Globalization, Params, Settings, Solution};
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -82,9 +82,21 @@ struct SolveArgs {
     /// Scaled KKT tolerance.
     #[arg(long, allow_negative_numbers = true)]
     tol: Option<f64>,
+    /// Step acceptance of the SQP line search.
+    #[arg(long, value_enum, default_value_t = GlobalizationArg::Filter)]
+    globalization: GlobalizationArg,
     /// Print one line per SQP iteration to stderr.
     #[arg(long)]
     verbose: bool,
+}
+
+/// `--globalization` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum GlobalizationArg {
+    /// Filter (IPOPT's rules), the l1 merit where the filter rejects.
+    Filter,
+    /// l1 merit function with Armijo backtracking only.
+    Merit,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -158,6 +170,10 @@ fn build_settings(a: &SolveArgs) -> Result<Settings, AdsmError> {
     Settings::builder()
         .max_iter(a.max_iter.unwrap_or(d.max_iter))
         .tol(a.tol.unwrap_or(d.tol))
+        .globalization(match a.globalization {
+            GlobalizationArg::Filter => Globalization::Filter,
+            GlobalizationArg::Merit => Globalization::Merit,
+        })
         .verbose(a.verbose)
         .build()
 }

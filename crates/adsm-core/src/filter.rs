@@ -59,7 +59,7 @@ impl Filter {
     pub fn judge(&self, cur: (f64, f64), gd: f64, t: f64, trial: (f64, f64)) -> Verdict {
         let (theta_k, phi_k) = cur;
         let (theta_t, phi_t) = trial;
-        if !(theta_t.is_finite() && phi_t.is_finite()) || !self.acceptable(theta_t, phi_t) {
+        if !(theta_t.is_finite() && phi_t.is_finite() && self.acceptable(theta_t, phi_t)) {
             return Verdict::Rejected;
         }
         let switching = gd < 0.0 && t * (-gd).powf(S_PHI) > DELTA * theta_k.powf(S_THETA);
@@ -116,11 +116,23 @@ mod tests {
         // infeasible current point: h-type by θ decrease
         assert_eq!(f.judge((0.1, 1.0), -1.0, 1.0, (0.05, 1.2)), Verdict::HType);
         // neither θ nor φ improves
-        assert_eq!(f.judge((0.1, 1.0), -1.0, 1.0, (0.2, 1.2)), Verdict::Rejected);
+        assert_eq!(
+            f.judge((0.1, 1.0), -1.0, 1.0, (0.2, 1.2)),
+            Verdict::Rejected
+        );
         // nearly feasible with a descent direction: f-type, Armijo on φ
-        assert_eq!(f.judge((1e-9, 1.0), -1e-2, 1.0, (1e-3, 0.99)), Verdict::FType);
-        assert_eq!(f.judge((1e-9, 1.0), -1e-2, 1.0, (1e-3, 1.0)), Verdict::Rejected);
+        assert_eq!(
+            f.judge((1e-9, 1.0), -1e-2, 1.0, (1e-3, 0.99)),
+            Verdict::FType
+        );
+        assert_eq!(
+            f.judge((1e-9, 1.0), -1e-2, 1.0, (1e-3, 1.0)),
+            Verdict::Rejected
+        );
         // beyond θ_max
-        assert_eq!(f.judge((0.1, 1.0), -1.0, 1.0, (1e5, 0.0)), Verdict::Rejected);
+        assert_eq!(
+            f.judge((0.1, 1.0), -1.0, 1.0, (1e5, 0.0)),
+            Verdict::Rejected
+        );
     }
 }

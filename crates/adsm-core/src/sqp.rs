@@ -4,8 +4,8 @@
 //! mode when the linearization is inconsistent. Stops on a scaled KKT test.
 
 use crate::convexify::{Convexifier, Model as HessModel};
-use crate::filter::{Filter, Verdict};
 use crate::error::{AdsmError, Range};
+use crate::filter::{Filter, Verdict};
 use crate::subproblem::{ConeData, QpData, Subproblem};
 use crate::transcription::{ConstraintEval, Entries, Transcription, JF_EPS};
 use serde::{Deserialize, Serialize};

@@ -801,11 +801,11 @@ impl Transcription {
             let foot = self.model.foot_x(leg);
             for node in nodes {
                 let idx = [l.z1(node, 0), l.z1(node, 1)];
+                let model = &self.model;
                 put!(
-                    element!(x, idx, want_jac, |v| [self
-                        .model
-                        .leg_length(v[0], v[1], foot)
-                        - lmax]),
+                    element!(x, idx, want_jac, |v| [
+                        model.leg_length(v[0], v[1], foot) - lmax
+                    ]),
                     1
                 );
             }

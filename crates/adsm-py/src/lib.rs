@@ -435,6 +435,9 @@ impl Count {
 ///     Looser tolerance accepted when progress stalls (default 1e-4).
 /// max_time : float, optional
 ///     Wall-time limit in seconds (default 300).
+/// globalization : {"filter", "merit"}, default "filter"
+///     Step acceptance of the SQP line search: IPOPT's filter rules (the ℓ1
+///     merit decides where the filter rejects), or the ℓ1 merit function only.
 /// verbose : bool, default False
 ///     Print one line per SQP iteration to stderr.
 /// raise_on_failure : bool, default False
@@ -465,7 +468,8 @@ impl Count {
 #[pyo3(signature = (
     speed = 1.25, k = 5e4, c = 2e4, alpha = 2.2e-4, step_length = None,
     n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
-    acceptable_tol = None, max_time = None, verbose = false, raise_on_failure = false
+    acceptable_tol = None, max_time = None, globalization = "filter", verbose = false,
+    raise_on_failure = false
 ))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
@@ -482,9 +486,19 @@ fn solve(
     tol: Option<f64>,
     acceptable_tol: Option<f64>,
     max_time: Option<f64>,
+    globalization: &str,
     verbose: bool,
     raise_on_failure: bool,
 ) -> PyResult<Py<Solution>> {
+    let globalization = match globalization {
+        "filter" => adsm_core::Globalization::Filter,
+        "merit" => adsm_core::Globalization::Merit,
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "invalid globalization = {other:?}: must be \"filter\" or \"merit\""
+            )))
+        }
+    };
     let (n_ds, n_ss) = (Count::new("n_ds", n_ds), Count::new("n_ss", n_ss));
     let params = Params::builder()
         .speed(speed)
@@ -502,6 +516,7 @@ fn solve(
         .tol(tol.unwrap_or(defaults.tol))
         .acceptable_tol(acceptable_tol.unwrap_or(defaults.acceptable_tol))
         .max_time(max_time.unwrap_or(defaults.max_time))
+        .globalization(globalization)
         .verbose(verbose)
         .build()
         .map_err(|e| error::to_py(max_iter.fix(e)))?;

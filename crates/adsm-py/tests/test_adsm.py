@@ -222,6 +222,17 @@ def test_missing_step_length_names_field() -> None:
     assert s.params["step_length"] == 0.6
 
 
+def test_globalization_choice() -> None:
+    kw: Dict[str, Any] = dict(speed=1.0, k=4e4, c=1e4, n_ds=10, n_ss=20)
+    filt = adsm.solve(**kw)
+    merit = adsm.solve(globalization="merit", **kw)
+    assert filt.converged and merit.converged
+    assert abs(filt.J - merit.J) <= 1e-6 * filt.J
+    assert merit.settings["globalization"] == "Merit"
+    with pytest.raises(ValueError, match="globalization"):
+        adsm.solve(globalization="trust", **TINY)  # type: ignore[arg-type]
+
+
 def test_wrong_types_raise_type_error() -> None:
     with pytest.raises(TypeError):
         adsm.solve(k="stiff")  # type: ignore[arg-type]

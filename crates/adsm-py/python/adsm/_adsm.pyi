@@ -1,7 +1,7 @@
 """Type stubs of the extension module ``adsm._adsm`` (see its docstrings at runtime)."""
 
 import os
-from typing import Any, Dict, List, Optional, Sequence, Union, final
+from typing import Any, Dict, List, Literal, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -146,6 +146,7 @@ def solve(
     tol: Optional[float] = None,
     acceptable_tol: Optional[float] = None,
     max_time: Optional[float] = None,
+    globalization: Literal["filter", "merit"] = "filter",
     verbose: bool = False,
     raise_on_failure: bool = False,
 ) -> Solution:
