@@ -81,7 +81,10 @@ pub struct Settings {
     /// Largest box on each scaled step component; the box adapts below it to the
     /// steps the line search accepts. 10.
     pub trust_box: f64,
-    /// Diagonal regularization δ added to the convexified Hessian (scaled). 1e-6.
+    /// Diagonal regularization δ added to the convexified Hessian (scaled). 1e-8:
+    /// at alpha = 0 the reduced Hessian has directions of curvature ~1e-8 (the
+    /// double-support controls), where a larger δ caps each step at |∇L|/δ and the
+    /// iterates creep (1e-6 took 150–180 iterations where 1e-8 takes ~55).
     pub hessian_reg: f64,
     /// Clarabel tolerance for the subproblems. 1e-10.
     pub qp_tol: f64,
@@ -104,7 +107,7 @@ impl Default for Settings {
             max_iter: 1000,
             max_time: 300.0,
             trust_box: 10.0,
-            hessian_reg: 1e-6,
+            hessian_reg: 1e-8,
             qp_tol: 1e-10,
             qp_max_iter: 200,
             armijo: 1e-4,
