@@ -1,6 +1,8 @@
-//! Cold solves of the paper's three Fig. 4 cases at the default mesh (20, 40), and one
-//! warm re-solve after a 1 % change of k. Run: `cargo bench --bench solve`.
+//! Cold solves of the paper's three Fig. 4 cases at the default mesh (20, 40), one
+//! warm re-solve after a 1 % change of k, and one Clarabel subproblem at a converged
+//! point (the floor under an SQP iteration). Run: `cargo bench --bench solve`.
 //! SQP and QP iteration counts are printed once per case next to criterion's times.
+//! The sweeps are in `benches/sweep.rs`.
 
 use adsm::{solve, Params, Settings};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -63,6 +65,43 @@ fn bench(c: &mut Criterion) {
         );
         g.bench_function(format!("{v}"), |b| {
             b.iter(|| solve(&p2, &settings, Some(&base)).unwrap())
+        });
+    }
+    g.finish();
+    // One subproblem at the converged point: warm start from the solution (same mesh:
+    // trajectory and multipliers), a tolerance no point meets and one iteration, so
+    // the run builds and solves exactly one subproblem there. Only Clarabel's time
+    // (setup and solve, `info.times.subproblem`) is counted.
+    let mut g = c.benchmark_group("subproblem_at_converged_point");
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(5))
+        .warm_up_time(Duration::from_millis(1));
+    let one = Settings::builder().tol(1e-300).max_iter(1).build().unwrap();
+    for (v, k, cc, a) in FIG4 {
+        let p = Params::builder()
+            .speed(v)
+            .k(k)
+            .c(cc)
+            .alpha(a)
+            .build()
+            .unwrap();
+        let base = solve(&p, &settings, None).unwrap();
+        let s = solve(&p, &one, Some(&base)).unwrap();
+        assert_eq!(s.info.qp_solves, 1);
+        eprintln!(
+            "{v} m/s subproblem at the optimum: {} QP iterations, {:.2} ms",
+            s.info.qp_iterations,
+            1e3 * s.info.times.subproblem
+        );
+        g.bench_function(format!("{v}"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    let s = solve(&p, &one, Some(&base)).unwrap();
+                    total += Duration::from_secs_f64(s.info.times.subproblem);
+                }
+                total
+            })
         });
     }
     g.finish();
