@@ -3,8 +3,8 @@
 
 use adsm::reference::template;
 use adsm::sweep::{
-    no_progress, run_sweep, run_sweeps, with_threads, write_outputs, Retry, Start, SweepParam,
-    SweepResult, SweepSpec, SUMMARY_HEADER,
+    no_progress, run_sweep, run_sweeps, with_threads, write_outputs, Guard, Retry, Start,
+    SweepParam, SweepResult, SweepSpec, SUMMARY_HEADER,
 };
 use adsm::{AdsmError, Params, Settings, Solution, Status};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -230,4 +230,37 @@ fn outputs_are_written_atomically_and_parse_back() {
         assert_eq!(sol.vgrf_101, row.solution.vgrf_101);
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `Guard::Always`: every warm point is also solved cold and the row keeps the lower
+/// J, so no point ends above its own cold solve; each such point is marked.
+#[test]
+fn guard_always_keeps_the_lower_of_warm_and_cold() {
+    let settings = Settings::default();
+    let mut spec = SweepSpec::new(
+        SweepParam::K,
+        vec![1e4, 1.5e4, 2e4, 2.5e4, 3e4],
+        tiny_base(),
+    );
+    spec.guard = Guard::Always;
+    let always = run_sweep(&spec, &settings, None, &no_progress).unwrap();
+    spec.warm = false;
+    let cold = run_sweep(&spec, &settings, None, &no_progress).unwrap();
+    for (i, (w, c)) in always.rows.iter().zip(&cold.rows).enumerate() {
+        assert!(w.is_success() && c.is_success(), "k = {}", w.value);
+        // the cold attempt inside the guarded row is the cold sweep's solve
+        let cold_attempt = w.attempts.iter().find(|a| a.start == Start::Cold).unwrap();
+        assert_eq!(cold_attempt.j, c.j, "k = {}", w.value);
+        assert!(
+            w.j <= c.j,
+            "k = {}: kept J {} above cold J {}",
+            w.value,
+            w.j,
+            c.j
+        );
+        if i > 0 {
+            assert_ne!(w.retry, Retry::None, "k = {}", w.value);
+            assert!(w.attempts.iter().any(|a| a.start == Start::Neighbour));
+        }
+    }
 }

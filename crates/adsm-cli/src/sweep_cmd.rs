@@ -4,10 +4,28 @@ use crate::Failure;
 use adsm_core::reference::{load_reference, template, Reference};
 use adsm_core::sweep::{
     run_sweeps_checkpointed, table1_held, table1_values, with_threads, write_outputs, Checkpoint,
-    PointEvent, SweepParam, SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED,
+    Guard, PointEvent, SweepParam, SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED,
     TABLE1_STEP_LENGTH,
 };
 use adsm_core::{Mesh, Params, Settings};
+
+/// `--guard` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum GuardArg {
+    /// Solve cold too when the warm solve failed or J, T_DS or T_stance jumped.
+    Jumps,
+    /// Solve every warm point cold too and keep the lower J.
+    Always,
+}
+
+impl From<GuardArg> for Guard {
+    fn from(g: GuardArg) -> Guard {
+        match g {
+            GuardArg::Jumps => Guard::Jumps,
+            GuardArg::Always => Guard::Always,
+        }
+    }
+}
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -26,6 +44,10 @@ pub struct RunOpts {
     /// Solve every point from the default guess (no continuation).
     #[arg(long)]
     cold: bool,
+    /// When a warm-started point is also solved from the default guess: on a failed
+    /// or jumped warm solve, or at every point (keeps the lower J; about 3× the work).
+    #[arg(long, value_enum, default_value_t = GuardArg::Jumps)]
+    guard: GuardArg,
     /// Worker threads for the independent chains (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -219,6 +241,7 @@ fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
     };
     let mut spec = SweepSpec::new(param, values, base);
     spec.warm = !a.run.cold;
+    spec.guard = a.run.guard.into();
     if a.segments == 0 || a.segments > spec.values.len() {
         return Err(usage(format!(
             "--segments {}: must be in [1, {}] (the number of points)",
@@ -271,6 +294,7 @@ pub fn run_bestfit_cmd(a: &BestfitArgs) -> Result<u8, Failure> {
     let mut jobs = Vec::new();
     for mut spec in SweepSpec::bestfit(mesh(&a.run))? {
         spec.warm = !a.run.cold;
+        spec.guard = a.run.guard.into();
         let v = spec.base.speed;
         let reference = match &a.reference_dir {
             Some(d) => load(&d.join(format!("vgrf_{v:?}.csv")))?,
@@ -417,10 +441,10 @@ pub fn sweep_table(r: &SweepResult) -> String {
         b.step_length,
         b.mesh.n_ds,
         b.mesh.n_ss,
-        if s.warm {
-            "warm continuation"
-        } else {
-            "every point cold"
+        match (s.warm, s.guard) {
+            (false, _) => "every point cold",
+            (true, Guard::Jumps) => "warm continuation",
+            (true, Guard::Always) => "warm continuation, every point also cold (--guard always)",
         },
         reference_line(r)
     );

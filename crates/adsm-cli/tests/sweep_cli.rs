@@ -29,6 +29,7 @@ fn bad_sweep_input_exits_2_naming_it() {
         (&["--param", "k", "--segments", "0"], "segments"),
         (&["--param", "k", "--threads", "0"], "threads"),
         (&["--param", "k", "--resume"], "out"),
+        (&["--param", "k", "--guard", "sometimes"], "guard"),
         (
             &["--param", "k", "--reference", "/nonexistent/ref.csv"],
             "ref.csv",
@@ -42,4 +43,24 @@ fn bad_sweep_input_exits_2_naming_it() {
             "{args:?}: stderr does not name {needle}: {err}"
         );
     }
+}
+
+#[test]
+fn guard_always_is_announced_and_solves_cold_too() {
+    let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
+        .args([
+            "sweep",
+            "--param",
+            "k",
+            "--values",
+            "1e4,1.5e4",
+            "--guard",
+            "always",
+        ])
+        .args(["--n-ds", "3", "--n-ss", "4"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("--guard always"), "{stdout}");
 }

@@ -12,7 +12,10 @@
 //! * the warm solve did not succeed ([`Status::is_success`]), or
 //! * it jumped against the previous converged point: J changed by more than
 //!   [`J_JUMP_REL`] (50 %) relative, or T_DS or T_stance by more than
-//!   [`TIME_JUMP_S`] (0.05 s).
+//!   [`TIME_JUMP_S`] (0.05 s), or
+//! * the spec's [`Guard`] is [`Guard::Always`]: every warm point is also solved cold
+//!   (and so every point gets the backward pass), because at alpha = 0 a warm and a
+//!   cold start often end in different local optima without any jump.
 //!
 //! Of the attempts, a successful one beats a failed one, and among successful ones
 //! the lower J wins (ties: the neighbour). Between failures the lower constraint
@@ -206,6 +209,30 @@ pub struct SweepSpec {
     pub warm: bool,
     /// Number of independent contiguous chains the values are split into (≥ 1).
     pub segments: usize,
+    /// When a warm point is also solved cold (default: on failure or a jump).
+    #[serde(default)]
+    pub guard: Guard,
+}
+
+/// When the continuation also solves a warm-started point from the default guess.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Guard {
+    /// When the warm solve failed or jumped (J, T_DS or T_stance).
+    #[default]
+    Jumps,
+    /// At every warm point: the row keeps the lower of the warm and the cold J
+    /// (then the backward pass), at the cost of a cold and a second warm solve per point.
+    Always,
+}
+
+impl std::fmt::Display for Guard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Guard::Jumps => "jumps",
+            Guard::Always => "always",
+        })
+    }
 }
 
 impl SweepSpec {
@@ -217,6 +244,7 @@ impl SweepSpec {
             base,
             warm: true,
             segments: 1,
+            guard: Guard::Jumps,
         }
     }
 
@@ -317,6 +345,8 @@ pub enum Retry {
     WarmFailed,
     /// The warm solve jumped against the previous point (what jumped).
     Jump(String),
+    /// Every warm point is checked ([`Guard::Always`]).
+    Always,
 }
 
 /// One solve of a point.
@@ -537,6 +567,8 @@ pub struct Checkpoint {
 struct Saved<T> {
     settings: Settings,
     warm: bool,
+    #[serde(default)]
+    guard: Guard,
     item: T,
 }
 
@@ -561,7 +593,7 @@ impl Checkpoint {
         &self,
         path: &Path,
         settings: &Settings,
-        warm: bool,
+        (warm, guard): (bool, Guard),
         item: T,
     ) -> Result<(), AdsmError> {
         std::fs::create_dir_all(&self.dir).map_err(|e| AdsmError::Io {
@@ -571,6 +603,7 @@ impl Checkpoint {
         let text = serde_json::to_string(&Saved {
             settings: settings.clone(),
             warm,
+            guard,
             item,
         })
         .expect("rows serialize");
@@ -581,11 +614,12 @@ impl Checkpoint {
         &self,
         path: &Path,
         settings: &Settings,
-        warm: bool,
+        (warm, guard): (bool, Guard),
     ) -> Option<T> {
         let text = std::fs::read_to_string(path).ok()?;
         let saved: Saved<T> = serde_json::from_str(&text).ok()?;
-        (saved.settings == *settings && saved.warm == warm).then_some(saved.item)
+        (saved.settings == *settings && saved.warm == warm && saved.guard == guard)
+            .then_some(saved.item)
     }
 
     /// The checkpoint directory.
@@ -610,7 +644,7 @@ fn run_chain(
     };
     if let Some(cp) = checkpoint {
         let path = cp.chain_path(spec.param, &range);
-        if let Some(rows) = cp.load::<Vec<SweepRow>>(&path, settings, spec.warm) {
+        if let Some(rows) = cp.load::<Vec<SweepRow>>(&path, settings, (spec.warm, spec.guard)) {
             if rows.len() == range.len()
                 && rows.iter().zip(range.clone()).all(|(r, i)| matches(r, i))
             {
@@ -626,8 +660,12 @@ fn run_chain(
     let chain_range = range.clone();
     for i in range {
         let saved = checkpoint.and_then(|cp| {
-            cp.load::<SweepRow>(&cp.point_path(spec.param, i), settings, spec.warm)
-                .filter(|r| matches(r, i))
+            cp.load::<SweepRow>(
+                &cp.point_path(spec.param, i),
+                settings,
+                (spec.warm, spec.guard),
+            )
+            .filter(|r| matches(r, i))
         });
         let resumed = saved.is_some();
         let p = spec.point_params(i)?;
@@ -656,6 +694,8 @@ fn run_chain(
                         Retry::WarmFailed
                     } else if let Some(what) = jump(prev, &w) {
                         Retry::Jump(what)
+                    } else if spec.guard == Guard::Always {
+                        Retry::Always
                     } else {
                         Retry::None
                     };
@@ -694,7 +734,12 @@ fn run_chain(
             last_good = Some(row.solution.clone());
         }
         if let (Some(cp), false) = (checkpoint, resumed) {
-            cp.save(&cp.point_path(spec.param, i), settings, spec.warm, &row)?;
+            cp.save(
+                &cp.point_path(spec.param, i),
+                settings,
+                (spec.warm, spec.guard),
+                &row,
+            )?;
         }
         progress(&PointEvent::of(&row, i));
         rows.push(row);
@@ -706,7 +751,7 @@ fn run_chain(
         cp.save(
             &cp.chain_path(spec.param, &chain_range),
             settings,
-            spec.warm,
+            (spec.warm, spec.guard),
             &rows,
         )?;
     }
@@ -869,6 +914,7 @@ pub fn summary_csv(results: &[SweepResult]) -> String {
                 Retry::None => String::new(),
                 Retry::WarmFailed => "warm_failed".into(),
                 Retry::Jump(w) => format!("jump: {w}").replace(',', ";"),
+                Retry::Always => "always".into(),
             };
             s.push_str(&format!(
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",

@@ -33,6 +33,7 @@ fn retry_text(r: &Retry) -> Option<String> {
         Retry::None => None,
         Retry::WarmFailed => Some("warm_failed".into()),
         Retry::Jump(what) => Some(format!("jump: {what}")),
+        Retry::Always => Some("always".into()),
     }
 }
 
@@ -76,7 +77,7 @@ impl SweepResult {
     /// ``T_DS``, ``T_stance``, ``peak_vgrf`` (float), ``n_peaks`` (int), ``r`` and
     /// ``rmse`` (float, or None when undefined), ``time`` (s, all attempts),
     /// ``start`` (``"cold"``, ``"neighbour"`` or ``"next_neighbour"``: where the kept
-    /// solve started) and ``retry`` (None, ``"warm_failed"`` or ``"jump: ..."``: why
+    /// solve started) and ``retry`` (None, ``"warm_failed"``, ``"jump: ..."`` or ``"always"``: why
     /// a warm-started point was also solved cold).
     #[getter]
     fn rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
@@ -333,6 +334,10 @@ fn reference_arg(
 ///     cold), run in parallel. Results depend on ``segments``, never on ``threads``.
 /// tol : float, optional
 ///     Scaled KKT tolerance (default 1e-6).
+/// guard : {"jumps", "always"}, default "jumps"
+///     When a warm point is also solved from the default guess: when the warm
+///     solve failed or J, T_DS or T_stance jumped, or at every point (the row keeps
+///     the lower J; about three times the work).
 ///
 /// Returns
 /// -------
@@ -357,7 +362,8 @@ fn reference_arg(
 #[pyo3(signature = (
     param = "k", values = None, reference = None, warm = true, threads = None,
     progress = false, speed = 1.25, step_length = None, k = None, c = None,
-    alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None
+    alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None,
+    guard = "jumps"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
@@ -378,7 +384,17 @@ pub fn sweep(
     max_iter: Option<i64>,
     segments: i64,
     tol: Option<f64>,
+    guard: &str,
 ) -> PyResult<SweepResult> {
+    let guard = match guard {
+        "jumps" => adsm_core::sweep::Guard::Jumps,
+        "always" => adsm_core::sweep::Guard::Always,
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "invalid guard = {other:?}: must be \"jumps\" or \"always\""
+            )))
+        }
+    };
     let p: SweepParam = param.parse().map_err(|m: String| {
         error::invalid_parameter(py, m, "param", None, "one of \"k\", \"c\", \"alpha\"")
     })?;
@@ -423,6 +439,7 @@ pub fn sweep(
     let values = values.unwrap_or_else(|| table1_values(p));
     let mut spec = SweepSpec::new(p, values, base);
     spec.warm = warm;
+    spec.guard = guard;
     let segments = Count::new("segments", segments);
     spec.segments = segments.get();
     let threads = threads.map(|t| Count::new("threads", t));

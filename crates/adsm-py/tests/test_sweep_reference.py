@@ -212,6 +212,16 @@ def test_sweep_defaults_to_table1_and_template() -> None:
     assert (res.base["k"], res.base["alpha"]) == (2e4, 0.0)
 
 
+def test_sweep_guard_always_solves_every_warm_point_cold_too() -> None:
+    res = adsm.sweep("k", [4e4, 5e4, 6e4], guard="always", **TINY)
+    cold = adsm.sweep("k", [4e4, 5e4, 6e4], warm=False, **TINY)
+    assert [r["retry"] for r in res.rows][1:] == ["always", "always"]
+    for r, c in zip(res.rows, cold.rows):
+        assert r["J"] <= c["J"]
+    with pytest.raises(ValueError, match="guard"):
+        adsm.sweep("k", [4e4], guard="never", **TINY)  # type: ignore[arg-type]
+
+
 def test_sweep_held_values_and_reference_path() -> None:
     if not REFERENCE_125.is_file():
         pytest.skip("no measured reference")

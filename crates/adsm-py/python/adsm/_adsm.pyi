@@ -260,5 +260,6 @@ def sweep(
     *,
     segments: int = 1,
     tol: Optional[float] = None,
+    guard: Literal["jumps", "always"] = "jumps",
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""
