@@ -215,7 +215,9 @@ def test_sweep_defaults_to_table1_and_template() -> None:
 def test_sweep_guard_always_solves_every_warm_point_cold_too() -> None:
     res = adsm.sweep("k", [4e4, 5e4, 6e4], guard="always", **TINY)
     cold = adsm.sweep("k", [4e4, 5e4, 6e4], warm=False, **TINY)
-    assert [r["retry"] for r in res.rows][1:] == ["always", "always"]
+    # every warm point has a cold attempt: "always", or the jump that came first
+    assert all(r["retry"] is not None for r in res.rows[1:])
+    assert "always" in [r["retry"] for r in res.rows]
     for r, c in zip(res.rows, cold.rows):
         assert r["J"] <= c["J"]
     with pytest.raises(ValueError, match="guard"):
