@@ -42,6 +42,15 @@ pub struct Convexifier {
     pos: Vec<usize>,
     rho: f64,
     tds: usize,
+    /// The LDLᵀ factorization of the inertia tests: ordering and symbolic analysis
+    /// are done once, later tests only refactor the values.
+    fact: Option<QDLDLFactorisation<f64>>,
+    /// 0..nnz, the positions refilled on each refactorization.
+    all: Vec<usize>,
+    /// Factorizations made (diagnostics).
+    pub factorizations: usize,
+    /// The last exact model found no ρ ≤ `RHO_MAX`.
+    last_failed: bool,
 }
 
 impl Convexifier {
@@ -81,6 +90,7 @@ impl Convexifier {
             .map(|(&r, &c)| (r, c))
             .collect();
         let (csc, pos) = pattern(n, n, &pp);
+        let all = (0..csc.nzval.len()).collect();
         Convexifier {
             n,
             n_hess: hess.rows.len(),
@@ -91,6 +101,10 @@ impl Convexifier {
             pos,
             rho: 1e-2,
             tds,
+            fact: None,
+            all,
+            factorizations: 0,
+            last_failed: false,
         }
     }
 
@@ -131,12 +145,22 @@ impl Convexifier {
             let last = self.csc.colptr[c + 1] - 1;
             self.csc.nzval[last] += reg;
         }
+        self.factorizations += 1;
+        let pd = |f: &QDLDLFactorisation<f64>| f.D.iter().all(|&d| d > 0.0 && d.is_finite());
+        if let Some(f) = self.fact.as_mut() {
+            f.update_values(&self.all, &self.csc.nzval);
+            return f.refactor().is_ok() && pd(f);
+        }
         let opts = QDLDLSettingsBuilder::default()
             .regularize_enable(false)
             .build()
             .expect("qdldl settings");
         match QDLDLFactorisation::new(&self.csc, Some(opts)) {
-            Ok(f) => f.D.iter().all(|&d| d > 0.0 && d.is_finite()),
+            Ok(f) => {
+                let ok = pd(&f);
+                self.fact = Some(f);
+                ok
+            }
             Err(_) => false,
         }
     }
@@ -190,18 +214,33 @@ impl Convexifier {
         reg: f64,
         clipped: impl FnOnce() -> Entries,
     ) -> Model {
-        let mut rho = (self.rho / 4.0).max(1e-4);
-        // ρ = 0 first: the exact Hessian may already be convex.
+        let rho0 = (self.rho / 4.0).max(1e-4);
+        let mut rho = rho0;
         if !allow_exact {
             let h = clipped();
             self.use_clipped(&h, jac, row_w, var_w, reg);
             return Model::Clipped;
         }
+        // Where the last search failed (the reduced Hessian was indefinite), one test
+        // at ρ_max first: if it fails too, the ascending search (~8 factorizations)
+        // is skipped. This never changes the outcome: H + ρ·ΣJᵀJ only gains in ρ, so
+        // no ρ below ρ_max can pass where ρ_max fails.
+        if self.last_failed {
+            self.fill(exact, Some(norm), jac, row_w, var_w, RHO_MAX);
+            if !self.is_pd(reg) {
+                let h = clipped();
+                self.use_clipped(&h, jac, row_w, var_w, reg);
+                return Model::Clipped;
+            }
+        }
+        // ρ = 0 first: the exact Hessian may already be convex.
         self.fill(exact, Some(norm), jac, row_w, var_w, 0.0);
         if self.is_pd(reg) {
-            self.rho = rho;
+            self.rho = rho0;
+            self.last_failed = false;
             return Model::Augmented(0.0);
         }
+        self.last_failed = false;
         while rho <= RHO_MAX {
             self.fill(exact, Some(norm), jac, row_w, var_w, rho);
             if self.is_pd(reg) {
@@ -210,6 +249,7 @@ impl Convexifier {
             }
             rho *= 10.0;
         }
+        self.last_failed = true;
         let h = clipped();
         self.use_clipped(&h, jac, row_w, var_w, reg);
         Model::Clipped

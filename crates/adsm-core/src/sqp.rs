@@ -271,6 +271,9 @@ pub struct SolveInfo {
     pub objective_evals: usize,
     /// Hessian evaluations.
     pub hessian_evals: usize,
+    /// LDLᵀ factorizations of the inertia tests that choose the model's ρ.
+    #[serde(default)]
+    pub inertia_tests: usize,
     /// Time per phase.
     pub times: PhaseTimes,
 }
@@ -826,6 +829,7 @@ impl<'a> Sqp<'a> {
             self.info.worst_violation_physical = v * tr.row_scale[worst];
         }
         self.info.penalty = nu;
+        self.info.inertia_tests = convex.as_ref().map_or(0, |c| c.factorizations);
         self.info.times.total = t0.elapsed().as_secs_f64();
         SqpOutput {
             status,
