@@ -238,3 +238,24 @@ fn fallback_model_is_positive_semidefinite() {
         );
     }
 }
+
+/// The one-pass pair gives exactly the entries of the two separate calls.
+#[test]
+fn hessian_pair_equals_separate_calls() {
+    let mut rng = Rng(7);
+    for p in problems() {
+        let tr = Transcription::new(&p);
+        let xs = random_point(&tr, &mut rng);
+        let lam: Vec<f64> = (0..tr.n_rows()).map(|_| rng.next() - 0.5).collect();
+        let (mut e, mut c) = (Entries::default(), Entries::default());
+        tr.lagrangian_hessian(&xs, &lam, false, &mut e);
+        tr.lagrangian_hessian(&xs, &lam, true, &mut c);
+        let (mut pe, mut pc) = (Entries::default(), Entries::default());
+        tr.lagrangian_hessian_pair(&xs, &lam, &mut pe, &mut pc);
+        for (a, b) in [(&e, &pe), (&c, &pc)] {
+            assert_eq!(a.rows, b.rows);
+            assert_eq!(a.cols, b.cols);
+            assert_eq!(a.vals, b.vals, "alpha {}", p.alpha);
+        }
+    }
+}

@@ -134,6 +134,11 @@ impl Convexifier {
         );
     }
 
+    /// Whether the next model will likely be the fallback: the last search found no ρ.
+    pub fn expects_fallback(&self) -> bool {
+        self.last_failed
+    }
+
     /// Whether the assembled matrix plus `reg`·I is positive definite.
     fn is_pd(&mut self, reg: f64) -> bool {
         self.csc.nzval.iter_mut().for_each(|x| *x = 0.0);

@@ -499,7 +499,16 @@ impl<'a> Sqp<'a> {
             iter += 1;
             // --- quadratic model
             let th = Instant::now();
-            tr.lagrangian_hessian(&xs, &lam, false, &mut hess);
+            // Where the fallback model is expected (a retry, or the last iteration found
+            // no ρ), both Hessians come from one pass over the elements.
+            let mut clipped_pre: Option<Entries> = None;
+            if retry_clipped || convex.as_ref().is_some_and(|c| c.expects_fallback()) {
+                let mut h = Entries::default();
+                tr.lagrangian_hessian_pair(&xs, &lam, &mut hess, &mut h);
+                clipped_pre = Some(h);
+            } else {
+                tr.lagrangian_hessian(&xs, &lam, false, &mut hess);
+            }
             self.info.hessian_evals += 1;
             if alpha > 0.0 {
                 tr.jf_norm_curvature(&xs, false, &mut norm);
@@ -533,9 +542,11 @@ impl<'a> Sqp<'a> {
                 &var_w,
                 st.hessian_reg,
                 || {
-                    let mut h = Entries::default();
-                    tr.lagrangian_hessian(&xs, &lam, true, &mut h);
-                    h
+                    clipped_pre.unwrap_or_else(|| {
+                        let mut h = Entries::default();
+                        tr.lagrangian_hessian(&xs, &lam, true, &mut h);
+                        h
+                    })
                 },
             );
             if model == HessModel::Clipped {

@@ -980,6 +980,39 @@ impl Transcription {
     /// stay exact in both modes: the convexified matrix is PSD except possibly through
     /// T_DS, which [`crate::convexify`] repairs by its Schur complement.
     pub fn lagrangian_hessian(&self, xs: &[f64], lam: &[f64], convexify: bool, out: &mut Entries) {
+        let mut outs = if convexify {
+            HessianOuts {
+                exact: None,
+                clipped: Some(out),
+            }
+        } else {
+            HessianOuts {
+                exact: Some(out),
+                clipped: None,
+            }
+        };
+        self.lagrangian_hessians(xs, lam, &mut outs);
+    }
+
+    /// Both Hessians of [`Transcription::lagrangian_hessian`] (exact and convexified)
+    /// from one pass over the elements: the element Hessians, the costly part, are
+    /// evaluated once. Each output gets the same entries as its own call would.
+    pub fn lagrangian_hessian_pair(
+        &self,
+        xs: &[f64],
+        lam: &[f64],
+        exact: &mut Entries,
+        clipped: &mut Entries,
+    ) {
+        let mut outs = HessianOuts {
+            exact: Some(exact),
+            clipped: Some(clipped),
+        };
+        self.lagrangian_hessians(xs, lam, &mut outs);
+    }
+
+    fn lagrangian_hessians(&self, xs: &[f64], lam: &[f64], outs: &mut HessianOuts) {
+        let out = outs;
         let x = self.unscale(xs);
         let l = &self.layout;
         out.start();
@@ -996,7 +1029,7 @@ impl Transcription {
                     idx[9] = l.u2(j);
                     idx[10] = l.tds;
                     let (idx, h) = element_hessian!(x, idx, |v| self.defect_ds_node_phi(v, &lam8));
-                    self.push_psd(out, &idx, h, convexify);
+                    self.push_psd(out, &idx, h);
                 }
                 row += 8;
             } else {
@@ -1007,7 +1040,7 @@ impl Transcription {
                     idx[6] = l.u1(j);
                     idx[7] = l.tds;
                     let (idx, h) = element_hessian!(x, idx, |v| self.defect_ss_node_phi(v, &lam6));
-                    self.push_psd(out, &idx, h, convexify);
+                    self.push_psd(out, &idx, h);
                 }
                 row += 6;
             }
@@ -1036,7 +1069,7 @@ impl Transcription {
                             isd,
                         ];
                         let (idx, h) = element_hessian!(x, idx, |v| self.power_node(v, foot) * mu);
-                        self.push_psd(out, &idx, h, convexify);
+                        self.push_psd(out, &idx, h);
                     } else {
                         let j = pt / 2;
                         if j < l.n_ds {
@@ -1046,14 +1079,14 @@ impl Transcription {
                             idx[16] = l.tds;
                             let (idx, h) =
                                 element_hessian!(x, idx, |v| self.power_mid_ds(v, leg) * mu);
-                            self.push_psd(out, &idx, h, convexify);
+                            self.push_psd(out, &idx, h);
                         } else {
                             let mut idx = [0usize; 13];
                             idx[..6].copy_from_slice(&l.ss_state(j));
                             idx[6..12].copy_from_slice(&l.ss_state(j + 1));
                             idx[12] = l.tds;
                             let (idx, h) = element_hessian!(x, idx, |v| self.power_mid_ss(v) * mu);
-                            self.push_psd(out, &idx, h, convexify);
+                            self.push_psd(out, &idx, h);
                         }
                     }
                 }
@@ -1069,7 +1102,7 @@ impl Transcription {
                 let (idx, h) =
                     element_hessian!(x, idx, |v| (self.model.leg_length(v[0], v[1], foot) - lmax)
                         * mu);
-                self.push_psd(out, &idx, h, convexify);
+                self.push_psd(out, &idx, h);
             }
         }
         for (leg, nodes) in [(1usize, 1..=l.n()), (2, 1..=l.n_ds.saturating_sub(1))] {
@@ -1085,7 +1118,7 @@ impl Transcription {
                     [l.z2(node, 0), l.z2(node, 1)]
                 };
                 let (idx, h) = element_hessian!(x, idx, |v| -self.model.leg_force(v[0], v[1]) * mu);
-                self.push_psd(out, &idx, h, convexify);
+                self.push_psd(out, &idx, h);
             }
         }
         debug_assert_eq!(row, self.n_rows());
@@ -1113,12 +1146,7 @@ impl Transcription {
             }
             let st = self.var_scale[l.tds];
             for (i, &cf) in coef.iter().enumerate().skip(l.tds + 1) {
-                let v = if convexify {
-                    0.0
-                } else {
-                    cf * st * self.var_scale[i]
-                };
-                out.push(l.tds, i, v);
+                out.push(l.tds, i, cf * st * self.var_scale[i], 0.0);
             }
         }
         let a = self.params.alpha;
@@ -1134,19 +1162,18 @@ impl Transcription {
                 let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
                 let wgt = a / self.scales.obj * r[i - 1] / jf;
                 let (idx, h) = element_hessian!(x, idx, |v| self.jf_residual(v, g0, g1) * wgt);
-                self.push_psd(out, &idx, h, convexify);
+                self.push_psd(out, &idx, h);
             }
         }
     }
 
-    /// Scale an element Hessian to x̃, clip negative eigenvalues (when `convexify`;
-    /// the exact Hessian otherwise, for tests), push the upper triangle.
+    /// Scale an element Hessian to x̃, push its upper triangle to the exact output
+    /// and, with negative eigenvalues clipped, to the convexified one.
     fn push_psd<const M: usize>(
         &self,
-        out: &mut Entries,
+        out: &mut HessianOuts,
         idx: &[usize; M],
         h: SMatrix<f64, M, M>,
-        convexify: bool,
     ) {
         let mut hs = h;
         for a in 0..M {
@@ -1158,7 +1185,7 @@ impl Transcription {
         // element would pile up curvature on the one variable all elements share. The
         // model builder restores PSD through the Schur complement of T_DS instead.
         let tds_last = idx[M - 1] == self.layout.tds;
-        let clipped = if !convexify {
+        let clipped = if out.clipped.is_none() {
             hs
         } else if tds_last {
             let mut out = hs;
@@ -1180,8 +1207,35 @@ impl Transcription {
                 } else {
                     (idx[b], idx[a])
                 };
-                out.push(r, c, clipped[(a, b)]);
+                out.push(r, c, hs[(a, b)], clipped[(a, b)]);
             }
+        }
+    }
+}
+
+/// Where one pass of the Lagrangian Hessian goes: the exact entries, the
+/// convexified ones, or both (same pattern and order).
+struct HessianOuts<'a> {
+    exact: Option<&'a mut Entries>,
+    clipped: Option<&'a mut Entries>,
+}
+
+impl HessianOuts<'_> {
+    fn start(&mut self) {
+        for e in [self.exact.as_deref_mut(), self.clipped.as_deref_mut()]
+            .into_iter()
+            .flatten()
+        {
+            e.start();
+        }
+    }
+
+    fn push(&mut self, r: usize, c: usize, exact: f64, clipped: f64) {
+        if let Some(e) = self.exact.as_deref_mut() {
+            e.push(r, c, exact);
+        }
+        if let Some(e) = self.clipped.as_deref_mut() {
+            e.push(r, c, clipped);
         }
     }
 }
