@@ -1,7 +1,7 @@
 //! Exact derivatives against central finite differences, every block, several random points.
 
 use adsm::guess::default_guess;
-use adsm::transcription::{ConstraintEval, Entries, Transcription};
+use adsm::transcription::{ConstraintEval, Entries, NormModel, Transcription};
 use adsm::Params;
 
 /// Small deterministic generator (xorshift64*), uniform in [-1, 1].
@@ -163,20 +163,22 @@ fn exact_lagrangian_hessian_matches_finite_differences() {
                     hd[r][c] = hd[c][r];
                 }
             }
-            // The subproblem's cone carries the curvature of the norm in J_f; add it here.
+            // The norm's curvature comes from the lifted model: on its row s = −vᵀd the
+            // quadratic (d, s)ᵀP(d, s) is dᵀ(P_dd − 2·p_s vᵀ + p_ss·v vᵀ)d; add that.
             if p.alpha > 0.0 {
-                let mut je = Entries::default();
-                let r = tr.jf_residuals(&xs, Some(&mut je));
-                let jf = Transcription::jf_from_residuals(&r);
-                let jr = dense(&je, r.len(), n);
-                let jtr: Vec<f64> = (0..n)
-                    .map(|c| (0..r.len()).map(|i| jr[i][c] * r[i]).sum())
-                    .collect();
-                let w = p.alpha / tr.scales.obj / jf;
+                let mut nm = NormModel::default();
+                tr.jf_norm_model(&xs, false, &mut nm);
+                let pm = dense(&nm.curvature, n + 1, n + 1);
+                let mut v = vec![0.0; n];
+                for (&c, &val) in nm.lift_cols.iter().zip(&nm.lift_row) {
+                    v[c] = val;
+                }
+                let ps: Vec<f64> = (0..n).map(|i| pm[i][n]).collect();
+                let pss = pm[n][n];
                 for a in 0..n {
                     for b in 0..n {
-                        let jtj: f64 = (0..r.len()).map(|i| jr[i][a] * jr[i][b]).sum();
-                        hd[a][b] += w * (jtj - jtr[a] * jtr[b] / (jf * jf));
+                        let pdd = if a <= b { pm[a][b] } else { pm[b][a] };
+                        hd[a][b] += pdd - ps[a] * v[b] - v[a] * ps[b] + pss * v[a] * v[b];
                     }
                 }
             }
@@ -215,14 +217,14 @@ fn fallback_model_is_positive_semidefinite() {
         let mut ev = ConstraintEval::default();
         tr.constraints(&xs, true, &mut ev);
         let n = xs.len();
-        let mut norm = Entries::default();
+        let mut norm = NormModel::default();
         if p.alpha > 0.0 {
-            tr.jf_norm_curvature(&xs, false, &mut norm);
+            tr.jf_norm_model(&xs, false, &mut norm);
         }
-        let mut conv = Convexifier::new(n, tr.layout.tds, &h, &norm, &ev.jac);
+        let mut conv = Convexifier::new(n, tr.layout.tds, &h, &norm.curvature, &ev.jac);
         conv.use_clipped(&h, &ev.jac, &vec![0.0; tr.n_rows()], &vec![0.0; n], 1e-6);
         let e = &conv.entries;
-        let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+        let mut m = nalgebra::DMatrix::<f64>::zeros(n + 1, n + 1);
         for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
             m[(r, c)] += v;
             if r != c {

@@ -1,7 +1,8 @@
 //! A positive-semidefinite quadratic model for the subproblem.
 //!
-//! First choice: the exact Lagrangian Hessian (J_f's norm curvature included, so the
-//! subproblem models J_f by its quadratic, without the cone) made convex by the augmented-Lagrangian
+//! First choice: the exact Lagrangian Hessian (J_f's norm curvature included, exactly,
+//! through the lifted variable of [`crate::transcription::NormModel`], so the subproblem
+//! models J_f by its quadratic, without the cone) made convex by the augmented-Lagrangian
 //! term `ρ·Σ_r w_r ∇c̃_r ∇c̃_rᵀ` over the equality rows and the inequality rows active
 //! in the last subproblem (`w_r ∈ {0, 1}`). On the equality-feasible set of the subproblem
 //! this term only adds a constant, so the step is the exact-Hessian SQP step whenever
@@ -10,6 +11,9 @@
 //! from the last successful value. Fallback when no ρ ≤ `RHO_MAX` works: the exact
 //! Hessian convexified element by element (negative eigenvalues clipped), with T_DS
 //! decoupled, and J_f kept as the second-order cone of its linearization.
+//!
+//! The model's dimension is `n + 1` when J_f is present (the lifted variable, index
+//! `n`); its entries are zero in the fallback, whose subproblem has no such variable.
 
 use crate::subproblem::pattern;
 use crate::transcription::Entries;
@@ -32,6 +36,8 @@ pub enum Model {
 /// constraint outer products, then one diagonal entry per variable.
 pub struct Convexifier {
     n: usize,
+    /// n, plus one for the lifted variable of J_f's norm.
+    n_p: usize,
     n_hess: usize,
     n_norm: usize,
     /// per outer-product entry: (row, jacobian entry a, jacobian entry b)
@@ -55,9 +61,11 @@ pub struct Convexifier {
 
 impl Convexifier {
     /// Prepare for a Hessian pattern and a Jacobian pattern (fixed across iterations).
-    /// `norm`: the pattern of J_f's norm curvature (empty at alpha = 0), used with the
-    /// exact model only; the fallback keeps J_f as a cone and zeros these entries.
+    /// `norm`: the pattern of J_f's norm curvature over `(x̃, s)` (empty at alpha = 0),
+    /// used with the exact model only; the fallback keeps J_f as a cone and zeros these
+    /// entries.
     pub fn new(n: usize, tds: usize, hess: &Entries, norm: &Entries, jac: &Entries) -> Convexifier {
+        let n_p = if norm.rows.is_empty() { n } else { n + 1 };
         let n_rows = jac.rows.iter().copied().max().map(|r| r + 1).unwrap_or(0);
         let mut by_row: Vec<Vec<usize>> = vec![Vec::new(); n_rows];
         for (k, &r) in jac.rows.iter().enumerate() {
@@ -89,10 +97,12 @@ impl Convexifier {
             .zip(&entries.cols)
             .map(|(&r, &c)| (r, c))
             .collect();
-        let (csc, pos) = pattern(n, n, &pp);
+        // (the lifted variable's diagonal (n, n) is among the norm entries)
+        let (csc, pos) = pattern(n_p, n_p, &pp);
         let all = (0..csc.nzval.len()).collect();
         Convexifier {
             n,
+            n_p,
             n_hess: hess.rows.len(),
             n_norm: norm.rows.len(),
             pairs,
@@ -145,7 +155,7 @@ impl Convexifier {
         for (k, &p) in self.pos.iter().enumerate() {
             self.csc.nzval[p] += self.entries.vals[k];
         }
-        for c in 0..self.n {
+        for c in 0..self.n_p {
             // diagonal is the last entry of each column (upper triangle, sorted rows)
             let last = self.csc.colptr[c + 1] - 1;
             self.csc.nzval[last] += reg;

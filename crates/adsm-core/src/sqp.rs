@@ -7,7 +7,7 @@ use crate::convexify::{Convexifier, Model as HessModel};
 use crate::error::{AdsmError, Range};
 use crate::filter::{Filter, Verdict};
 use crate::subproblem::{ConeData, QpData, Subproblem};
-use crate::transcription::{ConstraintEval, Entries, Transcription, JF_EPS};
+use crate::transcription::{ConstraintEval, Entries, NormModel, Transcription, JF_EPS};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -431,7 +431,7 @@ impl<'a> Sqp<'a> {
         // subproblem structures: [quadratic J_f, cone J_f] × [plain, elastic]
         let mut subs: [Option<Subproblem>; 4] = [None, None, None, None];
         let mut convex: Option<Convexifier> = None;
-        let mut norm = Entries::default();
+        let mut norm = NormModel::default();
         let mut nu: f64 = 1.0;
         let mut radius = st.trust_box;
         let mut retry_clipped = false;
@@ -511,10 +511,11 @@ impl<'a> Sqp<'a> {
             }
             self.info.hessian_evals += 1;
             if alpha > 0.0 {
-                tr.jf_norm_curvature(&xs, false, &mut norm);
+                tr.jf_norm_model(&xs, false, &mut norm);
             }
-            let conv = convex
-                .get_or_insert_with(|| Convexifier::new(n, tr.layout.tds, &hess, &norm, &ev.jac));
+            let conv = convex.get_or_insert_with(|| {
+                Convexifier::new(n, tr.layout.tds, &hess, &norm.curvature, &ev.jac)
+            });
             // The augmented term spans the rows and bounds that are active: equality
             // rows, inequality rows at zero or with a positive multiplier, and bounds
             // that hold exactly. On that set the reduced Hessian is positive definite
@@ -536,7 +537,7 @@ impl<'a> Sqp<'a> {
             let model = conv.build(
                 !retry_clipped,
                 &hess,
-                &norm,
+                &norm.curvature,
                 &ev.jac,
                 &row_w,
                 &var_w,
@@ -561,6 +562,7 @@ impl<'a> Sqp<'a> {
             // Exact model: J_f enters as its quadratic (gradient in q, curvature in P).
             // Fallback: J_f as the second-order cone of its linearization.
             let use_cone = alpha > 0.0 && model == HessModel::Clipped;
+            let use_lift = alpha > 0.0 && !use_cone;
             let data = QpData {
                 hess: hess_model,
                 reg: st.hessian_reg,
@@ -575,6 +577,7 @@ impl<'a> Sqp<'a> {
                 }),
                 dlo: &dlo,
                 dhi: &dhi,
+                lift_row: use_lift.then_some(&norm.lift_row[..]),
             };
             let tq = Instant::now();
             let slot = use_cone as usize;
@@ -587,6 +590,7 @@ impl<'a> Sqp<'a> {
                     hess_model,
                     &ev.jac,
                     use_cone.then_some((&jr, r_hat.len())),
+                    use_lift.then_some(&norm.lift_cols[..]),
                     elastic,
                     st.qp_tol,
                     st.qp_max_iter,
@@ -867,5 +871,6 @@ fn data_clone<'b>(d: &QpData<'b>) -> QpData<'b> {
         }),
         dlo: d.dlo,
         dhi: d.dhi,
+        lift_row: d.lift_row,
     }
 }

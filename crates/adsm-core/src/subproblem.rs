@@ -7,7 +7,9 @@
 //!      dlo ≤ d ≤ dhi                            (bounds ∩ safeguard box)
 //!      τ ≥ ‖(r̂ + Ĵ d, √ε̂)‖                      (second-order cone: J_f)
 //! ```
-//! in scaled variables. The bracketed elastic variables are present only in the
+//! in scaled variables. With J_f modelled by its exact quadratic instead of the cone,
+//! the step carries one more variable `s` (column n) with the row `s + vᵀd = 0`
+//! (zero cone; see [`crate::transcription::NormModel`]). The bracketed elastic variables are present only in the
 //! elastic variant, used when the linearization is inconsistent (ℓ1 penalty ν).
 //! The sparsity pattern is built once; each iteration refills values through
 //! precomputed positions.
@@ -37,6 +39,8 @@ pub struct QpData<'a> {
     pub dlo: &'a [f64],
     /// Upper step bounds.
     pub dhi: &'a [f64],
+    /// Coefficients v of the lift row `s + vᵀd = 0` (with a lifted J_f model).
+    pub lift_row: Option<&'a [f64]>,
 }
 
 /// The J_f part of a subproblem.
@@ -91,6 +95,9 @@ pub struct Subproblem {
     free: Vec<usize>,
     elastic: bool,
     has_cone: bool,
+    has_lift: bool,
+    row_ineq0: usize,
+    row_bound0: usize,
     n_cols: usize,
     p: CscMatrix<f64>,
     p_hess: Vec<usize>,
@@ -98,6 +105,7 @@ pub struct Subproblem {
     a: CscMatrix<f64>,
     a_jac: Vec<usize>,
     a_cone_jac: Vec<usize>,
+    a_lift: Vec<usize>,
     cones: Vec<SupportedConeT<f64>>,
     settings: DefaultSettings<f64>,
     solver: Option<DefaultSolver<f64>>,
@@ -134,7 +142,8 @@ pub(crate) fn pattern(
 
 impl Subproblem {
     /// Build the structure from the patterns of the first evaluation.
-    /// `fixed[i]`: variable i is fixed (its step is 0).
+    /// `fixed[i]`: variable i is fixed (its step is 0). `lift_cols`: the columns of
+    /// the lift row, with a lifted J_f model (then `hess` may use column n).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         n: usize,
@@ -144,6 +153,7 @@ impl Subproblem {
         hess: &Entries,
         jac: &Entries,
         cone_jac: Option<(&Entries, usize)>,
+        lift_cols: Option<&[usize]>,
         elastic: bool,
         qp_tol: f64,
         qp_max_iter: u32,
@@ -151,10 +161,16 @@ impl Subproblem {
         let fixed: Vec<usize> = (0..n).filter(|&i| is_fixed[i]).collect();
         let free: Vec<usize> = (0..n).filter(|&i| !is_fixed[i]).collect();
         let has_cone = cone_jac.is_some();
+        let has_lift = lift_cols.is_some();
+        assert!(
+            !(has_cone && has_lift),
+            "J_f is either a cone or a lifted quadratic"
+        );
         let n_r = cone_jac.map(|c| c.1).unwrap_or(0);
         let n_ineq = n_rows - n_eq;
         let tau_col = n;
-        let e_col0 = n + has_cone as usize;
+        let s_col = n;
+        let e_col0 = n + has_cone as usize + has_lift as usize;
         let n_el = if elastic { 2 * n_eq + n_ineq } else { 0 };
         let n_cols = e_col0 + n_el;
 
@@ -180,14 +196,16 @@ impl Subproblem {
             .collect();
         let n_jac = apairs.len();
         let row_fixed0 = n_eq;
-        let row_ineq0 = n_eq + fixed.len();
+        let row_lift = n_eq + fixed.len();
+        let row_ineq0 = row_lift + has_lift as usize;
         let row_bound0 = row_ineq0 + n_ineq;
         let row_el0 = row_bound0 + 2 * free.len();
         let row_cone0 = row_el0 + n_el;
         // remap constraint rows: eq rows keep index, ineq rows shift past the fixed rows
+        // and the lift row
         for pr in apairs.iter_mut() {
             if pr.0 >= n_eq {
-                pr.0 += fixed.len();
+                pr.0 += row_ineq0 - n_eq;
             }
         }
         for (k, &i) in fixed.iter().enumerate() {
@@ -208,6 +226,11 @@ impl Subproblem {
             for k in 0..n_el {
                 apairs.push((row_el0 + k, e_col0 + k));
             }
+        }
+        let n_lift = lift_cols.map(|c| c.len()).unwrap_or(0);
+        if let Some(cols) = lift_cols {
+            apairs.push((row_lift, s_col));
+            apairs.extend(cols.iter().map(|&c| (row_lift, c)));
         }
         let mut n_cone_jac = 0;
         if let Some((cj, _)) = cone_jac {
@@ -246,6 +269,13 @@ impl Subproblem {
                 k += 1;
             }
         }
+        let mut a_lift = Vec::new();
+        if has_lift {
+            a.nzval[apos[k]] = 1.0;
+            k += 1;
+            a_lift = apos[k..k + n_lift].to_vec();
+            k += n_lift;
+        }
         let mut a_cone_jac = Vec::new();
         if has_cone {
             a.nzval[apos[k]] = -1.0;
@@ -253,7 +283,7 @@ impl Subproblem {
             a_cone_jac = apos[k..k + n_cone_jac].to_vec();
         }
         let mut cones = vec![
-            SupportedConeT::ZeroConeT(n_eq + fixed.len()),
+            SupportedConeT::ZeroConeT(n_eq + fixed.len() + has_lift as usize),
             SupportedConeT::NonnegativeConeT(n_ineq + 2 * free.len() + n_el),
         ];
         if has_cone {
@@ -277,6 +307,9 @@ impl Subproblem {
             free,
             elastic,
             has_cone,
+            has_lift,
+            row_ineq0,
+            row_bound0,
             n_cols,
             p,
             p_hess,
@@ -284,6 +317,7 @@ impl Subproblem {
             a,
             a_jac,
             a_cone_jac,
+            a_lift,
             cones,
             settings,
             solver: None,
@@ -307,7 +341,7 @@ impl Subproblem {
         // q vector
         let mut qv = vec![0.0; self.n_cols];
         qv[..n].copy_from_slice(q.grad);
-        let e_col0 = n + self.has_cone as usize;
+        let e_col0 = n + self.has_cone as usize + self.has_lift as usize;
         if self.has_cone {
             qv[n] = q.cone.as_ref().map(|c| c.weight).unwrap_or(0.0);
         }
@@ -321,6 +355,11 @@ impl Subproblem {
         for (k, &pos) in self.a_jac.iter().enumerate() {
             self.a.nzval[pos] += q.jac.vals[k];
         }
+        if let Some(v) = q.lift_row {
+            for (&pos, &val) in self.a_lift.iter().zip(v) {
+                self.a.nzval[pos] = val;
+            }
+        }
         if let Some(cd) = &q.cone {
             for &pos in &self.a_cone_jac {
                 self.a.nzval[pos] = 0.0;
@@ -333,6 +372,9 @@ impl Subproblem {
         let mut b = Vec::with_capacity(self.a.m);
         b.extend(q.c[..n_eq].iter().map(|v| -v));
         b.extend(self.fixed.iter().map(|_| 0.0));
+        if self.has_lift {
+            b.push(0.0);
+        }
         b.extend(q.c[n_eq..].iter().map(|v| -v));
         for &i in &self.free {
             b.push(q.dhi[i]);
@@ -396,10 +438,9 @@ impl Subproblem {
         let z = &sol.z;
         let mut lam = vec![0.0; self.n_rows];
         lam[..n_eq].copy_from_slice(&z[..n_eq]);
-        let row_ineq0 = n_eq + self.fixed.len();
+        let (row_ineq0, row_bound0) = (self.row_ineq0, self.row_bound0);
         lam[n_eq..].copy_from_slice(&z[row_ineq0..row_ineq0 + n_ineq]);
         let mut z_bound = vec![0.0; n];
-        let row_bound0 = row_ineq0 + n_ineq;
         for (k, &i) in self.free.iter().enumerate() {
             z_bound[i] = z[row_bound0 + 2 * k] - z[row_bound0 + 2 * k + 1];
         }

@@ -311,6 +311,24 @@ impl Entries {
     }
 }
 
+/// The exact second-order model of J_f's norm, sparse. With `J = ∂r/∂x̃`,
+/// `a = alpha/(J0·J_f)` and `u = r/J_f`, the norm's Hessian is `a·Jᵀ(I − u uᵀ)J`: banded
+/// plus a rank-one term that would make the block dense over all force samples. The
+/// subproblem instead carries one extra variable `s` (index `n_var`) with the row
+/// `s − uᵀJ d = 0` and the PSD quadratic `½·a·‖J d − γ u s‖²`,
+/// `γ = 1/(1 + √(1 − |u|²))`: on that row it equals `½·a·(‖J d‖² − (uᵀJ d)²)`, the exact
+/// curvature, while P stays banded plus one column.
+#[derive(Clone, Debug, Default)]
+pub struct NormModel {
+    /// P entries (upper triangle) over `(x̃, s)`: `a·JᵀJ`, the column `−a·γ·Jᵀu`, and
+    /// `a·γ²·|u|²`.
+    pub curvature: Entries,
+    /// Columns of the lift row (sorted): the force-sample variables and T_DS.
+    pub lift_cols: Vec<usize>,
+    /// Its coefficients `−(Jᵀu)_c` on `x̃` (the coefficient of `s` is 1).
+    pub lift_row: Vec<f64>,
+}
+
 /// Output of a constraint evaluation in scaled units.
 #[derive(Clone, Debug, Default)]
 pub struct ConstraintEval {
@@ -925,33 +943,55 @@ impl Transcription {
         (((1.0 - a) * jw + a * jf) / self.scales.obj, jw, jf)
     }
 
-    /// Curvature of the norm in J_f = sqrt(|r|² + ε) (scaled, upper triangle):
-    /// `alpha/J0 · JᵀJ/J_f`, banded (each residual couples three force samples and
-    /// T_DS). The exact curvature subtracts the rank-one `g gᵀ/J_f³` (`g = Jᵀr`), which
-    /// would make the block dense over all force samples and the subproblem several
-    /// times slower to factor; leaving it out over-estimates the curvature along the one
-    /// direction g only, keeps the block PSD, and does not change the converged point.
-    /// Together with [`Self::lagrangian_hessian`] this models J_f by a quadratic in place
-    /// of the second-order cone. Zero entries (same pattern) when `zero`.
-    pub fn jf_norm_curvature(&self, xs: &[f64], zero: bool, out: &mut Entries) {
-        out.start();
+    /// The exact curvature of the norm in J_f = sqrt(|r|² + ε), kept sparse by one
+    /// lifted variable (see [`NormModel`]); all zero (same pattern) when `zero`.
+    /// Together with [`Self::lagrangian_hessian`] it models J_f by its exact quadratic
+    /// in place of the second-order cone.
+    pub fn jf_norm_model(&self, xs: &[f64], zero: bool, out: &mut NormModel) {
+        let n = self.layout.n_var;
         let mut e = Entries::default();
         let r = self.jf_residuals(xs, Some(&mut e));
-        let w = if zero || self.params.alpha == 0.0 {
+        let jf = Self::jf_from_residuals(&r);
+        let a = if zero || self.params.alpha == 0.0 {
             0.0
         } else {
-            self.params.alpha / self.scales.obj / Self::jf_from_residuals(&r)
+            self.params.alpha / self.scales.obj / jf
         };
-        // entries of each residual row are consecutive (7 per row) in `e`
-        for row in e.vals.chunks(7).zip(e.cols.chunks(7)) {
-            let (vals, cols) = row;
-            for a in 0..cols.len() {
-                for b in a..cols.len() {
-                    let (ra, rb) = (cols[a].min(cols[b]), cols[a].max(cols[b]));
-                    out.push(ra, rb, w * vals[a] * vals[b]);
+        // u = r/J_f; 1 − |u|² = ε/J_f², so γ = 1/(1 + √(1 − |u|²)) without cancellation.
+        let q: f64 = r.iter().map(|v| v * v).sum::<f64>() / (jf * jf);
+        let gamma = 1.0 / (1.0 + JF_EPS.sqrt() / jf);
+        if out.lift_cols.is_empty() {
+            let mut cols = e.cols.clone();
+            cols.sort_unstable();
+            cols.dedup();
+            out.lift_cols = cols;
+        }
+        // v = Jᵀu over the lift columns
+        let mut v = vec![0.0; out.lift_cols.len()];
+        for ((&row, &col), &val) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
+            let k = out
+                .lift_cols
+                .binary_search(&col)
+                .expect("lift columns cover the residual Jacobian");
+            v[k] += r[row] / jf * val;
+        }
+        let c = &mut out.curvature;
+        c.start();
+        // a·JᵀJ, banded: the entries of each residual row are consecutive (7 per row)
+        for (vals, cols) in e.vals.chunks(7).zip(e.cols.chunks(7)) {
+            for i in 0..cols.len() {
+                for j in i..cols.len() {
+                    let (ra, rb) = (cols[i].min(cols[j]), cols[i].max(cols[j]));
+                    c.push(ra, rb, a * vals[i] * vals[j]);
                 }
             }
         }
+        for (&col, &vk) in out.lift_cols.iter().zip(&v) {
+            c.push(col, n, -a * gamma * vk);
+        }
+        c.push(n, n, a * gamma * gamma * q);
+        out.lift_row.clear();
+        out.lift_row.extend(v.iter().map(|vk| -vk));
     }
 
     /// Exact gradient of the scaled objective f̃ with respect to x̃.
