@@ -128,6 +128,13 @@ fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
         (w - d).abs() / d < 0.03,
         "{speed} m/s: work {w} vs dissipation {d}"
     );
+    // With J_f's exact Hessian (the lifted rank-one term) the end game is Newton's:
+    // 11 / 15 / 20 iterations; without that term the rate was linear (35 / 50 / 61).
+    assert!(
+        sol.info.iterations <= 30,
+        "{speed} m/s: {} SQP iterations: the quadratic model is no longer exact?",
+        sol.info.iterations
+    );
     eprintln!(
         "{speed} m/s: {} iterations, J {:.6}, J_w {:.4}, J_f {:.1}, T_DS {:.4}, T_stance {:.4}, peak {:.4} BW, {} peaks, {:.1} s",
         sol.info.iterations, sol.j, sol.j_w, sol.j_f, sol.t_ds, sol.t_stance, sol.peak_vgrf, sol.n_peaks, sol.info.times.total
