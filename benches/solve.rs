@@ -70,7 +70,8 @@ fn bench(c: &mut Criterion) {
     g.finish();
     // One subproblem at the converged point: warm start from the solution (same mesh:
     // trajectory and multipliers), a tolerance no point meets and one iteration, so
-    // the run builds and solves exactly one subproblem there. Only Clarabel's time
+    // the run builds and solves one subproblem there (two where the line search tries
+    // its second-order correction: then the mean of the two). Only Clarabel's time
     // (setup and solve, `info.times.subproblem`) is counted.
     let mut g = c.benchmark_group("subproblem_at_converged_point");
     g.sample_size(20)
@@ -87,18 +88,20 @@ fn bench(c: &mut Criterion) {
             .unwrap();
         let base = solve(&p, &settings, None).unwrap();
         let s = solve(&p, &one, Some(&base)).unwrap();
-        assert_eq!(s.info.qp_solves, 1);
+        assert!(s.info.qp_solves >= 1);
+        let per = |s: &adsm::Solution| s.info.times.subproblem / s.info.qp_solves as f64;
         eprintln!(
-            "{v} m/s subproblem at the optimum: {} QP iterations, {:.2} ms",
-            s.info.qp_iterations,
-            1e3 * s.info.times.subproblem
+            "{v} m/s subproblem at the optimum: {} subproblem(s), {:.1} QP iterations and {:.2} ms each",
+            s.info.qp_solves,
+            s.info.qp_iterations as f64 / s.info.qp_solves as f64,
+            1e3 * per(&s)
         );
         g.bench_function(format!("{v}"), |b| {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
                     let s = solve(&p, &one, Some(&base)).unwrap();
-                    total += Duration::from_secs_f64(s.info.times.subproblem);
+                    total += Duration::from_secs_f64(per(&s));
                 }
                 total
             })
