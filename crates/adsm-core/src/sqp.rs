@@ -1,7 +1,9 @@
-//! Globalized SQP: a block-convexified exact-Hessian quadratic model, linearized
-//! constraints and the J_f second-order cone, solved by Clarabel; an ℓ1 merit
-//! function with backtracking line search and a second-order correction; elastic
-//! mode when the linearization is inconsistent. Stops on a scaled KKT test.
+//! Globalized SQP: the exact-Hessian quadratic model made convex (see
+//! [`crate::convexify`]; J_f by its exact quadratic, or by the second-order cone of its
+//! linearization in the clipped fallback) and the linearized constraints, solved by
+//! Clarabel; a filter line search (the ℓ1 merit where it rejects) with a second-order
+//! correction; elastic mode when the linearization is inconsistent. Stops on a scaled
+//! KKT test.
 
 use crate::convexify::{Convexifier, Model as HessModel};
 use crate::error::{AdsmError, Range};

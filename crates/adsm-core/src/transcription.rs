@@ -1016,7 +1016,8 @@ impl Transcription {
     /// Entries are upper-triangular (row ≤ col), in a fixed order.
     ///
     /// The J_f part contributes `alpha/J0 · Σ (r_i/J_f)·∇²r_i`; the curvature of the norm
-    /// itself is left to the second-order cone of the subproblem. Entries in the T_DS row
+    /// itself comes from [`Self::jf_norm_model`] (exact model) or from the second-order
+    /// cone of the subproblem (clipped fallback). Entries in the T_DS row
     /// stay exact in both modes: the convexified matrix is PSD except possibly through
     /// T_DS, which [`crate::convexify`] repairs by its Schur complement.
     pub fn lagrangian_hessian(&self, xs: &[f64], lam: &[f64], convexify: bool, out: &mut Entries) {
