@@ -264,3 +264,30 @@ fn guard_always_keeps_the_lower_of_warm_and_cold() {
         }
     }
 }
+
+/// Without continuation every point is its own chain (so the points run in parallel):
+/// each row is exactly the point's own cold solve, in order, on 1 or 2 threads and
+/// whatever `segments` says.
+#[test]
+fn cold_points_are_independent_chains() {
+    let settings = Settings::default();
+    let mut spec = k_spec(false);
+    assert_eq!(spec.chains(), vec![0..1, 1..2, 2..3]);
+    spec.segments = 2;
+    assert_eq!(spec.chains().len(), 3);
+    let one = with_threads(Some(1), || run_sweep(&spec, &settings, None, &no_progress))
+        .unwrap()
+        .unwrap();
+    let two = with_threads(Some(2), || run_sweep(&spec, &settings, None, &no_progress))
+        .unwrap()
+        .unwrap();
+    same_numbers(&one, &two);
+    for (i, row) in one.rows.iter().enumerate() {
+        let p = spec.point_params(i).unwrap();
+        let own = adsm::solve(&p, &settings, None).unwrap();
+        assert_eq!(row.value, spec.values[i]);
+        assert_eq!(row.start, Start::Cold);
+        assert_eq!(row.j, own.j, "k = {}", row.value);
+        assert_eq!(row.solution.vgrf_101, own.vgrf_101);
+    }
+}

@@ -41,7 +41,8 @@ pub struct RunOpts {
     /// Collocation intervals in single support.
     #[arg(long, default_value_t = 40)]
     n_ss: usize,
-    /// Solve every point from the default guess (no continuation).
+    /// Solve every point from the default guess (no continuation); the points are
+    /// independent and run in parallel.
     #[arg(long)]
     cold: bool,
     /// When a warm-started point is also solved from the default guess: on a failed
@@ -101,7 +102,8 @@ pub struct SweepArgs {
     #[arg(long, allow_negative_numbers = true)]
     alpha: Option<f64>,
     /// Split each sweep into N independent chains (each starts cold); they run in
-    /// parallel. Results depend on N, never on --threads.
+    /// parallel. Results depend on N, never on --threads (with --cold every point is
+    /// its own chain).
     #[arg(long, default_value_t = 1)]
     segments: usize,
     /// Measured vGRF CSV (stance_pct,mean_bw[,sd_bw]); default: the template curve.

@@ -40,7 +40,7 @@
 //!
 //! Each chain is sequential and depends only on its spec and settings, so results
 //! (all but wall times) are the same whatever the number of threads; chains run on
-//! the current rayon pool.
+//! the current rayon pool. Without continuation every point is a chain of its own.
 
 use crate::error::{AdsmError, Range};
 use crate::io::write_atomic;
@@ -305,9 +305,14 @@ impl SweepSpec {
         Ok(())
     }
 
-    /// Index ranges of the chains.
+    /// Index ranges of the chains. Without continuation every point is its own
+    /// chain: the points are independent and run in parallel (the same results as one
+    /// sequential chain, whatever `segments` and the thread count).
     pub fn chains(&self) -> Vec<std::ops::Range<usize>> {
         let n = self.values.len();
+        if !self.warm {
+            return (0..n).map(|i| i..i + 1).collect();
+        }
         let s = self.segments.clamp(1, n.max(1));
         (0..s).map(|j| j * n / s..(j + 1) * n / s).collect()
     }
