@@ -46,7 +46,7 @@ pub struct RunOpts {
     #[arg(long)]
     cold: bool,
     /// When a warm-started point is also solved from the default guess: on a failed
-    /// or jumped warm solve, or at every point (keeps the lower J; about 3× the work).
+    /// or jumped warm solve, or at every point (keeps the lower J; about twice the work of --cold).
     #[arg(long, value_enum, default_value_t = GuardArg::Jumps)]
     guard: GuardArg,
     /// Worker threads for the independent chains (default: all cores).

@@ -693,7 +693,18 @@ fn run_chain(
                     )
                 }
                 Some(prev) => {
-                    let (w, tw) = timed_solve(&p, settings, Some(prev))?;
+                    // Guard::Always needs the cold solve at every point: run it beside
+                    // the warm one (rayon::join; the same results on one thread).
+                    let (warm, cold) = if spec.guard == Guard::Always {
+                        let (w, c) = rayon::join(
+                            || timed_solve(&p, settings, Some(prev)),
+                            || timed_solve(&p, settings, None),
+                        );
+                        (w, Some(c))
+                    } else {
+                        (timed_solve(&p, settings, Some(prev)), None)
+                    };
+                    let (w, tw) = warm?;
                     let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
                     let retry = if !w.status.is_success() {
                         Retry::WarmFailed
@@ -715,7 +726,10 @@ fn run_chain(
                             reference,
                         )
                     } else {
-                        let (c, tc) = timed_solve(&p, settings, None)?;
+                        let (c, tc) = match cold {
+                            Some(c) => c?,
+                            None => timed_solve(&p, settings, None)?,
+                        };
                         attempts.push(attempt(Start::Cold, &c, tc));
                         let (s, start) = if better(&c, &w) {
                             (c, Start::Cold)

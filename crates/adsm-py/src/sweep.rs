@@ -337,7 +337,7 @@ fn reference_arg(
 /// guard : {"jumps", "always"}, default "jumps"
 ///     When a warm point is also solved from the default guess: when the warm
 ///     solve failed or J, T_DS or T_stance jumped, or at every point (the row keeps
-///     the lower J; about three times the work).
+///     the lower J; about twice the work of ``warm=False``).
 ///
 /// Returns
 /// -------
