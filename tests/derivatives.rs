@@ -167,7 +167,7 @@ fn exact_lagrangian_hessian_matches_finite_differences() {
             // quadratic (d, s)ᵀP(d, s) is dᵀ(P_dd − 2·p_s vᵀ + p_ss·v vᵀ)d; add that.
             if p.alpha > 0.0 {
                 let mut nm = NormModel::default();
-                tr.jf_norm_model(&xs, false, &mut nm);
+                tr.jf_norm_model(&xs, &mut nm);
                 let pm = dense(&nm.curvature, n + 1, n + 1);
                 let mut v = vec![0.0; n];
                 for (&c, &val) in nm.lift_cols.iter().zip(&nm.lift_row) {
@@ -219,7 +219,7 @@ fn fallback_model_is_positive_semidefinite() {
         let n = xs.len();
         let mut norm = NormModel::default();
         if p.alpha > 0.0 {
-            tr.jf_norm_model(&xs, false, &mut norm);
+            tr.jf_norm_model(&xs, &mut norm);
         }
         let mut conv = Convexifier::new(n, tr.layout.tds, &h, &norm.curvature, &ev.jac);
         conv.use_clipped(&h, &ev.jac, &vec![0.0; tr.n_rows()], &vec![0.0; n], 1e-6);

@@ -513,7 +513,7 @@ impl<'a> Sqp<'a> {
             }
             self.info.hessian_evals += 1;
             if alpha > 0.0 {
-                tr.jf_norm_model(&xs, false, &mut norm);
+                tr.jf_norm_model(&xs, &mut norm);
             }
             let conv = convex.get_or_insert_with(|| {
                 Convexifier::new(n, tr.layout.tds, &hess, &norm.curvature, &ev.jac)

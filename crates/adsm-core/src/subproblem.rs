@@ -9,8 +9,9 @@
 //! ```
 //! in scaled variables. With J_f modelled by its exact quadratic instead of the cone,
 //! the step carries one more variable `s` (column n) with the row `s + vᵀd = 0`
-//! (zero cone; see [`crate::transcription::NormModel`]). The bracketed elastic variables are present only in the
-//! elastic variant, used when the linearization is inconsistent (ℓ1 penalty ν).
+//! (zero cone; see [`crate::transcription::NormModel`]). The bracketed elastic
+//! variables are present only in the elastic variant, used when the linearization is
+//! inconsistent (ℓ1 penalty ν).
 //! The sparsity pattern is built once; each iteration refills values through
 //! precomputed positions.
 

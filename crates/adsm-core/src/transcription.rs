@@ -944,15 +944,14 @@ impl Transcription {
     }
 
     /// The exact curvature of the norm in J_f = sqrt(|r|² + ε), kept sparse by one
-    /// lifted variable (see [`NormModel`]); all zero (same pattern) when `zero`.
-    /// Together with [`Self::lagrangian_hessian`] it models J_f by its exact quadratic
-    /// in place of the second-order cone.
-    pub fn jf_norm_model(&self, xs: &[f64], zero: bool, out: &mut NormModel) {
+    /// lifted variable (see [`NormModel`]). Together with [`Self::lagrangian_hessian`]
+    /// it models J_f by its exact quadratic in place of the second-order cone.
+    pub fn jf_norm_model(&self, xs: &[f64], out: &mut NormModel) {
         let n = self.layout.n_var;
         let mut e = Entries::default();
         let r = self.jf_residuals(xs, Some(&mut e));
         let jf = Self::jf_from_residuals(&r);
-        let a = if zero || self.params.alpha == 0.0 {
+        let a = if self.params.alpha == 0.0 {
             0.0
         } else {
             self.params.alpha / self.scales.obj / jf
