@@ -104,10 +104,7 @@ pub fn solve(
                     .iter()
                     .chain(&s.bound_multipliers)
                     .all(|v| v.is_finite());
-            (
-                x,
-                same.then(|| (s.multipliers.clone(), s.bound_multipliers.clone())),
-            )
+            (x, same.then(|| rescale_multipliers(&tr, s)).flatten())
         }
         None => (default_guess(&tr), None),
     };
@@ -116,6 +113,41 @@ pub fn solve(
     Ok(build_solution(
         &tr, settings, &x, out.status, out.info, out.lam, out.zb,
     ))
+}
+
+/// The warm start's scaled multipliers in the scaling of `tr`. Multipliers are stored
+/// scaled, and the scales follow the parameters (spring rows and variables with M·g/k,
+/// the objective with alpha): a start from another point of a sweep would otherwise
+/// hand the SQP multipliers off by the ratio of the two scalings (2× between k = 5e3
+/// and 1e4, up to 4× between two points of the weight sweep).
+fn rescale_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Vec<f64>)> {
+    if s.params == tr.params {
+        return Some((s.multipliers.clone(), s.bound_multipliers.clone()));
+    }
+    // (a file's parameters are checked before they set scales)
+    s.params.validate().ok()?;
+    let old = Transcription::new(&s.params);
+    if old.n_rows() != tr.n_rows() || old.layout.n_var != tr.layout.n_var {
+        return None;
+    }
+    // physical λ_r = obj·λ̃_r/σ_r and z_i = obj·z̃_i/σ_i, the same in both problems
+    let f = old.scales.obj / tr.scales.obj;
+    let lam: Vec<f64> = s
+        .multipliers
+        .iter()
+        .zip(old.row_scale.iter().zip(&tr.row_scale))
+        .map(|(l, (so, sn))| l * f * sn / so)
+        .collect();
+    let zb: Vec<f64> = s
+        .bound_multipliers
+        .iter()
+        .zip(old.var_scale.iter().zip(&tr.var_scale))
+        .map(|(z, (so, sn))| z * f * sn / so)
+        .collect();
+    lam.iter()
+        .chain(&zb)
+        .all(|v| v.is_finite())
+        .then_some((lam, zb))
 }
 
 /// Assemble all outputs from a physical variable vector.
@@ -398,6 +430,61 @@ mod tests {
         let shallow = [0.0, 1.0, 0.99, 1.05, 0.0];
         assert_eq!(count_peaks(&shallow, 0.02), 1);
         assert_eq!(count_peaks(&[0.0, 1.0, 0.0], 0.02), 1);
+    }
+
+    /// A warm start from another parameter set hands the SQP the same physical
+    /// multipliers (λ_r = obj·λ̃_r/σ_r, z_i = obj·z̃_i/σ_i) in the new problem's scaling.
+    #[test]
+    fn warm_multipliers_keep_their_physical_values_across_scalings() {
+        let p1 = Params::builder()
+            .k(2e4)
+            .c(100.0)
+            .alpha(0.0)
+            .mesh(10, 20)
+            .build()
+            .unwrap();
+        let s1 = solve(&p1, &Settings::default(), None).unwrap();
+        assert!(s1.status.is_success());
+        assert!(s1.multipliers.iter().any(|v| v.abs() > 1e-6));
+        let p2 = Params::builder()
+            .k(8e4)
+            .c(100.0)
+            .alpha(0.3)
+            .mesh(10, 20)
+            .build()
+            .unwrap();
+        let (t1, t2) = (Transcription::new(&p1), Transcription::new(&p2));
+        // the two scalings differ: the check below is not the identity
+        assert!((t1.scales.obj / t2.scales.obj - 1.0).abs() > 0.1);
+        assert!((t1.scales.s / t2.scales.s - 4.0).abs() < 1e-12);
+        let (lam, zb) = rescale_multipliers(&t2, &s1).expect("same layout");
+        for r in 0..t1.n_rows() {
+            let phys1 = t1.scales.obj * s1.multipliers[r] / t1.row_scale[r];
+            let phys2 = t2.scales.obj * lam[r] / t2.row_scale[r];
+            assert!(
+                (phys1 - phys2).abs() <= 1e-12 * phys1.abs().max(1e-300),
+                "row {r}"
+            );
+        }
+        for i in 0..t1.layout.n_var {
+            let phys1 = t1.scales.obj * s1.bound_multipliers[i] / t1.var_scale[i];
+            let phys2 = t2.scales.obj * zb[i] / t2.var_scale[i];
+            assert!(
+                (phys1 - phys2).abs() <= 1e-12 * phys1.abs().max(1e-300),
+                "var {i}"
+            );
+        }
+        // same parameters: unchanged; a different layout (alpha = 1 drops the slacks
+        // and power rows): none
+        let same = rescale_multipliers(&t1, &s1).unwrap();
+        assert_eq!(same, (s1.multipliers.clone(), s1.bound_multipliers.clone()));
+        let p3 = Params::builder()
+            .k(2e4)
+            .alpha(1.0)
+            .mesh(10, 20)
+            .build()
+            .unwrap();
+        assert!(rescale_multipliers(&Transcription::new(&p3), &s1).is_none());
     }
 
     #[test]
