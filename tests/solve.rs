@@ -141,6 +141,39 @@ fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
     );
 }
 
+/// A stiffness-sweep point at alpha = 0 from the default guess: the exact model is
+/// indefinite for most of the way, and the clipped fallback over-estimates the
+/// curvature along the drift of T_DS and the double-support controls. With the secant
+/// correction along the last step it converges in 70 iterations (309 without it), to
+/// a point that passes the independent re-check.
+#[test]
+fn alpha0_clipped_drift_is_cut_by_the_secant_correction() {
+    let p = Params::builder()
+        .speed(1.25)
+        .k(4e4)
+        .c(100.0)
+        .alpha(0.0)
+        .build()
+        .unwrap();
+    let sol = solve(&p, &Settings::default(), None).unwrap();
+    assert_eq!(sol.status, Status::Converged, "{:?}", sol.info);
+    let rep = recheck(&sol);
+    assert!(
+        rep.max_scaled <= 1e-6,
+        "{} at {}",
+        rep.max_scaled,
+        rep.worst
+    );
+    assert!(sol.info.secant_models > 0, "{:?}", sol.info);
+    assert!(
+        sol.info.iterations <= 150,
+        "{} SQP iterations ({} clipped, {} with the secant correction)",
+        sol.info.iterations,
+        sol.info.clipped_models,
+        sol.info.secant_models
+    );
+}
+
 #[test]
 fn fig4_1_00() {
     fig4(1.0, 4e4, 1e4, 2.2e-4);

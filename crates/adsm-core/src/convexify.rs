@@ -23,6 +23,29 @@ use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 /// Largest augmented-Lagrangian weight tried before falling back to clipping.
 pub const RHO_MAX: f64 = 1e6;
 
+/// Smallest curvature, relative to the model's own, that [`secant_downdate`] leaves
+/// along the step.
+pub const SECANT_FLOOR: f64 = 1e-2;
+
+/// A rank-one secant correction of a PSD model P along a step Δx.
+///
+/// `pd` = PΔx, `a` = ΔxᵀPΔx, `b` = the Lagrangian's curvature along the step,
+/// Δxᵀ(∇L(x + Δx) − ∇L(x)). Where the model over-estimates it (the clipped fallback at
+/// alpha = 0 does by 10²–10³ while the iterates drift), the corrected model is
+/// P − β·uuᵀ with u = PΔx/√a and β = 1 − max(b, ε·a)/a, ε = [`SECANT_FLOOR`]: its
+/// curvature along Δx is max(b, ε·a), and it stays PSD (β < 1, uᵀP⁺u = 1). It enters a
+/// subproblem through one lifted variable s with the row s = uᵀd and the block
+/// `[P, −β·u; −β·uᵀ, β]` in (d, s), which is PSD and on that row equals P − β·uuᵀ.
+/// Returns (β, u), or `None` where the model is not off by more than 2×.
+pub fn secant_downdate(pd: &[f64], a: f64, b: f64) -> Option<(f64, Vec<f64>)> {
+    let target = b.max(SECANT_FLOOR * a);
+    if !(a > 0.0 && a.is_finite() && b.is_finite() && target < 0.5 * a) {
+        return None;
+    }
+    let sa = a.sqrt();
+    Some((1.0 - target / a, pd.iter().map(|v| v / sa).collect()))
+}
+
 /// Which model the last call produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Model {
@@ -268,5 +291,56 @@ impl Convexifier {
         let h = clipped();
         self.use_clipped(&h, jac, row_w, var_w, reg);
         Model::Clipped
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// The lifted block is PSD, and on the row s = uᵀd it is P − β·uuᵀ, whose
+    /// curvature along Δx is max(b, ε·a).
+    #[test]
+    fn secant_downdate_is_psd_and_hits_the_target_curvature() {
+        let n = 6;
+        // a PSD P with one near-null direction, as the clipped models have
+        let g = DMatrix::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 5) as f64 - 2.0 + (i == j) as u8 as f64
+        });
+        let mut p = &g * g.transpose();
+        p[(5, 5)] += 1e-9;
+        let dx = DVector::from_fn(n, |i, _| 0.3 * i as f64 - 0.7);
+        let pd = &p * &dx;
+        let a = dx.dot(&pd);
+        for b in [-3.0 * a, -1e-3 * a, 0.0, 1e-4 * a, 0.3 * a] {
+            let (beta, u) = secant_downdate(pd.as_slice(), a, b).expect("over-estimated");
+            let u = DVector::from_vec(u);
+            let mut lifted = DMatrix::zeros(n + 1, n + 1);
+            lifted.view_mut((0, 0), (n, n)).copy_from(&p);
+            for i in 0..n {
+                lifted[(i, n)] = -beta * u[i];
+                lifted[(n, i)] = -beta * u[i];
+            }
+            lifted[(n, n)] = beta;
+            let min_eig = lifted.symmetric_eigenvalues().min();
+            assert!(min_eig > -1e-9 * a, "b = {b}: eigenvalue {min_eig}");
+            let reduced = &p - beta * &u * u.transpose();
+            let curv = dx.dot(&(&reduced * &dx));
+            let want = b.max(SECANT_FLOOR * a);
+            assert!((curv - want).abs() <= 1e-9 * a, "b = {b}: {curv} vs {want}");
+            // the lifted form on s = uᵀd equals the reduced one for any d
+            let d = DVector::from_fn(n, |i, _| (i as f64).sin());
+            let s = u.dot(&d);
+            let mut ds = d.clone().insert_row(n, s);
+            ds[n] = s;
+            let q_lift = ds.dot(&(&lifted * &ds));
+            let q_red = d.dot(&(&reduced * &d));
+            assert!((q_lift - q_red).abs() <= 1e-9 * q_red.abs().max(1.0));
+        }
+        // not over-estimated (b ≥ a/2), or a degenerate step: no correction
+        assert!(secant_downdate(pd.as_slice(), a, 0.6 * a).is_none());
+        assert!(secant_downdate(pd.as_slice(), 0.0, -1.0).is_none());
+        assert!(secant_downdate(pd.as_slice(), a, f64::NAN).is_none());
     }
 }

@@ -5,7 +5,7 @@
 //! correction; elastic mode when the linearization is inconsistent. Stops on a scaled
 //! KKT test.
 
-use crate::convexify::{Convexifier, Model as HessModel};
+use crate::convexify::{secant_downdate, Convexifier, Model as HessModel};
 use crate::error::{AdsmError, Range};
 use crate::filter::{Filter, Verdict};
 use crate::subproblem::{ConeData, QpData, Subproblem};
@@ -245,6 +245,9 @@ pub struct SolveInfo {
     pub elastic_solves: usize,
     /// Iterations whose model fell back to element-wise clipping.
     pub clipped_models: usize,
+    /// Clipped models that got the secant correction along the last step.
+    #[serde(default)]
+    pub secant_models: usize,
     /// Second-order corrections tried (one extra subproblem each).
     #[serde(default)]
     pub soc_tried: usize,
@@ -430,8 +433,9 @@ impl<'a> Sqp<'a> {
         let mut ev = ConstraintEval::default();
         let mut hess = Entries::default();
         let mut jr = Entries::default();
-        // subproblem structures: [quadratic J_f, cone J_f] × [plain, elastic]
-        let mut subs: [Option<Subproblem>; 4] = [None, None, None, None];
+        // subproblem structures: [quadratic J_f, cone J_f] × [plain, elastic], then the
+        // clipped model with its secant correction, plain and elastic
+        let mut subs: [Option<Subproblem>; 6] = [None, None, None, None, None, None];
         let mut convex: Option<Convexifier> = None;
         let mut norm = NormModel::default();
         let mut nu: f64 = 1.0;
@@ -449,6 +453,11 @@ impl<'a> Sqp<'a> {
         let use_filter = st.globalization == Globalization::Filter;
 
         let mut iter = 0;
+        // the last accepted step and the point, gradient and Jacobian values before it
+        let mut last_step: Option<(Vec<f64>, Vec<f64>, Vec<f64>)> = None;
+        let all_cols: Vec<usize> = (0..n).collect();
+        let mut secant_entries = Entries::default();
+        let mut secant_row = vec![0.0; n];
         loop {
             // --- evaluate at xs
             let te = Instant::now();
@@ -555,7 +564,67 @@ impl<'a> Sqp<'a> {
             if model == HessModel::Clipped {
                 self.info.clipped_models += 1;
             }
-            let hess_model = &conv.entries;
+            // Secant correction of the clipped model (alpha = 0, where J_f has no cone):
+            // along the last step the clipped model over-estimates the Lagrangian's
+            // curvature, and without it the iterates drift in short full steps for
+            // hundreds of iterations (see `convexify::secant_downdate`). Curvature
+            // b = Δxᵀ(∇L(x) − ∇L(x − Δx)), both at the current λ.
+            let secant_beta = if model == HessModel::Clipped && alpha == 0.0 {
+                last_step.as_ref().and_then(|(x_old, g_old, jv_old)| {
+                    let dx: Vec<f64> = (0..n).map(|i| xs[i] - x_old[i]).collect();
+                    let mut y: Vec<f64> = (0..n).map(|i| grad_full[i] - g_old[i]).collect();
+                    for (k, ((&row, &col), &v)) in ev
+                        .jac
+                        .rows
+                        .iter()
+                        .zip(&ev.jac.cols)
+                        .zip(&ev.jac.vals)
+                        .enumerate()
+                    {
+                        y[col] += lam[row] * (v - jv_old[k]);
+                    }
+                    let b: f64 = dx.iter().zip(&y).map(|(a, b)| a * b).sum();
+                    // PΔx with P = model + δ·I (the subproblem adds δ)
+                    let e = &conv.entries;
+                    let mut pd: Vec<f64> = dx.iter().map(|v| st.hessian_reg * v).collect();
+                    for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
+                        if r < n && c < n {
+                            pd[r] += v * dx[c];
+                            if r != c {
+                                pd[c] += v * dx[r];
+                            }
+                        }
+                    }
+                    let a: f64 = dx.iter().zip(&pd).map(|(a, b)| a * b).sum();
+                    let (beta, u) = secant_downdate(&pd, a, b)?;
+                    let se = &mut secant_entries;
+                    se.rows.clear();
+                    se.cols.clear();
+                    se.vals.clear();
+                    se.rows.extend_from_slice(&e.rows);
+                    se.cols.extend_from_slice(&e.cols);
+                    se.vals.extend_from_slice(&e.vals);
+                    for (i, ui) in u.iter().enumerate() {
+                        se.rows.push(i);
+                        se.cols.push(n);
+                        se.vals.push(-beta * ui);
+                        secant_row[i] = -ui;
+                    }
+                    se.rows.push(n);
+                    se.cols.push(n);
+                    se.vals.push(beta);
+                    Some(beta)
+                })
+            } else {
+                None
+            };
+            let use_secant = secant_beta.is_some();
+            self.info.secant_models += use_secant as usize;
+            let hess_model = if use_secant {
+                &secant_entries
+            } else {
+                &conv.entries
+            };
             self.info.times.hessian += th.elapsed().as_secs_f64();
             let dlo: Vec<f64> = (0..n)
                 .map(|i| (self.lo_s[i] - xs[i]).max(-radius))
@@ -579,10 +648,16 @@ impl<'a> Sqp<'a> {
                 }),
                 dlo: &dlo,
                 dhi: &dhi,
-                lift_row: use_lift.then_some(&norm.lift_row[..]),
+                lift_row: if use_secant {
+                    Some(&secant_row[..])
+                } else {
+                    use_lift.then_some(&norm.lift_row[..])
+                },
             };
             let tq = Instant::now();
-            let slot = use_cone as usize;
+            // [quadratic J_f, cone J_f, clipped + secant] × [plain, elastic]
+            let slot = if use_secant { 4 } else { use_cone as usize };
+            let elastic_slot = if use_secant { 5 } else { 2 + slot };
             let build = |elastic: bool| {
                 Subproblem::new(
                     n,
@@ -592,7 +667,11 @@ impl<'a> Sqp<'a> {
                     hess_model,
                     &ev.jac,
                     use_cone.then_some((&jr, r_hat.len())),
-                    use_lift.then_some(&norm.lift_cols[..]),
+                    if use_secant {
+                        Some(&all_cols[..])
+                    } else {
+                        use_lift.then_some(&norm.lift_cols[..])
+                    },
                     elastic,
                     st.qp_tol,
                     st.qp_max_iter,
@@ -605,7 +684,7 @@ impl<'a> Sqp<'a> {
             let mut lin_viol = 0.0;
             if !qp.usable() {
                 // Inconsistent (or numerically hard) linearization: elastic mode.
-                let sub = subs[2 + slot].get_or_insert_with(|| build(true));
+                let sub = subs[elastic_slot].get_or_insert_with(|| build(true));
                 // Sℓ1QP: the elastic variables carry the merit penalty ν itself, so the
                 // step reduces the linearized violation as far as the box allows.
                 let pen = nu.max(10.0);
@@ -812,6 +891,7 @@ impl<'a> Sqp<'a> {
                     model
                 );
             }
+            last_step = Some((xs.clone(), grad_full.clone(), ev.jac.vals.clone()));
             xs.copy_from_slice(&xt);
             if dx < 1e-14 {
                 stall += 1;
