@@ -1,5 +1,5 @@
-//! Sweeps end to end: the stiffness sweep with warm continuation and with every
-//! point cold, and the whole of Table 1 (60 points, the three sweeps in parallel on
+//! Sweeps end to end: the stiffness sweep with warm continuation (the default guard:
+//! every point also cold) and with every point cold, and the whole of Table 1 (60 points, the three sweeps in parallel on
 //! the rayon pool). Each run takes a minute or more, so criterion's minimum of 10
 //! samples makes this a long benchmark (about 35 min here); one group at a time:
 //! `cargo bench --bench sweep -- stiffness` or `-- table1`.

@@ -41,13 +41,22 @@ fn same_numbers(a: &SweepResult, b: &SweepResult) {
 
 #[test]
 fn three_point_sweep_warm_and_cold() {
+    assert_eq!(k_spec(true).guard, Guard::Always, "the default guard");
+    for guard in [Guard::Always, Guard::Jumps] {
+        three_point_sweep(guard);
+    }
+}
+
+fn three_point_sweep(guard: Guard) {
     let settings = Settings::default();
     let reference = template(1.25);
     let count = AtomicUsize::new(0);
     let progress = |_: &adsm::sweep::PointEvent| {
         count.fetch_add(1, Ordering::Relaxed);
     };
-    let warm = run_sweep(&k_spec(true), &settings, Some(&reference), &progress).unwrap();
+    let mut spec = k_spec(true);
+    spec.guard = guard;
+    let warm = run_sweep(&spec, &settings, Some(&reference), &progress).unwrap();
     assert_eq!(count.load(Ordering::Relaxed), 3);
     let cold = run_sweep(&k_spec(false), &settings, Some(&reference), &no_progress).unwrap();
     assert_eq!(warm.rows.len(), 3);
@@ -73,9 +82,13 @@ fn three_point_sweep_warm_and_cold() {
         assert!((-1.0..=1.0).contains(&r));
         assert!(w.rmse.unwrap() >= 0.0);
         assert_eq!(w.attempts.last().unwrap().time <= w.time, true);
-        // a retry is recorded iff a cold attempt follows the warm one
+        // a retry is recorded iff a cold attempt follows the warm one; with the
+        // default guard at every warm point
         let cold_retry = w.attempts.iter().skip(1).any(|a| a.start == Start::Cold);
         assert_eq!(cold_retry, w.retry != Retry::None);
+        if guard == Guard::Always && w.attempts[0].start == Start::Neighbour {
+            assert!(cold_retry, "k = {}", w.value);
+        }
         assert!(w.attempts.iter().any(|a| a.start == w.start));
     }
     assert_eq!(

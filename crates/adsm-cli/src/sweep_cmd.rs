@@ -45,9 +45,11 @@ pub struct RunOpts {
     /// independent and run in parallel.
     #[arg(long)]
     cold: bool,
-    /// When a warm-started point is also solved from the default guess: on a failed
-    /// or jumped warm solve, or at every point (keeps the lower J; about twice the work of --cold).
-    #[arg(long, value_enum, default_value_t = GuardArg::Jumps)]
+    /// When a warm-started point is also solved from the default guess: at every point
+    /// (keeps the lower J, so no point ends above its own cold solve; about twice the
+    /// work of --cold), or only on a failed or jumped warm solve (faster; a chain can
+    /// then follow a worse branch of local optima).
+    #[arg(long, value_enum, default_value_t = GuardArg::Always)]
     guard: GuardArg,
     /// Worker threads for the independent chains (default: all cores).
     #[arg(long)]
@@ -445,8 +447,8 @@ pub fn sweep_table(r: &SweepResult) -> String {
         b.mesh.n_ss,
         match (s.warm, s.guard) {
             (false, _) => "every point cold",
-            (true, Guard::Jumps) => "warm continuation",
-            (true, Guard::Always) => "warm continuation, every point also cold (--guard always)",
+            (true, Guard::Jumps) => "warm continuation, cold retries on jumps only (--guard jumps)",
+            (true, Guard::Always) => "warm continuation, every point also cold",
         },
         reference_line(r)
     );

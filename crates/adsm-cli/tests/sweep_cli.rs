@@ -46,21 +46,21 @@ fn bad_sweep_input_exits_2_naming_it() {
 }
 
 #[test]
-fn guard_always_is_announced_and_solves_cold_too() {
-    let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
-        .args([
-            "sweep",
-            "--param",
-            "k",
-            "--values",
-            "1e4,1.5e4",
-            "--guard",
-            "always",
-        ])
-        .args(["--n-ds", "3", "--n-ss", "4"])
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{stdout}");
-    assert!(stdout.contains("--guard always"), "{stdout}");
+fn guard_policy_is_announced() {
+    // the default (always) and --guard jumps each name their policy in the header
+    for (args, says) in [
+        (&[][..], "every point also cold"),
+        (&["--guard", "always"][..], "every point also cold"),
+        (&["--guard", "jumps"][..], "--guard jumps"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
+            .args(["sweep", "--param", "k", "--values", "1e4,1.5e4"])
+            .args(args)
+            .args(["--n-ds", "3", "--n-ss", "4"])
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(0), "{stdout}");
+        assert!(stdout.contains(says), "{args:?}: {stdout}");
+    }
 }

@@ -10,7 +10,9 @@
 //! sum PSD). ρ is found by LDLᵀ inertia tests (QDLDL, as inside Clarabel), starting
 //! from the last successful value. Fallback when no ρ ≤ `RHO_MAX` works: the exact
 //! Hessian convexified element by element (negative eigenvalues clipped), with T_DS
-//! decoupled, and J_f kept as the second-order cone of its linearization.
+//! decoupled, and J_f kept as the second-order cone of its linearization. At alpha = 0
+//! the SQP corrects that fallback along its last step by a PSD rank-one secant
+//! downdate ([`secant_downdate`]), in the lifted variable's place.
 //!
 //! The model's dimension is `n + 1` when J_f is present (the lifted variable, index
 //! `n`); its entries are zero in the fallback, whose subproblem has no such variable.

@@ -13,9 +13,11 @@
 //! * it jumped against the previous converged point: J changed by more than
 //!   [`J_JUMP_REL`] (50 %) relative, or T_DS or T_stance by more than
 //!   [`TIME_JUMP_S`] (0.05 s), or
-//! * the spec's [`Guard`] is [`Guard::Always`]: every warm point is also solved cold
-//!   (and so every point gets the backward pass), because at alpha = 0 a warm and a
-//!   cold start often end in different local optima without any jump.
+//! * the spec's [`Guard`] is [`Guard::Always`] (the default): every warm point is also
+//!   solved cold (and so every point gets the backward pass), because at alpha = 0 a
+//!   warm and a cold start often end in different local optima without any jump. (With
+//!   [`Guard::Jumps`] the stiffness chain once followed a branch of J ≈ 7–8.6 from
+//!   k = 1e4 to 1e5, where the cold solves reach 0.3–2.8.)
 //!
 //! Of the attempts, a successful one beats a failed one, and among successful ones
 //! the lower J wins (ties: the neighbour). Between failures the lower constraint
@@ -209,8 +211,8 @@ pub struct SweepSpec {
     pub warm: bool,
     /// Number of independent contiguous chains the values are split into (≥ 1).
     pub segments: usize,
-    /// When a warm point is also solved cold (default: on failure or a jump).
-    #[serde(default)]
+    /// When a warm point is also solved cold (default: at every point).
+    #[serde(default = "Guard::before_field")]
     pub guard: Guard,
 }
 
@@ -218,12 +220,21 @@ pub struct SweepSpec {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Guard {
-    /// When the warm solve failed or jumped (J, T_DS or T_stance).
-    #[default]
+    /// Only when the warm solve failed or jumped (J, T_DS or T_stance): fast, but a
+    /// chain can follow a worse branch of local optima without any jump.
     Jumps,
-    /// At every warm point: the row keeps the lower of the warm and the cold J
-    /// (then the backward pass), at the cost of a cold and a second warm solve per point.
+    /// At every warm point (the default): the row keeps the lower of the warm and the
+    /// cold J (then the backward pass), so no point ends above its own cold solve, at
+    /// the cost of a cold and a second warm solve per point.
+    #[default]
     Always,
+}
+
+impl Guard {
+    /// The policy of files written before the field existed (it was the only one).
+    fn before_field() -> Guard {
+        Guard::Jumps
+    }
 }
 
 impl std::fmt::Display for Guard {
@@ -244,7 +255,7 @@ impl SweepSpec {
             base,
             warm: true,
             segments: 1,
-            guard: Guard::Jumps,
+            guard: Guard::Always,
         }
     }
 

@@ -334,10 +334,11 @@ fn reference_arg(
 ///     cold), run in parallel. Results depend on ``segments``, never on ``threads``.
 /// tol : float, optional
 ///     Scaled KKT tolerance (default 1e-6).
-/// guard : {"jumps", "always"}, default "jumps"
-///     When a warm point is also solved from the default guess: when the warm
-///     solve failed or J, T_DS or T_stance jumped, or at every point (the row keeps
-///     the lower J; about twice the work of ``warm=False``).
+/// guard : {"always", "jumps"}, default "always"
+///     When a warm point is also solved from the default guess: at every point (the
+///     row keeps the lower J, so no point ends above its own cold solve; about twice
+///     the work of ``warm=False``), or only when the warm solve failed or J, T_DS or
+///     T_stance jumped (faster; a chain can then follow a worse branch of optima).
 ///
 /// Returns
 /// -------
@@ -363,7 +364,7 @@ fn reference_arg(
     param = "k", values = None, reference = None, warm = true, threads = None,
     progress = false, speed = 1.25, step_length = None, k = None, c = None,
     alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None,
-    guard = "jumps"
+    guard = "always"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(

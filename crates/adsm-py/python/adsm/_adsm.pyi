@@ -260,6 +260,6 @@ def sweep(
     *,
     segments: int = 1,
     tol: Optional[float] = None,
-    guard: Literal["jumps", "always"] = "jumps",
+    guard: Literal["always", "jumps"] = "always",
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""
