@@ -570,56 +570,21 @@ impl<'a> Sqp<'a> {
             // curvature, and without it the iterates drift in short full steps for
             // hundreds of iterations (see `convexify::secant_downdate`). Curvature
             // b = Δxᵀ(∇L(x) − ∇L(x − Δx)), both at the current λ.
-            let secant_beta = if model == HessModel::Clipped && alpha == 0.0 {
-                last_step.as_ref().and_then(|(x_old, g_old, jv_old)| {
-                    let dx: Vec<f64> = (0..n).map(|i| xs[i] - x_old[i]).collect();
-                    let mut y: Vec<f64> = (0..n).map(|i| grad_full[i] - g_old[i]).collect();
-                    for (k, ((&row, &col), &v)) in ev
-                        .jac
-                        .rows
-                        .iter()
-                        .zip(&ev.jac.cols)
-                        .zip(&ev.jac.vals)
-                        .enumerate()
-                    {
-                        y[col] += lam[row] * (v - jv_old[k]);
-                    }
-                    let b: f64 = dx.iter().zip(&y).map(|(a, b)| a * b).sum();
-                    // PΔx with P = model + δ·I (the subproblem adds δ)
-                    let e = &conv.entries;
-                    let mut pd: Vec<f64> = dx.iter().map(|v| st.hessian_reg * v).collect();
-                    for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
-                        if r < n && c < n {
-                            pd[r] += v * dx[c];
-                            if r != c {
-                                pd[c] += v * dx[r];
-                            }
-                        }
-                    }
-                    let a: f64 = dx.iter().zip(&pd).map(|(a, b)| a * b).sum();
-                    let (beta, u) = secant_downdate(&pd, a, b)?;
-                    let se = &mut secant_entries;
-                    se.rows.clear();
-                    se.cols.clear();
-                    se.vals.clear();
-                    se.rows.extend_from_slice(&e.rows);
-                    se.cols.extend_from_slice(&e.cols);
-                    se.vals.extend_from_slice(&e.vals);
-                    for (i, ui) in u.iter().enumerate() {
-                        se.rows.push(i);
-                        se.cols.push(n);
-                        se.vals.push(-beta * ui);
-                        secant_row[i] = -ui;
-                    }
-                    se.rows.push(n);
-                    se.cols.push(n);
-                    se.vals.push(beta);
-                    Some(beta)
-                })
-            } else {
-                None
-            };
-            let use_secant = secant_beta.is_some();
+            let use_secant = model == HessModel::Clipped
+                && alpha == 0.0
+                && last_step.as_ref().is_some_and(|prev| {
+                    secant_model(
+                        &xs,
+                        prev,
+                        &grad_full,
+                        &ev.jac,
+                        &lam,
+                        &conv.entries,
+                        st.hessian_reg,
+                        &mut secant_entries,
+                        &mut secant_row,
+                    )
+                });
             self.info.secant_models += use_secant as usize;
             let hess_model = if use_secant {
                 &secant_entries
@@ -937,6 +902,61 @@ impl<'a> Sqp<'a> {
             info: self.info,
         }
     }
+}
+
+/// The secant-corrected clipped model (see [`secant_downdate`]) along the step from
+/// `prev` = (point, objective gradient, Jacobian values there) to `xs`, the curvature
+/// measured at the current `lam`: `model` (+ `reg`·I) is written into `out` with the
+/// lifted variable as column n, and the lift row's coefficients into `lift_row`.
+/// False (and nothing written) where the model does not over-estimate that curvature.
+#[allow(clippy::too_many_arguments)]
+fn secant_model(
+    xs: &[f64],
+    prev: &(Vec<f64>, Vec<f64>, Vec<f64>),
+    grad: &[f64],
+    jac: &Entries,
+    lam: &[f64],
+    model: &Entries,
+    reg: f64,
+    out: &mut Entries,
+    lift_row: &mut [f64],
+) -> bool {
+    let n = xs.len();
+    let (x_old, g_old, jv_old) = prev;
+    let dx: Vec<f64> = (0..n).map(|i| xs[i] - x_old[i]).collect();
+    // b = Δxᵀ(∇L(x) − ∇L(x − Δx)), both at the current λ
+    let mut y: Vec<f64> = (0..n).map(|i| grad[i] - g_old[i]).collect();
+    for (k, ((&row, &col), &v)) in jac.rows.iter().zip(&jac.cols).zip(&jac.vals).enumerate() {
+        y[col] += lam[row] * (v - jv_old[k]);
+    }
+    let b: f64 = dx.iter().zip(&y).map(|(a, b)| a * b).sum();
+    // PΔx and ΔxᵀPΔx with P = model + δ·I (the subproblem adds δ)
+    let mut pd: Vec<f64> = dx.iter().map(|v| reg * v).collect();
+    for ((&r, &c), &v) in model.rows.iter().zip(&model.cols).zip(&model.vals) {
+        if r < n && c < n {
+            pd[r] += v * dx[c];
+            if r != c {
+                pd[c] += v * dx[r];
+            }
+        }
+    }
+    let a: f64 = dx.iter().zip(&pd).map(|(a, b)| a * b).sum();
+    let Some((beta, u)) = secant_downdate(&pd, a, b) else {
+        return false;
+    };
+    out.rows.clone_from(&model.rows);
+    out.cols.clone_from(&model.cols);
+    out.vals.clone_from(&model.vals);
+    for (i, ui) in u.iter().enumerate() {
+        out.rows.push(i);
+        out.cols.push(n);
+        out.vals.push(-beta * ui);
+        lift_row[i] = -ui;
+    }
+    out.rows.push(n);
+    out.cols.push(n);
+    out.vals.push(beta);
+    true
 }
 
 fn data_clone<'b>(d: &QpData<'b>) -> QpData<'b> {
