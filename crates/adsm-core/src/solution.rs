@@ -132,18 +132,14 @@ fn rescale_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Ve
     }
     // physical λ_r = obj·λ̃_r/σ_r and z_i = obj·z̃_i/σ_i, the same in both problems
     let f = old.scales.obj / tr.scales.obj;
-    let lam: Vec<f64> = s
-        .multipliers
-        .iter()
-        .zip(old.row_scale.iter().zip(&tr.row_scale))
-        .map(|(l, (so, sn))| l * f * sn / so)
-        .collect();
-    let zb: Vec<f64> = s
-        .bound_multipliers
-        .iter()
-        .zip(old.var_scale.iter().zip(&tr.var_scale))
-        .map(|(z, (so, sn))| z * f * sn / so)
-        .collect();
+    let rescale = |vals: &[f64], old_scale: &[f64], new_scale: &[f64]| -> Vec<f64> {
+        vals.iter()
+            .zip(old_scale.iter().zip(new_scale))
+            .map(|(v, (so, sn))| v * f * sn / so)
+            .collect()
+    };
+    let lam = rescale(&s.multipliers, &old.row_scale, &tr.row_scale);
+    let zb = rescale(&s.bound_multipliers, &old.var_scale, &tr.var_scale);
     lam.iter()
         .chain(&zb)
         .all(|v| v.is_finite())
