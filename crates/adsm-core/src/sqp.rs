@@ -857,7 +857,10 @@ impl<'a> Sqp<'a> {
                     model
                 );
             }
-            last_step = Some((xs.clone(), grad_full.clone(), ev.jac.vals.clone()));
+            if alpha == 0.0 {
+                // (only the alpha = 0 secant correction reads it)
+                last_step = Some((xs.clone(), grad_full.clone(), ev.jac.vals.clone()));
+            }
             xs.copy_from_slice(&xt);
             if dx < 1e-14 {
                 stall += 1;
