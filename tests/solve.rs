@@ -104,9 +104,10 @@ fn invalid_settings_are_rejected_by_name() {
     assert!(e.contains("max_iter"), "{e}");
 }
 
-/// The paper's three best fits (Fig. 4) from the default guess at the default mesh:
-/// converged, every constraint re-checked independently to 1e-6 (periodicity included).
-fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
+/// Solve (speed, k, c, alpha) from the default guess at the default mesh and require
+/// Converged with every constraint re-checked independently to 1e-6 (periodicity
+/// included).
+fn converged_and_rechecked(speed: f64, k: f64, c: f64, alpha: f64) -> adsm::Solution {
     let p = Params::builder()
         .speed(speed)
         .k(k)
@@ -115,14 +116,22 @@ fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
         .build()
         .unwrap();
     let sol = solve(&p, &Settings::default(), None).unwrap();
-    assert_eq!(sol.status, Status::Converged, "{speed} m/s: {:?}", sol.info);
+    let case = format!("{speed} m/s, k {k}, c {c}, alpha {alpha}");
+    assert_eq!(sol.status, Status::Converged, "{case}: {:?}", sol.info);
     let rep = recheck(&sol);
     assert!(
         rep.max_scaled <= 1e-6,
-        "{speed} m/s: {} at {}",
+        "{case}: {} at {}",
         rep.max_scaled,
         rep.worst
     );
+    sol
+}
+
+/// The paper's three best fits (Fig. 4): converged and re-checked, the energy balance
+/// closed, and a Newton end game.
+fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
+    let sol = converged_and_rechecked(speed, k, c, alpha);
     let (w, d) = energy_balance(&sol, 64);
     assert!(
         (w - d).abs() / d < 0.03,
@@ -148,22 +157,7 @@ fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
 /// a point that passes the independent re-check.
 #[test]
 fn alpha0_clipped_drift_is_cut_by_the_secant_correction() {
-    let p = Params::builder()
-        .speed(1.25)
-        .k(4e4)
-        .c(100.0)
-        .alpha(0.0)
-        .build()
-        .unwrap();
-    let sol = solve(&p, &Settings::default(), None).unwrap();
-    assert_eq!(sol.status, Status::Converged, "{:?}", sol.info);
-    let rep = recheck(&sol);
-    assert!(
-        rep.max_scaled <= 1e-6,
-        "{} at {}",
-        rep.max_scaled,
-        rep.worst
-    );
+    let sol = converged_and_rechecked(1.25, 4e4, 100.0, 0.0);
     assert!(sol.info.secant_models > 0, "{:?}", sol.info);
     assert!(
         sol.info.iterations <= 150,
