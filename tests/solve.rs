@@ -81,6 +81,7 @@ fn every_invalid_setting_is_rejected_by_name() {
         (b().max_iter(200_000), "max_iter"),
         (b().qp_max_iter(0), "qp_max_iter"),
         (b().qp_max_iter(20_000), "qp_max_iter"),
+        (b().active_set_rounds(1001), "active_set_rounds"),
     ];
     for (builder, field) in cases {
         let e = builder.build().unwrap_err().to_string();
@@ -166,6 +167,48 @@ fn alpha0_clipped_drift_is_cut_by_the_secant_correction() {
         sol.info.clipped_models,
         sol.info.secant_models
     );
+}
+
+/// The active-set solve of the subproblems (on by default) changes the cost, not the
+/// answer: the same J and T_DS as with every subproblem solved by Clarabel, with
+/// fewer interior-point iterations, and both pass the re-check.
+#[test]
+fn active_set_subproblems_agree_with_interior_point_ones() {
+    let p = Params::builder()
+        .speed(1.25)
+        .k(5e4)
+        .c(2e4)
+        .alpha(2.2e-4)
+        .build()
+        .unwrap();
+    let off = Settings::builder().active_set_rounds(0).build().unwrap();
+    let a = solve(&p, &Settings::default(), None).unwrap();
+    let b = solve(&p, &off, None).unwrap();
+    assert_eq!(a.status, Status::Converged);
+    assert_eq!(b.status, Status::Converged);
+    assert!((a.j - b.j).abs() <= 1e-6 * b.j, "J {} vs {}", a.j, b.j);
+    assert!(
+        (a.t_ds - b.t_ds).abs() <= 1e-5,
+        "T_DS {} vs {}",
+        a.t_ds,
+        b.t_ds
+    );
+    assert!(a.info.active_set_solves > 0 && b.info.active_set_solves == 0);
+    assert!(
+        a.info.qp_iterations < b.info.qp_iterations,
+        "{} vs {} interior-point iterations",
+        a.info.qp_iterations,
+        b.info.qp_iterations
+    );
+    for s in [&a, &b] {
+        let rep = recheck(s);
+        assert!(
+            rep.max_scaled <= 1e-6,
+            "{} at {}",
+            rep.max_scaled,
+            rep.worst
+        );
+    }
 }
 
 #[test]

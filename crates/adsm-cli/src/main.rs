@@ -85,6 +85,10 @@ struct SolveArgs {
     /// Step acceptance of the SQP line search.
     #[arg(long, value_enum, default_value_t = GlobalizationArg::Filter)]
     globalization: GlobalizationArg,
+    /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
+    /// solve each) before the interior-point solver takes it; 0 turns this off.
+    #[arg(long)]
+    active_set_rounds: Option<usize>,
     /// Print one line per SQP iteration to stderr.
     #[arg(long)]
     verbose: bool,
@@ -170,6 +174,7 @@ fn build_settings(a: &SolveArgs) -> Result<Settings, AdsmError> {
     Settings::builder()
         .max_iter(a.max_iter.unwrap_or(d.max_iter))
         .tol(a.tol.unwrap_or(d.tol))
+        .active_set_rounds(a.active_set_rounds.unwrap_or(d.active_set_rounds))
         .globalization(match a.globalization {
             GlobalizationArg::Filter => Globalization::Filter,
             GlobalizationArg::Merit => Globalization::Merit,

@@ -68,6 +68,10 @@ pub struct RunOpts {
     /// Scaled KKT tolerance.
     #[arg(long, allow_negative_numbers = true)]
     tol: Option<f64>,
+    /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
+    /// solve each) before the interior-point solver takes it; 0 turns this off.
+    #[arg(long)]
+    active_set_rounds: Option<usize>,
 }
 
 /// `adsm sweep`.
@@ -202,6 +206,7 @@ fn settings(o: &RunOpts) -> Result<Settings, Failure> {
     Ok(Settings::builder()
         .max_iter(o.max_iter.unwrap_or(d.max_iter))
         .tol(o.tol.unwrap_or(d.tol))
+        .active_set_rounds(o.active_set_rounds.unwrap_or(d.active_set_rounds))
         .build()?)
 }
 

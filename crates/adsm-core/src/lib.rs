@@ -5,13 +5,15 @@
 //! Modules, one concept each: [`params`] (validated inputs), [`model`] (dynamics,
 //! generic over the scalar), [`transcription`] (variables, constraints, exact
 //! derivatives), [`convexify`] (the PSD quadratic model of each iteration),
-//! [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`sqp`] (globalized SQP), [`filter`] (its line-search filter),
+//! [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`active_set`] (the same QP
+//! solved on a guessed active set by one LDLᵀ solve), [`sqp`] (globalized SQP), [`filter`] (its line-search filter),
 //! [`guess`] (initial guesses and warm starts), [`solution`] (results), [`check`]
 //! (independent feasibility re-check, energy balance, re-integration), [`reference`]
 //! (measured GRF files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with
 //! guarded continuation), [`io`] (atomic file writes), [`error`] (input errors).
 #![warn(missing_docs)]
 
+pub mod active_set;
 pub mod check;
 pub mod convexify;
 pub mod error;

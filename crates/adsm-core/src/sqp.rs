@@ -6,10 +6,11 @@
 //! correction; elastic mode when the linearization is inconsistent. Stops on a scaled
 //! KKT test.
 
+use crate::active_set::ActiveSet;
 use crate::convexify::{secant_downdate, Convexifier, Model as HessModel};
 use crate::error::{AdsmError, Range};
 use crate::filter::{Filter, Verdict};
-use crate::subproblem::{ConeData, QpData, Subproblem};
+use crate::subproblem::{ConeData, QpData, QpResult, Subproblem};
 use crate::transcription::{ConstraintEval, Entries, NormModel, Transcription, JF_EPS};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -93,6 +94,12 @@ pub struct Settings {
     pub qp_tol: f64,
     /// Clarabel iteration limit per subproblem. 200.
     pub qp_max_iter: u32,
+    /// Working sets the active-set solve of a subproblem tries (starting from the
+    /// previous subproblem's active set) before Clarabel solves it; 0 turns it off.
+    /// 8: accepted attempts mostly take 1–5, and one round (an LDLᵀ factorization)
+    /// costs about a third of an interior-point iteration.
+    #[serde(default = "default_active_set_rounds")]
+    pub active_set_rounds: usize,
     /// Armijo constant of the line search. 1e-4.
     pub armijo: f64,
     /// Step acceptance: filter (default) or ℓ1 merit only.
@@ -113,11 +120,16 @@ impl Default for Settings {
             hessian_reg: 1e-8,
             qp_tol: 1e-10,
             qp_max_iter: 200,
+            active_set_rounds: default_active_set_rounds(),
             armijo: 1e-4,
             globalization: Globalization::Filter,
             verbose: false,
         }
     }
+}
+
+fn default_active_set_rounds() -> usize {
+    8
 }
 
 impl Settings {
@@ -156,6 +168,13 @@ impl Settings {
                 "max_iter",
                 self.max_iter as f64,
                 Range::IntClosed(1, 100_000),
+            ));
+        }
+        if self.active_set_rounds > 1000 {
+            return Err(bad(
+                "active_set_rounds",
+                self.active_set_rounds as f64,
+                Range::IntClosed(0, 1000),
             ));
         }
         if self.qp_max_iter == 0 || self.qp_max_iter > 10_000 {
@@ -204,6 +223,8 @@ impl SettingsBuilder {
         qp_tol: f64;
         /// Subproblem iteration limit.
         qp_max_iter: u32;
+        /// Active-set rounds per subproblem (0: off).
+        active_set_rounds: usize;
         /// Armijo constant.
         armijo: f64;
         /// Step acceptance rule.
@@ -249,6 +270,13 @@ pub struct SolveInfo {
     /// Clipped models that got the secant correction along the last step.
     #[serde(default)]
     pub secant_models: usize,
+    /// Subproblems solved on the previous subproblem's active set (one LDLᵀ solve
+    /// each, no interior-point iterations; see [`crate::active_set`]).
+    #[serde(default)]
+    pub active_set_solves: usize,
+    /// LDLᵀ factorizations of those attempts (accepted or not).
+    #[serde(default)]
+    pub kkt_factorizations: u64,
     /// Second-order corrections tried (one extra subproblem each).
     #[serde(default)]
     pub soc_tried: usize,
@@ -431,6 +459,15 @@ impl<'a> Sqp<'a> {
         let warm0 = warm0.filter(|(l, z)| l.len() == m && z.len() == n);
         let warm = warm0.is_some();
         let (mut lam, mut zb) = warm0.unwrap_or_else(|| (vec![0.0; m], vec![0.0; n]));
+        // The active set guessed for the next subproblem: a warm start's multipliers,
+        // then each subproblem's own.
+        let mut active: Option<ActiveSet> = warm.then(|| ActiveSet {
+            rows: lam[tr.n_eq..].iter().map(|&l| l > 0.0).collect(),
+            bounds: zb
+                .iter()
+                .map(|&z| (z > 0.0) as i8 - (z < 0.0) as i8)
+                .collect(),
+        });
         let mut ev = ConstraintEval::default();
         let mut hess = Entries::default();
         let mut jr = Entries::default();
@@ -641,12 +678,12 @@ impl<'a> Sqp<'a> {
                     elastic,
                     st.qp_tol,
                     st.qp_max_iter,
+                    st.active_set_rounds,
                 )
             };
             let sub = subs[slot].get_or_insert_with(|| build(false));
-            let mut qp = sub.solve(&data, 0.0);
-            self.info.qp_solves += 1;
-            self.info.qp_iterations += qp.iterations as u64;
+            let mut qp = sub.solve(&data, 0.0, active.as_ref());
+            note_qp(&mut self.info, &qp);
             let mut lin_viol = 0.0;
             if !qp.usable() {
                 // Inconsistent (or numerically hard) linearization: elastic mode.
@@ -654,10 +691,9 @@ impl<'a> Sqp<'a> {
                 // Sℓ1QP: the elastic variables carry the merit penalty ν itself, so the
                 // step reduces the linearized violation as far as the box allows.
                 let pen = nu.max(10.0);
-                qp = sub.solve(&data, pen);
-                self.info.qp_solves += 1;
+                qp = sub.solve(&data, pen, None);
+                note_qp(&mut self.info, &qp);
                 self.info.elastic_solves += 1;
-                self.info.qp_iterations += qp.iterations as u64;
                 nu = pen;
                 lin_viol = qp.elastic_sum;
             }
@@ -772,9 +808,12 @@ impl<'a> Sqp<'a> {
                         ..data_clone(&data)
                     };
                     let tq2 = Instant::now();
-                    let q2 = subs[slot].as_mut().expect("built above").solve(&data2, 0.0);
-                    self.info.qp_solves += 1;
-                    self.info.qp_iterations += q2.iterations as u64;
+                    let guess = qp.active.as_ref().or(active.as_ref());
+                    let q2 = subs[slot]
+                        .as_mut()
+                        .expect("built above")
+                        .solve(&data2, 0.0, guess);
+                    note_qp(&mut self.info, &q2);
                     self.info.times.subproblem += tq2.elapsed().as_secs_f64();
                     if q2.usable() {
                         for i in 0..n {
@@ -793,6 +832,7 @@ impl<'a> Sqp<'a> {
                             self.info.soc_accepted += 1;
                             qp.lam = q2.lam.clone();
                             qp.z_bound = q2.z_bound.clone();
+                            qp.active = q2.active.clone();
                             break;
                         }
                     }
@@ -823,6 +863,9 @@ impl<'a> Sqp<'a> {
                 break;
             }
             retry_clipped = false;
+            if qp.active.is_some() {
+                active = qp.active.take();
+            }
             if use_filter {
                 match verdict {
                     Verdict::HType => filt.add((v0, f0)),
@@ -960,6 +1003,14 @@ fn secant_model(
     out.cols.push(n);
     out.vals.push(beta);
     true
+}
+
+/// Count one subproblem solve.
+fn note_qp(info: &mut SolveInfo, qp: &QpResult) {
+    info.qp_solves += 1;
+    info.qp_iterations += qp.iterations as u64;
+    info.active_set_solves += qp.on_active_set as usize;
+    info.kkt_factorizations += qp.kkt_factorizations as u64;
 }
 
 fn data_clone<'b>(d: &QpData<'b>) -> QpData<'b> {

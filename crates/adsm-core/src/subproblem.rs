@@ -13,8 +13,11 @@
 //! variables are present only in the elastic variant, used when the linearization is
 //! inconsistent (ℓ1 penalty ν).
 //! The sparsity pattern is built once; each iteration refills values through
-//! precomputed positions.
+//! precomputed positions. The plain variant without cone first tries the active set
+//! of the previous subproblem (see [`crate::active_set`]): one LDLᵀ solve, accepted
+//! only where it passes the subproblem's KKT test; else Clarabel solves it.
 
+use crate::active_set::{ActiveSet, ActiveSetSolver, Layout};
 use crate::transcription::Entries;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -75,6 +78,13 @@ pub struct QpResult {
     pub iterations: u32,
     /// Wall time (s), setup included.
     pub time: f64,
+    /// The active set of this solution (plain variant without cone only), the guess
+    /// for the next subproblem.
+    pub active: Option<ActiveSet>,
+    /// Solved on the guessed active set (no interior-point solve).
+    pub on_active_set: bool,
+    /// LDLᵀ factorizations of the active-set attempt (0 when none was made).
+    pub kkt_factorizations: u32,
 }
 
 impl QpResult {
@@ -110,6 +120,10 @@ pub struct Subproblem {
     cones: Vec<SupportedConeT<f64>>,
     settings: DefaultSettings<f64>,
     solver: Option<DefaultSolver<f64>>,
+    /// The active-set KKT system (plain variant without cone), built on first use.
+    kkt: Option<ActiveSetSolver>,
+    /// Working sets tried before Clarabel takes over (0: never tried).
+    active_set_rounds: usize,
 }
 
 /// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
@@ -158,6 +172,7 @@ impl Subproblem {
         elastic: bool,
         qp_tol: f64,
         qp_max_iter: u32,
+        active_set_rounds: usize,
     ) -> Subproblem {
         let fixed: Vec<usize> = (0..n).filter(|&i| is_fixed[i]).collect();
         let free: Vec<usize> = (0..n).filter(|&i| !is_fixed[i]).collect();
@@ -322,11 +337,44 @@ impl Subproblem {
             cones,
             settings,
             solver: None,
+            kkt: None,
+            active_set_rounds,
         }
     }
 
-    /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables.
-    pub fn solve(&mut self, q: &QpData, penalty: f64) -> QpResult {
+    /// Where the rows sit (plain variant without cone), for the active-set solve.
+    fn layout(&self) -> Option<Layout> {
+        (!self.elastic && !self.has_cone).then(|| Layout {
+            n_x: self.n_cols,
+            n: self.n,
+            row_ineq0: self.row_ineq0,
+            row_bound0: self.row_bound0,
+            free: self.free.clone(),
+        })
+    }
+
+    /// The step, row multipliers and net bound multipliers of a solution (x, z) in
+    /// Clarabel's layout.
+    fn result(&self, x: &[f64], z: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (n, n_eq) = (self.n, self.n_eq);
+        let n_ineq = self.n_rows - n_eq;
+        let mut lam = vec![0.0; self.n_rows];
+        lam[..n_eq].copy_from_slice(&z[..n_eq]);
+        let (row_ineq0, row_bound0) = (self.row_ineq0, self.row_bound0);
+        lam[n_eq..].copy_from_slice(&z[row_ineq0..row_ineq0 + n_ineq]);
+        let mut z_bound = vec![0.0; n];
+        for (k, &i) in self.free.iter().enumerate() {
+            z_bound[i] = z[row_bound0 + 2 * k] - z[row_bound0 + 2 * k + 1];
+        }
+        for (k, &i) in self.fixed.iter().enumerate() {
+            z_bound[i] = z[n_eq + k];
+        }
+        (x[..n].to_vec(), lam, z_bound)
+    }
+
+    /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables;
+    /// `guess`: an active set to try first (plain variant without cone).
+    pub fn solve(&mut self, q: &QpData, penalty: f64, guess: Option<&ActiveSet>) -> QpResult {
         let start = Instant::now();
         let n = self.n;
         let n_eq = self.n_eq;
@@ -390,6 +438,33 @@ impl Subproblem {
             b.push(cd.sqrt_eps);
         }
         debug_assert_eq!(b.len(), self.a.m);
+        // The guessed active set first: one KKT solve where it holds.
+        let mut kkt_factorizations = 0;
+        if let (Some(g), Some(lay), true) = (guess, self.layout(), self.active_set_rounds > 0) {
+            let (p, a) = (&self.p, &self.a);
+            let kkt = self
+                .kkt
+                .get_or_insert_with(|| ActiveSetSolver::new(p, a, lay));
+            let f0 = kkt.factorizations;
+            let found = kkt.solve(&self.p, &qv, &self.a, &b, g, self.active_set_rounds);
+            kkt_factorizations = (kkt.factorizations - f0) as u32;
+            if let Some(f) = found {
+                let (d, lam, z_bound) = self.result(&f.x, &f.z);
+                return QpResult {
+                    status: SolverStatus::Solved,
+                    d,
+                    lam,
+                    z_bound,
+                    tau: 0.0,
+                    elastic_sum: 0.0,
+                    iterations: 0,
+                    time: start.elapsed().as_secs_f64(),
+                    active: Some(f.active),
+                    on_active_set: true,
+                    kkt_factorizations,
+                };
+            }
+        }
         // Reuse the solver (its symbolic factorization and equilibration) across
         // iterations: only values change. A fresh solver is built on first use and
         // whenever the reused one does not solve.
@@ -430,24 +505,16 @@ impl Subproblem {
                         elastic_sum: 0.0,
                         iterations: 0,
                         time: start.elapsed().as_secs_f64(),
+                        active: None,
+                        on_active_set: false,
+                        kkt_factorizations,
                     }
                 }
             }
         }
         let solver = self.solver.as_ref().expect("solver built above");
         let sol = &solver.solution;
-        let z = &sol.z;
-        let mut lam = vec![0.0; self.n_rows];
-        lam[..n_eq].copy_from_slice(&z[..n_eq]);
-        let (row_ineq0, row_bound0) = (self.row_ineq0, self.row_bound0);
-        lam[n_eq..].copy_from_slice(&z[row_ineq0..row_ineq0 + n_ineq]);
-        let mut z_bound = vec![0.0; n];
-        for (k, &i) in self.free.iter().enumerate() {
-            z_bound[i] = z[row_bound0 + 2 * k] - z[row_bound0 + 2 * k + 1];
-        }
-        for (k, &i) in self.fixed.iter().enumerate() {
-            z_bound[i] = z[n_eq + k];
-        }
+        let (d, lam, z_bound) = self.result(&sol.x, &sol.z);
         let elastic_sum = if self.elastic {
             sol.x[e_col0..].iter().sum()
         } else {
@@ -455,13 +522,194 @@ impl Subproblem {
         };
         QpResult {
             status: sol.status,
-            d: sol.x[..n].to_vec(),
+            d,
             lam,
             z_bound,
             tau: if self.has_cone { sol.x[n] } else { 0.0 },
             elastic_sum,
             iterations: sol.iterations,
             time: start.elapsed().as_secs_f64(),
+            active: self.layout().map(|lay| lay.active_from(&sol.z, &sol.s)),
+            on_active_set: false,
+            kkt_factorizations,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic pseudo-random sequence in [−1, 1).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// A banded convex QP shaped like the SQP's: 60 variables (two fixed), 20
+    /// equality and 30 inequality rows, a box; rows of the data are random.
+    struct Case {
+        n: usize,
+        n_eq: usize,
+        n_rows: usize,
+        fixed: Vec<bool>,
+        hess: Entries,
+        jac: Entries,
+        grad: Vec<f64>,
+        c: Vec<f64>,
+        dlo: Vec<f64>,
+        dhi: Vec<f64>,
+    }
+
+    fn case(seed: u64) -> Case {
+        let mut r = Lcg(seed);
+        let (n, n_eq, n_ineq) = (60, 20, 30);
+        let mut hess = Entries::default();
+        for i in 0..n {
+            // upper triangle of a diagonally dominant band (PD), some directions flat
+            let d = if i % 7 == 0 { 1e-6 } else { 2.0 + r.next() };
+            hess.rows.push(i);
+            hess.cols.push(i);
+            hess.vals.push(d);
+            if i + 1 < n && i % 7 != 0 && (i + 1) % 7 != 0 {
+                hess.rows.push(i);
+                hess.cols.push(i + 1);
+                hess.vals.push(0.5 * r.next());
+            }
+        }
+        let mut jac = Entries::default();
+        for row in 0..n_eq + n_ineq {
+            for k in 0..4 {
+                let col = (3 * row + 11 * k) % n;
+                jac.rows.push(row);
+                jac.cols.push(col);
+                jac.vals.push(r.next() + if k == 0 { 2.0 } else { 0.0 });
+            }
+        }
+        let grad = (0..n).map(|_| 3.0 * r.next()).collect();
+        let mut fixed = vec![false; n];
+        fixed[5] = true;
+        fixed[40] = true;
+        // feasible by construction: c = −J d0 (equalities), −J d0 − slack (inequalities)
+        // at a point d0 inside the box
+        let d0: Vec<f64> = (0..n)
+            .map(|i| {
+                if fixed[i] {
+                    0.0
+                } else {
+                    0.4 * (r.next() + 1.0) * 0.5
+                }
+            })
+            .collect();
+        let mut c = vec![0.0; n_eq + n_ineq];
+        for ((&row, &col), &v) in jac.rows.iter().zip(&jac.cols).zip(&jac.vals) {
+            c[row] -= v * d0[col];
+        }
+        for ci in c[n_eq..].iter_mut() {
+            *ci -= 0.2 * (r.next() + 1.0);
+        }
+        let dlo = (0..n)
+            .map(|i| if i % 5 == 0 { 0.0 } else { -1.0 })
+            .collect();
+        let dhi = vec![1.0; n];
+        Case {
+            n,
+            n_eq,
+            n_rows: n_eq + n_ineq,
+            fixed,
+            hess,
+            jac,
+            grad,
+            c,
+            dlo,
+            dhi,
+        }
+    }
+
+    fn solve(cs: &Case, rounds: usize, guess: Option<&ActiveSet>) -> QpResult {
+        let mut sub = Subproblem::new(
+            cs.n, cs.n_eq, cs.n_rows, &cs.fixed, &cs.hess, &cs.jac, None, None, false, 1e-10, 200,
+            rounds,
+        );
+        let data = QpData {
+            hess: &cs.hess,
+            reg: 1e-8,
+            grad: &cs.grad,
+            c: &cs.c,
+            jac: &cs.jac,
+            cone: None,
+            dlo: &cs.dlo,
+            dhi: &cs.dhi,
+            lift_row: None,
+        };
+        sub.solve(&data, 0.0, guess)
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    }
+
+    /// Whatever the guess, the result is Clarabel's solution: from Clarabel's own
+    /// active set in one LDLᵀ solve, from a perturbed problem's active set after a
+    /// few rounds, and from an empty guess either found or left to Clarabel.
+    #[test]
+    fn active_set_solve_reproduces_the_interior_point_solution() {
+        for seed in 1..=5 {
+            let cs = case(seed);
+            let ip = solve(&cs, 0, None);
+            assert!(
+                ip.usable() && !ip.on_active_set,
+                "seed {seed}: {:?}",
+                ip.status
+            );
+            let act = ip
+                .active
+                .clone()
+                .expect("plain variant reports its active set");
+            assert!(
+                act.size() > 5,
+                "seed {seed}: too few active constraints to test"
+            );
+            let fast = solve(&cs, 8, Some(&act));
+            assert!(fast.on_active_set && fast.iterations == 0, "seed {seed}");
+            assert_eq!(fast.kkt_factorizations, 1, "seed {seed}");
+            assert!(max_diff(&fast.d, &ip.d) < 1e-7, "seed {seed}: step");
+            assert!(
+                max_diff(&fast.lam, &ip.lam) < 1e-6,
+                "seed {seed}: row multipliers"
+            );
+            assert!(
+                max_diff(&fast.z_bound, &ip.z_bound) < 1e-6,
+                "seed {seed}: bounds"
+            );
+            assert_eq!(fast.active.as_ref(), Some(&act), "seed {seed}");
+
+            // the active set of a neighbouring problem, and no guess at all
+            let mut moved = case(seed);
+            moved
+                .grad
+                .iter_mut()
+                .enumerate()
+                .for_each(|(i, g)| *g += 0.3 * ((i % 3) as f64 - 1.0));
+            let ip_moved = solve(&moved, 0, None);
+            let empty = ActiveSet {
+                rows: vec![false; act.rows.len()],
+                bounds: vec![0; act.bounds.len()],
+            };
+            for guess in [&act, &empty] {
+                let r = solve(&moved, 8, Some(guess));
+                assert!(r.usable(), "seed {seed}");
+                assert!(max_diff(&r.d, &ip_moved.d) < 1e-7, "seed {seed}: step");
+                assert!(max_diff(&r.lam, &ip_moved.lam) < 1e-6, "seed {seed}: rows");
+            }
         }
     }
 }

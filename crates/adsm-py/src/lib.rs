@@ -388,6 +388,10 @@ impl Count {
     fn get(&self) -> usize {
         usize::try_from(self.given).unwrap_or(0)
     }
+    /// For counts where 0 is valid: a negative value becomes one the core rejects.
+    fn get_or_invalid(&self) -> usize {
+        usize::try_from(self.given).unwrap_or(usize::MAX)
+    }
     fn fix(&self, e: AdsmError) -> AdsmError {
         match e {
             AdsmError::InvalidParameter { field, range, .. }
@@ -438,6 +442,10 @@ impl Count {
 /// globalization : {"filter", "merit"}, default "filter"
 ///     Step acceptance of the SQP line search: IPOPT's filter rules (the ℓ1
 ///     merit decides where the filter rejects), or the ℓ1 merit function only.
+/// active_set_rounds : int, optional
+///     Working sets each subproblem tries on the previous one's active set (one
+///     LDLᵀ solve each) before the interior-point solver takes it; 0 turns it off
+///     (default 8, at most 1000).
 /// verbose : bool, default False
 ///     Print one line per SQP iteration to stderr.
 /// raise_on_failure : bool, default False
@@ -469,7 +477,7 @@ impl Count {
     speed = 1.25, k = 5e4, c = 2e4, alpha = 2.2e-4, step_length = None,
     n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
     acceptable_tol = None, max_time = None, globalization = "filter", verbose = false,
-    raise_on_failure = false
+    raise_on_failure = false, active_set_rounds = None
 ))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
@@ -489,6 +497,7 @@ fn solve(
     globalization: &str,
     verbose: bool,
     raise_on_failure: bool,
+    active_set_rounds: Option<i64>,
 ) -> PyResult<Py<Solution>> {
     let globalization = match globalization {
         "filter" => adsm_core::Globalization::Filter,
@@ -511,6 +520,10 @@ fn solve(
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
     let defaults = Settings::default();
     let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
+    let rounds = Count::new(
+        "active_set_rounds",
+        active_set_rounds.unwrap_or(defaults.active_set_rounds as i64),
+    );
     let settings = Settings::builder()
         .max_iter(max_iter.get())
         .tol(tol.unwrap_or(defaults.tol))
@@ -518,8 +531,9 @@ fn solve(
         .max_time(max_time.unwrap_or(defaults.max_time))
         .globalization(globalization)
         .verbose(verbose)
+        .active_set_rounds(rounds.get_or_invalid())
         .build()
-        .map_err(|e| error::to_py(max_iter.fix(e)))?;
+        .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))?;
     let guess = init.as_ref().map(|s| &s.get().inner);
     let inner = py
         .detach(|| adsm_core::solve(&params, &settings, guess))

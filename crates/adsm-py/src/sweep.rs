@@ -334,6 +334,10 @@ fn reference_arg(
 ///     cold), run in parallel. Results depend on ``segments``, never on ``threads``.
 /// tol : float, optional
 ///     Scaled KKT tolerance (default 1e-6).
+/// active_set_rounds : int, optional
+///     Working sets each subproblem tries on the previous one's active set (one
+///     LDLᵀ solve each) before the interior-point solver takes it; 0 turns it off
+///     (default 8, at most 1000).
 /// guard : {"always", "jumps"}, default "always"
 ///     When a warm point is also solved from the default guess: at every point (the
 ///     row keeps the lower J, so no point ends above its own cold solve; about twice
@@ -364,7 +368,7 @@ fn reference_arg(
     param = "k", values = None, reference = None, warm = true, threads = None,
     progress = false, speed = 1.25, step_length = None, k = None, c = None,
     alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None,
-    guard = "always"
+    guard = "always", active_set_rounds = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
@@ -386,6 +390,7 @@ pub fn sweep(
     segments: i64,
     tol: Option<f64>,
     guard: &str,
+    active_set_rounds: Option<i64>,
 ) -> PyResult<SweepResult> {
     let guard = match guard {
         "jumps" => adsm_core::sweep::Guard::Jumps,
@@ -430,13 +435,18 @@ pub fn sweep(
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
     let defaults = Settings::default();
     let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
+    let rounds = Count::new(
+        "active_set_rounds",
+        active_set_rounds.unwrap_or(defaults.active_set_rounds as i64),
+    );
     let settings = Settings::builder()
         .max_iter(max_iter.get())
         .tol(tol.unwrap_or(defaults.tol))
         .acceptable_tol(defaults.acceptable_tol)
         .max_time(defaults.max_time)
+        .active_set_rounds(rounds.get_or_invalid())
         .build()
-        .map_err(|e| error::to_py(max_iter.fix(e)))?;
+        .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))?;
     let values = values.unwrap_or_else(|| table1_values(p));
     let mut spec = SweepSpec::new(p, values, base);
     spec.warm = warm;

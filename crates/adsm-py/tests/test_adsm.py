@@ -184,6 +184,8 @@ INVALID = [
     ("max_iter", 0),
     ("max_iter", -5),
     ("max_iter", 10**6),
+    ("active_set_rounds", -1),
+    ("active_set_rounds", 1001),
     ("tol", 0.0),
     ("tol", -1e-6),
     ("tol", math.nan),
@@ -231,6 +233,17 @@ def test_globalization_choice() -> None:
     assert merit.settings["globalization"] == "Merit"
     with pytest.raises(ValueError, match="globalization"):
         adsm.solve(globalization="trust", **TINY)  # type: ignore[arg-type]
+
+
+def test_active_set_rounds_choice() -> None:
+    # The active-set solve of the subproblems changes the cost, not the answer.
+    kw: Dict[str, Any] = dict(speed=1.0, k=4e4, c=1e4, n_ds=10, n_ss=20)
+    on = adsm.solve(**kw)
+    off = adsm.solve(active_set_rounds=0, **kw)
+    assert on.converged and off.converged
+    assert abs(on.J - off.J) <= 1e-6 * off.J
+    assert on.info["active_set_solves"] > 0 and off.info["active_set_solves"] == 0
+    assert off.settings["active_set_rounds"] == 0
 
 
 def test_wrong_types_raise_type_error() -> None:

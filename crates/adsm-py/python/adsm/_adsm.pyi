@@ -149,6 +149,7 @@ def solve(
     globalization: Literal["filter", "merit"] = "filter",
     verbose: bool = False,
     raise_on_failure: bool = False,
+    active_set_rounds: Optional[int] = None,
 ) -> Solution:
     """Solve one ADSM walking problem; releases the GIL while solving."""
 
@@ -261,5 +262,6 @@ def sweep(
     segments: int = 1,
     tol: Optional[float] = None,
     guard: Literal["always", "jumps"] = "always",
+    active_set_rounds: Optional[int] = None,
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""

@@ -1,0 +1,500 @@
+//! The subproblem solved on a guessed active set: one sparse LDLᵀ solve of the
+//! equality-constrained QP in place of a full interior-point solve.
+//!
+//! Near a solution, and along a warm start, the set of active inequality rows and step
+//! bounds settles from one SQP iteration to the next. On that set the convex QP of
+//! [`crate::subproblem`] is the KKT system
+//!
+//! ```text
+//! [ P   Cᵀ ] [ x ]   [ −q ]
+//! [ C   0  ] [ y ] = [  b ]      (C: equality rows, active rows, active bounds)
+//! ```
+//!
+//! which costs one factorization (QDLDL, ordering and symbolic analysis done once per
+//! structure) against the ~20 of an interior-point solve. The result is accepted only
+//! when it passes the QP's own KKT test in Clarabel's data (stationarity, primal
+//! feasibility of every row, dual signs), so an accepted step *is* the subproblem's
+//! solution; where the test fails the working set is updated in the primal–dual
+//! active-set manner (violated rows join, wrong-signed multipliers leave) for a few
+//! rounds, then the caller falls back to Clarabel.
+
+use crate::subproblem::pattern;
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+
+/// Relative tolerance of the acceptance test (Clarabel solves to 1e-10; the SQP's
+/// KKT test is 1e-6).
+const ACCEPT_TOL: f64 = 1e-9;
+
+/// Static regularization of the dual block (removed again by iterative refinement).
+const DUAL_REG: f64 = 1e-10;
+
+/// Iterative refinement steps against the unregularized system.
+const REFINE_STEPS: usize = 6;
+
+/// Which inequality rows and which step bounds a subproblem solution holds as
+/// equalities: `rows[r]` for the r-th inequality row, `bounds[i]` = +1 (upper), −1
+/// (lower) or 0 for variable i (fixed variables: 0).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ActiveSet {
+    /// Active inequality rows.
+    pub rows: Vec<bool>,
+    /// Active bound per variable.
+    pub bounds: Vec<i8>,
+}
+
+impl ActiveSet {
+    /// Number of active rows and bounds.
+    pub fn size(&self) -> usize {
+        self.rows.iter().filter(|&&a| a).count() + self.bounds.iter().filter(|&&b| b != 0).count()
+    }
+}
+
+/// Where the subproblem's rows sit in Clarabel's layout (plain variant, no cone):
+/// rows `[0, row_ineq0)` are always equalities (linearized equalities, fixed
+/// variables, the lift row), then the inequality rows, then two bound rows per free
+/// variable (upper `x ≤ b`, lower `−x ≤ b`).
+#[derive(Clone, Debug)]
+pub(crate) struct Layout {
+    /// Columns of the step (variables plus the lifted one).
+    pub n_x: usize,
+    /// Number of NLP variables (bound entries are per variable).
+    pub n: usize,
+    /// First inequality row.
+    pub row_ineq0: usize,
+    /// First bound row.
+    pub row_bound0: usize,
+    /// Free variables, in bound-row order.
+    pub free: Vec<usize>,
+}
+
+impl Layout {
+    fn n_ineq(&self) -> usize {
+        self.row_bound0 - self.row_ineq0
+    }
+    /// KKT constraint rows: the always-equal rows, the inequality rows, one per free
+    /// variable.
+    fn n_c(&self) -> usize {
+        self.row_bound0 + self.free.len()
+    }
+
+    /// The active set of a solution in Clarabel's layout: a row or bound is active
+    /// where its multiplier exceeds its slack `s = b − A x`.
+    pub fn active_from(&self, z: &[f64], s: &[f64]) -> ActiveSet {
+        let rows = (0..self.n_ineq())
+            .map(|r| z[self.row_ineq0 + r] > s[self.row_ineq0 + r])
+            .collect();
+        let mut bounds = vec![0i8; self.n];
+        for (k, &i) in self.free.iter().enumerate() {
+            let (up, lo) = (self.row_bound0 + 2 * k, self.row_bound0 + 2 * k + 1);
+            let up_active = z[up] > s[up];
+            let lo_active = z[lo] > s[lo];
+            bounds[i] = match (up_active, lo_active) {
+                (true, true) => {
+                    if z[up] >= z[lo] {
+                        1
+                    } else {
+                        -1
+                    }
+                }
+                (true, false) => 1,
+                (false, true) => -1,
+                _ => 0,
+            };
+        }
+        ActiveSet { rows, bounds }
+    }
+}
+
+/// A solution found on an active set, in Clarabel's layout.
+pub(crate) struct Found {
+    /// Primal x (step and lifted variable).
+    pub x: Vec<f64>,
+    /// Row multipliers z (nonnegative on the inequality and bound rows).
+    pub z: Vec<f64>,
+    /// The working set it was found on.
+    pub active: ActiveSet,
+}
+
+/// The KKT system of one subproblem structure with its fixed pattern and
+/// factorization.
+pub(crate) struct ActiveSetSolver {
+    lay: Layout,
+    kkt: CscMatrix<f64>,
+    /// KKT position of each nonzero of P (columns < n_x).
+    map_p: Vec<usize>,
+    /// (nonzero index in A, row of A, KKT position) for the rows below `row_bound0`.
+    map_a: Vec<(usize, usize, usize)>,
+    /// KKT position of each constraint row's diagonal.
+    diag_dual: Vec<usize>,
+    /// KKT position of each free variable's bound-row entry.
+    bound_entry: Vec<usize>,
+    all: Vec<usize>,
+    fact: Option<QDLDLFactorisation<f64>>,
+    /// Factorizations done (one per round).
+    pub factorizations: usize,
+}
+
+/// y = K x for a symmetric K stored as its upper triangle.
+fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            let (i, v) = (k.rowval[p], k.nzval[p]);
+            y[i] += v * x[j];
+            if i != j {
+                y[j] += v * x[i];
+            }
+        }
+    }
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
+}
+
+impl ActiveSetSolver {
+    /// The KKT pattern for Clarabel's `p` (upper triangle) and `a` in layout `lay`.
+    pub fn new(p: &CscMatrix<f64>, a: &CscMatrix<f64>, lay: Layout) -> ActiveSetSolver {
+        let n_x = lay.n_x;
+        let n_c = lay.n_c();
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        for j in 0..n_x {
+            for k in p.colptr[j]..p.colptr[j + 1] {
+                pairs.push((p.rowval[k], j));
+            }
+        }
+        let n_p = pairs.len();
+        pairs.extend((0..n_x).map(|i| (i, i)));
+        let mut a_src = Vec::new();
+        for j in 0..n_x {
+            for k in a.colptr[j]..a.colptr[j + 1] {
+                let r = a.rowval[k];
+                if r < lay.row_bound0 {
+                    a_src.push((k, r));
+                    pairs.push((j, n_x + r));
+                }
+            }
+        }
+        let n_a_end = pairs.len();
+        for (k, &i) in lay.free.iter().enumerate() {
+            pairs.push((i, n_x + lay.row_bound0 + k));
+        }
+        let n_b_end = pairs.len();
+        pairs.extend((0..n_c).map(|r| (n_x + r, n_x + r)));
+        let (kkt, pos) = pattern(n_x + n_c, n_x + n_c, &pairs);
+        let map_a = a_src
+            .iter()
+            .zip(&pos[n_x + n_p..n_a_end])
+            .map(|(&(k, r), &q)| (k, r, q))
+            .collect();
+        let all = (0..kkt.nzval.len()).collect();
+        ActiveSetSolver {
+            map_p: pos[..n_p].to_vec(),
+            map_a,
+            bound_entry: pos[n_a_end..n_b_end].to_vec(),
+            diag_dual: pos[n_b_end..].to_vec(),
+            lay,
+            kkt,
+            all,
+            fact: None,
+            factorizations: 0,
+        }
+    }
+
+    /// Fill the KKT values for working set `w` (regularized dual block).
+    fn fill(&mut self, p: &CscMatrix<f64>, a: &CscMatrix<f64>, w: &ActiveSet) {
+        let lay = &self.lay;
+        let v = &mut self.kkt.nzval;
+        v.iter_mut().for_each(|x| *x = 0.0);
+        for (k, &q) in self.map_p.iter().enumerate() {
+            v[q] += p.nzval[k];
+        }
+        let row_on = |r: usize| r < lay.row_ineq0 || w.rows[r - lay.row_ineq0];
+        for &(k, r, q) in &self.map_a {
+            if row_on(r) {
+                v[q] = a.nzval[k];
+            }
+        }
+        for r in 0..lay.row_bound0 {
+            v[self.diag_dual[r]] = if row_on(r) { -DUAL_REG } else { -1.0 };
+        }
+        for (k, &i) in lay.free.iter().enumerate() {
+            let on = w.bounds[i] != 0;
+            v[self.bound_entry[k]] = on as u8 as f64;
+            v[self.diag_dual[lay.row_bound0 + k]] = if on { -DUAL_REG } else { -1.0 };
+        }
+    }
+
+    fn factor(&mut self) -> bool {
+        self.factorizations += 1;
+        if let Some(f) = self.fact.as_mut() {
+            f.update_values(&self.all, &self.kkt.nzval);
+            return f.refactor().is_ok() && f.D.iter().all(|d| d.is_finite() && *d != 0.0);
+        }
+        let n_x = self.lay.n_x;
+        let signs: Vec<i8> = (0..self.kkt.n)
+            .map(|i| if i < n_x { 1 } else { -1 })
+            .collect();
+        let opts = QDLDLSettingsBuilder::default()
+            .Dsigns(signs)
+            .regularize_enable(true)
+            .regularize_eps(1e-13)
+            .regularize_delta(1e-9)
+            .build()
+            .expect("qdldl settings");
+        match QDLDLFactorisation::new(&self.kkt, Some(opts)) {
+            Ok(f) => {
+                let ok = f.D.iter().all(|d| d.is_finite() && *d != 0.0);
+                self.fact = Some(f);
+                ok
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Solve K u = rhs with refinement against the unregularized K (active dual
+    /// diagonal 0). Where the working set is degenerate (dependent rows) refinement
+    /// stalls and u stays the regularized solution: its multipliers still tell which
+    /// rows to drop, and the acceptance test rejects it.
+    fn solve_kkt(&mut self, rhs: &[f64], active_dual: &[bool]) -> Vec<f64> {
+        let n_x = self.lay.n_x;
+        let fact = self.fact.as_mut().expect("factored");
+        let mut u = rhs.to_vec();
+        fact.solve(&mut u);
+        let mut ku = vec![0.0; u.len()];
+        let mut r = vec![0.0; u.len()];
+        let scale = inf_norm(rhs).max(1.0);
+        let mut last = f64::INFINITY;
+        for _ in 0..REFINE_STEPS {
+            sym_mul(&self.kkt, &u, &mut ku);
+            for i in 0..r.len() {
+                r[i] = rhs[i] - ku[i];
+            }
+            for (c, &on) in active_dual.iter().enumerate() {
+                if on {
+                    r[n_x + c] -= DUAL_REG * u[n_x + c];
+                }
+            }
+            let res = inf_norm(&r) / scale;
+            if res <= 1e-13 || res > 0.5 * last {
+                break;
+            }
+            last = res;
+            fact.solve(&mut r);
+            u.iter_mut().zip(&r).for_each(|(a, b)| *a += b);
+        }
+        u
+    }
+
+    /// Try to solve the QP `min ½xᵀPx + qᵀx  s.t. A x + s = b, s ∈ K` (Clarabel's data,
+    /// plain layout) starting from working set `guess`, for at most `rounds` working
+    /// sets. `None` where no working set passed the KKT test.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(
+        &mut self,
+        p: &CscMatrix<f64>,
+        q: &[f64],
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        guess: &ActiveSet,
+        rounds: usize,
+    ) -> Option<Found> {
+        let lay = self.lay.clone();
+        let (n_x, n_c) = (lay.n_x, lay.n_c());
+        if guess.rows.len() != lay.n_ineq() || guess.bounds.len() != lay.n {
+            return None;
+        }
+        let mut w = guess.clone();
+        let mut is_free = vec![false; lay.n];
+        lay.free.iter().for_each(|&i| is_free[i] = true);
+        for (b, free) in w.bounds.iter_mut().zip(&is_free) {
+            if !free {
+                *b = 0;
+            }
+        }
+        let mut seen: Vec<ActiveSet> = Vec::new();
+        let scale_q = inf_norm(q).max(1.0);
+        let scale_b = inf_norm(b).max(1.0);
+        let tol_p = ACCEPT_TOL * scale_b;
+        for _ in 0..rounds {
+            self.fill(p, a, &w);
+            if !self.factor() {
+                return None;
+            }
+            // right-hand side
+            let mut rhs = vec![0.0; n_x + n_c];
+            for j in 0..n_x {
+                rhs[j] = -q[j];
+            }
+            let mut active_dual = vec![false; n_c];
+            for r in 0..lay.row_bound0 {
+                if r < lay.row_ineq0 || w.rows[r - lay.row_ineq0] {
+                    rhs[n_x + r] = b[r];
+                    active_dual[r] = true;
+                }
+            }
+            for (k, &i) in lay.free.iter().enumerate() {
+                let (up, lo) = (lay.row_bound0 + 2 * k, lay.row_bound0 + 2 * k + 1);
+                match w.bounds[i] {
+                    1 => rhs[n_x + lay.row_bound0 + k] = b[up],
+                    -1 => rhs[n_x + lay.row_bound0 + k] = -b[lo],
+                    _ => continue,
+                }
+                active_dual[lay.row_bound0 + k] = true;
+            }
+            let u = self.solve_kkt(&rhs, &active_dual);
+            if u.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+            let x = u[..n_x].to_vec();
+            let y = &u[n_x..];
+            // multipliers in Clarabel's layout (signs checked below)
+            let mut z = vec![0.0; a.m];
+            z[..lay.row_bound0].copy_from_slice(&y[..lay.row_bound0]);
+            for (k, _) in lay.free.iter().enumerate() {
+                let mu = y[lay.row_bound0 + k];
+                z[lay.row_bound0 + 2 * k] = mu.max(0.0);
+                z[lay.row_bound0 + 2 * k + 1] = (-mu).max(0.0);
+            }
+            let tol_d = ACCEPT_TOL * inf_norm(y).max(1.0);
+            // slacks s = b − A x
+            let mut ax = vec![0.0; a.m];
+            for (j, xj) in x.iter().enumerate().take(a.n) {
+                for k in a.colptr[j]..a.colptr[j + 1] {
+                    ax[a.rowval[k]] += a.nzval[k] * xj;
+                }
+            }
+            let s: Vec<f64> = b.iter().zip(&ax).map(|(b, v)| b - v).collect();
+            // the working set's update (primal–dual active set): violated rows and
+            // bounds join, wrong-signed multipliers leave
+            let mut next = w.clone();
+            for r in 0..lay.n_ineq() {
+                let row = lay.row_ineq0 + r;
+                if w.rows[r] {
+                    if y[row] < -tol_d {
+                        next.rows[r] = false;
+                    }
+                } else if s[row] < -tol_p {
+                    next.rows[r] = true;
+                }
+            }
+            for (k, &i) in lay.free.iter().enumerate() {
+                let (up, lo) = (lay.row_bound0 + 2 * k, lay.row_bound0 + 2 * k + 1);
+                let mu = y[lay.row_bound0 + k];
+                next.bounds[i] = match w.bounds[i] {
+                    1 if mu < -tol_d => 0,
+                    -1 if mu > tol_d => 0,
+                    0 if s[up] < -tol_p => 1,
+                    0 if s[lo] < -tol_p => -1,
+                    other => other,
+                };
+            }
+            if next == w {
+                // Every sign and every row holds: accept only if the QP's KKT
+                // conditions hold in Clarabel's data.
+                let mut r = vec![0.0; p.n];
+                sym_mul(p, &x_padded(&x, p.n), &mut r);
+                let px = inf_norm(&r);
+                let mut atz = vec![0.0; n_x];
+                for (j, v) in atz.iter_mut().enumerate() {
+                    for k in a.colptr[j]..a.colptr[j + 1] {
+                        *v += a.nzval[k] * z[a.rowval[k]];
+                    }
+                }
+                let stat = (0..n_x)
+                    .map(|j| (r[j] + q[j] + atz[j]).abs())
+                    .fold(0.0f64, f64::max);
+                // every row held as an equality holds: equalities, active rows
+                // and the active side of each active bound
+                let mut eq = s[..lay.row_ineq0]
+                    .iter()
+                    .fold(0.0f64, |m, v| m.max(v.abs()));
+                for (r, &on) in w.rows.iter().enumerate() {
+                    if on {
+                        eq = eq.max(s[lay.row_ineq0 + r].abs());
+                    }
+                }
+                for (k, &i) in lay.free.iter().enumerate() {
+                    match w.bounds[i] {
+                        1 => eq = eq.max(s[lay.row_bound0 + 2 * k].abs()),
+                        -1 => eq = eq.max(s[lay.row_bound0 + 2 * k + 1].abs()),
+                        _ => {}
+                    }
+                }
+                let stat_ok = stat <= ACCEPT_TOL * scale_q.max(px).max(inf_norm(&atz));
+                return (stat_ok && eq <= tol_p).then_some(Found { x, z, active: w });
+            }
+            if seen.contains(&next) {
+                return None;
+            }
+            seen.push(std::mem::replace(&mut w, next));
+        }
+        None
+    }
+}
+
+fn x_padded(x: &[f64], n: usize) -> Vec<f64> {
+    let mut v = x.to_vec();
+    v.resize(n, 0.0);
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::subproblem::pattern;
+
+    /// min ½|x|² − x₀ − 2x₁ s.t. x₀ + x₁ ≤ 1 (inequality row), −5 ≤ x ≤ 0.8 (bounds):
+    /// the solution x = (0, 1)… clipped by x₁ ≤ 0.8 → x = (0.2, 0.8), found from an empty
+    /// guess in a few rounds; checked against the KKT conditions by hand.
+    #[test]
+    fn small_qp_from_an_empty_guess() {
+        let (mut p, pp) = pattern(2, 2, &[(0, 0), (1, 1)]);
+        p.nzval[pp[0]] = 1.0;
+        p.nzval[pp[1]] = 1.0;
+        let q = [-1.0, -2.0];
+        // rows: ineq (0), bounds up0, lo0, up1, lo1
+        let pairs = [(0, 0), (0, 1), (1, 0), (2, 0), (3, 1), (4, 1)];
+        let (mut a, ap) = pattern(5, 2, &pairs);
+        for (k, v) in [1.0, 1.0, 1.0, -1.0, 1.0, -1.0].iter().enumerate() {
+            a.nzval[ap[k]] = *v;
+        }
+        let b = [1.0, 0.8, 5.0, 0.8, 5.0];
+        let lay = Layout {
+            n_x: 2,
+            n: 2,
+            row_ineq0: 0,
+            row_bound0: 1,
+            free: vec![0, 1],
+        };
+        let mut solver = ActiveSetSolver::new(&p, &a, lay);
+        let guess = ActiveSet {
+            rows: vec![false],
+            bounds: vec![0, 0],
+        };
+        let found = solver.solve(&p, &q, &a, &b, &guess, 8).expect("solved");
+        // x₁ at its bound 0.8, then x₀ free with the row: x₀ + x₁ ≤ 1 binds only if
+        // unconstrained x₀ = 1 > 0.2 → x₀ = 0.2, row multiplier y = 1 − 0.2 = 0.8,
+        // bound multiplier on x₁: 2 − 0.8 − 0.8 = 0.4.
+        assert!((found.x[0] - 0.2).abs() < 1e-12 && (found.x[1] - 0.8).abs() < 1e-12);
+        assert!(
+            (found.z[0] - 0.8).abs() < 1e-9,
+            "row multiplier {}",
+            found.z[0]
+        );
+        assert!(
+            (found.z[3] - 0.4).abs() < 1e-9,
+            "bound multiplier {}",
+            found.z[3]
+        );
+        assert_eq!(found.active.rows, vec![true]);
+        assert_eq!(found.active.bounds, vec![0, 1]);
+        // the right guess is accepted in one round
+        let f0 = solver.factorizations;
+        solver
+            .solve(&p, &q, &a, &b, &found.active, 8)
+            .expect("solved");
+        assert_eq!(solver.factorizations, f0 + 1);
+    }
+}
