@@ -253,21 +253,19 @@ impl ActiveSetSolver {
         }
     }
 
-    /// Solve K u = rhs with refinement against the unregularized K (active dual
-    /// diagonal 0). Where the working set is degenerate (dependent rows) refinement
-    /// stalls and u stays the regularized solution: its multipliers still tell which
-    /// rows to drop, and the acceptance test rejects it.
-    fn solve_kkt(&mut self, rhs: &[f64], active_dual: &[bool]) -> Vec<f64> {
+    /// Refine u towards K u = rhs for the unregularized K (active dual diagonal 0),
+    /// at most `steps` times. Where the working set is degenerate (dependent rows)
+    /// refinement stalls and u stays near the regularized solution: its multipliers
+    /// still tell which rows to drop, and the acceptance test rejects it.
+    fn refine(&mut self, u: &mut [f64], rhs: &[f64], active_dual: &[bool], steps: usize) {
         let n_x = self.lay.n_x;
         let fact = self.fact.as_mut().expect("factored");
-        let mut u = rhs.to_vec();
-        fact.solve(&mut u);
         let mut ku = vec![0.0; u.len()];
         let mut r = vec![0.0; u.len()];
         let scale = inf_norm(rhs).max(1.0);
         let mut last = f64::INFINITY;
-        for _ in 0..REFINE_STEPS {
-            sym_mul(&self.kkt, &u, &mut ku);
+        for _ in 0..steps {
+            sym_mul(&self.kkt, u, &mut ku);
             for i in 0..r.len() {
                 r[i] = rhs[i] - ku[i];
             }
@@ -284,7 +282,6 @@ impl ActiveSetSolver {
             fact.solve(&mut r);
             u.iter_mut().zip(&r).for_each(|(a, b)| *a += b);
         }
-        u
     }
 
     /// Try to solve the QP `min ½xᵀPx + qᵀx  s.t. A x + s = b, s ∈ K` (Clarabel's data,
@@ -343,53 +340,20 @@ impl ActiveSetSolver {
                 }
                 active_dual[lay.row_bound0 + k] = true;
             }
-            let u = self.solve_kkt(&rhs, &active_dual);
+            // The working set's next update from the solve with one refinement step;
+            // only a working set that reproduces itself is refined further and tested.
+            let mut u = rhs.clone();
+            self.fact.as_mut().expect("factored").solve(&mut u);
+            self.refine(&mut u, &rhs, &active_dual, 1);
+            let mut sol = assess(&lay, a, b, &u, &w, tol_p);
+            if sol.next == w {
+                self.refine(&mut u, &rhs, &active_dual, REFINE_STEPS);
+                sol = assess(&lay, a, b, &u, &w, tol_p);
+            }
             if u.iter().any(|v| !v.is_finite()) {
                 return None;
             }
-            let x = u[..n_x].to_vec();
-            let y = &u[n_x..];
-            // multipliers in Clarabel's layout (signs checked below)
-            let mut z = vec![0.0; a.m];
-            z[..lay.row_bound0].copy_from_slice(&y[..lay.row_bound0]);
-            for (k, _) in lay.free.iter().enumerate() {
-                let mu = y[lay.row_bound0 + k];
-                z[lay.row_bound0 + 2 * k] = mu.max(0.0);
-                z[lay.row_bound0 + 2 * k + 1] = (-mu).max(0.0);
-            }
-            let tol_d = ACCEPT_TOL * inf_norm(y).max(1.0);
-            // slacks s = b − A x
-            let mut ax = vec![0.0; a.m];
-            for (j, xj) in x.iter().enumerate().take(a.n) {
-                for k in a.colptr[j]..a.colptr[j + 1] {
-                    ax[a.rowval[k]] += a.nzval[k] * xj;
-                }
-            }
-            let s: Vec<f64> = b.iter().zip(&ax).map(|(b, v)| b - v).collect();
-            // the working set's update (primal–dual active set): violated rows and
-            // bounds join, wrong-signed multipliers leave
-            let mut next = w.clone();
-            for r in 0..lay.n_ineq() {
-                let row = lay.row_ineq0 + r;
-                if w.rows[r] {
-                    if y[row] < -tol_d {
-                        next.rows[r] = false;
-                    }
-                } else if s[row] < -tol_p {
-                    next.rows[r] = true;
-                }
-            }
-            for (k, &i) in lay.free.iter().enumerate() {
-                let (up, lo) = (lay.row_bound0 + 2 * k, lay.row_bound0 + 2 * k + 1);
-                let mu = y[lay.row_bound0 + k];
-                next.bounds[i] = match w.bounds[i] {
-                    1 if mu < -tol_d => 0,
-                    -1 if mu > tol_d => 0,
-                    0 if s[up] < -tol_p => 1,
-                    0 if s[lo] < -tol_p => -1,
-                    other => other,
-                };
-            }
+            let Assessed { x, z, s, next } = sol;
             if next == w {
                 // Every sign and every row holds: accept only if the QP's KKT
                 // conditions hold in Clarabel's data.
@@ -432,6 +396,70 @@ impl ActiveSetSolver {
         }
         None
     }
+}
+
+/// One working set's solution u = (x, y) read in Clarabel's layout, and the
+/// primal–dual active-set update it implies.
+struct Assessed {
+    x: Vec<f64>,
+    z: Vec<f64>,
+    s: Vec<f64>,
+    next: ActiveSet,
+}
+
+fn assess(
+    lay: &Layout,
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    u: &[f64],
+    w: &ActiveSet,
+    tol_p: f64,
+) -> Assessed {
+    let n_x = lay.n_x;
+    let x = u[..n_x].to_vec();
+    let y = &u[n_x..];
+    // multipliers in Clarabel's layout (signs checked below)
+    let mut z = vec![0.0; a.m];
+    z[..lay.row_bound0].copy_from_slice(&y[..lay.row_bound0]);
+    for k in 0..lay.free.len() {
+        let mu = y[lay.row_bound0 + k];
+        z[lay.row_bound0 + 2 * k] = mu.max(0.0);
+        z[lay.row_bound0 + 2 * k + 1] = (-mu).max(0.0);
+    }
+    let tol_d = ACCEPT_TOL * inf_norm(y).max(1.0);
+    // slacks s = b − A x
+    let mut ax = vec![0.0; a.m];
+    for (j, xj) in x.iter().enumerate().take(a.n) {
+        for k in a.colptr[j]..a.colptr[j + 1] {
+            ax[a.rowval[k]] += a.nzval[k] * xj;
+        }
+    }
+    let s: Vec<f64> = b.iter().zip(&ax).map(|(b, v)| b - v).collect();
+    // the update (primal–dual active set): violated rows and bounds join,
+    // wrong-signed multipliers leave
+    let mut next = w.clone();
+    for r in 0..lay.n_ineq() {
+        let row = lay.row_ineq0 + r;
+        if w.rows[r] {
+            if y[row] < -tol_d {
+                next.rows[r] = false;
+            }
+        } else if s[row] < -tol_p {
+            next.rows[r] = true;
+        }
+    }
+    for (k, &i) in lay.free.iter().enumerate() {
+        let (up, lo) = (lay.row_bound0 + 2 * k, lay.row_bound0 + 2 * k + 1);
+        let mu = y[lay.row_bound0 + k];
+        next.bounds[i] = match w.bounds[i] {
+            1 if mu < -tol_d => 0,
+            -1 if mu > tol_d => 0,
+            0 if s[up] < -tol_p => 1,
+            0 if s[lo] < -tol_p => -1,
+            other => other,
+        };
+    }
+    Assessed { x, z, s, next }
 }
 
 fn x_padded(x: &[f64], n: usize) -> Vec<f64> {

@@ -246,8 +246,11 @@ pub struct PhaseTimes {
     pub evaluation: f64,
     /// Hessian evaluation and convexification.
     pub hessian: f64,
-    /// Clarabel (setup and solve).
+    /// Subproblems: Clarabel (setup and solve) and the active-set attempts.
     pub subproblem: f64,
+    /// The active-set attempts alone (accepted or not), part of `subproblem`.
+    #[serde(default)]
+    pub active_set: f64,
     /// Line search (trial evaluations).
     pub line_search: f64,
     /// Total.
@@ -567,8 +570,12 @@ impl<'a> Sqp<'a> {
             });
             // The augmented term spans the rows and bounds that are active: equality
             // rows, inequality rows at zero or with a positive multiplier, and bounds
-            // that hold exactly. On that set the reduced Hessian is positive definite
-            // at a strict local minimum, so a finite ρ makes the whole model PSD.
+            // within BOUND_ACTIVE that hold exactly or carry a multiplier. On that set
+            // the reduced Hessian is positive definite at a strict local minimum, so a
+            // finite ρ makes the whole model PSD. (A near bound without multiplier is
+            // one the last step left: ρ on it pins the variable, and exact subproblem
+            // solves then crept off it by ρ⁻¹|∇L| per iteration: k = 5e3 at alpha = 0
+            // took 1000 iterations at steps of 4e-9.)
             let row_w: Vec<f64> = (0..m)
                 .map(|r| {
                     let active = r < tr.n_eq || lam[r] > 1e-8 || ev.c[r] > -BOUND_ACTIVE;
@@ -577,9 +584,10 @@ impl<'a> Sqp<'a> {
                 .collect();
             let var_w: Vec<f64> = (0..n)
                 .map(|i| {
-                    let active = self.fixed[i]
-                        || xs[i] - self.lo_s[i] <= BOUND_ACTIVE
-                        || self.hi_s[i] - xs[i] <= BOUND_ACTIVE;
+                    let (dl, du) = (xs[i] - self.lo_s[i], self.hi_s[i] - xs[i]);
+                    let near = dl <= BOUND_ACTIVE || du <= BOUND_ACTIVE;
+                    let held = zb[i].abs() > 1e-8 || dl == 0.0 || du == 0.0;
+                    let active = self.fixed[i] || (near && held);
                     active as u8 as f64
                 })
                 .collect();
@@ -1011,6 +1019,7 @@ fn note_qp(info: &mut SolveInfo, qp: &QpResult) {
     info.qp_iterations += qp.iterations as u64;
     info.active_set_solves += qp.on_active_set as usize;
     info.kkt_factorizations += qp.kkt_factorizations as u64;
+    info.times.active_set += qp.active_set_time;
 }
 
 fn data_clone<'b>(d: &QpData<'b>) -> QpData<'b> {

@@ -85,6 +85,8 @@ pub struct QpResult {
     pub on_active_set: bool,
     /// LDLᵀ factorizations of the active-set attempt (0 when none was made).
     pub kkt_factorizations: u32,
+    /// Wall time of the active-set attempt (s), accepted or not; part of `time`.
+    pub active_set_time: f64,
 }
 
 impl QpResult {
@@ -440,6 +442,7 @@ impl Subproblem {
         debug_assert_eq!(b.len(), self.a.m);
         // The guessed active set first: one KKT solve where it holds.
         let mut kkt_factorizations = 0;
+        let mut active_set_time = 0.0;
         if let (Some(g), Some(lay), true) = (guess, self.layout(), self.active_set_rounds > 0) {
             let (p, a) = (&self.p, &self.a);
             let kkt = self
@@ -448,6 +451,7 @@ impl Subproblem {
             let f0 = kkt.factorizations;
             let found = kkt.solve(&self.p, &qv, &self.a, &b, g, self.active_set_rounds);
             kkt_factorizations = (kkt.factorizations - f0) as u32;
+            active_set_time = start.elapsed().as_secs_f64();
             if let Some(f) = found {
                 let (d, lam, z_bound) = self.result(&f.x, &f.z);
                 return QpResult {
@@ -462,6 +466,7 @@ impl Subproblem {
                     active: Some(f.active),
                     on_active_set: true,
                     kkt_factorizations,
+                    active_set_time,
                 };
             }
         }
@@ -508,6 +513,7 @@ impl Subproblem {
                         active: None,
                         on_active_set: false,
                         kkt_factorizations,
+                        active_set_time,
                     }
                 }
             }
@@ -532,6 +538,7 @@ impl Subproblem {
             active: self.layout().map(|lay| lay.active_from(&sol.z, &sol.s)),
             on_active_set: false,
             kkt_factorizations,
+            active_set_time,
         }
     }
 }
