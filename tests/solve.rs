@@ -214,11 +214,11 @@ fn active_set_subproblems_agree_with_interior_point_ones() {
 /// A bound the last step left (within 1e-7, no multiplier) is not in the augmented
 /// term: with ρ on it, exact (active-set) subproblem solves pinned the variable and
 /// the first stiffness point (k = 5e3, alpha = 0) crept for 1000 iterations at steps
-/// of 4e-9. Now 28 iterations, the same as with interior-point subproblems.
+/// of 4e-9. (Active-set solves are now used only at alpha > 0; this point takes 28
+/// iterations either way.)
 #[test]
 fn a_bound_left_by_the_last_step_does_not_pin_its_variable() {
     let sol = converged_and_rechecked(1.25, 5e3, 100.0, 0.0);
-    assert!(sol.info.active_set_solves > 0, "{:?}", sol.info);
     assert!(
         sol.info.iterations <= 100,
         "{} SQP iterations",

@@ -25,6 +25,10 @@ const NOISE_PRED: f64 = 1e-10;
 /// Smallest step box (scaled units).
 const MIN_RADIUS: f64 = 1e-6;
 
+/// Successive tiny steps (< 1e-6) from active-set subproblems after which the rest of
+/// a solve uses Clarabel alone (see the SQP loop).
+const ACTIVE_SET_STALLS: usize = 3;
+
 /// Scaled distance at which a bound or inequality counts as active.
 const BOUND_ACTIVE: f64 = 1e-7;
 
@@ -280,6 +284,10 @@ pub struct SolveInfo {
     /// LDLᵀ factorizations of those attempts (accepted or not).
     #[serde(default)]
     pub kkt_factorizations: u64,
+    /// The active-set solves were stopped for the rest of the solve after successive
+    /// tiny steps that did not converge (Clarabel solved the remaining subproblems).
+    #[serde(default)]
+    pub active_set_stopped: bool,
     /// Second-order corrections tried (one extra subproblem each).
     #[serde(default)]
     pub soc_tried: usize,
@@ -464,6 +472,7 @@ impl<'a> Sqp<'a> {
         let (mut lam, mut zb) = warm0.unwrap_or_else(|| (vec![0.0; m], vec![0.0; n]));
         // The active set guessed for the next subproblem: a warm start's multipliers,
         // then each subproblem's own.
+        let mut active_set_stalls = 0usize;
         let mut active: Option<ActiveSet> = warm.then(|| ActiveSet {
             rows: lam[tr.n_eq..].iter().map(|&l| l > 0.0).collect(),
             bounds: zb
@@ -690,7 +699,15 @@ impl<'a> Sqp<'a> {
                 )
             };
             let sub = subs[slot].get_or_insert_with(|| build(false));
-            let mut qp = sub.solve(&data, 0.0, active.as_ref());
+            // The previous active set is tried first where alpha > 0. At alpha = 0 the
+            // reduced Hessian has directions of curvature ~1e-8, along which the exact
+            // subproblem solution runs to the step box each iteration; Clarabel's
+            // interior solutions did not, and with the active set tried there the
+            // alpha = 0 sweeps took as long or longer (k = 1e5 warm: 67 → 606
+            // iterations). Also not after ACTIVE_SET_STALLS tiny steps (below).
+            let try_active = alpha > 0.0 && active_set_stalls < ACTIVE_SET_STALLS;
+            let guess = active.as_ref().filter(|_| try_active);
+            let mut qp = sub.solve(&data, 0.0, guess);
             note_qp(&mut self.info, &qp);
             let mut lin_viol = 0.0;
             if !qp.usable() {
@@ -816,7 +833,11 @@ impl<'a> Sqp<'a> {
                         ..data_clone(&data)
                     };
                     let tq2 = Instant::now();
-                    let guess = qp.active.as_ref().or(active.as_ref());
+                    let guess = qp
+                        .active
+                        .as_ref()
+                        .or(active.as_ref())
+                        .filter(|_| try_active);
                     let q2 = subs[slot]
                         .as_mut()
                         .expect("built above")
@@ -899,6 +920,19 @@ impl<'a> Sqp<'a> {
                 zb[i] += tm * (qp.z_bound[i] - zb[i]);
             }
             let dx: f64 = (0..n).fold(0.0, |a, i| a.max((xt[i] - xs[i]).abs()));
+            // Exact subproblem solutions on a degenerate active set (a bound and a
+            // row that coincide, both without multiplier) can leave ρ pinning a
+            // variable whose ∇L is not zero: the steps shrink to ~1e-7 while the KKT
+            // test stalls at 1e-4..1e-3 (k = 2e4, alpha = 0: 1000 iterations). After
+            // ACTIVE_SET_STALLS such steps in a row Clarabel solves the rest.
+            if qp.on_active_set && dx < 1e-6 {
+                active_set_stalls += 1;
+                if active_set_stalls == ACTIVE_SET_STALLS {
+                    self.info.active_set_stopped = true;
+                }
+            } else if active_set_stalls < ACTIVE_SET_STALLS {
+                active_set_stalls = 0;
+            }
             if st.verbose {
                 eprintln!(
                     "      step t {t:.3e}  |d|inf {:.3e}  qp_it {}  elastic {}  model {:?}",
