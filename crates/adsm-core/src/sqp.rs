@@ -99,9 +99,9 @@ pub struct Settings {
     /// Clarabel iteration limit per subproblem. 200.
     pub qp_max_iter: u32,
     /// Working sets the active-set solve of a subproblem tries (starting from the
-    /// previous subproblem's active set) before Clarabel solves it; 0 turns it off.
-    /// 8: accepted attempts mostly take 1–5, and one round (an LDLᵀ factorization)
-    /// costs about a third of an interior-point iteration.
+    /// previous subproblem's active set) before Clarabel solves it, where alpha > 0;
+    /// 0 turns it off. 8: accepted attempts mostly take 1–5, and one round (an LDLᵀ
+    /// factorization) costs about half an interior-point iteration.
     #[serde(default = "default_active_set_rounds")]
     pub active_set_rounds: usize,
     /// Armijo constant of the line search. 1e-4.
@@ -923,8 +923,9 @@ impl<'a> Sqp<'a> {
             // Exact subproblem solutions on a degenerate active set (a bound and a
             // row that coincide, both without multiplier) can leave ρ pinning a
             // variable whose ∇L is not zero: the steps shrink to ~1e-7 while the KKT
-            // test stalls at 1e-4..1e-3 (k = 2e4, alpha = 0: 1000 iterations). After
-            // ACTIVE_SET_STALLS such steps in a row Clarabel solves the rest.
+            // test stalls at 1e-4..1e-3 (seen at k = 2e4, alpha = 0, before the active
+            // set was restricted to alpha > 0: 1000 iterations; 23 with this rule).
+            // After ACTIVE_SET_STALLS such steps in a row Clarabel solves the rest.
             if qp.on_active_set && dx < 1e-6 {
                 active_set_stalls += 1;
                 if active_set_stalls == ACTIVE_SET_STALLS {
