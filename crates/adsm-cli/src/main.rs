@@ -86,7 +86,8 @@ struct SolveArgs {
     #[arg(long, value_enum, default_value_t = GlobalizationArg::Filter)]
     globalization: GlobalizationArg,
     /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
-    /// solve each) before the interior-point solver takes it; 0 turns this off.
+    /// solve each) before the interior-point solver takes it, where alpha > 0; 0 turns
+    /// this off.
     #[arg(long)]
     active_set_rounds: Option<usize>,
     /// Print one line per SQP iteration to stderr.

@@ -69,7 +69,8 @@ pub struct RunOpts {
     #[arg(long, allow_negative_numbers = true)]
     tol: Option<f64>,
     /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
-    /// solve each) before the interior-point solver takes it; 0 turns this off.
+    /// solve each) before the interior-point solver takes it, where alpha > 0; 0 turns
+    /// this off.
     #[arg(long)]
     active_set_rounds: Option<usize>,
 }

@@ -445,7 +445,7 @@ impl Count {
 /// active_set_rounds : int, optional
 ///     Working sets each subproblem tries on the previous one's active set (one
 ///     LDLᵀ solve each) before the interior-point solver takes it; 0 turns it off
-///     (default 8, at most 1000).
+///     (default 8, at most 1000). Used where alpha > 0.
 /// verbose : bool, default False
 ///     Print one line per SQP iteration to stderr.
 /// raise_on_failure : bool, default False

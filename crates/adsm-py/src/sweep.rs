@@ -337,7 +337,7 @@ fn reference_arg(
 /// active_set_rounds : int, optional
 ///     Working sets each subproblem tries on the previous one's active set (one
 ///     LDLᵀ solve each) before the interior-point solver takes it; 0 turns it off
-///     (default 8, at most 1000).
+///     (default 8, at most 1000). Used where alpha > 0.
 /// guard : {"always", "jumps"}, default "always"
 ///     When a warm point is also solved from the default guess: at every point (the
 ///     row keeps the lower J, so no point ends above its own cold solve; about twice
