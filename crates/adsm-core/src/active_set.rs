@@ -149,6 +149,11 @@ fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// A factorization whose pivots can be divided by.
+fn usable(f: &QDLDLFactorisation<f64>) -> bool {
+    f.D.iter().all(|d| d.is_finite() && *d != 0.0)
+}
+
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
 }
@@ -157,6 +162,10 @@ impl ActiveSetSolver {
     /// The KKT pattern for Clarabel's `p` (upper triangle) and `a` in layout `lay`.
     pub fn new(p: &CscMatrix<f64>, a: &CscMatrix<f64>, lay: Layout) -> ActiveSetSolver {
         let n_x = lay.n_x;
+        assert!(
+            p.n == n_x && a.n == n_x,
+            "plain layout: P and A have n_x columns"
+        );
         let n_c = lay.n_c();
         let mut pairs: Vec<(usize, usize)> = Vec::new();
         for j in 0..n_x {
@@ -230,7 +239,7 @@ impl ActiveSetSolver {
         self.factorizations += 1;
         if let Some(f) = self.fact.as_mut() {
             f.update_values(&self.all, &self.kkt.nzval);
-            return f.refactor().is_ok() && f.D.iter().all(|d| d.is_finite() && *d != 0.0);
+            return f.refactor().is_ok() && usable(f);
         }
         let n_x = self.lay.n_x;
         let signs: Vec<i8> = (0..self.kkt.n)
@@ -245,7 +254,7 @@ impl ActiveSetSolver {
             .expect("qdldl settings");
         match QDLDLFactorisation::new(&self.kkt, Some(opts)) {
             Ok(f) => {
-                let ok = f.D.iter().all(|d| d.is_finite() && *d != 0.0);
+                let ok = usable(&f);
                 self.fact = Some(f);
                 ok
             }
@@ -302,14 +311,8 @@ impl ActiveSetSolver {
         if guess.rows.len() != lay.n_ineq() || guess.bounds.len() != lay.n {
             return None;
         }
+        // (only the free variables' bound entries are read)
         let mut w = guess.clone();
-        let mut is_free = vec![false; lay.n];
-        lay.free.iter().for_each(|&i| is_free[i] = true);
-        for (b, free) in w.bounds.iter_mut().zip(&is_free) {
-            if !free {
-                *b = 0;
-            }
-        }
         let mut seen: Vec<ActiveSet> = Vec::new();
         let scale_q = inf_norm(q).max(1.0);
         let scale_b = inf_norm(b).max(1.0);
@@ -357,8 +360,8 @@ impl ActiveSetSolver {
             if next == w {
                 // Every sign and every row holds: accept only if the QP's KKT
                 // conditions hold in Clarabel's data.
-                let mut r = vec![0.0; p.n];
-                sym_mul(p, &x_padded(&x, p.n), &mut r);
+                let mut r = vec![0.0; n_x];
+                sym_mul(p, &x, &mut r);
                 let px = inf_norm(&r);
                 let mut atz = vec![0.0; n_x];
                 for (j, v) in atz.iter_mut().enumerate() {
@@ -429,7 +432,7 @@ fn assess(
     let tol_d = ACCEPT_TOL * inf_norm(y).max(1.0);
     // slacks s = b − A x
     let mut ax = vec![0.0; a.m];
-    for (j, xj) in x.iter().enumerate().take(a.n) {
+    for (j, xj) in x.iter().enumerate() {
         for k in a.colptr[j]..a.colptr[j + 1] {
             ax[a.rowval[k]] += a.nzval[k] * xj;
         }
@@ -460,12 +463,6 @@ fn assess(
         };
     }
     Assessed { x, z, s, next }
-}
-
-fn x_padded(x: &[f64], n: usize) -> Vec<f64> {
-    let mut v = x.to_vec();
-    v.resize(n, 0.0);
-    v
 }
 
 #[cfg(test)]

@@ -477,7 +477,8 @@ impl<'a> Sqp<'a> {
             rows: lam[tr.n_eq..].iter().map(|&l| l > 0.0).collect(),
             bounds: zb
                 .iter()
-                .map(|&z| (z > 0.0) as i8 - (z < 0.0) as i8)
+                .zip(&self.fixed)
+                .map(|(&z, &fixed)| (!fixed) as i8 * ((z > 0.0) as i8 - (z < 0.0) as i8))
                 .collect(),
         });
         let mut ev = ConstraintEval::default();

@@ -122,6 +122,8 @@ pub struct Subproblem {
     cones: Vec<SupportedConeT<f64>>,
     settings: DefaultSettings<f64>,
     solver: Option<DefaultSolver<f64>>,
+    /// Where the rows sit, for the active-set solve (plain variant without cone).
+    layout: Option<Layout>,
     /// The active-set KKT system (plain variant without cone), built on first use.
     kkt: Option<ActiveSetSolver>,
     /// Working sets tried before Clarabel takes over (0: never tried).
@@ -322,7 +324,7 @@ impl Subproblem {
             n_eq,
             n_rows,
             fixed,
-            free,
+            free: free.clone(),
             elastic,
             has_cone,
             has_lift,
@@ -339,20 +341,16 @@ impl Subproblem {
             cones,
             settings,
             solver: None,
+            layout: (!elastic && !has_cone).then(|| Layout {
+                n_x: n_cols,
+                n,
+                row_ineq0,
+                row_bound0,
+                free: free.clone(),
+            }),
             kkt: None,
             active_set_rounds,
         }
-    }
-
-    /// Where the rows sit (plain variant without cone), for the active-set solve.
-    fn layout(&self) -> Option<Layout> {
-        (!self.elastic && !self.has_cone).then(|| Layout {
-            n_x: self.n_cols,
-            n: self.n,
-            row_ineq0: self.row_ineq0,
-            row_bound0: self.row_bound0,
-            free: self.free.clone(),
-        })
     }
 
     /// The step, row multipliers and net bound multipliers of a solution (x, z) in
@@ -443,11 +441,11 @@ impl Subproblem {
         // The guessed active set first: one KKT solve where it holds.
         let mut kkt_factorizations = 0;
         let mut active_set_time = 0.0;
-        if let (Some(g), Some(lay), true) = (guess, self.layout(), self.active_set_rounds > 0) {
+        if let (Some(g), Some(lay), true) = (guess, &self.layout, self.active_set_rounds > 0) {
             let (p, a) = (&self.p, &self.a);
             let kkt = self
                 .kkt
-                .get_or_insert_with(|| ActiveSetSolver::new(p, a, lay));
+                .get_or_insert_with(|| ActiveSetSolver::new(p, a, lay.clone()));
             let f0 = kkt.factorizations;
             let found = kkt.solve(&self.p, &qv, &self.a, &b, g, self.active_set_rounds);
             kkt_factorizations = (kkt.factorizations - f0) as u32;
@@ -535,7 +533,10 @@ impl Subproblem {
             elastic_sum,
             iterations: sol.iterations,
             time: start.elapsed().as_secs_f64(),
-            active: self.layout().map(|lay| lay.active_from(&sol.z, &sol.s)),
+            active: self
+                .layout
+                .as_ref()
+                .map(|lay| lay.active_from(&sol.z, &sol.s)),
             on_active_set: false,
             kkt_factorizations,
             active_set_time,
