@@ -38,6 +38,18 @@ fn problems() -> Vec<Params> {
     ]
 }
 
+/// The problems' transcriptions, and two of them again with the double-support
+/// controls rescaled (as a solve does for a start with a short double support).
+fn transcriptions() -> Vec<Transcription> {
+    let mut all: Vec<Transcription> = problems().iter().map(Transcription::new).collect();
+    for (i, f) in [(1, 4.0), (2, 10.0)] {
+        let mut tr = all[i].clone();
+        tr.set_ds_control_factor(f);
+        all.push(tr);
+    }
+    all
+}
+
 /// A random point around the default guess, in scaled variables, inside the bounds.
 fn random_point(tr: &Transcription, rng: &mut Rng) -> Vec<f64> {
     let x = default_guess(tr);
@@ -75,11 +87,53 @@ fn assert_close(what: &str, exact: f64, fd: f64, scale: f64) {
     );
 }
 
+/// The double-support controls' scale follows the start's T_DS (1 at the default
+/// guess's, larger for a shorter one, clamped), and only those controls change scale.
+#[test]
+fn double_support_controls_scale_with_the_start() {
+    let p = Params::builder()
+        .k(1e5)
+        .c(100.0)
+        .alpha(0.0)
+        .build()
+        .unwrap();
+    let base = Transcription::new(&p);
+    let l = &base.layout;
+    let guess_tds = default_guess(&base)[l.tds];
+    assert_eq!(base.ds_control_factor_for(guess_tds), 1.0);
+    assert_eq!(base.ds_control_factor_for(2.0 * guess_tds), 1.0);
+    assert!((base.ds_control_factor_for(guess_tds / 8.0) - 8.0).abs() < 1e-12);
+    assert_eq!(
+        base.ds_control_factor_for(0.0),
+        1.0,
+        "a non-finite ratio leaves the scale alone"
+    );
+    assert_eq!(
+        base.ds_control_factor_for(guess_tds / 1e3),
+        adsm::transcription::DS_CONTROL_FACTOR_MAX
+    );
+    let mut tr = base.clone();
+    tr.set_ds_control_factor(8.0);
+    assert_eq!(tr.ds_control_factor(), 8.0);
+    for i in 0..l.n_var {
+        let ds_control = (0..l.n_ds).any(|j| i == l.u1(j) || i == l.u2(j));
+        let ratio = tr.var_scale[i] / base.var_scale[i];
+        assert_eq!(ratio, if ds_control { 8.0 } else { 1.0 }, "variable {i}");
+    }
+    // the scaled problem is the same problem: equal physical constraint values
+    let x = default_guess(&base);
+    let (mut a, mut b) = (ConstraintEval::default(), ConstraintEval::default());
+    base.constraints(&base.scale(&x), false, &mut a);
+    tr.constraints(&tr.scale(&x), false, &mut b);
+    for (u, v) in a.c.iter().zip(&b.c) {
+        assert!((u - v).abs() <= 1e-12 * (1.0 + u.abs()));
+    }
+}
+
 #[test]
 fn constraint_jacobian_matches_finite_differences() {
     let mut rng = Rng(0x9E3779B97F4A7C15);
-    for p in problems() {
-        let tr = Transcription::new(&p);
+    for tr in transcriptions() {
         for _ in 0..3 {
             let xs = random_point(&tr, &mut rng);
             let mut ev = ConstraintEval::default();
@@ -111,8 +165,8 @@ fn constraint_jacobian_matches_finite_differences() {
 #[test]
 fn objective_gradient_matches_finite_differences() {
     let mut rng = Rng(7);
-    for p in problems() {
-        let tr = Transcription::new(&p);
+    for tr in transcriptions() {
+        let p = tr.params.clone();
         for _ in 0..3 {
             let xs = random_point(&tr, &mut rng);
             let g = tr.objective_gradient(&xs);
@@ -149,8 +203,8 @@ fn lagrangian_gradient(tr: &Transcription, xs: &[f64], lam: &[f64]) -> Vec<f64> 
 #[test]
 fn exact_lagrangian_hessian_matches_finite_differences() {
     let mut rng = Rng(12345);
-    for p in problems() {
-        let tr = Transcription::new(&p);
+    for tr in transcriptions() {
+        let p = tr.params.clone();
         for _ in 0..2 {
             let xs = random_point(&tr, &mut rng);
             let lam: Vec<f64> = (0..tr.n_rows()).map(|_| rng.next()).collect();
@@ -208,8 +262,8 @@ fn exact_lagrangian_hessian_matches_finite_differences() {
 fn fallback_model_is_positive_semidefinite() {
     use adsm::convexify::Convexifier;
     let mut rng = Rng(99);
-    for p in problems() {
-        let tr = Transcription::new(&p);
+    for tr in transcriptions() {
+        let p = tr.params.clone();
         let xs = random_point(&tr, &mut rng);
         let lam: Vec<f64> = (0..tr.n_rows()).map(|_| 10.0 * rng.next()).collect();
         let mut h = Entries::default();
@@ -245,8 +299,8 @@ fn fallback_model_is_positive_semidefinite() {
 #[test]
 fn hessian_pair_equals_separate_calls() {
     let mut rng = Rng(7);
-    for p in problems() {
-        let tr = Transcription::new(&p);
+    for tr in transcriptions() {
+        let p = tr.params.clone();
         let xs = random_point(&tr, &mut rng);
         let lam: Vec<f64> = (0..tr.n_rows()).map(|_| rng.next() - 0.5).collect();
         let (mut e, mut c) = (Entries::default(), Entries::default());

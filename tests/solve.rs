@@ -226,6 +226,42 @@ fn a_bound_left_by_the_last_step_does_not_pin_its_variable() {
     );
 }
 
+/// A stiff spring at alpha = 0 (k = 1e5): T_DS falls from the default guess's 0.1 s to
+/// 0.012 s, where the double-support controls act over intervals 8× shorter than their
+/// scale was set for; the solve drifted along them at the step box and took 269
+/// iterations. It now restarts with those controls rescaled and converges in ~44, to
+/// the same J (2.8419). Its multipliers are stored in the final scaling: the warm
+/// re-solve from its own solution converges at once.
+#[test]
+fn a_short_double_support_rescales_its_controls() {
+    let sol = converged_and_rechecked(1.25, 1e5, 100.0, 0.0);
+    assert!(sol.info.rescales >= 1, "{:?}", sol.info);
+    assert!(sol.ds_control_factor > 4.0, "{}", sol.ds_control_factor);
+    assert!(
+        sol.info.iterations <= 120,
+        "{} SQP iterations",
+        sol.info.iterations
+    );
+    let again = solve(&sol.params, &Settings::default(), Some(&sol)).unwrap();
+    assert_eq!(again.status, Status::Converged);
+    assert!(
+        again.info.iterations <= 2,
+        "{} iterations",
+        again.info.iterations
+    );
+    assert!(
+        (again.j - sol.j).abs() <= 1e-8 * sol.j,
+        "{} vs {}",
+        again.j,
+        sol.j
+    );
+    // an iteration limit counts every run of the solve
+    let capped = Settings::builder().max_iter(20).build().unwrap();
+    let short = solve(&sol.params, &capped, None).unwrap();
+    assert_eq!(short.status, Status::MaxIterations);
+    assert_eq!(short.info.iterations, 20);
+}
+
 #[test]
 fn fig4_1_00() {
     fig4(1.0, 4e4, 1e4, 2.2e-4);

@@ -6,7 +6,7 @@ use crate::guess::{default_guess, warm_start, NodeTrajectory};
 use crate::model::hermite_mid;
 use crate::params::Params;
 use crate::sqp::{Settings, SolveInfo, Sqp, Status};
-use crate::transcription::{Phase, Transcription};
+use crate::transcription::{Phase, Transcription, DS_CONTROL_FACTOR_MAX};
 use serde::{Deserialize, Serialize};
 
 /// Minimal prominence (BW) of a vGRF peak that counts in `n_peaks`.
@@ -81,6 +81,15 @@ pub struct Solution {
     /// before they were stored, then the warm start estimates nothing and iterates).
     #[serde(default)]
     pub bound_multipliers: Vec<f64>,
+    /// The double-support controls' scale factor of the solve that produced the
+    /// multipliers ([`Transcription::ds_control_factor_for`] of its start; 1 in files
+    /// written before it was stored).
+    #[serde(default = "unit_factor")]
+    pub ds_control_factor: f64,
+}
+
+fn unit_factor() -> f64 {
+    1.0
 }
 
 /// Solve the problem `p` from the default guess, or warm-started from `init`.
@@ -91,42 +100,95 @@ pub fn solve(
 ) -> Result<Solution, AdsmError> {
     p.validate()?;
     settings.validate()?;
-    let tr = Transcription::new(p);
-    let (x0, lam0) = match init {
+    let mut tr = Transcription::new(p);
+    let x0 = match init {
         Some(s) => {
             s.trajectory.validate().map_err(AdsmError::InvalidGuess)?;
-            let x = warm_start(&tr, &s.trajectory);
-            let same = s.trajectory.n_ds == p.mesh.n_ds
-                && s.trajectory.n_ss == p.mesh.n_ss
-                && s.multipliers.len() == tr.n_rows()
-                && s.bound_multipliers.len() == tr.layout.n_var
-                && s.multipliers
-                    .iter()
-                    .chain(&s.bound_multipliers)
-                    .all(|v| v.is_finite());
-            (x, same.then(|| rescale_multipliers(&tr, s)).flatten())
+            warm_start(&tr, &s.trajectory)
         }
-        None => (default_guess(&tr), None),
+        None => default_guess(&tr),
     };
-    let out = Sqp::new(&tr, settings).run(tr.scale(&x0), lam0);
-    let x = tr.unscale(&out.xs);
-    Ok(build_solution(
-        &tr, settings, &x, out.status, out.info, out.lam, out.zb,
-    ))
+    // (1 from the default guess)
+    tr.set_ds_control_factor(tr.ds_control_factor_for(x0[tr.layout.tds]));
+    let lam0 = init.and_then(|s| {
+        let same = s.trajectory.n_ds == p.mesh.n_ds
+            && s.trajectory.n_ss == p.mesh.n_ss
+            && s.multipliers.len() == tr.n_rows()
+            && s.bound_multipliers.len() == tr.layout.n_var
+            && s.multipliers
+                .iter()
+                .chain(&s.bound_multipliers)
+                .all(|v| v.is_finite());
+        same.then(|| rescale_multipliers(&tr, s)).flatten()
+    });
+    // Runs of the SQP: a run stops early where T_DS has moved far from the one the
+    // DS controls' scale was set for, and the next run resumes from its point and
+    // multipliers in the new scaling (cold k = 1e5 at alpha = 0: T_DS falls from 0.1 to
+    // 0.012 s, and the solve took 269 iterations in the start's scaling).
+    let mut xs = tr.scale(&x0);
+    let mut warm = lam0;
+    let mut info = SolveInfo::default();
+    let t0 = std::time::Instant::now();
+    loop {
+        let mut st = settings.clone();
+        st.max_iter = settings.max_iter.saturating_sub(info.iterations);
+        st.max_time = (settings.max_time - t0.elapsed().as_secs_f64()).max(0.0);
+        let out = Sqp::new(&tr, &st)
+            .stop_for_rescale(info.rescales < MAX_RESCALES)
+            .run(xs, warm);
+        info.extend(out.info);
+        if !out.rescale {
+            let x = tr.unscale(&out.xs);
+            return Ok(build_solution(
+                &tr, settings, &x, out.status, info, out.lam, out.zb,
+            ));
+        }
+        let x = tr.unscale(&out.xs);
+        let old_scale = tr.var_scale.clone();
+        let f = tr.ds_control_factor_for(x[tr.layout.tds]);
+        if settings.verbose {
+            eprintln!(
+                "rescale: T_DS {:.4} s, double-support controls' scale ×{:.3} → ×{:.3}",
+                x[tr.layout.tds],
+                tr.ds_control_factor(),
+                f
+            );
+        }
+        tr.set_ds_control_factor(f);
+        info.rescales += 1;
+        // rows keep their scales; a bound multiplier is ∂f̃/∂x̃, so it follows σ_x
+        let zb: Vec<f64> = out
+            .zb
+            .iter()
+            .zip(old_scale.iter().zip(&tr.var_scale))
+            .map(|(z, (so, sn))| z * sn / so)
+            .collect();
+        xs = tr.scale(&x);
+        warm = Some((out.lam, zb));
+    }
 }
+
+/// Rescaling restarts of one solve at most (see [`solve`]).
+pub const MAX_RESCALES: usize = 3;
 
 /// The warm start's scaled multipliers in the scaling of `tr`. Multipliers are stored
 /// scaled, and the scales follow the parameters (spring rows and variables with M·g/k,
 /// the objective with alpha): a start from another point of a sweep would otherwise
 /// hand the SQP multipliers off by the ratio of the two scalings (2× between k = 5e3
-/// and 1e4, up to 4× between two points of the weight sweep).
+/// and 1e4, up to 4× between two points of the weight sweep). The double-support
+/// controls' scale also follows the start ([`Solution::ds_control_factor`]).
 fn rescale_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Vec<f64>)> {
-    if s.params == tr.params {
+    let f_old = s.ds_control_factor;
+    if !(1.0..=DS_CONTROL_FACTOR_MAX).contains(&f_old) {
+        return None;
+    }
+    if s.params == tr.params && f_old == tr.ds_control_factor() {
         return Some((s.multipliers.clone(), s.bound_multipliers.clone()));
     }
     // (a file's parameters are checked before they set scales)
     s.params.validate().ok()?;
-    let old = Transcription::new(&s.params);
+    let mut old = Transcription::new(&s.params);
+    old.set_ds_control_factor(f_old);
     if old.n_rows() != tr.n_rows() || old.layout.n_var != tr.layout.n_var {
         return None;
     }
@@ -257,6 +319,7 @@ pub fn build_solution(
         trajectory: traj,
         multipliers,
         bound_multipliers,
+        ds_control_factor: tr.ds_control_factor(),
     }
 }
 
@@ -429,7 +492,8 @@ mod tests {
     }
 
     /// A warm start from another parameter set hands the SQP the same physical
-    /// multipliers (λ_r = obj·λ̃_r/σ_r, z_i = obj·z̃_i/σ_i) in the new problem's scaling.
+    /// multipliers (λ_r = obj·λ̃_r/σ_r, z_i = obj·z̃_i/σ_i) in the new problem's scaling,
+    /// the double-support controls' scale factors of both included.
     #[test]
     fn warm_multipliers_keep_their_physical_values_across_scalings() {
         let p1 = Params::builder()
@@ -439,9 +503,15 @@ mod tests {
             .mesh(10, 20)
             .build()
             .unwrap();
-        let s1 = solve(&p1, &Settings::default(), None).unwrap();
+        let mut s1 = solve(&p1, &Settings::default(), None).unwrap();
         assert!(s1.status.is_success());
         assert!(s1.multipliers.iter().any(|v| v.abs() > 1e-6));
+        // nonzero bound multipliers on every variable (the controls have no bounds,
+        // so a solution's are zero there), and a rescaled start
+        s1.bound_multipliers = (0..s1.bound_multipliers.len())
+            .map(|i| 1.0 + i as f64)
+            .collect();
+        s1.ds_control_factor = 3.0;
         let p2 = Params::builder()
             .k(8e4)
             .c(100.0)
@@ -449,7 +519,9 @@ mod tests {
             .mesh(10, 20)
             .build()
             .unwrap();
-        let (t1, t2) = (Transcription::new(&p1), Transcription::new(&p2));
+        let (mut t1, mut t2) = (Transcription::new(&p1), Transcription::new(&p2));
+        t1.set_ds_control_factor(3.0);
+        t2.set_ds_control_factor(10.0);
         // the two scalings differ: the check below is not the identity
         assert!((t1.scales.obj / t2.scales.obj - 1.0).abs() > 0.1);
         assert!((t1.scales.s / t2.scales.s - 4.0).abs() < 1e-12);
@@ -481,6 +553,12 @@ mod tests {
             .build()
             .unwrap();
         assert!(rescale_multipliers(&Transcription::new(&p3), &s1).is_none());
+        // a file's factor outside [1, DS_CONTROL_FACTOR_MAX]: no multipliers
+        for bad in [0.0, -1.0, f64::NAN, 1e3] {
+            let mut s = s1.clone();
+            s.ds_control_factor = bad;
+            assert!(rescale_multipliers(&t1, &s).is_none(), "{bad}");
+        }
     }
 
     #[test]

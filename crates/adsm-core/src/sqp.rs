@@ -29,6 +29,14 @@ const MIN_RADIUS: f64 = 1e-6;
 /// a solve uses Clarabel alone (see the SQP loop).
 const ACTIVE_SET_STALLS: usize = 3;
 
+/// A run that may stop for a rescale does so when the double-support controls' scale
+/// suited to the current T_DS differs from the one in use by more than this factor.
+const RESCALE_RATIO: f64 = 2.0;
+
+/// Iterations a run makes before it may stop for a rescale (the first iterations of
+/// a cold solve move T_DS widely).
+const RESCALE_MIN_ITER: usize = 10;
+
 /// Scaled distance at which a bound or inequality counts as active.
 const BOUND_ACTIVE: f64 = 1e-7;
 
@@ -321,6 +329,44 @@ pub struct SolveInfo {
     pub inertia_tests: usize,
     /// Time per phase.
     pub times: PhaseTimes,
+    /// Restarts with the double-support controls rescaled to the current T_DS (see
+    /// [`crate::solution::solve`]).
+    #[serde(default)]
+    pub rescales: usize,
+}
+
+impl SolveInfo {
+    /// Add the counters and times of a later run of the same solve; the result
+    /// measures (violation, stationarity, complementarity, penalty) are the later run's.
+    pub fn extend(&mut self, later: SolveInfo) {
+        let rescales = self.rescales + later.rescales;
+        let mut sum = later;
+        sum.iterations += self.iterations;
+        sum.qp_iterations += self.qp_iterations;
+        sum.qp_solves += self.qp_solves;
+        sum.elastic_solves += self.elastic_solves;
+        sum.clipped_models += self.clipped_models;
+        sum.secant_models += self.secant_models;
+        sum.active_set_solves += self.active_set_solves;
+        sum.kkt_factorizations += self.kkt_factorizations;
+        sum.active_set_stopped |= self.active_set_stopped;
+        sum.soc_tried += self.soc_tried;
+        sum.soc_accepted += self.soc_accepted;
+        sum.constraint_evals += self.constraint_evals;
+        sum.jacobian_evals += self.jacobian_evals;
+        sum.objective_evals += self.objective_evals;
+        sum.hessian_evals += self.hessian_evals;
+        sum.inertia_tests += self.inertia_tests;
+        let (a, b) = (&mut sum.times, &self.times);
+        a.evaluation += b.evaluation;
+        a.hessian += b.hessian;
+        a.subproblem += b.subproblem;
+        a.active_set += b.active_set;
+        a.line_search += b.line_search;
+        a.total += b.total;
+        sum.rescales = rescales;
+        *self = sum;
+    }
 }
 
 /// Raw SQP output: the scaled point and multipliers.
@@ -336,6 +382,9 @@ pub struct SqpOutput {
     pub zb: Vec<f64>,
     /// Diagnostics.
     pub info: SolveInfo,
+    /// The run stopped, unconverged, for a rescale: T_DS moved far from the one the
+    /// double-support controls' scale was set for (see [`Sqp::stop_for_rescale`]).
+    pub rescale: bool,
 }
 
 /// KKT measures at a point.
@@ -355,6 +404,7 @@ pub struct Sqp<'a> {
     /// J_f residual scale (N/s^1.5): r̂ = r / jf_ref.
     jf_ref: f64,
     info: SolveInfo,
+    stop_for_rescale: bool,
 }
 
 impl<'a> Sqp<'a> {
@@ -382,7 +432,16 @@ impl<'a> Sqp<'a> {
             hi_s,
             jf_ref: p.weight() / tr.step_time.powf(1.5),
             info: SolveInfo::default(),
+            stop_for_rescale: false,
         }
+    }
+
+    /// Let the run stop (with [`SqpOutput::rescale`]) once T_DS has moved so far that
+    /// the double-support controls' scale of [`Transcription::ds_control_factor_for`]
+    /// differs from the one in use by more than 2×, after at least 10 iterations.
+    pub fn stop_for_rescale(mut self, yes: bool) -> Self {
+        self.stop_for_rescale = yes;
+        self
     }
 
     fn viol1(&self, c: &[f64]) -> f64 {
@@ -493,6 +552,7 @@ impl<'a> Sqp<'a> {
         let mut radius = st.trust_box;
         let mut retry_clipped = false;
         let status;
+        let mut rescale = false;
         let mut last_kkt = Kkt {
             feas: f64::INFINITY,
             stat: f64::INFINITY,
@@ -557,6 +617,16 @@ impl<'a> Sqp<'a> {
             if t0.elapsed().as_secs_f64() > st.max_time {
                 status = Status::MaxTime;
                 break;
+            }
+            if self.stop_for_rescale && iter >= RESCALE_MIN_ITER {
+                let l = &tr.layout;
+                let f_now = tr.ds_control_factor_for(xs[l.tds] * tr.var_scale[l.tds]);
+                let f = tr.ds_control_factor();
+                if f_now > RESCALE_RATIO * f || f_now * RESCALE_RATIO < f {
+                    rescale = true;
+                    status = Status::MaxIterations;
+                    break;
+                }
             }
             iter += 1;
             // --- quadratic model
@@ -990,6 +1060,7 @@ impl<'a> Sqp<'a> {
             lam,
             zb,
             info: self.info,
+            rescale,
         }
     }
 }

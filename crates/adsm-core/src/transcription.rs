@@ -28,6 +28,10 @@ use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use num_dual::{hessian, jacobian};
 use serde::{Deserialize, Serialize};
 
+/// Largest factor [`Transcription::ds_control_factor_for`] gives the double-support
+/// controls' scale. T_DS at its 0.005 s bound is 1/20 of the default guess's ~0.1 s.
+pub const DS_CONTROL_FACTOR_MAX: f64 = 30.0;
+
 /// Regularization of J_f = sqrt(Σ w·D2² + ε) (N²/s³), SPEC §4.
 pub const JF_EPS: f64 = 1.0;
 
@@ -44,6 +48,10 @@ pub struct Scales {
     pub sd: f64,
     /// Control s̈ (m/s²): 25·σ_s/T².
     pub u: f64,
+    /// Control s̈ of both legs on the double-support intervals (m/s²): `u` times the
+    /// factor [`Transcription::set_ds_control_factor`] sets for the start (1 for the
+    /// default guess).
+    pub u_ds: f64,
     /// T_DS (s): 0.1·T.
     pub tds: f64,
     /// Power slacks and power rows (W): M·g·0.1 m/s.
@@ -66,6 +74,7 @@ impl Scales {
             s,
             sd: 5.0 * s / t,
             u: 25.0 * s / (t * t),
+            u_ds: 25.0 * s / (t * t),
             tds: 0.1 * t,
             power: w * 0.1,
             force: w,
@@ -456,10 +465,10 @@ impl Transcription {
             hi[i] = 0.0;
         }
         for j in 0..n {
-            var_scale[layout.u1(j)] = scales.u;
+            var_scale[layout.u1(j)] = if j < n_ds { scales.u_ds } else { scales.u };
         }
         for j in 0..n_ds {
-            var_scale[layout.u2(j)] = scales.u;
+            var_scale[layout.u2(j)] = scales.u_ds;
         }
         var_scale[layout.tds] = scales.tds;
         lo[layout.tds] = 0.005;
@@ -539,6 +548,45 @@ impl Transcription {
     /// Number of constraint rows.
     pub fn n_rows(&self) -> usize {
         self.rows.len()
+    }
+
+    /// The double-support controls' scale factor suited to a start whose double
+    /// support lasts `t_ds`: T_DS,ref / t_ds, clamped to [1, [`DS_CONTROL_FACTOR_MAX`]],
+    /// with T_DS,ref the default guess's. A control moves ṡ by h·s̈ over an interval of
+    /// length h = T_DS/N_DS, so with a short double support (stiff springs: T_DS ≈ 0.012
+    /// s at k = 1e5) one scaled unit of a DS control does little, the reduced Hessian
+    /// is flat along the DS controls, and the SQP drifts along them at the step box
+    /// (warm k = 9.5e4 from 9e4: 205 iterations with factor 1, 63 with factor 10).
+    pub fn ds_control_factor_for(&self, t_ds: f64) -> f64 {
+        let reference = crate::guess::DEFAULT_TDS_FRACTION * self.step_time;
+        let f = reference / t_ds;
+        if f.is_finite() {
+            f.clamp(1.0, DS_CONTROL_FACTOR_MAX)
+        } else {
+            1.0
+        }
+    }
+
+    /// Scale the double-support controls by `factor` × σ_u (see
+    /// [`Transcription::ds_control_factor_for`]); `factor` is clamped to
+    /// [1, [`DS_CONTROL_FACTOR_MAX`]].
+    pub fn set_ds_control_factor(&mut self, factor: f64) {
+        let f = if factor.is_finite() {
+            factor.clamp(1.0, DS_CONTROL_FACTOR_MAX)
+        } else {
+            1.0
+        };
+        self.scales.u_ds = f * self.scales.u;
+        for j in 0..self.layout.n_ds {
+            let (a, b) = (self.layout.u1(j), self.layout.u2(j));
+            self.var_scale[a] = self.scales.u_ds;
+            self.var_scale[b] = self.scales.u_ds;
+        }
+    }
+
+    /// The double-support controls' scale factor in use.
+    pub fn ds_control_factor(&self) -> f64 {
+        self.scales.u_ds / self.scales.u
     }
 
     /// Physical variables from scaled ones.
