@@ -88,7 +88,8 @@ fn assert_close(what: &str, exact: f64, fd: f64, scale: f64) {
 }
 
 /// The double-support controls' scale follows the start's T_DS (1 at the default
-/// guess's, larger for a shorter one, clamped), and only those controls change scale.
+/// guess's and down to half of it, larger for a shorter one, clamped), and only those
+/// controls change scale.
 #[test]
 fn double_support_controls_scale_with_the_start() {
     let p = Params::builder()
@@ -103,6 +104,15 @@ fn double_support_controls_scale_with_the_start() {
     assert_eq!(base.ds_control_factor_for(guess_tds), 1.0);
     assert_eq!(base.ds_control_factor_for(2.0 * guess_tds), 1.0);
     assert!((base.ds_control_factor_for(guess_tds / 8.0) - 8.0).abs() < 1e-12);
+    assert_eq!(
+        base.ds_control_factor_for(guess_tds / 1.5),
+        1.0,
+        "below DS_CONTROL_FACTOR_MIN the plain scaling"
+    );
+    assert_eq!(
+        base.ds_control_factor_for(guess_tds / adsm::transcription::DS_CONTROL_FACTOR_MIN),
+        adsm::transcription::DS_CONTROL_FACTOR_MIN
+    );
     assert_eq!(
         base.ds_control_factor_for(0.0),
         1.0,

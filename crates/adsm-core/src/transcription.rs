@@ -28,6 +28,12 @@ use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use num_dual::{hessian, jacobian};
 use serde::{Deserialize, Serialize};
 
+/// Smallest factor other than 1 that [`Transcription::ds_control_factor_for`] gives
+/// the double-support controls' scale. A factor of 1.3 (Fig. 4 at 1.5 m/s, T_DS
+/// 0.076 s) changes nothing about the conditioning, only the iterates (its warm
+/// re-solve took 10 iterations instead of 6).
+pub const DS_CONTROL_FACTOR_MIN: f64 = 2.0;
+
 /// Largest factor [`Transcription::ds_control_factor_for`] gives the double-support
 /// controls' scale. T_DS at its 0.005 s bound is 1/20 of the default guess's ~0.1 s.
 pub const DS_CONTROL_FACTOR_MAX: f64 = 30.0;
@@ -551,17 +557,19 @@ impl Transcription {
     }
 
     /// The double-support controls' scale factor suited to a start whose double
-    /// support lasts `t_ds`: T_DS,ref / t_ds, clamped to [1, [`DS_CONTROL_FACTOR_MAX`]],
-    /// with T_DS,ref the default guess's. A control moves ṡ by h·s̈ over an interval of
-    /// length h = T_DS/N_DS, so with a short double support (stiff springs: T_DS ≈ 0.012
-    /// s at k = 1e5) one scaled unit of a DS control does little, the reduced Hessian
-    /// is flat along the DS controls, and the SQP drifts along them at the step box
-    /// (warm k = 9.5e4 from 9e4: 205 iterations with factor 1, 63 with factor 10).
+    /// support lasts `t_ds`: T_DS,ref / t_ds, with T_DS,ref the default guess's, where
+    /// that is at least [`DS_CONTROL_FACTOR_MIN`] (1 below, so a double support near
+    /// the default guess's keeps the plain scaling), at most [`DS_CONTROL_FACTOR_MAX`].
+    /// A control moves ṡ by h·s̈ over an interval of length h = T_DS/N_DS, so with a
+    /// short double support (stiff springs: T_DS ≈ 0.012 s at k = 1e5) one scaled unit
+    /// of a DS control does little, the reduced Hessian is flat along the DS controls,
+    /// and the SQP drifts along them at the step box (warm k = 9.5e4 from 9e4: 205
+    /// iterations with factor 1, 63 with factor 10).
     pub fn ds_control_factor_for(&self, t_ds: f64) -> f64 {
         let reference = crate::guess::DEFAULT_TDS_FRACTION * self.step_time;
         let f = reference / t_ds;
-        if f.is_finite() {
-            f.clamp(1.0, DS_CONTROL_FACTOR_MAX)
+        if f.is_finite() && f >= DS_CONTROL_FACTOR_MIN {
+            f.min(DS_CONTROL_FACTOR_MAX)
         } else {
             1.0
         }
