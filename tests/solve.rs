@@ -255,6 +255,14 @@ fn a_short_double_support_rescales_its_controls() {
         again.j,
         sol.j
     );
+    // the factor travels with the written solution; a file written before it was
+    // stored reads as 1
+    let back = adsm::Solution::from_json(&sol.to_json()).unwrap();
+    assert_eq!(back.ds_control_factor, sol.ds_control_factor);
+    let mut v: serde_json::Value = serde_json::from_str(&sol.to_json()).unwrap();
+    v.as_object_mut().unwrap().remove("ds_control_factor");
+    let old = adsm::Solution::from_json(&v.to_string()).unwrap();
+    assert_eq!(old.ds_control_factor, 1.0);
     // an iteration limit counts every run of the solve
     let capped = Settings::builder().max_iter(20).build().unwrap();
     let short = solve(&sol.params, &capped, None).unwrap();
