@@ -378,6 +378,8 @@ pub struct Transcription {
     pub row_scale: Vec<f64>,
     /// Number of equality rows.
     pub n_eq: usize,
+    /// The double-support controls' scale factor (σ = factor·σ_u), exactly as set.
+    ds_factor: f64,
 }
 
 fn gather<const M: usize>(x: &[f64], idx: &[usize; M]) -> [f64; M] {
@@ -497,6 +499,7 @@ impl Transcription {
             rows: Vec::new(),
             row_scale: Vec::new(),
             n_eq: 0,
+            ds_factor: 1.0,
         };
         t.build_rows();
         t
@@ -563,8 +566,8 @@ impl Transcription {
     /// A control moves ṡ by h·s̈ over an interval of length h = T_DS/N_DS, so with a
     /// short double support (stiff springs: T_DS ≈ 0.012 s at k = 1e5) one scaled unit
     /// of a DS control does little, the reduced Hessian is flat along the DS controls,
-    /// and the SQP drifts along them at the step box (warm k = 9.5e4 from 9e4: 205
-    /// iterations with factor 1, 63 with factor 10).
+    /// and the SQP drifts along them at the step box (warm k = 9.5e4 at alpha = 0 from
+    /// 9e4's solution: 205 iterations with factor 1, 82 with the 5.9 this gives).
     pub fn ds_control_factor_for(&self, t_ds: f64) -> f64 {
         let reference = crate::guess::DEFAULT_TDS_FRACTION * self.step_time;
         let f = reference / t_ds;
@@ -584,6 +587,7 @@ impl Transcription {
         } else {
             1.0
         };
+        self.ds_factor = f;
         self.scales.u_ds = f * self.scales.u;
         for j in 0..self.layout.n_ds {
             let (a, b) = (self.layout.u1(j), self.layout.u2(j));
@@ -594,7 +598,7 @@ impl Transcription {
 
     /// The double-support controls' scale factor in use.
     pub fn ds_control_factor(&self) -> f64 {
-        self.scales.u_ds / self.scales.u
+        self.ds_factor
     }
 
     /// Physical variables from scaled ones.
