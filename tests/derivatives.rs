@@ -122,6 +122,9 @@ fn double_support_controls_scale_with_the_start() {
         base.ds_control_factor_for(guess_tds / 1e3),
         adsm::transcription::DS_CONTROL_FACTOR_MAX
     );
+    // the ratio the rescaling test reads has no dead zone
+    assert!((base.ds_control_ratio(guess_tds / 1.5) - 1.5).abs() < 1e-12);
+    assert_eq!(base.ds_control_ratio(2.0 * guess_tds), 1.0);
     let mut tr = base.clone();
     tr.set_ds_control_factor(8.0);
     assert_eq!(tr.ds_control_factor(), 8.0);

@@ -30,7 +30,8 @@ const MIN_RADIUS: f64 = 1e-6;
 const ACTIVE_SET_STALLS: usize = 3;
 
 /// A run that may stop for a rescale does so when the double-support controls' scale
-/// suited to the current T_DS differs from the one in use by more than this factor.
+/// ratio of the current T_DS ([`Transcription::ds_control_ratio`]) differs from the
+/// factor in use by more than this factor.
 const RESCALE_RATIO: f64 = 2.0;
 
 /// Iterations a run makes before it may stop for a rescale (the first iterations of
@@ -620,9 +621,9 @@ impl<'a> Sqp<'a> {
             }
             if self.stop_for_rescale && iter >= RESCALE_MIN_ITER {
                 let l = &tr.layout;
-                let f_now = tr.ds_control_factor_for(xs[l.tds] * tr.var_scale[l.tds]);
+                let r = tr.ds_control_ratio(xs[l.tds] * tr.var_scale[l.tds]);
                 let f = tr.ds_control_factor();
-                if f_now > RESCALE_RATIO * f || f_now * RESCALE_RATIO < f {
+                if r > RESCALE_RATIO * f || r * RESCALE_RATIO < f {
                     rescale = true;
                     status = Status::MaxIterations;
                     break;

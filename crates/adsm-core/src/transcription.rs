@@ -569,10 +569,23 @@ impl Transcription {
     /// and the SQP drifts along them at the step box (warm k = 9.5e4 at alpha = 0 from
     /// 9e4's solution: 205 iterations with factor 1, 82 with the 5.9 this gives).
     pub fn ds_control_factor_for(&self, t_ds: f64) -> f64 {
+        let f = self.ds_control_ratio(t_ds);
+        if f >= DS_CONTROL_FACTOR_MIN {
+            f
+        } else {
+            1.0
+        }
+    }
+
+    /// T_DS,ref / t_ds clamped to [1, [`DS_CONTROL_FACTOR_MAX`]] (1 where not finite):
+    /// [`Transcription::ds_control_factor_for`] without its dead zone below
+    /// [`DS_CONTROL_FACTOR_MIN`]. The SQP's rescaling test compares this with the
+    /// factor in use, so a T_DS near the dead zone's edge does not toggle the scaling.
+    pub fn ds_control_ratio(&self, t_ds: f64) -> f64 {
         let reference = crate::guess::DEFAULT_TDS_FRACTION * self.step_time;
         let f = reference / t_ds;
-        if f.is_finite() && f >= DS_CONTROL_FACTOR_MIN {
-            f.min(DS_CONTROL_FACTOR_MAX)
+        if f.is_finite() {
+            f.clamp(1.0, DS_CONTROL_FACTOR_MAX)
         } else {
             1.0
         }
