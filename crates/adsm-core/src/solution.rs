@@ -137,13 +137,12 @@ pub fn solve(
             .stop_for_rescale(info.rescales < MAX_RESCALES)
             .run(xs, warm);
         info.extend(out.info);
+        let x = tr.unscale(&out.xs);
         if !out.rescale {
-            let x = tr.unscale(&out.xs);
             return Ok(build_solution(
                 &tr, settings, &x, out.status, info, out.lam, out.zb,
             ));
         }
-        let x = tr.unscale(&out.xs);
         let old_scale = tr.var_scale.clone();
         let f = tr.ds_control_factor_for(x[tr.layout.tds]);
         if settings.verbose {
@@ -156,13 +155,8 @@ pub fn solve(
         }
         tr.set_ds_control_factor(f);
         info.rescales += 1;
-        // rows keep their scales; a bound multiplier is ∂f̃/∂x̃, so it follows σ_x
-        let zb: Vec<f64> = out
-            .zb
-            .iter()
-            .zip(old_scale.iter().zip(&tr.var_scale))
-            .map(|(z, (so, sn))| z * sn / so)
-            .collect();
+        // rows keep their scales; a bound multiplier follows σ_x
+        let zb = rescaled(&out.zb, 1.0, &old_scale, &tr.var_scale);
         xs = tr.scale(&x);
         warm = Some((out.lam, zb));
     }
@@ -192,20 +186,23 @@ fn rescale_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Ve
     if old.n_rows() != tr.n_rows() || old.layout.n_var != tr.layout.n_var {
         return None;
     }
-    // physical λ_r = obj·λ̃_r/σ_r and z_i = obj·z̃_i/σ_i, the same in both problems
     let f = old.scales.obj / tr.scales.obj;
-    let rescale = |vals: &[f64], old_scale: &[f64], new_scale: &[f64]| -> Vec<f64> {
-        vals.iter()
-            .zip(old_scale.iter().zip(new_scale))
-            .map(|(v, (so, sn))| v * f * sn / so)
-            .collect()
-    };
-    let lam = rescale(&s.multipliers, &old.row_scale, &tr.row_scale);
-    let zb = rescale(&s.bound_multipliers, &old.var_scale, &tr.var_scale);
+    let lam = rescaled(&s.multipliers, f, &old.row_scale, &tr.row_scale);
+    let zb = rescaled(&s.bound_multipliers, f, &old.var_scale, &tr.var_scale);
     lam.iter()
         .chain(&zb)
         .all(|v| v.is_finite())
         .then_some((lam, zb))
+}
+
+/// Scaled multipliers `vals` moved from one scaling to another, keeping their
+/// physical values (λ_r = obj·λ̃_r/σ_r, z_i = obj·z̃_i/σ_i): `obj_ratio` is
+/// obj_old/obj_new, `old_scale` and `new_scale` the row or variable scales.
+fn rescaled(vals: &[f64], obj_ratio: f64, old_scale: &[f64], new_scale: &[f64]) -> Vec<f64> {
+    vals.iter()
+        .zip(old_scale.iter().zip(new_scale))
+        .map(|(v, (so, sn))| v * obj_ratio * sn / so)
+        .collect()
 }
 
 /// Assemble all outputs from a physical variable vector.

@@ -340,7 +340,6 @@ impl SolveInfo {
     /// Add the counters and times of a later run of the same solve; the result
     /// measures (violation, stationarity, complementarity, penalty) are the later run's.
     pub fn extend(&mut self, later: SolveInfo) {
-        let rescales = self.rescales + later.rescales;
         let mut sum = later;
         sum.iterations += self.iterations;
         sum.qp_iterations += self.qp_iterations;
@@ -365,7 +364,7 @@ impl SolveInfo {
         a.active_set += b.active_set;
         a.line_search += b.line_search;
         a.total += b.total;
-        sum.rescales = rescales;
+        sum.rescales += self.rescales;
         *self = sum;
     }
 }
