@@ -52,12 +52,10 @@ pub struct Scales {
     pub s: f64,
     /// Deflection rate ṡ (m/s): 5·σ_s/T.
     pub sd: f64,
-    /// Control s̈ (m/s²): 25·σ_s/T².
+    /// Control s̈ (m/s²): 25·σ_s/T²; on the double-support intervals times the factor
+    /// [`Transcription::set_ds_control_factor`] sets for the start (1 for the default
+    /// guess).
     pub u: f64,
-    /// Control s̈ of both legs on the double-support intervals (m/s²): `u` times the
-    /// factor [`Transcription::set_ds_control_factor`] sets for the start (1 for the
-    /// default guess).
-    pub u_ds: f64,
     /// T_DS (s): 0.1·T.
     pub tds: f64,
     /// Power slacks and power rows (W): M·g·0.1 m/s.
@@ -80,7 +78,6 @@ impl Scales {
             s,
             sd: 5.0 * s / t,
             u: 25.0 * s / (t * t),
-            u_ds: 25.0 * s / (t * t),
             tds: 0.1 * t,
             power: w * 0.1,
             force: w,
@@ -473,10 +470,10 @@ impl Transcription {
             hi[i] = 0.0;
         }
         for j in 0..n {
-            var_scale[layout.u1(j)] = if j < n_ds { scales.u_ds } else { scales.u };
+            var_scale[layout.u1(j)] = scales.u;
         }
         for j in 0..n_ds {
-            var_scale[layout.u2(j)] = scales.u_ds;
+            var_scale[layout.u2(j)] = scales.u;
         }
         var_scale[layout.tds] = scales.tds;
         lo[layout.tds] = 0.005;
@@ -601,11 +598,10 @@ impl Transcription {
             1.0
         };
         self.ds_factor = f;
-        self.scales.u_ds = f * self.scales.u;
         for j in 0..self.layout.n_ds {
             let (a, b) = (self.layout.u1(j), self.layout.u2(j));
-            self.var_scale[a] = self.scales.u_ds;
-            self.var_scale[b] = self.scales.u_ds;
+            self.var_scale[a] = f * self.scales.u;
+            self.var_scale[b] = f * self.scales.u;
         }
     }
 
