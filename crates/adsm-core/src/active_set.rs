@@ -18,7 +18,7 @@
 //! active-set manner (violated rows join, wrong-signed multipliers leave) for a few
 //! rounds, then the caller falls back to Clarabel.
 
-use crate::subproblem::pattern;
+use crate::subproblem::{factor_cached, pattern};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
@@ -237,29 +237,18 @@ impl ActiveSetSolver {
 
     fn factor(&mut self) -> bool {
         self.factorizations += 1;
-        if let Some(f) = self.fact.as_mut() {
-            f.update_values(&self.all, &self.kkt.nzval);
-            return f.refactor().is_ok() && usable(f);
-        }
-        let n_x = self.lay.n_x;
-        let signs: Vec<i8> = (0..self.kkt.n)
-            .map(|i| if i < n_x { 1 } else { -1 })
-            .collect();
-        let opts = QDLDLSettingsBuilder::default()
-            .Dsigns(signs)
-            .regularize_enable(true)
-            .regularize_eps(1e-13)
-            .regularize_delta(1e-9)
-            .build()
-            .expect("qdldl settings");
-        match QDLDLFactorisation::new(&self.kkt, Some(opts)) {
-            Ok(f) => {
-                let ok = usable(&f);
-                self.fact = Some(f);
-                ok
-            }
-            Err(_) => false,
-        }
+        let (n_x, n) = (self.lay.n_x, self.kkt.n);
+        let opts = || {
+            let signs: Vec<i8> = (0..n).map(|i| if i < n_x { 1 } else { -1 }).collect();
+            QDLDLSettingsBuilder::default()
+                .Dsigns(signs)
+                .regularize_enable(true)
+                .regularize_eps(1e-13)
+                .regularize_delta(1e-9)
+                .build()
+                .expect("qdldl settings")
+        };
+        factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable)
     }
 
     /// Refine u towards K u = rhs for the unregularized K (active dual diagonal 0),
@@ -468,7 +457,7 @@ fn assess(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::subproblem::pattern;
+    use crate::subproblem::{factor_cached, pattern};
 
     /// min ½|x|² − x₀ − 2x₁ s.t. x₀ + x₁ ≤ 1 (inequality row), −5 ≤ x ≤ 0.8 (bounds):
     /// the solution x = (0, 1)… clipped by x₁ ≤ 0.8 → x = (0.2, 0.8), found from an empty

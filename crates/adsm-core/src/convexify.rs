@@ -17,7 +17,7 @@
 //! The model's dimension is `n + 1` when J_f is present (the lifted variable, index
 //! `n`); its entries are zero in the fallback, whose subproblem has no such variable.
 
-use crate::subproblem::pattern;
+use crate::subproblem::{factor_cached, pattern};
 use crate::transcription::Entries;
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
@@ -187,22 +187,13 @@ impl Convexifier {
         }
         self.factorizations += 1;
         let pd = |f: &QDLDLFactorisation<f64>| f.D.iter().all(|&d| d > 0.0 && d.is_finite());
-        if let Some(f) = self.fact.as_mut() {
-            f.update_values(&self.all, &self.csc.nzval);
-            return f.refactor().is_ok() && pd(f);
-        }
-        let opts = QDLDLSettingsBuilder::default()
-            .regularize_enable(false)
-            .build()
-            .expect("qdldl settings");
-        match QDLDLFactorisation::new(&self.csc, Some(opts)) {
-            Ok(f) => {
-                let ok = pd(&f);
-                self.fact = Some(f);
-                ok
-            }
-            Err(_) => false,
-        }
+        let opts = || {
+            QDLDLSettingsBuilder::default()
+                .regularize_enable(false)
+                .build()
+                .expect("qdldl settings")
+        };
+        factor_cached(&mut self.fact, &self.csc, &self.all, opts, pd)
     }
 
     /// The clipped model is PSD except through the T_DS row `[A b; bᵀ c]` (left exact).

@@ -20,6 +20,7 @@
 use crate::active_set::{ActiveSet, ActiveSetSolver, Layout};
 use crate::transcription::Entries;
 use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
@@ -128,6 +129,31 @@ pub struct Subproblem {
     kkt: Option<ActiveSetSolver>,
     /// Working sets tried before Clarabel takes over (0: never tried).
     active_set_rounds: usize,
+}
+
+/// LDLᵀ of `m` (QDLDL) kept in `fact`: the first call orders and factors it with the
+/// settings `opts` builds; later calls, on the same pattern, refill the values at the
+/// positions `all` and refactor. True when the factorization succeeded and `check`
+/// accepts it.
+pub(crate) fn factor_cached(
+    fact: &mut Option<QDLDLFactorisation<f64>>,
+    m: &CscMatrix<f64>,
+    all: &[usize],
+    opts: impl FnOnce() -> QDLDLSettings<f64>,
+    check: impl Fn(&QDLDLFactorisation<f64>) -> bool,
+) -> bool {
+    if let Some(f) = fact.as_mut() {
+        f.update_values(all, &m.nzval);
+        return f.refactor().is_ok() && check(f);
+    }
+    match QDLDLFactorisation::new(m, Some(opts())) {
+        Ok(f) => {
+            let ok = check(&f);
+            *fact = Some(f);
+            ok
+        }
+        Err(_) => false,
+    }
 }
 
 /// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
