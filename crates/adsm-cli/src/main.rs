@@ -5,6 +5,8 @@
 //! point of a sweep) did not converge (the summary is still printed and `--out` still
 //! written); 1 any other failure (e.g. the output file cannot be written).
 
+mod grid_cmd;
+mod grid_parquet;
 mod plot_cmd;
 mod sweep_cmd;
 
@@ -42,6 +44,11 @@ enum Command {
     /// Draw a figure (SVG and PNG): vGRF with the reference, trajectory panels, a
     /// sweep's vGRF family or its summary.
     Plot(plot_cmd::PlotArgs),
+    /// Solve a product grid k × c × alpha × speed as chains along alpha (or one shard
+    /// of it, --shard I/N) into Parquet files.
+    Grid(grid_cmd::GridArgs),
+    /// Check that a sharded grid run is complete and write it as one Parquet file.
+    Merge(grid_cmd::MergeArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -141,6 +148,8 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep_cmd::run_sweep_cmd(&args),
         Command::Bestfit(args) => sweep_cmd::run_bestfit_cmd(&args),
         Command::Plot(args) => plot_cmd::run_plot_cmd(&args),
+        Command::Grid(args) => grid_cmd::run_grid_cmd(&args),
+        Command::Merge(args) => grid_cmd::run_merge_cmd(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -139,7 +139,7 @@ fn usage(msg: impl Into<String>) -> Failure {
     Failure::Usage(msg.into())
 }
 
-fn parse_values(s: &str) -> Result<Vec<f64>, Failure> {
+pub(crate) fn parse_values(s: &str) -> Result<Vec<f64>, Failure> {
     let mut v = Vec::new();
     for (i, part) in s.split(',').enumerate() {
         let part = part.trim();
@@ -157,7 +157,7 @@ fn parse_values(s: &str) -> Result<Vec<f64>, Failure> {
     Ok(v)
 }
 
-fn parse_range(s: &str, log: bool) -> Result<Vec<f64>, Failure> {
+pub(crate) fn parse_range(s: &str, log: bool) -> Result<Vec<f64>, Failure> {
     let parts: Vec<&str> = s.split(':').collect();
     if parts.len() != 3 {
         return Err(usage(format!("--range `{s}`: expected START:STOP:N")));

@@ -10,7 +10,8 @@
 //! [`guess`] (initial guesses and warm starts), [`solution`] (results), [`check`]
 //! (independent feasibility re-check, energy balance, re-integration), [`reference`]
 //! (measured GRF files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with
-//! guarded continuation), [`io`] (atomic file writes), [`error`] (input errors).
+//! guarded continuation), [`grid`] (parameter grids as chains and shards), [`io`]
+//! (atomic file writes), [`error`] (input errors).
 #![warn(missing_docs)]
 
 pub mod active_set;
@@ -18,6 +19,7 @@ pub mod check;
 pub mod convexify;
 pub mod error;
 pub mod filter;
+pub mod grid;
 pub mod guess;
 pub mod io;
 pub mod model;
