@@ -269,7 +269,7 @@ impl SweepResult {
 }
 
 /// The `reference=` argument: None (the template at `speed`), a Reference, or a path.
-fn reference_arg(
+pub(crate) fn reference_arg(
     py: Python<'_>,
     arg: Option<&Bound<'_, PyAny>>,
     speed: f64,

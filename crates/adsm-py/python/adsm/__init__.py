@@ -14,6 +14,9 @@ Functions
 ---------
 solve
     Solve one problem; returns a :class:`Solution`.
+grid
+    Solve a product grid k × c × alpha × speed as chains along alpha, locally or on a
+    Dask cluster (``client=``); returns a :class:`GridResult`.
 sweep
     Sweep k, c or alpha with continuation (the paper's Table 1); returns a
     :class:`SweepResult`.
@@ -35,6 +38,8 @@ Solution
     Status, objective parts, timings, GRF curves and the trajectory as numpy arrays.
 Reference
     A vGRF curve over % stance (``stance_pct``, ``mean_bw``, ``sd_bw``, ``source``).
+GridResult
+    A grid's table: ``rows``, ``curves``, ``to_pandas()``, ``to_parquet()``.
 SweepResult
     A sweep's ``rows`` (dicts), ``curves`` (2-D array), ``solutions`` and
     ``to_pandas()``.
@@ -65,6 +70,7 @@ from ._adsm import (
     sweep,
     template,
 )
+from .grid import GridResult, grid
 from .plotting import plot_solution, plot_sweep
 from ._errors import (
     AdsmError,
@@ -76,6 +82,7 @@ from ._errors import (
 
 __all__ = [
     "AdsmError",
+    "GridResult",
     "InvalidGuessError",
     "InvalidParameterError",
     "Reference",
@@ -85,6 +92,7 @@ __all__ = [
     "SweepResult",
     "__version__",
     "correlation",
+    "grid",
     "load_reference",
     "plot_solution",
     "plot_sweep",

@@ -7,11 +7,13 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "GridPlan",
     "Reference",
     "Solution",
     "SweepResult",
     "__version__",
     "correlation",
+    "grid_plan",
     "load_reference",
     "rmse",
     "solve",
@@ -265,3 +267,38 @@ def sweep(
     active_set_rounds: Optional[int] = None,
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""
+
+@final
+class GridPlan:
+    """A validated grid with its settings and reference (see :func:`adsm.grid`)."""
+
+    columns: List[str]
+    @property
+    def n_points(self) -> int: ...
+    @property
+    def n_chains(self) -> int: ...
+    def manifest_json(self) -> str: ...
+    def run_chain(self, j: int, threads: Optional[int] = 1) -> Dict[str, List[Any]]:
+        """Solve chain ``j``; its rows as a dict of columns. Releases the GIL."""
+    def run(self, threads: Optional[int] = None, progress: bool = False) -> List[Dict[str, List[Any]]]:
+        """Solve every chain in parallel; one dict of columns per chain, in order."""
+    @classmethod
+    def from_json(cls, text: str) -> "GridPlan": ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+def grid_plan(
+    k: Sequence[float],
+    c: Sequence[float],
+    alpha: Sequence[float],
+    speed: Sequence[float],
+    step_length: Optional[Sequence[float]] = None,
+    reference: Union[Reference, str, "os.PathLike[str]", None] = None,
+    n_ds: int = 20,
+    n_ss: int = 40,
+    max_iter: Optional[int] = None,
+    tol: Optional[float] = None,
+    active_set_rounds: Optional[int] = None,
+    warm: bool = True,
+    guard: str = "always",
+) -> GridPlan:
+    """Validate a grid; InvalidParameterError naming the bad value."""
