@@ -8,13 +8,12 @@
 //! (every point in point order).
 
 use crate::grid_parquet::{self, batch, part_metadata, read_part, schema, PartFile};
-use crate::sweep_cmd::{parse_range, parse_values, GuardArg};
+use crate::sweep_cmd::{mesh, parse_range, parse_values, settings, SolverOpts};
 use crate::Failure;
 use adsm_core::grid::{check_parts, run_chains, ChainResult, GridManifest, GridSpec, Part, Shard};
 use adsm_core::io::write_atomic;
 use adsm_core::reference::load_reference;
 use adsm_core::sweep::{with_threads, PointEvent};
-use adsm_core::{Mesh, Settings};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::HashMap;
@@ -48,12 +47,6 @@ pub struct GridArgs {
     /// other than 1.0, 1.25, 1.5.
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     step_length: Option<String>,
-    /// Collocation intervals in double support.
-    #[arg(long, default_value_t = 20)]
-    n_ds: usize,
-    /// Collocation intervals in single support.
-    #[arg(long, default_value_t = 40)]
-    n_ss: usize,
     /// Run only shard I of N (1 ≤ I ≤ N): the chains j with j mod N = I − 1, so the
     /// tasks 1..N of a job array cover the grid exactly once.
     #[arg(long, value_name = "I/N")]
@@ -72,24 +65,8 @@ pub struct GridArgs {
     /// (without it they are empty).
     #[arg(long, value_name = "FILE")]
     reference: Option<PathBuf>,
-    /// Solve every point from the default guess (no continuation along alpha).
-    #[arg(long)]
-    cold: bool,
-    /// When a warm-started point is also solved cold (as in `adsm sweep`).
-    #[arg(long, value_enum, default_value_t = GuardArg::Always)]
-    guard: GuardArg,
-    /// Worker threads for the chains (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Maximal SQP iterations per solve.
-    #[arg(long)]
-    max_iter: Option<usize>,
-    /// Scaled KKT tolerance.
-    #[arg(long, allow_negative_numbers = true)]
-    tol: Option<f64>,
-    /// Working sets each subproblem tries on the previous active set (as in `adsm solve`).
-    #[arg(long)]
-    active_set_rounds: Option<usize>,
+    #[command(flatten)]
+    solver: SolverOpts,
 }
 
 /// `adsm merge`.
@@ -146,15 +123,6 @@ fn parse_shard(s: &str, n_chains: usize) -> Result<Shard, Failure> {
     Shard::new(i, n, n_chains).map_err(|e| usage(format!("--shard {s}: {e}")))
 }
 
-fn settings(a: &GridArgs) -> Result<Settings, Failure> {
-    let d = Settings::default();
-    Ok(Settings::builder()
-        .max_iter(a.max_iter.unwrap_or(d.max_iter))
-        .tol(a.tol.unwrap_or(d.tol))
-        .active_set_rounds(a.active_set_rounds.unwrap_or(d.active_set_rounds))
-        .build()?)
-}
-
 fn part_path(dir: &Path, chain: usize, shard: Shard) -> PathBuf {
     dir.join("parts").join(format!(
         "chain-{chain:06}.shard-{}-of-{}.parquet",
@@ -179,14 +147,10 @@ fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
         .as_deref()
         .map(|s| parse_axis("step-length", s))
         .transpose()?;
-    let mesh = Mesh {
-        n_ds: a.n_ds,
-        n_ss: a.n_ss,
-    };
-    let mut spec = GridSpec::new(k, c, alpha, speed, step_length, mesh)?;
-    spec.warm = !a.cold;
-    spec.guard = a.guard.into();
-    let settings = settings(a)?;
+    let mut spec = GridSpec::new(k, c, alpha, speed, step_length, mesh(&a.solver))?;
+    spec.warm = !a.solver.cold;
+    spec.guard = a.solver.guard.into();
+    let settings = settings(&a.solver)?;
     let reference = a.reference.as_deref().map(load_reference).transpose()?;
     Ok(GridManifest::new(&spec, &settings, reference.as_ref()))
 }
@@ -283,7 +247,7 @@ pub fn run_grid_cmd(a: &GridArgs) -> Result<u8, Failure> {
             })
     };
     let t0 = std::time::Instant::now();
-    let results = with_threads(a.threads, || {
+    let results = with_threads(a.solver.threads, || {
         run_chains(
             &m.spec,
             &todo,

@@ -32,28 +32,46 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Options shared by `sweep` and `bestfit`.
+/// Mesh, continuation and solver options shared by `sweep`, `bestfit` and `grid`.
 #[derive(clap::Args, Debug)]
-pub struct RunOpts {
+pub struct SolverOpts {
     /// Collocation intervals in double support.
     #[arg(long, default_value_t = 20)]
-    n_ds: usize,
+    pub(crate) n_ds: usize,
     /// Collocation intervals in single support.
     #[arg(long, default_value_t = 40)]
-    n_ss: usize,
+    pub(crate) n_ss: usize,
     /// Solve every point from the default guess (no continuation); the points are
     /// independent and run in parallel.
     #[arg(long)]
-    cold: bool,
+    pub(crate) cold: bool,
     /// When a warm-started point is also solved from the default guess: at every point
     /// (keeps the lower J, so no point ends above its own cold solve; about twice the
     /// work of --cold), or only on a failed or jumped warm solve (faster; a chain can
     /// then follow a worse branch of local optima).
     #[arg(long, value_enum, default_value_t = GuardArg::Always)]
-    guard: GuardArg,
+    pub(crate) guard: GuardArg,
     /// Worker threads for the independent chains (default: all cores).
     #[arg(long)]
-    threads: Option<usize>,
+    pub(crate) threads: Option<usize>,
+    /// Maximal SQP iterations per solve.
+    #[arg(long)]
+    pub(crate) max_iter: Option<usize>,
+    /// Scaled KKT tolerance.
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) tol: Option<f64>,
+    /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
+    /// solve each) before the interior-point solver takes it, where alpha > 0; 0 turns
+    /// this off.
+    #[arg(long)]
+    pub(crate) active_set_rounds: Option<usize>,
+}
+
+/// Options shared by `sweep` and `bestfit`.
+#[derive(clap::Args, Debug)]
+pub struct RunOpts {
+    #[command(flatten)]
+    solver: SolverOpts,
     /// Write summary.csv, curves.csv and results.json into this directory (finished
     /// points are also kept in DIR/checkpoint as they complete).
     #[arg(long, value_name = "DIR")]
@@ -62,17 +80,6 @@ pub struct RunOpts {
     /// there with the same parameters and settings are reused, not solved again.
     #[arg(long, requires = "out")]
     resume: bool,
-    /// Maximal SQP iterations per solve.
-    #[arg(long)]
-    max_iter: Option<usize>,
-    /// Scaled KKT tolerance.
-    #[arg(long, allow_negative_numbers = true)]
-    tol: Option<f64>,
-    /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
-    /// solve each) before the interior-point solver takes it, where alpha > 0; 0 turns
-    /// this off.
-    #[arg(long)]
-    active_set_rounds: Option<usize>,
 }
 
 /// `adsm sweep`.
@@ -202,7 +209,7 @@ pub(crate) fn parse_range(s: &str, log: bool) -> Result<Vec<f64>, Failure> {
         .collect())
 }
 
-fn settings(o: &RunOpts) -> Result<Settings, Failure> {
+pub(crate) fn settings(o: &SolverOpts) -> Result<Settings, Failure> {
     let d = Settings::default();
     Ok(Settings::builder()
         .max_iter(o.max_iter.unwrap_or(d.max_iter))
@@ -211,7 +218,7 @@ fn settings(o: &RunOpts) -> Result<Settings, Failure> {
         .build()?)
 }
 
-fn mesh(o: &RunOpts) -> Mesh {
+pub(crate) fn mesh(o: &SolverOpts) -> Mesh {
     Mesh {
         n_ds: o.n_ds,
         n_ss: o.n_ss,
@@ -242,7 +249,7 @@ fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
         .k(a.k.unwrap_or(hk))
         .c(a.c.unwrap_or(hc))
         .alpha(a.alpha.unwrap_or(ha))
-        .mesh(a.run.n_ds, a.run.n_ss)
+        .mesh(a.run.solver.n_ds, a.run.solver.n_ss)
         .build()?;
     let values = match (&a.values, &a.range) {
         (Some(v), _) => parse_values(v)?,
@@ -250,8 +257,8 @@ fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
         (None, None) => table1_values(param),
     };
     let mut spec = SweepSpec::new(param, values, base);
-    spec.warm = !a.run.cold;
-    spec.guard = a.run.guard.into();
+    spec.warm = !a.run.solver.cold;
+    spec.guard = a.run.solver.guard.into();
     if a.segments == 0 || a.segments > spec.values.len() {
         return Err(usage(format!(
             "--segments {}: must be in [1, {}] (the number of points)",
@@ -285,7 +292,7 @@ pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
     } else {
         vec![a.param.expect("clap requires --param or --table1")]
     };
-    let settings = settings(&a.run)?;
+    let settings = settings(&a.run.solver)?;
     let measured = a.reference.as_deref().map(load).transpose()?;
     let mut jobs = Vec::new();
     for &p in &params {
@@ -300,11 +307,11 @@ pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
 
 /// `adsm bestfit`.
 pub fn run_bestfit_cmd(a: &BestfitArgs) -> Result<u8, Failure> {
-    let settings = settings(&a.run)?;
+    let settings = settings(&a.run.solver)?;
     let mut jobs = Vec::new();
-    for mut spec in SweepSpec::bestfit(mesh(&a.run))? {
-        spec.warm = !a.run.cold;
-        spec.guard = a.run.guard.into();
+    for mut spec in SweepSpec::bestfit(mesh(&a.run.solver))? {
+        spec.warm = !a.run.solver.cold;
+        spec.guard = a.run.solver.guard.into();
         let v = spec.base.speed;
         let reference = match &a.reference_dir {
             Some(d) => load(&d.join(format!("vgrf_{v:?}.csv")))?,
@@ -353,7 +360,7 @@ fn run_and_report(
         }
     }
     let t0 = std::time::Instant::now();
-    let results = with_threads(o.threads, || {
+    let results = with_threads(o.solver.threads, || {
         run_sweeps_checkpointed(jobs, settings, &on_point, checkpoint.as_ref())
     })??;
     let wall = t0.elapsed().as_secs_f64();
