@@ -31,17 +31,30 @@ def _cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def run(n_workers: int, mesh: Dict[str, int]) -> "tuple[float, float, adsm.GridResult]":
-    """Wall time, CPU time of the workers (s) and the result."""
+def _machine_busy() -> float:
+    """CPU seconds the whole machine has been busy (Linux /proc/stat; 0 elsewhere)."""
+    try:
+        with open("/proc/stat", encoding="ascii") as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+    except OSError:
+        return 0.0
+    idle = v[3] + (v[4] if len(v) > 4 else 0)
+    return (sum(v[:8]) - idle) / os.sysconf("SC_CLK_TCK")
+
+
+def run(n_workers: int, mesh: Dict[str, int]) -> "tuple[float, float, float, adsm.GridResult]":
+    """Wall time, CPU time of the workers, CPU time of the whole machine (s), result."""
     with LocalCluster(
         n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, Client(cluster) as client:
         client.run(lambda: adsm.solve(n_ds=3, n_ss=4, max_iter=5))  # import and warm up
         cpu0 = sum(client.run(_cpu).values())
+        busy0 = _machine_busy()
         t0 = time.perf_counter()
         res = adsm.grid(k=K, c=C, alpha=ALPHA, speed=1.25, **mesh, client=client)
         wall = time.perf_counter() - t0
-        return wall, sum(client.run(_cpu).values()) - cpu0, res
+        busy = _machine_busy() - busy0
+        return wall, sum(client.run(_cpu).values()) - cpu0, busy, res
 
 
 def main() -> int:
@@ -66,13 +79,13 @@ def main() -> int:
     results: Dict[int, Any] = {}
     for _ in range(a.repeat):
         for n in (1, 2):
-            t, cpu, res = run(n, mesh)
+            t, cpu, busy, res = run(n, mesh)
             times[n].append(t)
             results[n] = res
             say(
                 f"{n} worker(s): {t:7.2f} s wall, {cpu:7.2f} s worker CPU "
-                f"({cpu / t:.2f} cores busy), {res.failed} failed, "
-                f"load average {os.getloadavg()[0]:.2f}"
+                f"({cpu / t:.2f} cores), machine busy {busy / t:.2f} of "
+                f"{os.cpu_count()} cores (others: {(busy - cpu) / t:.2f}), {res.failed} failed"
             )
     one, two = results[1].columns, results[2].columns
     same = all(one[c] == two[c] for c in one if c != "time")
