@@ -8,16 +8,14 @@
 //! (every point in point order).
 
 use crate::grid_parquet::{self, batch, part_metadata, read_part, schema, PartFile};
-use crate::sweep_cmd::{mesh, parse_range, parse_values, settings, SolverOpts};
+use crate::sweep_cmd::{mesh, parse_range, parse_values, points_bar, settings, SolverOpts};
 use crate::Failure;
 use adsm_core::grid::{check_parts, run_chains, ChainResult, GridManifest, GridSpec, Part, Shard};
 use adsm_core::io::write_atomic;
 use adsm_core::reference::load_reference;
 use adsm_core::sweep::{with_threads, PointEvent};
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::HashMap;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -210,21 +208,7 @@ pub fn run_grid_cmd(a: &GridArgs) -> Result<u8, Failure> {
     }
     let na = m.spec.alpha.len();
     let n_resumed = mine.len() - todo.len();
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let b = ProgressBar::with_draw_target(
-            Some((todo.len() * na) as u64),
-            ProgressDrawTarget::stderr(),
-        );
-        b.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} points, {msg}, ETA {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        b.set_message("0 failed");
-        b
-    });
+    let bar = points_bar(todo.len() * na);
     let failed = AtomicUsize::new(resumed_failed);
     let on_point = |e: &PointEvent| {
         if !e.success {

@@ -329,18 +329,7 @@ fn run_and_report(
     bestfit: bool,
 ) -> Result<u8, Failure> {
     let total: usize = jobs.iter().map(|(s, _)| s.values.len()).sum();
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} points, {msg}, ETA {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        b.set_message("0 failed");
-        b
-    });
+    let bar = points_bar(total);
     let failed = AtomicUsize::new(0);
     let on_point = |e: &PointEvent| {
         if !e.success {
@@ -392,6 +381,22 @@ fn run_and_report(
         crate::EXIT_NOT_CONVERGED
     } else {
         0
+    })
+}
+
+/// A progress bar over `total` points on stderr, if it is a terminal.
+pub(crate) fn points_bar(total: usize) -> Option<ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} points, {msg}, ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b.set_message("0 failed");
+        b
     })
 }
 

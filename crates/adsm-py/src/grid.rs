@@ -2,11 +2,11 @@
 //! at a time (a Dask task); `adsm.grid` (python/adsm/grid.py) drives it. The chains,
 //! their continuation and the rows all come from the core.
 
-use crate::sweep::reference_arg;
+use crate::sweep::{reference_arg, run_settings};
 use crate::{error, Count};
 use adsm_core::grid::{run_chain, run_chains, ChainResult, GridManifest, GridSpec, COLUMNS};
 use adsm_core::sweep::{with_threads, Guard, PointEvent};
-use adsm_core::{Mesh, Settings};
+use adsm_core::Mesh;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple, PyType};
@@ -233,18 +233,7 @@ pub fn grid_plan(
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
     spec.warm = warm;
     spec.guard = guard;
-    let defaults = Settings::default();
-    let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
-    let rounds = Count::new(
-        "active_set_rounds",
-        active_set_rounds.unwrap_or(defaults.active_set_rounds as i64),
-    );
-    let settings = Settings::builder()
-        .max_iter(max_iter.get())
-        .tol(tol.unwrap_or(defaults.tol))
-        .active_set_rounds(rounds.get_or_invalid())
-        .build()
-        .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))?;
+    let settings = run_settings(max_iter, tol, active_set_rounds)?;
     let reference = match &reference {
         Some(r) if !r.is_none() => Some(reference_arg(py, Some(r), spec.speed[0])?),
         _ => None,

@@ -293,6 +293,28 @@ pub(crate) fn reference_arg(
         .map_err(error::to_py)
 }
 
+/// The settings of a sweep or grid from its keywords (None: the default).
+pub(crate) fn run_settings(
+    max_iter: Option<i64>,
+    tol: Option<f64>,
+    active_set_rounds: Option<i64>,
+) -> PyResult<Settings> {
+    let defaults = Settings::default();
+    let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
+    let rounds = Count::new(
+        "active_set_rounds",
+        active_set_rounds.unwrap_or(defaults.active_set_rounds as i64),
+    );
+    Settings::builder()
+        .max_iter(max_iter.get())
+        .tol(tol.unwrap_or(defaults.tol))
+        .acceptable_tol(defaults.acceptable_tol)
+        .max_time(defaults.max_time)
+        .active_set_rounds(rounds.get_or_invalid())
+        .build()
+        .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))
+}
+
 /// Sweep one parameter with continuation (the paper's Table 1 sweeps, SPEC §7).
 ///
 /// Each point is a full solve; with ``warm=True`` a point starts from the previous
@@ -433,20 +455,7 @@ pub fn sweep(
         .mesh(n_ds.get(), n_ss.get())
         .build()
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
-    let defaults = Settings::default();
-    let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
-    let rounds = Count::new(
-        "active_set_rounds",
-        active_set_rounds.unwrap_or(defaults.active_set_rounds as i64),
-    );
-    let settings = Settings::builder()
-        .max_iter(max_iter.get())
-        .tol(tol.unwrap_or(defaults.tol))
-        .acceptable_tol(defaults.acceptable_tol)
-        .max_time(defaults.max_time)
-        .active_set_rounds(rounds.get_or_invalid())
-        .build()
-        .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))?;
+    let settings = run_settings(max_iter, tol, active_set_rounds)?;
     let values = values.unwrap_or_else(|| table1_values(p));
     let mut spec = SweepSpec::new(p, values, base);
     spec.warm = warm;
