@@ -1,18 +1,15 @@
 //! Reference vGRF files, Pearson r and RMSE, checked against computations written
-//! here independently of `adsm::reference`. The measured curves are read from
-//! `../shared/reference/` (relative to the repository root), or from the directory
-//! in `ADSM_REFERENCE_DIR`; they are not copied into the project.
+//! here independently of `adsm::reference`. The measured curves are the bundled
+//! WBDS files in the repository's `data/wbds/`.
 
+use adsm::datasets;
 use adsm::reference::{load_reference, parse_reference, pearson, pearson_r, rmse, template};
 use adsm::sweep::{no_progress, run_sweep, SweepSpec};
 use adsm::{AdsmError, Mesh, Settings};
 use std::path::PathBuf;
 
 fn reference_dir() -> PathBuf {
-    match std::env::var_os("ADSM_REFERENCE_DIR") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference"),
-    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/wbds")
 }
 
 fn reference_file(speed: &str) -> PathBuf {
@@ -63,6 +60,23 @@ fn measured_files_load_with_101_rows() {
         // the measured shape: two peaks near 1 BW
         let peak = r.mean_bw.iter().cloned().fold(0.0, f64::max);
         assert!((0.9..1.3).contains(&peak), "{v}: peak {peak}");
+    }
+}
+
+#[test]
+fn bundled_curves_are_the_data_files() {
+    for (v, name) in [(1.0, "1.0"), (1.25, "1.25"), (1.5, "1.5")] {
+        let path = reference_file(name);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(datasets::wbds_csv(v).unwrap(), text, "{name}");
+        let bundled = datasets::reference(&format!("wbds:{name}")).unwrap();
+        let file = datasets::reference(path.to_str().unwrap()).unwrap();
+        assert_eq!(bundled.source, format!("wbds:{name}"));
+        assert_eq!(file.source, path.to_str().unwrap());
+        assert_eq!(
+            (bundled.stance_pct, bundled.mean_bw, bundled.sd_bw),
+            (file.stance_pct, file.mean_bw, file.sd_bw)
+        );
     }
 }
 

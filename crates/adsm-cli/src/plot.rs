@@ -19,6 +19,7 @@
 //! named by the environment variable `ADSM_FONT`, else the first of [`FONT_PATHS`]
 //! that exists (DejaVu Sans, from the `fonts-dejavu-core` package on Debian/Ubuntu).
 
+use adsm_core::datasets::{self, default_reference, WBDS_PREFIX};
 use adsm_core::io::write_atomic;
 use adsm_core::reference::{pearson_r, rmse, template, Reference};
 use adsm_core::sweep::{SweepParam, SweepResult, SweepRow};
@@ -397,12 +398,12 @@ pub struct GrfFigure {
 }
 
 impl GrfFigure {
-    /// From a solution and a reference; without one, the template at the solution's
-    /// speed (labelled as a template).
+    /// From a solution and a reference; without one, the bundled measured curve at the
+    /// solution's speed, or the template at other speeds (labelled as a template).
     pub fn new(sol: &Solution, reference: Option<&Reference>) -> GrfFigure {
         let reference = reference
             .cloned()
-            .unwrap_or_else(|| template(sol.params.speed));
+            .unwrap_or_else(|| default_reference(sol.params.speed));
         let r = pearson_r(&sol.vgrf_101, &reference);
         let e = rmse(&sol.vgrf_101, &reference);
         let reference_label = if reference.is_template() {
@@ -550,8 +551,8 @@ pub struct FamilyFigure {
 impl FamilyFigure {
     /// The curves of the rows whose value is in `values` (relative tolerance 1e-9;
     /// every value must match a row), else [`DEFAULT_CURVES`] evenly spaced rows.
-    /// The reference is `reference` if given, else the template at the sweep's
-    /// speed when every selected row was compared with the same template.
+    /// The reference is `reference` if given, else the curve every selected row was
+    /// compared with, when they share one (a bundled curve or the template).
     pub fn new(
         results: &[SweepResult],
         param: Option<SweepParam>,
@@ -628,16 +629,25 @@ impl FamilyFigure {
             None => {
                 let first = picked[0];
                 let same = sources.windows(2).all(|w| w[0] == w[1]);
-                let is_template = sources[0]
-                    .as_deref()
-                    .is_some_and(|s| s.starts_with(adsm_core::reference::TEMPLATE_LABEL));
-                (same && is_template && !speeds_differ).then(|| {
-                    let v = first.solution.params.speed;
-                    (
-                        format!("TEMPLATE (not measured) at {} m/s", num(v)),
-                        template(v),
-                    )
-                })
+                let source = sources[0].as_deref().unwrap_or_default();
+                let v = first.solution.params.speed;
+                let shared = (same && !speeds_differ)
+                    .then(|| {
+                        if source.starts_with(adsm_core::reference::TEMPLATE_LABEL) {
+                            Some((
+                                format!("TEMPLATE (not measured) at {} m/s", num(v)),
+                                template(v),
+                            ))
+                        } else if source.starts_with(WBDS_PREFIX) {
+                            datasets::reference(source)
+                                .ok()
+                                .map(|rf| (format!("reference mean ({source})"), rf))
+                        } else {
+                            None
+                        }
+                    })
+                    .flatten();
+                shared
             }
         };
         let b = &picked[0].solution.params;

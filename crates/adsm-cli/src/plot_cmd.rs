@@ -1,10 +1,10 @@
 //! `adsm plot`: the paper's figures from a solution JSON or a sweep's results.json.
 
+use crate::sweep_cmd::load_spec;
 use crate::Failure;
 use adsm_cli::plot::{
     write_figure, FamilyFigure, GrfFigure, SummaryFigure, TrajectoryFigure, MAX_CURVES,
 };
-use adsm_core::reference::load_reference;
 use adsm_core::sweep::{SweepParam, SweepResult};
 use adsm_core::{AdsmError, Solution};
 use clap::ValueEnum;
@@ -24,10 +24,11 @@ pub struct PlotArgs {
     /// (Fig. 3). Default: grf for --solution, family for --sweep.
     #[arg(long, value_enum)]
     kind: Option<Kind>,
-    /// Measured vGRF CSV (stance_pct,mean_bw[,sd_bw]) for grf and family; default:
-    /// the template curve at the solution's speed (labelled as a template).
-    #[arg(long, value_name = "FILE")]
-    reference: Option<PathBuf>,
+    /// Measured vGRF for grf and family: a CSV file (stance_pct,mean_bw[,sd_bw]) or a
+    /// bundled curve, wbds:1.0, wbds:1.25 or wbds:1.5; default: the bundled curve at
+    /// the solution's speed (the template curve, labelled as one, at other speeds).
+    #[arg(long, value_name = "FILE|wbds:SPEED")]
+    reference: Option<String>,
     /// Which sweep of results.json (needed when it holds sweeps of several
     /// parameters, e.g. from --table1).
     #[arg(long, value_parser = parse_param)]
@@ -126,7 +127,7 @@ pub fn run_plot_cmd(a: &PlotArgs) -> Result<u8, Failure> {
     } else {
         Kind::Grf
     });
-    let reference = a.reference.as_deref().map(load_reference).transpose()?;
+    let reference = a.reference.as_deref().map(load_spec).transpose()?;
     let written = match (kind, &a.solution, &a.sweep) {
         (Kind::Grf | Kind::Trajectory, Some(path), _) => {
             if a.param.is_some() || a.values.is_some() {

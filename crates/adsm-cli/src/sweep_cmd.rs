@@ -1,7 +1,8 @@
 //! `adsm sweep` and `adsm bestfit`: the paper's Table 1 sweeps and Fig. 4 best fits.
 
 use crate::Failure;
-use adsm_core::reference::{load_reference, template, Reference};
+use adsm_core::datasets;
+use adsm_core::reference::{load_reference, Reference};
 use adsm_core::sweep::{
     run_sweeps_checkpointed, table1_held, table1_values, with_threads, write_outputs, Checkpoint,
     Guard, PointEvent, SweepParam, SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED,
@@ -113,9 +114,11 @@ pub struct SweepArgs {
     /// its own chain).
     #[arg(long, default_value_t = 1)]
     segments: usize,
-    /// Measured vGRF CSV (stance_pct,mean_bw[,sd_bw]); default: the template curve.
-    #[arg(long, value_name = "FILE")]
-    reference: Option<PathBuf>,
+    /// Measured vGRF: a CSV file (stance_pct,mean_bw[,sd_bw]) or a bundled curve,
+    /// wbds:1.0, wbds:1.25 or wbds:1.5; default: the bundled curve at the speed
+    /// (the template curve at other speeds).
+    #[arg(long, value_name = "FILE|wbds:SPEED")]
+    reference: Option<String>,
     #[command(flatten)]
     run: RunOpts,
 }
@@ -124,7 +127,7 @@ pub struct SweepArgs {
 #[derive(clap::Args, Debug)]
 pub struct BestfitArgs {
     /// Directory with vgrf_1.0.csv, vgrf_1.25.csv and vgrf_1.5.csv (measured vGRF);
-    /// default: the template curves.
+    /// default: the bundled WBDS curves (wbds:1.0, wbds:1.25, wbds:1.5).
     #[arg(long, value_name = "DIR")]
     reference_dir: Option<PathBuf>,
     #[command(flatten)]
@@ -278,6 +281,11 @@ fn load(path: &Path) -> Result<Reference, Failure> {
     Ok(load_reference(path)?)
 }
 
+/// A `--reference` value: a CSV file or `wbds:SPEED`.
+pub fn load_spec(spec: &str) -> Result<Reference, Failure> {
+    Ok(datasets::reference(spec)?)
+}
+
 /// `adsm sweep`.
 pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
     let params: Vec<SweepParam> = if a.table1 {
@@ -286,13 +294,13 @@ pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
         vec![a.param.expect("clap requires --param or --table1")]
     };
     let settings = settings(&a.run)?;
-    let measured = a.reference.as_deref().map(load).transpose()?;
+    let measured = a.reference.as_deref().map(load_spec).transpose()?;
     let mut jobs = Vec::new();
     for &p in &params {
         let spec = sweep_spec(a, p)?;
         let reference = measured
             .clone()
-            .unwrap_or_else(|| template(spec.base.speed));
+            .unwrap_or_else(|| datasets::default_reference(spec.base.speed));
         jobs.push((spec, Some(reference)));
     }
     run_and_report(&jobs, &settings, &a.run, false)
@@ -308,7 +316,7 @@ pub fn run_bestfit_cmd(a: &BestfitArgs) -> Result<u8, Failure> {
         let v = spec.base.speed;
         let reference = match &a.reference_dir {
             Some(d) => load(&d.join(format!("vgrf_{v:?}.csv")))?,
-            None => template(v),
+            None => datasets::default_reference(v),
         };
         jobs.push((spec, Some(reference)));
     }
@@ -402,7 +410,7 @@ fn num(v: f64) -> String {
 fn reference_line(r: &SweepResult) -> String {
     match &r.reference {
         Some(s) if s.starts_with(adsm_core::reference::TEMPLATE_LABEL) => format!(
-            "r, rmse against a TEMPLATE curve (not measured data; give --reference FILE): {s}"
+            "r, rmse against a TEMPLATE curve (not measured data; give --reference FILE or wbds:SPEED): {s}"
         ),
         Some(s) => format!("r, rmse against measured vGRF {s}"),
         None => "no reference: r not computed".into(),

@@ -6,7 +6,7 @@ use adsm_cli::plot::{
     render_png, render_svg, write_figure, FamilyFigure, Figure, GrfFigure, SummaryFigure,
     TrajectoryFigure,
 };
-use adsm_core::reference::parse_reference;
+use adsm_core::reference::{parse_reference, template};
 use adsm_core::sweep::{no_progress, run_sweep, write_outputs, SweepParam, SweepResult, SweepSpec};
 use adsm_core::{solve, Params, Settings, Solution};
 use std::path::PathBuf;
@@ -87,7 +87,11 @@ fn check<F: Figure>(fig: &F, expected_series: usize) -> String {
 #[test]
 fn grf_with_template_and_with_measured_band() {
     let s = solution();
+    // without a reference at 1.25 m/s: the bundled measured curve, with its band
     let svg = check(&GrfFigure::new(s, None), 2);
+    assert!(texts(&svg).iter().any(|t| t.contains("wbds:1.25")));
+    assert!(!texts(&svg).iter().any(|t| t.contains("TEMPLATE")));
+    let svg = check(&GrfFigure::new(s, Some(&template(1.25))), 2);
     assert!(texts(&svg).iter().any(|t| t.contains("TEMPLATE")));
     assert!(texts(&svg).iter().any(|t| t.contains("stance (%)")));
     let rf = parse_reference(

@@ -34,6 +34,11 @@ fn bad_sweep_input_exits_2_naming_it() {
             &["--param", "k", "--reference", "/nonexistent/ref.csv"],
             "ref.csv",
         ),
+        (
+            &["--param", "k", "--reference", "wbds:2"],
+            "1.0, 1.25 and 1.5",
+        ),
+        (&["--param", "k", "--reference", "wbds:"], "wbds:"),
     ];
     for (args, needle) in cases {
         let (code, err) = sweep(args);
@@ -55,6 +60,27 @@ fn guard_policy_is_announced() {
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
             .args(["sweep", "--param", "k", "--values", "1e4,1.5e4"])
+            .args(args)
+            .args(["--n-ds", "3", "--n-ss", "4"])
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(0), "{stdout}");
+        assert!(stdout.contains(says), "{args:?}: {stdout}");
+    }
+}
+
+#[test]
+fn the_bundled_curves_are_the_default_and_a_named_reference() {
+    // default at 1.25 m/s: the bundled measured curve; --reference wbds:1.0 names another;
+    // at a speed without bundled data: the template, said so in the header
+    for (args, says) in [
+        (&[][..], "wbds:1.25"),
+        (&["--reference", "wbds:1.0"][..], "wbds:1.0"),
+        (&["--speed", "1.1", "--step-length", "0.6"][..], "TEMPLATE"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
+            .args(["sweep", "--param", "k", "--values", "1e4", "--cold"])
             .args(args)
             .args(["--n-ds", "3", "--n-ss", "4"])
             .output()

@@ -9,13 +9,15 @@
 //! solved on a guessed active set by one LDLᵀ solve), [`sqp`] (globalized SQP), [`filter`] (its line-search filter),
 //! [`guess`] (initial guesses and warm starts), [`solution`] (results), [`check`]
 //! (independent feasibility re-check, energy balance, re-integration), [`reference`]
-//! (measured GRF files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with
+//! (measured GRF files, Pearson r, template curves), [`datasets`] (the bundled
+//! WBDS treadmill curves), [`sweep`] (Table 1 sweeps with
 //! guarded continuation), [`io`] (atomic file writes), [`error`] (input errors).
 #![warn(missing_docs)]
 
 pub mod active_set;
 pub mod check;
 pub mod convexify;
+pub mod datasets;
 pub mod error;
 pub mod filter;
 pub mod guess;

@@ -6,10 +6,12 @@
 //! `stance_pct` and `mean_bw` and may name `sd_bw` (other columns are ignored).
 //! `stance_pct` must be strictly increasing within [0, 100]; every value used must be
 //! a finite number; at least two data rows are needed. This is the shape of the
-//! treadmill data in `shared/reference/vgrf_*.csv`.
+//! bundled treadmill data in `data/wbds/vgrf_*.csv` ([`crate::datasets`]).
 //!
-//! Without a measured file the project uses [`template`]: a curve per speed built
-//! from documented landmarks of normal walking, labelled as a template.
+//! Where no reference is given the project uses the bundled measured curve at that
+//! speed ([`crate::datasets::default_reference`]), and at other speeds [`template`]:
+//! a curve per speed built from documented landmarks of normal walking, labelled as
+//! a template.
 
 use crate::error::AdsmError;
 use serde::{Deserialize, Serialize};

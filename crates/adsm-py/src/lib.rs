@@ -318,8 +318,8 @@ impl Solution {
     /// Parameters
     /// ----------
     /// reference : Reference, optional
-    ///     Measured vGRF for ``kind="grf"``; None: the template at the solution's speed
-    ///     (labelled as a template).
+    ///     Measured vGRF for ``kind="grf"``; None: the bundled WBDS curve at the
+    ///     solution's speed, else the template (labelled as a template).
     /// kind : {"grf", "trajectory"}
     ///     ``"grf"``: vGRF against % stance with the reference mean ± sd (Fig. 4);
     ///     ``"trajectory"``: CoM path, actuator length, spring deflection, leg forces and

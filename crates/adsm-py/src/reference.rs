@@ -1,11 +1,13 @@
-//! `Reference`, `load_reference`, `template`, `correlation` and `rmse`: thin wrappers
-//! of `adsm_core::reference` (every number comes from the core).
+//! `Reference`, `load_reference`, `template`, the bundled curves (`wbds`, `wbds_csv`,
+//! `default_reference`), `correlation` and `rmse`: thin wrappers of
+//! `adsm_core::reference` and `adsm_core::datasets` (every number comes from the core).
 
 use crate::{error, vector, Solution};
+use adsm_core::{datasets, AdsmError};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyTuple, PyType};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A per-leg vertical GRF curve over stance (body weights): measured or template.
 ///
@@ -117,17 +119,18 @@ impl Reference {
     }
 }
 
-/// Read a measured vGRF reference CSV file.
+/// Read a measured vGRF reference CSV file, or name a bundled curve.
 ///
 /// Lines starting with ``#`` are comments, blank lines are skipped; the header must
 /// name ``stance_pct`` and ``mean_bw`` and may name ``sd_bw`` (other columns are
 /// ignored). ``stance_pct`` must be strictly increasing within [0, 100]; at least two
-/// data rows. The shape of ``shared/reference/vgrf_*.csv``.
+/// data rows. The shape of the bundled curves (:mod:`adsm.datasets`).
 ///
 /// Parameters
 /// ----------
 /// path : str or os.PathLike
-///     The CSV file.
+///     The CSV file, or ``"wbds:1.0"``, ``"wbds:1.25"``, ``"wbds:1.5"`` for a
+///     bundled WBDS curve (:func:`adsm.datasets.wbds`).
 ///
 /// Returns
 /// -------
@@ -136,15 +139,57 @@ impl Reference {
 /// Raises
 /// ------
 /// ReferenceFileError
-///     The file cannot be parsed; ``path`` and ``line`` (1-based, 0: the file as a
-///     whole) locate the fault.
+///     The file cannot be parsed (``path`` and ``line``, 1-based, 0: the file as a
+///     whole, locate the fault), or no curve is bundled at that speed.
 /// OSError
 ///     The file cannot be read (``FileNotFoundError`` if it does not exist).
 #[pyfunction]
 fn load_reference(py: Python<'_>, path: PathBuf) -> PyResult<Reference> {
-    py.detach(|| adsm_core::reference::load_reference(&path))
+    py.detach(|| load_path_or_spec(&path))
         .map(|inner| Reference { inner })
         .map_err(error::to_py)
+}
+
+/// A reference file path, or a `wbds:SPEED` spec given where a path is accepted.
+pub fn load_path_or_spec(path: &Path) -> Result<adsm_core::reference::Reference, AdsmError> {
+    match path.to_str() {
+        Some(spec) if spec.starts_with(datasets::WBDS_PREFIX) => datasets::reference(spec),
+        _ => adsm_core::reference::load_reference(path),
+    }
+}
+
+/// The bundled WBDS treadmill vGRF curve at ``speed`` (1.0, 1.25 or 1.5 m/s).
+///
+/// Mean and SD across 4 subjects (8 legs) of the Walking Biomechanics Dataset
+/// (Fukuchi, Fukuchi & Duarte 2018, PeerJ 6:e4640, doi:10.7717/peerj.4640,
+/// CC BY 4.0: credit the authors). ``source`` is ``"wbds:SPEED"``.
+///
+/// Raises
+/// ------
+/// ReferenceFileError
+///     No curve is bundled at that speed.
+#[pyfunction]
+fn wbds(speed: f64) -> PyResult<Reference> {
+    datasets::wbds(speed)
+        .map(|inner| Reference { inner })
+        .map_err(error::to_py)
+}
+
+/// The bundled WBDS CSV text at ``speed`` (1.0, 1.25 or 1.5 m/s), ``#`` header lines
+/// (provenance, subjects, stance time) included.
+#[pyfunction]
+fn wbds_csv(speed: f64) -> PyResult<&'static str> {
+    datasets::wbds_csv(speed).map_err(error::to_py)
+}
+
+/// The reference used where none is given: the bundled WBDS curve at ``speed``,
+/// else the template (labelled as one).
+#[pyfunction]
+#[pyo3(signature = (speed = 1.25))]
+fn default_reference(speed: f64) -> Reference {
+    Reference {
+        inner: datasets::default_reference(speed),
+    }
 }
 
 /// The template vGRF curve at a speed (not a measurement).
@@ -212,6 +257,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Reference>()?;
     m.add_function(wrap_pyfunction!(load_reference, m)?)?;
     m.add_function(wrap_pyfunction!(template, m)?)?;
+    m.add_function(wrap_pyfunction!(wbds, m)?)?;
+    m.add_function(wrap_pyfunction!(wbds_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(default_reference, m)?)?;
     m.add_function(wrap_pyfunction!(correlation, m)?)?;
     m.add_function(wrap_pyfunction!(rmse, m)?)?;
     Ok(())

@@ -3,7 +3,6 @@
 
 use crate::reference::Reference;
 use crate::{error, vector, Count, Solution};
-use adsm_core::reference::template;
 use adsm_core::sweep::{
     run_sweep, table1_held, table1_values, with_threads, PointEvent, Retry, SweepParam, SweepSpec,
     TABLE1_SPEED, TABLE1_STEP_LENGTH,
@@ -268,14 +267,15 @@ impl SweepResult {
     }
 }
 
-/// The `reference=` argument: None (the template at `speed`), a Reference, or a path.
+/// The `reference=` argument: None (the bundled curve at `speed`, else the template),
+/// a Reference, or a path or `wbds:SPEED`.
 fn reference_arg(
     py: Python<'_>,
     arg: Option<&Bound<'_, PyAny>>,
     speed: f64,
 ) -> PyResult<adsm_core::reference::Reference> {
     let Some(arg) = arg else {
-        return Ok(template(speed));
+        return Ok(adsm_core::datasets::default_reference(speed));
     };
     if let Ok(r) = arg.cast::<Reference>() {
         return Ok(r.get().inner.clone());
@@ -289,7 +289,7 @@ fn reference_arg(
                 .unwrap_or_default()
         ))
     })?;
-    py.detach(|| adsm_core::reference::load_reference(&path))
+    py.detach(|| crate::reference::load_path_or_spec(&path))
         .map_err(error::to_py)
 }
 
@@ -307,9 +307,10 @@ fn reference_arg(
 /// values : sequence of float, optional
 ///     Its values in sweep order; default the paper's 20 Table 1 values.
 /// reference : Reference or str or os.PathLike, optional
-///     Measured vGRF for the rows' ``r`` and ``rmse`` (a path is read with
-///     :func:`load_reference`); default the template at ``speed``
-///     (:func:`template`), as the CLI.
+///     Measured vGRF for the rows' ``r`` and ``rmse`` (a path or ``"wbds:SPEED"``
+///     is read with :func:`load_reference`); default the bundled WBDS curve at
+///     ``speed`` (:func:`adsm.datasets.default_reference`: the template at speeds
+///     without one), as the CLI.
 /// warm : bool, default True
 ///     Continuation from the neighbour; False solves every point cold.
 /// threads : int, optional

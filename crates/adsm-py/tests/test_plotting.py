@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
-REFERENCE_DIR = Path(os.environ.get("ADSM_REFERENCE_DIR", REPO.parent / "shared" / "reference"))
+REFERENCE_DIR = REPO / "data" / "wbds"
 REFERENCE_125 = REFERENCE_DIR / "vgrf_1.25.csv"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -38,8 +38,6 @@ def sol() -> adsm.Solution:
 
 @pytest.fixture(scope="module")
 def measured() -> adsm.Reference:
-    if not REFERENCE_125.is_file():
-        pytest.skip(f"no measured reference at {REFERENCE_125} (set ADSM_REFERENCE_DIR)")
     return adsm.load_reference(REFERENCE_125)
 
 
@@ -63,8 +61,18 @@ def saves_png(fig: Any, tmp_path: Path, name: str) -> None:
     assert (width, height) == (round(w_in * 60), round(h_in * 60))
 
 
-def test_grf_with_template(sol: adsm.Solution, tmp_path: Path) -> None:
+def test_grf_defaults_to_the_bundled_curve(sol: adsm.Solution) -> None:
     fig = sol.plot()
+    (ax,) = fig.axes
+    assert len(ax.lines) == 2 and len(ax.collections) == 1  # measured mean, sd band
+    labels = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    assert "measured: wbds:1.25" in labels and "template" not in labels
+    r = adsm.correlation(sol, adsm.datasets.wbds(1.25))
+    assert f"r = {r:.3f}" in labels
+
+
+def test_grf_with_template(sol: adsm.Solution, tmp_path: Path) -> None:
+    fig = sol.plot(adsm.template(1.25))
     assert isinstance(fig, matplotlib.figure.Figure)
     (ax,) = fig.axes
     assert len(ax.lines) == 2  # template mean, solution

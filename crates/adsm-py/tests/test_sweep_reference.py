@@ -1,7 +1,8 @@
 """Tests of ``adsm.load_reference``, ``adsm.template``, ``adsm.correlation``,
 ``adsm.rmse`` and ``adsm.sweep`` (tiny mesh n_ds=3, n_ss=4: fast).
 
-The measured reference is ``<repo root>/../shared/reference`` or ``$ADSM_REFERENCE_DIR``.
+The measured reference is the bundled WBDS curve (``adsm.datasets``), the same as the
+repository's ``data/wbds/`` files.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import adsm
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
-REFERENCE_DIR = Path(os.environ.get("ADSM_REFERENCE_DIR", REPO.parent / "shared" / "reference"))
+REFERENCE_DIR = REPO / "data" / "wbds"
 REFERENCE_125 = REFERENCE_DIR / "vgrf_1.25.csv"
 TINY: Dict[str, Any] = dict(n_ds=3, n_ss=4, max_iter=50)
 ROW_KEYS = {
@@ -32,8 +33,6 @@ ROW_KEYS = {
 
 @pytest.fixture(scope="module")
 def ref() -> adsm.Reference:
-    if not REFERENCE_125.is_file():
-        pytest.skip(f"no measured reference at {REFERENCE_125} (set ADSM_REFERENCE_DIR)")
     return adsm.load_reference(REFERENCE_125)
 
 
@@ -202,12 +201,15 @@ def test_sweep_threads_do_not_change_rows(ref: adsm.Reference, segments: int) ->
     np.testing.assert_array_equal(runs[0].curves, runs[1].curves)
 
 
-def test_sweep_defaults_to_table1_and_template() -> None:
+def test_sweep_defaults_to_table1_and_the_bundled_curve() -> None:
     res = adsm.sweep("c", n_ds=3, n_ss=4, max_iter=30, warm=False)
     assert len(res) == 20
     assert res.values[:4].tolist() == [0.0, 1e3, 2.5e3, 5e3]
     assert res.curves.shape == (20, 101)
-    assert res.reference is not None and res.reference.startswith("TEMPLATE")
+    assert res.reference == "wbds:1.25"
+    # at a speed without a bundled curve: the template, labelled as one
+    off = adsm.sweep("k", [5e4], speed=1.1, step_length=0.6, **TINY)
+    assert off.reference is not None and off.reference.startswith("TEMPLATE")
     assert all(r["start"] == "cold" and r["retry"] is None for r in res.rows)
     assert (res.base["k"], res.base["alpha"]) == (2e4, 0.0)
 
@@ -225,8 +227,6 @@ def test_sweep_guard_always_solves_every_warm_point_cold_too() -> None:
 
 
 def test_sweep_held_values_and_reference_path() -> None:
-    if not REFERENCE_125.is_file():
-        pytest.skip("no measured reference")
     res = adsm.sweep("alpha", [1e-4, 2.2e-4], reference=REFERENCE_125, k=5e4, c=2e4, **TINY)
     assert res.reference == str(REFERENCE_125)
     assert [s.params["alpha"] for s in res.solutions] == [1e-4, 2.2e-4]

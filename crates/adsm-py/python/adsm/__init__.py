@@ -18,7 +18,10 @@ sweep
     Sweep k, c or alpha with continuation (the paper's Table 1); returns a
     :class:`SweepResult`.
 load_reference
-    Read a measured vGRF CSV file; returns a :class:`Reference`.
+    Read a measured vGRF CSV file (or ``"wbds:1.25"``, a bundled curve); returns a
+    :class:`Reference`.
+datasets.wbds
+    The bundled WBDS treadmill vGRF curve at 1.0, 1.25 or 1.5 m/s (CC BY 4.0).
 template
     The template vGRF curve at a speed (not a measurement); a :class:`Reference`.
 correlation, rmse
@@ -65,6 +68,7 @@ from ._adsm import (
     sweep,
     template,
 )
+from . import datasets
 from .plotting import plot_solution, plot_sweep
 from ._errors import (
     AdsmError,
@@ -85,6 +89,7 @@ __all__ = [
     "SweepResult",
     "__version__",
     "correlation",
+    "datasets",
     "load_reference",
     "plot_solution",
     "plot_sweep",

@@ -12,11 +12,14 @@ __all__ = [
     "SweepResult",
     "__version__",
     "correlation",
+    "default_reference",
     "load_reference",
     "rmse",
     "solve",
     "sweep",
     "template",
+    "wbds",
+    "wbds_csv",
 ]
 __version__: str
 
@@ -232,7 +235,16 @@ class SweepResult:
     def __eq__(self, value: object, /) -> bool: ...
 
 def load_reference(path: Union[str, "os.PathLike[str]"]) -> Reference:
-    """Read a measured vGRF CSV (stance_pct, mean_bw[, sd_bw]); ReferenceFileError if malformed."""
+    """Read a measured vGRF CSV (stance_pct, mean_bw[, sd_bw]) or ``"wbds:SPEED"``; ReferenceFileError if malformed."""
+
+def wbds(speed: float) -> Reference:
+    """The bundled WBDS treadmill vGRF curve at 1.0, 1.25 or 1.5 m/s."""
+
+def wbds_csv(speed: float) -> str:
+    """The bundled WBDS CSV text at 1.0, 1.25 or 1.5 m/s, header lines included."""
+
+def default_reference(speed: float = 1.25) -> Reference:
+    """The bundled WBDS curve at ``speed``, else the template."""
 
 def template(speed: float = 1.25) -> Reference:
     """The template vGRF curve at ``speed`` (not a measurement)."""

@@ -95,8 +95,9 @@ def plot_solution(
     solution : Solution
         The solution to draw.
     reference : Reference, optional
-        The measured vGRF for ``kind="grf"``; None: :func:`adsm.template` at the
-        solution's speed, labelled as a template (not a measurement).
+        The measured vGRF for ``kind="grf"``; None: the bundled WBDS curve at the
+        solution's speed (:func:`adsm.datasets.default_reference`), or the template
+        at other speeds, labelled as a template (not a measurement).
     kind : {"grf", "trajectory"}
         ``"grf"``: ``vgrf_101`` (BW) against % stance with the reference mean ± sd
         band and r in the legend (the paper's Fig. 4). ``"trajectory"``: five panels
@@ -135,11 +136,12 @@ def plot_solution(
 
 
 def _plot_grf(solution: "Solution", reference: Optional["Reference"], ax: Any) -> Any:
-    from . import correlation, template
+    from . import correlation
+    from .datasets import default_reference
 
     plt = _pyplot()
     if reference is None:
-        reference = template(float(solution.params["speed"]))
+        reference = default_reference(float(solution.params["speed"]))
     fig, ax = _new_axes(plt, ax)
     _draw_reference(ax, reference)
     r = correlation(solution, reference)
