@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""adsm against CasADi + IPOPT on the same transcription (SPEC v2, issue 5).
+"""adsm against CasADi + IPOPT on the same transcription (SPEC v2).
 
 The NLP below replicates ``crates/adsm-core/src/transcription.rs`` exactly: mesh
 (N_DS, N_SS) = (20, 40), the variable layout (node states, leg-2 states,

@@ -9,8 +9,8 @@ continuation chain once (``adsm.sweep``, default policy) and keeps its solutions
 the starts, then solves every point cold (default guess) and warm from the chain's
 kept solution of the previous point. The totals (SQP iterations, time, failures) and
 the J comparison of warm against cold are then a property of the solver on that
-fixed set, and the warm/cold ratios are the per-solve part of issue 3's must-show
-(the chain adds the guard's cold retries and the backward pass).
+fixed set, and the warm/cold ratios are the per-solve part of a sweep's cost (the
+chain adds the guard's cold retries and the backward pass).
 
 Save the starts once and reuse them to compare two builds on the same set:
 
