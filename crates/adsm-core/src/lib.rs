@@ -32,4 +32,4 @@ pub mod transcription;
 pub use error::{AdsmError, Range};
 pub use params::{Mesh, Params, ParamsBuilder};
 pub use solution::{solve, Solution};
-pub use sqp::{Globalization, Settings, SolveInfo, Status};
+pub use sqp::{Globalization, IterTrace, Settings, SolveInfo, Status};

@@ -334,6 +334,27 @@ pub struct SolveInfo {
     /// [`crate::solution::solve`]).
     #[serde(default)]
     pub rescales: usize,
+    /// Per-iteration record of the accepted steps (not written to files; the golden
+    /// traces of `tests/golden.rs` compare it bit for bit).
+    #[serde(skip)]
+    pub trace: Vec<IterTrace>,
+}
+
+/// One accepted SQP iteration: the values at its start point and the step it took.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IterTrace {
+    /// Scaled objective f̃ at the iteration's start point.
+    pub f: f64,
+    /// Max scaled constraint violation there.
+    pub feasibility: f64,
+    /// Scaled stationarity there.
+    pub stationarity: f64,
+    /// Merit penalty ν of the line search.
+    pub penalty: f64,
+    /// Accepted step length t.
+    pub step: f64,
+    /// Subproblem (interior-point) iterations of the iteration.
+    pub qp_iterations: u64,
 }
 
 impl SolveInfo {
@@ -365,6 +386,9 @@ impl SolveInfo {
         a.line_search += b.line_search;
         a.total += b.total;
         sum.rescales += self.rescales;
+        let mut trace = std::mem::take(&mut self.trace);
+        trace.append(&mut sum.trace);
+        sum.trace = trace;
         *self = sum;
     }
 }
@@ -629,6 +653,7 @@ impl<'a> Sqp<'a> {
                 }
             }
             iter += 1;
+            let qp_iterations0 = self.info.qp_iterations;
             // --- quadratic model
             let th = Instant::now();
             // Where the fallback model is expected (a retry, or the last iteration found
@@ -963,6 +988,14 @@ impl<'a> Sqp<'a> {
                 break;
             }
             retry_clipped = false;
+            self.info.trace.push(IterTrace {
+                f: f0,
+                feasibility: kkt.feas,
+                stationarity: kkt.stat,
+                penalty: nu,
+                step: t,
+                qp_iterations: self.info.qp_iterations - qp_iterations0,
+            });
             if qp.active.is_some() {
                 active = qp.active.take();
             }
