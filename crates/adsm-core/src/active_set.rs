@@ -18,7 +18,7 @@
 //! active-set manner (violated rows join, wrong-signed multipliers leave) for a few
 //! rounds, then the caller falls back to Clarabel.
 
-use crate::subproblem::{factor_cached, pattern};
+use crate::linalg::{factor_cached, pattern};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
@@ -457,7 +457,6 @@ fn assess(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::subproblem::{factor_cached, pattern};
 
     /// min ½|x|² − x₀ − 2x₁ s.t. x₀ + x₁ ≤ 1 (inequality row), −5 ≤ x ≤ 0.8 (bounds):
     /// the solution x = (0, 1)… clipped by x₁ ≤ 0.8 → x = (0.2, 0.8), found from an empty

@@ -17,8 +17,7 @@
 //! The model's dimension is `n + 1` when J_f is present (the lifted variable, index
 //! `n`); its entries are zero in the fallback, whose subproblem has no such variable.
 
-use crate::subproblem::{factor_cached, pattern};
-use crate::transcription::Entries;
+use crate::linalg::{factor_cached, pattern, Entries};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 

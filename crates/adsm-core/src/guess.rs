@@ -2,11 +2,9 @@
 //! on any mesh (interpolated in phase-normalized time).
 
 use crate::model::hermite_mid;
+pub use crate::transcription::DEFAULT_TDS_FRACTION;
 use crate::transcription::{Phase, Transcription};
 use serde::{Deserialize, Serialize};
-
-/// Fraction of the step time T spent in double support by the default guess.
-pub const DEFAULT_TDS_FRACTION: f64 = 0.2;
 
 /// The node trajectory of a transcribed solution, enough to warm-start any mesh.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -1,12 +1,13 @@
 //! Results a biomechanist compares with experiments (SPEC §6), recomputed from the
-//! optimized trajectory (never read off slack variables), and the `solve` entry point.
+//! optimized trajectory (never read off slack variables).
 
 use crate::error::AdsmError;
-use crate::guess::{default_guess, warm_start, NodeTrajectory};
+use crate::guess::NodeTrajectory;
 use crate::model::hermite_mid;
 use crate::params::Params;
-use crate::sqp::{Settings, SolveInfo, Sqp, Status};
-use crate::transcription::{Phase, Transcription, DS_CONTROL_FACTOR_MAX};
+pub use crate::signal::{count_peaks, resample};
+use crate::sqp::{Settings, SolveInfo, Status};
+use crate::transcription::{Phase, Transcription};
 use serde::{Deserialize, Serialize};
 
 /// Minimal prominence (BW) of a vGRF peak that counts in `n_peaks`.
@@ -90,119 +91,6 @@ pub struct Solution {
 
 fn unit_factor() -> f64 {
     1.0
-}
-
-/// Solve the problem `p` from the default guess, or warm-started from `init`.
-pub fn solve(
-    p: &Params,
-    settings: &Settings,
-    init: Option<&Solution>,
-) -> Result<Solution, AdsmError> {
-    p.validate()?;
-    settings.validate()?;
-    let mut tr = Transcription::new(p);
-    let x0 = match init {
-        Some(s) => {
-            s.trajectory.validate().map_err(AdsmError::InvalidGuess)?;
-            warm_start(&tr, &s.trajectory)
-        }
-        None => default_guess(&tr),
-    };
-    // (1 from the default guess)
-    tr.set_ds_control_factor(tr.ds_control_factor_for(x0[tr.layout.tds]));
-    let lam0 = init.and_then(|s| {
-        let same = s.trajectory.n_ds == p.mesh.n_ds
-            && s.trajectory.n_ss == p.mesh.n_ss
-            && s.multipliers.len() == tr.n_rows()
-            && s.bound_multipliers.len() == tr.layout.n_var
-            && s.multipliers
-                .iter()
-                .chain(&s.bound_multipliers)
-                .all(|v| v.is_finite());
-        same.then(|| rescale_multipliers(&tr, s)).flatten()
-    });
-    // Runs of the SQP: a run stops early where T_DS has moved far from the one the
-    // DS controls' scale was set for, and the next run resumes from its point and
-    // multipliers in the new scaling (cold k = 1e5 at alpha = 0: T_DS falls from 0.1 to
-    // 0.012 s, and the solve took 269 iterations in the start's scaling).
-    let mut xs = tr.scale(&x0);
-    let mut warm = lam0;
-    let mut info = SolveInfo::default();
-    let t0 = std::time::Instant::now();
-    loop {
-        let mut st = settings.clone();
-        st.max_iter = settings.max_iter.saturating_sub(info.iterations);
-        st.max_time = (settings.max_time - t0.elapsed().as_secs_f64()).max(0.0);
-        let out = Sqp::new(&tr, &st)
-            .stop_for_rescale(info.rescales < MAX_RESCALES)
-            .run(xs, warm);
-        info.extend(out.info);
-        let x = tr.unscale(&out.xs);
-        if !out.rescale {
-            return Ok(build_solution(
-                &tr, settings, &x, out.status, info, out.lam, out.zb,
-            ));
-        }
-        let old_scale = tr.var_scale.clone();
-        let f = tr.ds_control_factor_for(x[tr.layout.tds]);
-        if settings.verbose {
-            eprintln!(
-                "rescale: T_DS {:.4} s, double-support controls' scale ×{:.3} → ×{:.3}",
-                x[tr.layout.tds],
-                tr.ds_control_factor(),
-                f
-            );
-        }
-        tr.set_ds_control_factor(f);
-        info.rescales += 1;
-        // rows keep their scales; a bound multiplier follows σ_x
-        let zb = rescaled(&out.zb, 1.0, &old_scale, &tr.var_scale);
-        xs = tr.scale(&x);
-        warm = Some((out.lam, zb));
-    }
-}
-
-/// Rescaling restarts of one solve at most (see [`solve`]).
-pub const MAX_RESCALES: usize = 3;
-
-/// The warm start's scaled multipliers in the scaling of `tr`. Multipliers are stored
-/// scaled, and the scales follow the parameters (spring rows and variables with M·g/k,
-/// the objective with alpha): a start from another point of a sweep would otherwise
-/// hand the SQP multipliers off by the ratio of the two scalings (2× between k = 5e3
-/// and 1e4, up to 4× between two points of the weight sweep). The double-support
-/// controls' scale also follows the start ([`Solution::ds_control_factor`]).
-fn rescale_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Vec<f64>)> {
-    let f_old = s.ds_control_factor;
-    if !(1.0..=DS_CONTROL_FACTOR_MAX).contains(&f_old) {
-        return None;
-    }
-    if s.params == tr.params && f_old == tr.ds_control_factor() {
-        return Some((s.multipliers.clone(), s.bound_multipliers.clone()));
-    }
-    // (a file's parameters are checked before they set scales)
-    s.params.validate().ok()?;
-    let mut old = Transcription::new(&s.params);
-    old.set_ds_control_factor(f_old);
-    if old.n_rows() != tr.n_rows() || old.layout.n_var != tr.layout.n_var {
-        return None;
-    }
-    let f = old.scales.obj / tr.scales.obj;
-    let lam = rescaled(&s.multipliers, f, &old.row_scale, &tr.row_scale);
-    let zb = rescaled(&s.bound_multipliers, f, &old.var_scale, &tr.var_scale);
-    lam.iter()
-        .chain(&zb)
-        .all(|v| v.is_finite())
-        .then_some((lam, zb))
-}
-
-/// Scaled multipliers `vals` moved from one scaling to another, keeping their
-/// physical values (λ_r = obj·λ̃_r/σ_r, z_i = obj·z̃_i/σ_i): `obj_ratio` is
-/// obj_old/obj_new, `old_scale` and `new_scale` the row or variable scales.
-fn rescaled(vals: &[f64], obj_ratio: f64, old_scale: &[f64], new_scale: &[f64]) -> Vec<f64> {
-    vals.iter()
-        .zip(old_scale.iter().zip(new_scale))
-        .map(|(v, (so, sn))| v * obj_ratio * sn / so)
-        .collect()
 }
 
 /// Assemble all outputs from a physical variable vector.
@@ -390,67 +278,6 @@ fn work_from_trajectory(tr: &Transcription, x: &[f64]) -> f64 {
     total
 }
 
-/// Linear interpolation of (xs, ys) (xs increasing) at `at`, clamped at the ends.
-pub fn resample(xs: &[f64], ys: &[f64], at: &[f64]) -> Vec<f64> {
-    at.iter()
-        .map(|&q| {
-            if q <= xs[0] {
-                return ys[0];
-            }
-            if q >= xs[xs.len() - 1] {
-                return ys[ys.len() - 1];
-            }
-            let i = xs.partition_point(|&v| v <= q).max(1) - 1;
-            let a = (q - xs[i]) / (xs[i + 1] - xs[i]);
-            ys[i] * (1.0 - a) + ys[i + 1] * a
-        })
-        .collect()
-}
-
-/// Number of local maxima with topographic prominence ≥ `min_prom`.
-pub fn count_peaks(y: &[f64], min_prom: f64) -> usize {
-    let n = y.len();
-    let mut count = 0;
-    let mut i = 1;
-    while i + 1 < n {
-        // plateau-aware local maximum
-        if y[i] > y[i - 1] {
-            let mut j = i;
-            while j + 1 < n && y[j + 1] == y[i] {
-                j += 1;
-            }
-            if j + 1 < n && y[j + 1] < y[i] || j + 1 == n {
-                let peak = y[i];
-                let mut left_min = peak;
-                let mut k = i;
-                while k > 0 {
-                    k -= 1;
-                    if y[k] > peak {
-                        break;
-                    }
-                    left_min = left_min.min(y[k]);
-                }
-                let mut right_min = peak;
-                let mut k = j;
-                while k + 1 < n {
-                    k += 1;
-                    if y[k] > peak {
-                        break;
-                    }
-                    right_min = right_min.min(y[k]);
-                }
-                if peak - left_min.max(right_min) >= min_prom {
-                    count += 1;
-                }
-            }
-            i = j + 1;
-        } else {
-            i += 1;
-        }
-    }
-    count
-}
-
 impl Solution {
     /// Pretty JSON of the whole solution.
     pub fn to_json(&self) -> String {
@@ -472,95 +299,5 @@ impl Solution {
             ));
         }
         s
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn peaks_by_prominence() {
-        let two = [0.0, 1.0, 0.5, 1.1, 0.0];
-        assert_eq!(count_peaks(&two, 0.02), 2);
-        let shallow = [0.0, 1.0, 0.99, 1.05, 0.0];
-        assert_eq!(count_peaks(&shallow, 0.02), 1);
-        assert_eq!(count_peaks(&[0.0, 1.0, 0.0], 0.02), 1);
-    }
-
-    /// A warm start from another parameter set hands the SQP the same physical
-    /// multipliers (λ_r = obj·λ̃_r/σ_r, z_i = obj·z̃_i/σ_i) in the new problem's scaling,
-    /// the double-support controls' scale factors of both included.
-    #[test]
-    fn warm_multipliers_keep_their_physical_values_across_scalings() {
-        let p1 = Params::builder()
-            .k(2e4)
-            .c(100.0)
-            .alpha(0.0)
-            .mesh(10, 20)
-            .build()
-            .unwrap();
-        let mut s1 = solve(&p1, &Settings::default(), None).unwrap();
-        assert!(s1.status.is_success());
-        assert!(s1.multipliers.iter().any(|v| v.abs() > 1e-6));
-        // nonzero bound multipliers on every variable (the controls have no bounds,
-        // so a solution's are zero there), and a rescaled start
-        s1.bound_multipliers = (0..s1.bound_multipliers.len())
-            .map(|i| 1.0 + i as f64)
-            .collect();
-        s1.ds_control_factor = 3.0;
-        let p2 = Params::builder()
-            .k(8e4)
-            .c(100.0)
-            .alpha(0.3)
-            .mesh(10, 20)
-            .build()
-            .unwrap();
-        let (mut t1, mut t2) = (Transcription::new(&p1), Transcription::new(&p2));
-        t1.set_ds_control_factor(3.0);
-        t2.set_ds_control_factor(10.0);
-        // the two scalings differ: the check below is not the identity
-        assert!((t1.scales.obj / t2.scales.obj - 1.0).abs() > 0.1);
-        assert!((t1.scales.s / t2.scales.s - 4.0).abs() < 1e-12);
-        let (lam, zb) = rescale_multipliers(&t2, &s1).expect("same layout");
-        for r in 0..t1.n_rows() {
-            let phys1 = t1.scales.obj * s1.multipliers[r] / t1.row_scale[r];
-            let phys2 = t2.scales.obj * lam[r] / t2.row_scale[r];
-            assert!(
-                (phys1 - phys2).abs() <= 1e-12 * phys1.abs().max(1e-300),
-                "row {r}"
-            );
-        }
-        for i in 0..t1.layout.n_var {
-            let phys1 = t1.scales.obj * s1.bound_multipliers[i] / t1.var_scale[i];
-            let phys2 = t2.scales.obj * zb[i] / t2.var_scale[i];
-            assert!(
-                (phys1 - phys2).abs() <= 1e-12 * phys1.abs().max(1e-300),
-                "var {i}"
-            );
-        }
-        // same parameters: unchanged; a different layout (alpha = 1 drops the slacks
-        // and power rows): none
-        let same = rescale_multipliers(&t1, &s1).unwrap();
-        assert_eq!(same, (s1.multipliers.clone(), s1.bound_multipliers.clone()));
-        let p3 = Params::builder()
-            .k(2e4)
-            .alpha(1.0)
-            .mesh(10, 20)
-            .build()
-            .unwrap();
-        assert!(rescale_multipliers(&Transcription::new(&p3), &s1).is_none());
-        // a file's factor outside [1, DS_CONTROL_FACTOR_MAX]: no multipliers
-        for bad in [0.0, -1.0, f64::NAN, 1e3] {
-            let mut s = s1.clone();
-            s.ds_control_factor = bad;
-            assert!(rescale_multipliers(&t1, &s).is_none(), "{bad}");
-        }
-    }
-
-    #[test]
-    fn resample_is_linear() {
-        let v = resample(&[0.0, 10.0], &[0.0, 1.0], &[0.0, 2.5, 10.0, 11.0]);
-        assert_eq!(v, vec![0.0, 0.25, 1.0, 1.0]);
     }
 }

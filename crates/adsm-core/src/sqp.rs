@@ -331,7 +331,7 @@ pub struct SolveInfo {
     /// Time per phase.
     pub times: PhaseTimes,
     /// Restarts with the double-support controls rescaled to the current T_DS (see
-    /// [`crate::solution::solve`]).
+    /// [`crate::solve::solve`]).
     #[serde(default)]
     pub rescales: usize,
     /// Per-iteration record of the accepted steps (not written to files; the golden

@@ -18,9 +18,8 @@
 //! only where it passes the subproblem's KKT test; else Clarabel solves it.
 
 use crate::active_set::{ActiveSet, ActiveSetSolver, Layout};
-use crate::transcription::Entries;
+use crate::linalg::{pattern, Entries};
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
@@ -129,60 +128,6 @@ pub struct Subproblem {
     kkt: Option<ActiveSetSolver>,
     /// Working sets tried before Clarabel takes over (0: never tried).
     active_set_rounds: usize,
-}
-
-/// LDLᵀ of `m` (QDLDL) kept in `fact`: the first call orders and factors it with the
-/// settings `opts` builds; later calls, on the same pattern, refill the values at the
-/// positions `all` and refactor. True when the factorization succeeded and `check`
-/// accepts it.
-pub(crate) fn factor_cached(
-    fact: &mut Option<QDLDLFactorisation<f64>>,
-    m: &CscMatrix<f64>,
-    all: &[usize],
-    opts: impl FnOnce() -> QDLDLSettings<f64>,
-    check: impl Fn(&QDLDLFactorisation<f64>) -> bool,
-) -> bool {
-    if let Some(f) = fact.as_mut() {
-        f.update_values(all, &m.nzval);
-        return f.refactor().is_ok() && check(f);
-    }
-    match QDLDLFactorisation::new(m, Some(opts())) {
-        Ok(f) => {
-            let ok = check(&f);
-            *fact = Some(f);
-            ok
-        }
-        Err(_) => false,
-    }
-}
-
-/// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
-/// input pair, its position in `nzval`.
-pub(crate) fn pattern(
-    m: usize,
-    n: usize,
-    pairs: &[(usize, usize)],
-) -> (CscMatrix<f64>, Vec<usize>) {
-    let mut order: Vec<usize> = (0..pairs.len()).collect();
-    order.sort_by_key(|&k| (pairs[k].1, pairs[k].0));
-    let mut colptr = vec![0usize; n + 1];
-    let mut rowval = Vec::new();
-    let mut pos = vec![0usize; pairs.len()];
-    let mut last: Option<(usize, usize)> = None;
-    for &k in &order {
-        let (r, c) = pairs[k];
-        if last != Some((r, c)) {
-            rowval.push(r);
-            colptr[c + 1] += 1;
-            last = Some((r, c));
-        }
-        pos[k] = rowval.len() - 1;
-    }
-    for c in 0..n {
-        colptr[c + 1] += colptr[c];
-    }
-    let nnz = rowval.len();
-    (CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]), pos)
 }
 
 impl Subproblem {

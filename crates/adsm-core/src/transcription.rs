@@ -22,6 +22,7 @@
 //! `f̃ = f / J0`. Element functions are written in physical units, generic over the
 //! scalar, and differentiated exactly with num-dual.
 
+pub use crate::linalg::Entries;
 use crate::model::{hermite_mid, Model, Scalar};
 use crate::params::Params;
 use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
@@ -33,6 +34,9 @@ use serde::{Deserialize, Serialize};
 /// 0.076 s) changes nothing about the conditioning, only the iterates (its warm
 /// re-solve took 10 iterations instead of 6).
 pub const DS_CONTROL_FACTOR_MIN: f64 = 2.0;
+
+/// Fraction of the step time T spent in double support by the default guess.
+pub const DEFAULT_TDS_FRACTION: f64 = 0.2;
 
 /// Largest factor [`Transcription::ds_control_factor_for`] gives the double-support
 /// controls' scale. T_DS at its 0.005 s bound is 1/20 of the default guess's ~0.1 s.
@@ -296,33 +300,6 @@ impl RowKind {
     }
 }
 
-/// Accumulates sparse entries in a fixed traversal order: the first pass records the
-/// (row, col) pattern, every pass records values in the same order.
-#[derive(Clone, Debug, Default)]
-pub struct Entries {
-    /// Row of each entry (recorded once).
-    pub rows: Vec<usize>,
-    /// Column of each entry (recorded once).
-    pub cols: Vec<usize>,
-    /// Values, refilled on every evaluation.
-    pub vals: Vec<f64>,
-    record: bool,
-}
-
-impl Entries {
-    fn start(&mut self) {
-        self.record = self.rows.is_empty();
-        self.vals.clear();
-    }
-    fn push(&mut self, r: usize, c: usize, v: f64) {
-        if self.record {
-            self.rows.push(r);
-            self.cols.push(c);
-        }
-        self.vals.push(v);
-    }
-}
-
 /// The exact second-order model of J_f's norm, sparse. With `J = ∂r/∂x̃`,
 /// `a = alpha/(J0·J_f)` and `u = r/J_f`, the norm's Hessian is `a·Jᵀ(I − u uᵀ)J`: banded
 /// plus a rank-one term that would make the block dense over all force samples. The
@@ -579,7 +556,7 @@ impl Transcription {
     /// [`DS_CONTROL_FACTOR_MIN`]. The SQP's rescaling test compares this with the
     /// factor in use, so a T_DS near the dead zone's edge does not toggle the scaling.
     pub fn ds_control_ratio(&self, t_ds: f64) -> f64 {
-        let reference = crate::guess::DEFAULT_TDS_FRACTION * self.step_time;
+        let reference = DEFAULT_TDS_FRACTION * self.step_time;
         let f = reference / t_ds;
         if f.is_finite() {
             f.clamp(1.0, DS_CONTROL_FACTOR_MAX)
