@@ -13,7 +13,6 @@
 //! guarded continuation), [`io`] (atomic file writes), [`error`] (input errors).
 #![warn(missing_docs)]
 
-pub mod active_set;
 pub mod check;
 pub mod convexify;
 pub mod error;
@@ -23,12 +22,12 @@ pub mod io;
 pub(crate) mod linalg;
 pub mod model;
 pub mod params;
+pub(crate) mod qp;
 pub mod reference;
 pub mod signal;
 pub mod solution;
 pub mod solve;
 pub mod sqp;
-pub mod subproblem;
 pub mod sweep;
 pub mod transcription;
 

@@ -6,11 +6,10 @@
 //! correction; elastic mode when the linearization is inconsistent. Stops on a scaled
 //! KKT test.
 
-use crate::active_set::ActiveSet;
 use crate::convexify::{secant_downdate, Convexifier, Model as HessModel};
 use crate::error::{AdsmError, Range};
 use crate::filter::{Filter, Verdict};
-use crate::subproblem::{ConeData, QpData, QpResult, Subproblem};
+use crate::qp::{default_chain, ActiveSet, ConeData, QpData, QpResult, SolverChain, Subproblem};
 use crate::transcription::{ConstraintEval, Entries, NormModel, Transcription, JF_EPS};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -287,7 +286,7 @@ pub struct SolveInfo {
     #[serde(default)]
     pub secant_models: usize,
     /// Subproblems solved on the previous subproblem's active set (one LDLᵀ solve
-    /// each, no interior-point iterations; see [`crate::active_set`]).
+    /// each, no interior-point iterations; see [`crate::qp`]).
     #[serde(default)]
     pub active_set_solves: usize,
     /// LDLᵀ factorizations of those attempts (accepted or not).
@@ -429,6 +428,8 @@ pub struct Sqp<'a> {
     jf_ref: f64,
     info: SolveInfo,
     stop_for_rescale: bool,
+    /// Builds each subproblem structure's solvers.
+    qp_chain: SolverChain,
 }
 
 impl<'a> Sqp<'a> {
@@ -457,6 +458,7 @@ impl<'a> Sqp<'a> {
             jf_ref: p.weight() / tr.step_time.powf(1.5),
             info: SolveInfo::default(),
             stop_for_rescale: false,
+            qp_chain: default_chain,
         }
     }
 
@@ -465,6 +467,14 @@ impl<'a> Sqp<'a> {
     /// differs from the one in use by more than 2×, after at least 10 iterations.
     pub fn stop_for_rescale(mut self, yes: bool) -> Self {
         self.stop_for_rescale = yes;
+        self
+    }
+
+    /// Solve the subproblems with the solvers `chain` builds (default:
+    /// [`crate::qp::default_chain`]).
+    #[allow(dead_code)]
+    pub(crate) fn with_qp_chain(mut self, chain: SolverChain) -> Self {
+        self.qp_chain = chain;
         self
     }
 
@@ -792,6 +802,7 @@ impl<'a> Sqp<'a> {
                     st.qp_tol,
                     st.qp_max_iter,
                     st.active_set_rounds,
+                    self.qp_chain,
                 )
             };
             let sub = subs[slot].get_or_insert_with(|| build(false));

@@ -1,4 +1,4 @@
-//! The convex subproblem of one SQP iteration, solved by Clarabel:
+//! The convex subproblem of one SQP iteration:
 //!
 //! ```text
 //! min  ½ dᵀ(H + δI)d + gᵀd + w·τ  [+ ν·Σ e]
@@ -7,22 +7,19 @@
 //!      dlo ≤ d ≤ dhi                            (bounds ∩ safeguard box)
 //!      τ ≥ ‖(r̂ + Ĵ d, √ε̂)‖                      (second-order cone: J_f)
 //! ```
-//! in scaled variables. With J_f modelled by its exact quadratic instead of the cone,
-//! the step carries one more variable `s` (column n) with the row `s + vᵀd = 0`
-//! (zero cone; see [`crate::transcription::NormModel`]). The bracketed elastic
-//! variables are present only in the elastic variant, used when the linearization is
-//! inconsistent (ℓ1 penalty ν).
+//! in scaled variables, laid out in Clarabel's standard form. With J_f modelled by its
+//! exact quadratic instead of the cone, the step carries one more variable `s` (column
+//! n) with the row `s + vᵀd = 0` (zero cone; see [`crate::transcription::NormModel`]).
+//! The bracketed elastic variables are present only in the elastic variant, used when
+//! the linearization is inconsistent (ℓ1 penalty ν).
 //! The sparsity pattern is built once; each iteration refills values through
-//! precomputed positions. The plain variant without cone first tries the active set
-//! of the previous subproblem (see [`crate::active_set`]): one LDLᵀ solve, accepted
-//! only where it passes the subproblem's KKT test; else Clarabel solves it.
+//! precomputed positions. The structure's [`QpSolver`] chain then solves it (see
+//! [`crate::qp::default_chain`]).
 
-use crate::active_set::{ActiveSet, ActiveSetSolver, Layout};
+use super::{ActiveSet, Layout, QpProblem, QpSetup, QpSolution, QpSolver, SolverChain};
 use crate::linalg::{pattern, Entries};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::SupportedConeT;
 use std::time::Instant;
 
 /// Values of one subproblem, all scaled.
@@ -62,8 +59,8 @@ pub struct ConeData<'a> {
 /// Result of one subproblem.
 #[derive(Clone, Debug)]
 pub struct QpResult {
-    /// Clarabel's status.
-    pub status: SolverStatus,
+    /// The solver's status.
+    pub status: super::QpStatus,
     /// Step d (scaled).
     pub d: Vec<f64>,
     /// Multipliers of the constraint rows (scaled, NLP sign convention).
@@ -76,8 +73,6 @@ pub struct QpResult {
     pub elastic_sum: f64,
     /// Interior-point iterations.
     pub iterations: u32,
-    /// Wall time (s), setup included.
-    pub time: f64,
     /// The active set of this solution (plain variant without cone only), the guess
     /// for the next subproblem.
     pub active: Option<ActiveSet>,
@@ -85,18 +80,29 @@ pub struct QpResult {
     pub on_active_set: bool,
     /// LDLᵀ factorizations of the active-set attempt (0 when none was made).
     pub kkt_factorizations: u32,
-    /// Wall time of the active-set attempt (s), accepted or not; part of `time`.
+    /// Wall time of the active-set attempt (s), accepted or not.
     pub active_set_time: f64,
 }
 
 impl QpResult {
     /// Whether the step can be used.
     pub fn usable(&self) -> bool {
-        matches!(
-            self.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        ) && self.d.iter().all(|v| v.is_finite())
+        self.status.is_solved() && self.d.iter().all(|v| v.is_finite())
     }
+}
+
+/// Where the blocks of rows of A sit: `[eq | fixed | lift]` zero cone,
+/// `[ineq | bounds (2 per free variable) | elastic ≥ 0]` nonnegative, then the cone.
+struct Rows {
+    n_eq: usize,
+    n_ineq: usize,
+    n_el: usize,
+    row_fixed0: usize,
+    row_lift: usize,
+    row_ineq0: usize,
+    row_bound0: usize,
+    row_el0: usize,
+    row_cone0: usize,
 }
 
 /// A subproblem structure (plain or elastic) with its fixed sparsity pattern.
@@ -119,21 +125,142 @@ pub struct Subproblem {
     a_jac: Vec<usize>,
     a_cone_jac: Vec<usize>,
     a_lift: Vec<usize>,
-    cones: Vec<SupportedConeT<f64>>,
-    settings: DefaultSettings<f64>,
-    solver: Option<DefaultSolver<f64>>,
     /// Where the rows sit, for the active-set solve (plain variant without cone).
     layout: Option<Layout>,
-    /// The active-set KKT system (plain variant without cone), built on first use.
-    kkt: Option<ActiveSetSolver>,
-    /// Working sets tried before Clarabel takes over (0: never tried).
-    active_set_rounds: usize,
+    /// The solvers, tried in order until one solves.
+    solvers: Vec<Box<dyn QpSolver>>,
+}
+
+/// P: the Hessian pattern plus a diagonal entry for every step variable; the
+/// positions of the Hessian entries and of the diagonal.
+fn p_pattern(n: usize, n_cols: usize, hess: &Entries) -> (CscMatrix<f64>, Vec<usize>, Vec<usize>) {
+    let mut ppairs: Vec<(usize, usize)> = hess
+        .rows
+        .iter()
+        .zip(&hess.cols)
+        .map(|(&r, &c)| (r, c))
+        .collect();
+    let nh = ppairs.len();
+    ppairs.extend((0..n).map(|i| (i, i)));
+    let (p, ppos) = pattern(n_cols, n_cols, &ppairs);
+    (p, ppos[..nh].to_vec(), ppos[nh..].to_vec())
+}
+
+/// The (row, col) pairs of A in the order [`set_constants`] reads them: the Jacobian,
+/// fixed rows, bounds, elastic columns, the lift row, the cone.
+fn a_pairs(
+    rw: &Rows,
+    fixed: &[usize],
+    free: &[usize],
+    jac: &Entries,
+    e_col0: usize,
+    lift: Option<(usize, &[usize])>,
+    cone: Option<(usize, &Entries)>,
+) -> Vec<(usize, usize)> {
+    let mut apairs: Vec<(usize, usize)> = jac
+        .rows
+        .iter()
+        .zip(&jac.cols)
+        .map(|(&r, &c)| (r, c))
+        .collect();
+    // remap constraint rows: eq rows keep index, ineq rows shift past the fixed rows
+    // and the lift row
+    for pr in apairs.iter_mut() {
+        if pr.0 >= rw.n_eq {
+            pr.0 += rw.row_ineq0 - rw.n_eq;
+        }
+    }
+    for (k, &i) in fixed.iter().enumerate() {
+        apairs.push((rw.row_fixed0 + k, i));
+    }
+    for (k, &i) in free.iter().enumerate() {
+        apairs.push((rw.row_bound0 + 2 * k, i));
+        apairs.push((rw.row_bound0 + 2 * k + 1, i));
+    }
+    if rw.n_el > 0 {
+        for r in 0..rw.n_eq {
+            apairs.push((r, e_col0 + 2 * r));
+            apairs.push((r, e_col0 + 2 * r + 1));
+        }
+        for r in 0..rw.n_ineq {
+            apairs.push((rw.row_ineq0 + r, e_col0 + 2 * rw.n_eq + r));
+        }
+        for k in 0..rw.n_el {
+            apairs.push((rw.row_el0 + k, e_col0 + k));
+        }
+    }
+    if let Some((s_col, cols)) = lift {
+        apairs.push((rw.row_lift, s_col));
+        apairs.extend(cols.iter().map(|&c| (rw.row_lift, c)));
+    }
+    if let Some((tau_col, cj)) = cone {
+        apairs.push((rw.row_cone0, tau_col));
+        for (&r, &c) in cj.rows.iter().zip(&cj.cols) {
+            apairs.push((rw.row_cone0 + 1 + r, c));
+        }
+    }
+    apairs
+}
+
+/// Write A's constant entries (fixed rows, bounds, elastic, lift and τ coefficients)
+/// at the positions `apos` of [`a_pairs`]; returns the positions of the lift row's
+/// and the cone Jacobian's entries.
+fn set_constants(
+    a: &mut CscMatrix<f64>,
+    apos: &[usize],
+    n_jac: usize,
+    rw: &Rows,
+    n_fixed: usize,
+    n_free: usize,
+    n_lift: Option<usize>,
+    n_cone_jac: Option<usize>,
+) -> (Vec<usize>, Vec<usize>) {
+    let mut k = n_jac;
+    for _ in 0..n_fixed {
+        a.nzval[apos[k]] = 1.0;
+        k += 1;
+    }
+    for _ in 0..n_free {
+        a.nzval[apos[k]] = 1.0;
+        a.nzval[apos[k + 1]] = -1.0;
+        k += 2;
+    }
+    if rw.n_el > 0 {
+        for _ in 0..rw.n_eq {
+            a.nzval[apos[k]] = -1.0;
+            a.nzval[apos[k + 1]] = 1.0;
+            k += 2;
+        }
+        for _ in 0..rw.n_ineq {
+            a.nzval[apos[k]] = -1.0;
+            k += 1;
+        }
+        for _ in 0..rw.n_el {
+            a.nzval[apos[k]] = -1.0;
+            k += 1;
+        }
+    }
+    let mut a_lift = Vec::new();
+    if let Some(n_lift) = n_lift {
+        a.nzval[apos[k]] = 1.0;
+        k += 1;
+        a_lift = apos[k..k + n_lift].to_vec();
+        k += n_lift;
+    }
+    let mut a_cone_jac = Vec::new();
+    if let Some(n_cone_jac) = n_cone_jac {
+        a.nzval[apos[k]] = -1.0;
+        k += 1;
+        a_cone_jac = apos[k..k + n_cone_jac].to_vec();
+    }
+    (a_lift, a_cone_jac)
 }
 
 impl Subproblem {
     /// Build the structure from the patterns of the first evaluation.
     /// `fixed[i]`: variable i is fixed (its step is 0). `lift_cols`: the columns of
-    /// the lift row, with a lifted J_f model (then `hess` may use column n).
+    /// the lift row, with a lifted J_f model (then `hess` may use column n). `chain`
+    /// builds the solvers (see [`crate::qp::default_chain`]).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         n: usize,
@@ -148,6 +275,7 @@ impl Subproblem {
         qp_tol: f64,
         qp_max_iter: u32,
         active_set_rounds: usize,
+        chain: SolverChain,
     ) -> Subproblem {
         let fixed: Vec<usize> = (0..n).filter(|&i| is_fixed[i]).collect();
         let free: Vec<usize> = (0..n).filter(|&i| !is_fixed[i]).collect();
@@ -159,120 +287,50 @@ impl Subproblem {
         );
         let n_r = cone_jac.map(|c| c.1).unwrap_or(0);
         let n_ineq = n_rows - n_eq;
-        let tau_col = n;
-        let s_col = n;
         let e_col0 = n + has_cone as usize + has_lift as usize;
         let n_el = if elastic { 2 * n_eq + n_ineq } else { 0 };
         let n_cols = e_col0 + n_el;
+        let (p, p_hess, p_diag) = p_pattern(n, n_cols, hess);
 
-        // P: Hessian pattern plus a diagonal entry for every step variable.
-        let mut ppairs: Vec<(usize, usize)> = hess
-            .rows
-            .iter()
-            .zip(&hess.cols)
-            .map(|(&r, &c)| (r, c))
-            .collect();
-        let nh = ppairs.len();
-        ppairs.extend((0..n).map(|i| (i, i)));
-        let (p, ppos) = pattern(n_cols, n_cols, &ppairs);
-        let p_hess = ppos[..nh].to_vec();
-        let p_diag = ppos[nh..].to_vec();
-
-        // A rows: [eq | fixed] zero cone, [ineq | bounds(2·free) | elastic ≥ 0] nonneg, cone.
-        let mut apairs: Vec<(usize, usize)> = jac
-            .rows
-            .iter()
-            .zip(&jac.cols)
-            .map(|(&r, &c)| (r, c))
-            .collect();
-        let n_jac = apairs.len();
-        let row_fixed0 = n_eq;
         let row_lift = n_eq + fixed.len();
         let row_ineq0 = row_lift + has_lift as usize;
         let row_bound0 = row_ineq0 + n_ineq;
         let row_el0 = row_bound0 + 2 * free.len();
-        let row_cone0 = row_el0 + n_el;
-        // remap constraint rows: eq rows keep index, ineq rows shift past the fixed rows
-        // and the lift row
-        for pr in apairs.iter_mut() {
-            if pr.0 >= n_eq {
-                pr.0 += row_ineq0 - n_eq;
-            }
-        }
-        for (k, &i) in fixed.iter().enumerate() {
-            apairs.push((row_fixed0 + k, i));
-        }
-        for (k, &i) in free.iter().enumerate() {
-            apairs.push((row_bound0 + 2 * k, i));
-            apairs.push((row_bound0 + 2 * k + 1, i));
-        }
-        if elastic {
-            for r in 0..n_eq {
-                apairs.push((r, e_col0 + 2 * r));
-                apairs.push((r, e_col0 + 2 * r + 1));
-            }
-            for r in 0..n_ineq {
-                apairs.push((row_ineq0 + r, e_col0 + 2 * n_eq + r));
-            }
-            for k in 0..n_el {
-                apairs.push((row_el0 + k, e_col0 + k));
-            }
-        }
-        let n_lift = lift_cols.map(|c| c.len()).unwrap_or(0);
-        if let Some(cols) = lift_cols {
-            apairs.push((row_lift, s_col));
-            apairs.extend(cols.iter().map(|&c| (row_lift, c)));
-        }
-        let mut n_cone_jac = 0;
-        if let Some((cj, _)) = cone_jac {
-            apairs.push((row_cone0, tau_col));
-            for (&r, &c) in cj.rows.iter().zip(&cj.cols) {
-                apairs.push((row_cone0 + 1 + r, c));
-            }
-            n_cone_jac = cj.rows.len();
-        }
-        let m = row_cone0 + if has_cone { n_r + 2 } else { 0 };
+        let rw = Rows {
+            n_eq,
+            n_ineq,
+            n_el,
+            row_fixed0: n_eq,
+            row_lift,
+            row_ineq0,
+            row_bound0,
+            row_el0,
+            row_cone0: row_el0 + n_el,
+        };
+        let cone = cone_jac.map(|(cj, _)| (n, cj));
+        let apairs = a_pairs(
+            &rw,
+            &fixed,
+            &free,
+            jac,
+            e_col0,
+            lift_cols.map(|c| (n, c)),
+            cone,
+        );
+        let m = rw.row_cone0 + if has_cone { n_r + 2 } else { 0 };
         let (mut a, apos) = pattern(m, n_cols, &apairs);
+        let n_jac = jac.rows.len();
         let a_jac = apos[..n_jac].to_vec();
-        // constant entries: fixed rows, bounds, elastic, τ
-        let mut k = n_jac;
-        for _ in &fixed {
-            a.nzval[apos[k]] = 1.0;
-            k += 1;
-        }
-        for _ in &free {
-            a.nzval[apos[k]] = 1.0;
-            a.nzval[apos[k + 1]] = -1.0;
-            k += 2;
-        }
-        if elastic {
-            for _ in 0..n_eq {
-                a.nzval[apos[k]] = -1.0;
-                a.nzval[apos[k + 1]] = 1.0;
-                k += 2;
-            }
-            for _ in 0..n_ineq {
-                a.nzval[apos[k]] = -1.0;
-                k += 1;
-            }
-            for _ in 0..n_el {
-                a.nzval[apos[k]] = -1.0;
-                k += 1;
-            }
-        }
-        let mut a_lift = Vec::new();
-        if has_lift {
-            a.nzval[apos[k]] = 1.0;
-            k += 1;
-            a_lift = apos[k..k + n_lift].to_vec();
-            k += n_lift;
-        }
-        let mut a_cone_jac = Vec::new();
-        if has_cone {
-            a.nzval[apos[k]] = -1.0;
-            k += 1;
-            a_cone_jac = apos[k..k + n_cone_jac].to_vec();
-        }
+        let (a_lift, a_cone_jac) = set_constants(
+            &mut a,
+            &apos,
+            n_jac,
+            &rw,
+            fixed.len(),
+            free.len(),
+            lift_cols.map(|c| c.len()),
+            cone_jac.map(|(cj, _)| cj.rows.len()),
+        );
         let mut cones = vec![
             SupportedConeT::ZeroConeT(n_eq + fixed.len() + has_lift as usize),
             SupportedConeT::NonnegativeConeT(n_ineq + 2 * free.len() + n_el),
@@ -280,22 +338,26 @@ impl Subproblem {
         if has_cone {
             cones.push(SupportedConeT::SecondOrderConeT(n_r + 2));
         }
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .input_sparse_dropzeros(false)
-            .max_iter(qp_max_iter)
-            .tol_gap_abs(qp_tol)
-            .tol_gap_rel(qp_tol)
-            .tol_feas(qp_tol)
-            .build()
-            .expect("valid Clarabel settings");
+        let layout = (!elastic && !has_cone).then(|| Layout {
+            n_x: n_cols,
+            n,
+            row_ineq0,
+            row_bound0,
+            free: free.clone(),
+        });
+        let solvers = chain(&QpSetup {
+            cones: &cones,
+            layout: layout.as_ref(),
+            tol: qp_tol,
+            max_iter: qp_max_iter,
+            active_set_rounds,
+        });
         Subproblem {
             n,
             n_eq,
             n_rows,
             fixed,
-            free: free.clone(),
+            free,
             elastic,
             has_cone,
             has_lift,
@@ -309,24 +371,14 @@ impl Subproblem {
             a_jac,
             a_cone_jac,
             a_lift,
-            cones,
-            settings,
-            solver: None,
-            layout: (!elastic && !has_cone).then(|| Layout {
-                n_x: n_cols,
-                n,
-                row_ineq0,
-                row_bound0,
-                free: free.clone(),
-            }),
-            kkt: None,
-            active_set_rounds,
+            layout,
+            solvers,
         }
     }
 
     /// The step, row multipliers and net bound multipliers of a solution (x, z) in
     /// Clarabel's layout.
-    fn result(&self, x: &[f64], z: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    fn split(&self, x: &[f64], z: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let (n, n_eq) = (self.n, self.n_eq);
         let n_ineq = self.n_rows - n_eq;
         let mut lam = vec![0.0; self.n_rows];
@@ -343,10 +395,9 @@ impl Subproblem {
         (x[..n].to_vec(), lam, z_bound)
     }
 
-    /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables;
-    /// `guess`: an active set to try first (plain variant without cone).
-    pub fn solve(&mut self, q: &QpData, penalty: f64, guess: Option<&ActiveSet>) -> QpResult {
-        let start = Instant::now();
+    /// Refill P and A with the values of `q` and return the vectors q and b of the
+    /// standard form. `penalty`: ℓ1 weight ν of the elastic variables.
+    fn refill(&mut self, q: &QpData, penalty: f64) -> (Vec<f64>, Vec<f64>) {
         let n = self.n;
         let n_eq = self.n_eq;
         let n_ineq = self.n_rows - n_eq;
@@ -409,106 +460,63 @@ impl Subproblem {
             b.push(cd.sqrt_eps);
         }
         debug_assert_eq!(b.len(), self.a.m);
-        // The guessed active set first: one KKT solve where it holds.
+        (qv, b)
+    }
+
+    /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables;
+    /// `guess`: an active set to try first (plain variant without cone).
+    pub fn solve(&mut self, q: &QpData, penalty: f64, guess: Option<&ActiveSet>) -> QpResult {
+        let start = Instant::now();
+        let (qv, b) = self.refill(q, penalty);
+        let prob = QpProblem {
+            p: &self.p,
+            q: &qv,
+            a: &self.a,
+            b: &b,
+        };
         let mut kkt_factorizations = 0;
         let mut active_set_time = 0.0;
-        if let (Some(g), Some(lay), true) = (guess, &self.layout, self.active_set_rounds > 0) {
-            let (p, a) = (&self.p, &self.a);
-            let kkt = self
-                .kkt
-                .get_or_insert_with(|| ActiveSetSolver::new(p, a, lay.clone()));
-            let f0 = kkt.factorizations;
-            let found = kkt.solve(&self.p, &qv, &self.a, &b, g, self.active_set_rounds);
-            kkt_factorizations = (kkt.factorizations - f0) as u32;
-            active_set_time = start.elapsed().as_secs_f64();
-            if let Some(f) = found {
-                let (d, lam, z_bound) = self.result(&f.x, &f.z);
-                return QpResult {
-                    status: SolverStatus::Solved,
-                    d,
-                    lam,
-                    z_bound,
-                    tau: 0.0,
-                    elastic_sum: 0.0,
-                    iterations: 0,
-                    time: start.elapsed().as_secs_f64(),
-                    active: Some(f.active),
-                    on_active_set: true,
-                    kkt_factorizations,
-                    active_set_time,
-                };
+        let mut on_active_set = false;
+        let mut last: Option<QpSolution> = None;
+        for solver in self.solvers.iter_mut() {
+            let sol = solver.solve(&prob, guess);
+            kkt_factorizations += sol.kkt_factorizations;
+            if solver.is_active_set() && guess.is_some() {
+                active_set_time = start.elapsed().as_secs_f64();
+            }
+            let done = sol.status.is_solved();
+            on_active_set = done && solver.is_active_set();
+            last = Some(sol);
+            if done {
+                break;
             }
         }
-        // Reuse the solver (its symbolic factorization and equilibration) across
-        // iterations: only values change. A fresh solver is built on first use and
-        // whenever the reused one does not solve.
-        let mut reused = false;
-        if let Some(solver) = self.solver.as_mut() {
-            let ok = solver.update_P(&self.p.nzval).is_ok()
-                && solver.update_q(&qv).is_ok()
-                && solver.update_A(&self.a.nzval).is_ok()
-                && solver.update_b(&b).is_ok();
-            if ok {
-                solver.solve();
-                reused = matches!(
-                    solver.solution.status,
-                    SolverStatus::Solved | SolverStatus::AlmostSolved
-                );
-            }
-        }
-        if !reused {
-            match DefaultSolver::new(
-                &self.p,
-                &qv,
-                &self.a,
-                &b,
-                &self.cones,
-                self.settings.clone(),
-            ) {
-                Ok(mut s) => {
-                    s.solve();
-                    self.solver = Some(s);
-                }
-                Err(_) => {
-                    return QpResult {
-                        status: SolverStatus::NumericalError,
-                        d: vec![f64::NAN; n],
-                        lam: vec![0.0; self.n_rows],
-                        z_bound: vec![0.0; n],
-                        tau: 0.0,
-                        elastic_sum: 0.0,
-                        iterations: 0,
-                        time: start.elapsed().as_secs_f64(),
-                        active: None,
-                        on_active_set: false,
-                        kkt_factorizations,
-                        active_set_time,
-                    }
-                }
-            }
-        }
-        let solver = self.solver.as_ref().expect("solver built above");
-        let sol = &solver.solution;
-        let (d, lam, z_bound) = self.result(&sol.x, &sol.z);
+        let sol = last.expect("a subproblem has at least one solver");
+        let (d, lam, z_bound) = self.split(&sol.x, &sol.z);
+        let e_col0 = self.n + self.has_cone as usize + self.has_lift as usize;
         let elastic_sum = if self.elastic {
             sol.x[e_col0..].iter().sum()
         } else {
             0.0
+        };
+        let active = match sol.active {
+            Some(a) => Some(a),
+            None if sol.s.is_empty() => None,
+            None => self
+                .layout
+                .as_ref()
+                .map(|lay| lay.active_from(&sol.z, &sol.s)),
         };
         QpResult {
             status: sol.status,
             d,
             lam,
             z_bound,
-            tau: if self.has_cone { sol.x[n] } else { 0.0 },
+            tau: if self.has_cone { sol.x[self.n] } else { 0.0 },
             elastic_sum,
             iterations: sol.iterations,
-            time: start.elapsed().as_secs_f64(),
-            active: self
-                .layout
-                .as_ref()
-                .map(|lay| lay.active_from(&sol.z, &sol.s)),
-            on_active_set: false,
+            active,
+            on_active_set,
             kkt_factorizations,
             active_set_time,
         }
@@ -518,6 +526,7 @@ impl Subproblem {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::qp::default_chain;
 
     /// A deterministic pseudo-random sequence in [−1, 1).
     struct Lcg(u64);
@@ -613,8 +622,19 @@ mod tests {
 
     fn solve(cs: &Case, rounds: usize, guess: Option<&ActiveSet>) -> QpResult {
         let mut sub = Subproblem::new(
-            cs.n, cs.n_eq, cs.n_rows, &cs.fixed, &cs.hess, &cs.jac, None, None, false, 1e-10, 200,
+            cs.n,
+            cs.n_eq,
+            cs.n_rows,
+            &cs.fixed,
+            &cs.hess,
+            &cs.jac,
+            None,
+            None,
+            false,
+            1e-10,
+            200,
             rounds,
+            default_chain,
         );
         let data = QpData {
             hess: &cs.hess,

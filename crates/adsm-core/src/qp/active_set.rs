@@ -3,7 +3,7 @@
 //!
 //! Near a solution, and along a warm start, the set of active inequality rows and step
 //! bounds settles from one SQP iteration to the next. On that set the convex QP of
-//! [`crate::subproblem`] is the KKT system
+//! [`crate::qp::Subproblem`] is the KKT system
 //!
 //! ```text
 //! [ P   Cᵀ ] [ x ]   [ −q ]
@@ -18,6 +18,7 @@
 //! active-set manner (violated rows join, wrong-signed multipliers leave) for a few
 //! rounds, then the caller falls back to Clarabel.
 
+use super::{QpProblem, QpSolution, QpSolver, QpStatus};
 use crate::linalg::{factor_cached, pattern};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
@@ -387,6 +388,56 @@ impl ActiveSetSolver {
             seen.push(std::mem::replace(&mut w, next));
         }
         None
+    }
+}
+
+/// The active-set solve as a [`QpSolver`]: the guessed active set and a few
+/// primal–dual updates of it; "not found" hands the subproblem to the next solver.
+pub(crate) struct ActiveSetQp {
+    lay: Layout,
+    rounds: usize,
+    kkt: Option<ActiveSetSolver>,
+}
+
+impl ActiveSetQp {
+    /// For the rows at `lay`, trying at most `rounds` working sets.
+    pub(crate) fn new(lay: Layout, rounds: usize) -> ActiveSetQp {
+        ActiveSetQp {
+            lay,
+            rounds,
+            kkt: None,
+        }
+    }
+}
+
+impl QpSolver for ActiveSetQp {
+    fn solve(&mut self, qp: &QpProblem, guess: Option<&ActiveSet>) -> QpSolution {
+        let Some(g) = guess else {
+            return QpSolution::not_found(0);
+        };
+        let lay = &self.lay;
+        let kkt = self
+            .kkt
+            .get_or_insert_with(|| ActiveSetSolver::new(qp.p, qp.a, lay.clone()));
+        let f0 = kkt.factorizations;
+        let found = kkt.solve(qp.p, qp.q, qp.a, qp.b, g, self.rounds);
+        let kkt_factorizations = (kkt.factorizations - f0) as u32;
+        match found {
+            Some(f) => QpSolution {
+                status: QpStatus::Solved,
+                x: f.x,
+                z: f.z,
+                s: Vec::new(),
+                iterations: 0,
+                active: Some(f.active),
+                kkt_factorizations,
+            },
+            None => QpSolution::not_found(kkt_factorizations),
+        }
+    }
+
+    fn is_active_set(&self) -> bool {
+        true
     }
 }
 
