@@ -16,7 +16,6 @@
 pub mod check;
 pub mod convexify;
 pub mod error;
-pub mod filter;
 pub mod guess;
 pub mod io;
 pub(crate) mod linalg;

@@ -6,7 +6,7 @@ use crate::error::AdsmError;
 use crate::guess::{default_guess, warm_start};
 use crate::params::Params;
 use crate::solution::{build_solution, Solution};
-use crate::sqp::{Settings, SolveInfo, Sqp};
+use crate::sqp::{Settings, SolveInfo, Sqp, Stop};
 use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX};
 
 /// Solve the problem `p` from the default guess, or warm-started from `init`.
@@ -55,9 +55,15 @@ pub fn solve(
             .run(xs, warm);
         info.extend(out.info);
         let x = tr.unscale(&out.xs);
-        if !out.rescale {
+        if out.stop != Stop::Rescale {
             return Ok(build_solution(
-                &tr, settings, &x, out.status, info, out.lam, out.zb,
+                &tr,
+                settings,
+                &x,
+                out.stop.status(),
+                info,
+                out.lam,
+                out.zb,
             ));
         }
         let old_scale = tr.var_scale.clone();

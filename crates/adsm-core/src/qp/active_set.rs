@@ -46,6 +46,7 @@ pub struct ActiveSet {
 
 impl ActiveSet {
     /// Number of active rows and bounds.
+    #[cfg(test)]
     pub fn size(&self) -> usize {
         self.rows.iter().filter(|&&a| a).count() + self.bounds.iter().filter(|&&b| b != 0).count()
     }

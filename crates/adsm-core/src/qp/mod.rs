@@ -171,7 +171,7 @@ mod tests {
             Sqp::new(&tr, &st).with_qp_chain(chain).run(xs, None)
         };
         let (a, b) = (run(default_chain), run(clarabel_only));
-        assert!(a.status.is_success() && b.status.is_success());
+        assert!(a.stop.status().is_success() && b.stop.status().is_success());
         assert!(a.info.active_set_solves > 0);
         assert_eq!(b.info.active_set_solves, 0);
         let (fa, fb) = (tr.objective(&a.xs).0, tr.objective(&b.xs).0);

@@ -23,6 +23,7 @@ use clarabel::solver::SupportedConeT;
 use std::time::Instant;
 
 /// Values of one subproblem, all scaled.
+#[derive(Clone, Copy)]
 pub struct QpData<'a> {
     /// Hessian entries (upper triangle), pattern fixed across calls.
     pub hess: &'a Entries,
@@ -45,6 +46,7 @@ pub struct QpData<'a> {
 }
 
 /// The J_f part of a subproblem.
+#[derive(Clone, Copy)]
 pub struct ConeData<'a> {
     /// Scaled residuals r̂.
     pub r: &'a [f64],
