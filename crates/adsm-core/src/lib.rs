@@ -2,15 +2,17 @@
 //! Li et al. (J. Biomech. 2019), its two-phase trapezoidal transcription, an SQP
 //! solver on Clarabel, and the results a biomechanist compares with measured GRF.
 //!
-//! Modules, one concept each: [`params`] (validated inputs), [`model`] (dynamics,
-//! generic over the scalar), [`transcription`] (variables, constraints, exact
-//! derivatives), [`convexify`] (the PSD quadratic model of each iteration),
-//! [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`active_set`] (the same QP
-//! solved on a guessed active set by one LDLᵀ solve), [`sqp`] (globalized SQP), [`filter`] (its line-search filter),
-//! [`guess`] (initial guesses and warm starts), [`solution`] (results), [`check`]
-//! (independent feasibility re-check, energy balance, re-integration), [`reference`]
-//! (measured GRF files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with
-//! guarded continuation), [`io`] (atomic file writes), [`error`] (input errors).
+//! Public modules: [`params`] (validated inputs), [`model`] (dynamics, generic over
+//! the scalar; the leg's force law), [`transcription`] (variables, constraints, exact
+//! derivatives), [`convexify`] (the PSD quadratic model of each iteration), [`sqp`]
+//! (globalized SQP: settings, status, diagnostics), [`solve`] (the entry point with
+//! its rescaling restarts), [`guess`] (initial guesses and warm starts), [`solution`]
+//! (results), [`signal`] (resampling, peak counts), [`check`] (independent
+//! feasibility re-check, energy balance, re-integration), [`reference`] (measured GRF
+//! files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with guarded
+//! continuation), [`io`] (atomic file writes), [`error`] (input errors). Internal:
+//! `linalg` (sparse entries, patterns, cached LDLᵀ) and `qp` (the subproblem and
+//! its solvers). The module map is in `docs/architecture.md`.
 #![warn(missing_docs)]
 
 pub mod check;
@@ -31,6 +33,7 @@ pub mod sweep;
 pub mod transcription;
 
 pub use error::{AdsmError, Range};
+pub use model::LegLaw;
 pub use params::{Mesh, Params, ParamsBuilder};
 pub use solution::Solution;
 pub use solve::solve;

@@ -1,5 +1,10 @@
 //! The ADSM model (SPEC §1), written once, generic over the scalar so that the same
-//! code gives values (`f64`) and exact first and second derivatives (num-dual).
+//! code gives values (`f64`) and exact first and second derivatives (num-dual). The
+//! leg's force law is [`LegLaw`] (`leg_law.rs`).
+
+mod leg_law;
+
+pub use leg_law::LegLaw;
 
 use crate::params::Params;
 use num_dual::DualNum;
@@ -15,10 +20,8 @@ pub struct Model {
     pub mass: f64,
     /// Gravity g (m/s²).
     pub gravity: f64,
-    /// Stiffness k (N/m).
-    pub k: f64,
-    /// Damping c (N·s/m²).
-    pub c: f64,
+    /// The leg's force law.
+    pub law: LegLaw,
     /// Step length (m): leg 2's foot is at (−Lstep, 0).
     pub step_length: f64,
     /// Maximal leg length (m).
@@ -31,8 +34,7 @@ impl Model {
         Model {
             mass: p.mass,
             gravity: p.gravity,
-            k: p.k,
-            c: p.c,
+            law: LegLaw::HuntCrossley { k: p.k, c: p.c },
             step_length: p.step_length,
             l_max: p.l_max,
         }
@@ -47,9 +49,9 @@ impl Model {
         }
     }
 
-    /// Hunt–Crossley leg force, positive when pushing: F = −s·(k − c·ṡ) (N).
+    /// Leg force of the law, positive when pushing (N).
     pub fn leg_force<D: Scalar>(&self, s: D, sd: D) -> D {
-        -s * (-sd * self.c + self.k)
+        self.law.force(s, sd)
     }
 
     /// Leg length from the foot at `foot_x` to the CoM (m).

@@ -1,0 +1,84 @@
+//! The leg's force law: the force along the leg from the spring deflection s and its
+//! rate ṡ. Hunt–Crossley (SPEC §1) is the model's; another law is one more variant
+//! here, written once, generic over the scalar like the rest of the model.
+
+use super::Scalar;
+
+/// Force law of the leg's spring-damper, positive when pushing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LegLaw {
+    /// Hunt–Crossley contact: F = −s·(k − c·ṡ), stiffness k (N/m), damping c (N·s/m²).
+    HuntCrossley {
+        /// Stiffness k (N/m).
+        k: f64,
+        /// Damping c (N·s/m²).
+        c: f64,
+    },
+    /// The Hunt–Crossley force in another algebraic form, F = c·s·ṡ − k·s (test seam).
+    #[cfg(test)]
+    HuntCrossleyExpanded {
+        /// Stiffness k (N/m).
+        k: f64,
+        /// Damping c (N·s/m²).
+        c: f64,
+    },
+}
+
+impl LegLaw {
+    /// Leg force F(s, ṡ) (N).
+    pub fn force<D: Scalar>(&self, s: D, sd: D) -> D {
+        match *self {
+            LegLaw::HuntCrossley { k, c } => -s * (-sd * c + k),
+            #[cfg(test)]
+            LegLaw::HuntCrossleyExpanded { k, c } => s * sd * c - s * k,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guess::default_guess;
+    use crate::params::Params;
+    use crate::sqp::{Settings, Sqp};
+    use crate::transcription::Transcription;
+    use num_dual::Dual64;
+
+    /// Both forms agree in value and derivative to rounding.
+    #[test]
+    fn both_forms_of_the_law_evaluate_alike() {
+        let (k, c) = (5e4, 2e4);
+        let a = LegLaw::HuntCrossley { k, c };
+        let b = LegLaw::HuntCrossleyExpanded { k, c };
+        for &(s, sd) in &[(0.0f64, 0.0f64), (0.01, -0.3), (0.05, 0.2), (-0.02, 1.0)] {
+            let (fa, fb) = (a.force(s, sd), b.force(s, sd));
+            assert!((fa - fb).abs() <= 1e-9 * fa.abs().max(1.0), "{fa} vs {fb}");
+            let (da, db) = (
+                a.force(Dual64::from(s).derivative(), Dual64::from(sd)),
+                b.force(Dual64::from(s).derivative(), Dual64::from(sd)),
+            );
+            assert!((da.eps - db.eps).abs() <= 1e-9 * da.eps.abs().max(1.0));
+        }
+    }
+
+    /// A transcription whose leg law is the other form reaches the same optimum: the
+    /// law is the model's only source of the leg force and its derivatives.
+    #[test]
+    fn the_other_form_reaches_the_same_optimum() {
+        let p = Params::builder().mesh(10, 20).build().unwrap();
+        let st = Settings::default();
+        let run = |law: Option<LegLaw>| {
+            let mut tr = Transcription::new(&p);
+            if let Some(law) = law {
+                tr.model.law = law;
+            }
+            let xs = tr.scale(&default_guess(&tr));
+            let out = Sqp::new(&tr, &st).run(xs, None);
+            (out.stop.status(), tr.objective(&out.xs).0)
+        };
+        let (sa, fa) = run(None);
+        let (sb, fb) = run(Some(LegLaw::HuntCrossleyExpanded { k: p.k, c: p.c }));
+        assert!(sa.is_success() && sb.is_success(), "{sa} {sb}");
+        assert!((fa - fb).abs() <= 1e-6 * fa.abs(), "{fa} vs {fb}");
+    }
+}
