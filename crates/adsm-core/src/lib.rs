@@ -25,6 +25,8 @@ pub mod model;
 pub mod params;
 pub(crate) mod qp;
 pub mod reference;
+#[cfg(test)]
+mod seams;
 pub mod signal;
 pub mod solution;
 pub mod solve;

@@ -2,7 +2,7 @@
 //! rate ṡ. Hunt–Crossley (SPEC §1) is the model's; another law is one more variant
 //! here, written once, generic over the scalar like the rest of the model.
 
-use super::Scalar;
+use super::scalar::Scalar;
 
 /// Force law of the leg's spring-damper, positive when pushing.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,10 +38,6 @@ impl LegLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::guess::default_guess;
-    use crate::params::Params;
-    use crate::sqp::{Settings, Sqp};
-    use crate::transcription::Transcription;
     use num_dual::Dual64;
 
     /// Both forms agree in value and derivative to rounding.
@@ -59,26 +55,5 @@ mod tests {
             );
             assert!((da.eps - db.eps).abs() <= 1e-9 * da.eps.abs().max(1.0));
         }
-    }
-
-    /// A transcription whose leg law is the other form reaches the same optimum: the
-    /// law is the model's only source of the leg force and its derivatives.
-    #[test]
-    fn the_other_form_reaches_the_same_optimum() {
-        let p = Params::builder().mesh(10, 20).build().unwrap();
-        let st = Settings::default();
-        let run = |law: Option<LegLaw>| {
-            let mut tr = Transcription::new(&p);
-            if let Some(law) = law {
-                tr.model.law = law;
-            }
-            let xs = tr.scale(&default_guess(&tr));
-            let out = Sqp::new(&tr, &st).run(xs, None);
-            (out.stop.status(), tr.objective(&out.xs).0)
-        };
-        let (sa, fa) = run(None);
-        let (sb, fb) = run(Some(LegLaw::HuntCrossleyExpanded { k: p.k, c: p.c }));
-        assert!(sa.is_success() && sb.is_success(), "{sa} {sb}");
-        assert!((fa - fb).abs() <= 1e-6 * fa.abs(), "{fa} vs {fb}");
     }
 }

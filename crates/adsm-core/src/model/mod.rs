@@ -3,15 +3,12 @@
 //! leg's force law is [`LegLaw`] (`leg_law.rs`).
 
 mod leg_law;
+mod scalar;
 
 pub use leg_law::LegLaw;
+pub use scalar::Scalar;
 
 use crate::params::Params;
-use num_dual::DualNum;
-
-/// Scalar type of the model: `f64` or a num-dual number over `f64`.
-pub trait Scalar: DualNum<Primitive = f64> + Copy {}
-impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
 
 /// Physical constants of one problem, copied out of [`Params`] for the hot loops.
 #[derive(Clone, Copy, Debug)]

@@ -18,7 +18,8 @@
 //! active-set manner (violated rows join, wrong-signed multipliers leave) for a few
 //! rounds, then the caller falls back to Clarabel.
 
-use super::{QpProblem, QpSolution, QpSolver, QpStatus};
+use super::solver::{QpProblem, QpSolution, QpSolver, QpStatus};
+use super::working_set::{ActiveSet, Layout};
 use crate::linalg::{factor_cached, pattern};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
@@ -32,81 +33,6 @@ const DUAL_REG: f64 = 1e-10;
 
 /// Iterative refinement steps against the unregularized system.
 const REFINE_STEPS: usize = 6;
-
-/// Which inequality rows and which step bounds a subproblem solution holds as
-/// equalities: `rows[r]` for the r-th inequality row, `bounds[i]` = +1 (upper), −1
-/// (lower) or 0 for variable i (fixed variables: 0).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ActiveSet {
-    /// Active inequality rows.
-    pub rows: Vec<bool>,
-    /// Active bound per variable.
-    pub bounds: Vec<i8>,
-}
-
-impl ActiveSet {
-    /// Number of active rows and bounds.
-    #[cfg(test)]
-    pub fn size(&self) -> usize {
-        self.rows.iter().filter(|&&a| a).count() + self.bounds.iter().filter(|&&b| b != 0).count()
-    }
-}
-
-/// Where the subproblem's rows sit in Clarabel's layout (plain variant, no cone):
-/// rows `[0, row_ineq0)` are always equalities (linearized equalities, fixed
-/// variables, the lift row), then the inequality rows, then two bound rows per free
-/// variable (upper `x ≤ b`, lower `−x ≤ b`).
-#[derive(Clone, Debug)]
-pub(crate) struct Layout {
-    /// Columns of the step (variables plus the lifted one).
-    pub n_x: usize,
-    /// Number of NLP variables (bound entries are per variable).
-    pub n: usize,
-    /// First inequality row.
-    pub row_ineq0: usize,
-    /// First bound row.
-    pub row_bound0: usize,
-    /// Free variables, in bound-row order.
-    pub free: Vec<usize>,
-}
-
-impl Layout {
-    fn n_ineq(&self) -> usize {
-        self.row_bound0 - self.row_ineq0
-    }
-    /// KKT constraint rows: the always-equal rows, the inequality rows, one per free
-    /// variable.
-    fn n_c(&self) -> usize {
-        self.row_bound0 + self.free.len()
-    }
-
-    /// The active set of a solution in Clarabel's layout: a row or bound is active
-    /// where its multiplier exceeds its slack `s = b − A x`.
-    pub fn active_from(&self, z: &[f64], s: &[f64]) -> ActiveSet {
-        let rows = (0..self.n_ineq())
-            .map(|r| z[self.row_ineq0 + r] > s[self.row_ineq0 + r])
-            .collect();
-        let mut bounds = vec![0i8; self.n];
-        for (k, &i) in self.free.iter().enumerate() {
-            let (up, lo) = (self.row_bound0 + 2 * k, self.row_bound0 + 2 * k + 1);
-            let up_active = z[up] > s[up];
-            let lo_active = z[lo] > s[lo];
-            bounds[i] = match (up_active, lo_active) {
-                (true, true) => {
-                    if z[up] >= z[lo] {
-                        1
-                    } else {
-                        -1
-                    }
-                }
-                (true, false) => 1,
-                (false, true) => -1,
-                _ => 0,
-            };
-        }
-        ActiveSet { rows, bounds }
-    }
-}
 
 /// A solution found on an active set, in Clarabel's layout.
 pub(crate) struct Found {

@@ -1,7 +1,7 @@
 //! Clarabel's interior-point method as a [`QpSolver`].
 
-use super::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus};
-use crate::qp::ActiveSet;
+use super::solver::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus};
+use super::working_set::ActiveSet;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };

@@ -16,7 +16,8 @@
 //! precomputed positions. The structure's [`QpSolver`] chain then solves it (see
 //! [`crate::qp::default_chain`]).
 
-use super::{ActiveSet, Layout, QpProblem, QpSetup, QpSolution, QpSolver, SolverChain};
+use super::solver::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus, SolverChain};
+use super::working_set::{ActiveSet, Layout};
 use crate::linalg::{pattern, Entries};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
@@ -62,7 +63,7 @@ pub struct ConeData<'a> {
 #[derive(Clone, Debug)]
 pub struct QpResult {
     /// The solver's status.
-    pub status: super::QpStatus,
+    pub status: QpStatus,
     /// Step d (scaled).
     pub d: Vec<f64>,
     /// Multipliers of the constraint rows (scaled, NLP sign convention).
@@ -528,7 +529,7 @@ impl Subproblem {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::qp::default_chain;
+    use crate::qp::chain::default_chain;
 
     /// A deterministic pseudo-random sequence in [−1, 1).
     struct Lcg(u64);

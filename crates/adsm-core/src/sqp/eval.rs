@@ -1,8 +1,8 @@
 //! Evaluations at a point, counted: constraints, objective and its derivatives, the
 //! violation measures and the scaled KKT test.
 
+use super::solver::Sqp;
 use super::state::{Evaluation, Kkt};
-use super::Sqp;
 use crate::transcription::ConstraintEval;
 use std::time::Instant;
 

@@ -3,11 +3,15 @@
 
 use super::acceptance::Acceptance;
 use super::info::note_qp;
+use super::solver::Sqp;
 use super::state::{Evaluation, Iterate, Kkt};
-use super::{Sqp, NOISE_PRED};
 use crate::qp::{QpData, QpResult, Subproblem};
 use crate::transcription::ConstraintEval;
 use std::time::Instant;
+
+/// Relative predicted merit decrease below which a feasible full step is taken even
+/// if the merit function, at rounding level, does not decrease.
+const NOISE_PRED: f64 = 1e-10;
 
 /// The outcome of a line search.
 pub(super) struct Trial {

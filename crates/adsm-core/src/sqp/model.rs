@@ -2,12 +2,15 @@
 //! [`crate::convexify`]), at alpha = 0 with the secant correction of the clipped
 //! fallback, and the multipliers of the augmented model mapped back.
 
+use super::solver::Sqp;
 use super::state::{Evaluation, Iterate, Workspace};
-use super::{Sqp, BOUND_ACTIVE};
 use crate::convexify::{secant_downdate, Convexifier, Model as HessModel};
 use crate::linalg::Entries;
 use crate::qp::QpResult;
 use std::time::Instant;
+
+/// Scaled distance at which a bound or inequality counts as active.
+const BOUND_ACTIVE: f64 = 1e-7;
 
 /// The model an iteration built.
 pub(super) struct QuadModel {

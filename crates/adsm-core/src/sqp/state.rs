@@ -2,7 +2,7 @@
 //! multipliers, the globalization's memory, the evaluations and the reused
 //! structures.
 
-use super::Sqp;
+use super::solver::Sqp;
 use crate::convexify::Convexifier;
 use crate::linalg::Entries;
 use crate::qp::{ActiveSet, Subproblem};

@@ -5,11 +5,19 @@
 use super::info::{note_qp, Stop};
 use super::line_search::Trial;
 use super::model::QuadModel;
+use super::solver::Sqp;
 use super::state::{Evaluation, Iterate, QpKind, Subproblems, Workspace};
-use super::{Sqp, ACTIVE_SET_STALLS, MIN_RADIUS, RADIUS_CUT};
 use crate::convexify::Model as HessModel;
 use crate::qp::{ConeData, QpData, QpResult, Subproblem};
 use std::time::Instant;
+
+/// Factor by which the box shrinks after a cut step (the cut step itself is taken).
+const RADIUS_CUT: f64 = 0.5;
+/// Smallest step box (scaled units).
+const MIN_RADIUS: f64 = 1e-6;
+/// Successive tiny steps (< 1e-6) from active-set subproblems after which the rest of
+/// a solve uses Clarabel alone (see the SQP loop).
+const ACTIVE_SET_STALLS: usize = 3;
 
 impl Sqp<'_> {
     /// The subproblem structure model `qm` needs.

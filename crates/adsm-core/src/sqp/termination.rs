@@ -2,9 +2,17 @@
 //! failed line search, and the final diagnostics.
 
 use super::info::{SqpOutput, Stop};
+use super::solver::Sqp;
 use super::state::{Evaluation, Iterate, Kkt, Workspace};
-use super::{Sqp, RESCALE_MIN_ITER, RESCALE_RATIO};
 use std::time::Instant;
+
+/// A run that may stop for a rescale does so when the double-support controls' scale
+/// ratio of the current T_DS ([`Transcription::ds_control_ratio`]) differs from the
+/// factor in use by more than this factor.
+const RESCALE_RATIO: f64 = 2.0;
+/// Iterations a run makes before it may stop for a rescale (the first iterations of
+/// a cold solve move T_DS widely).
+const RESCALE_MIN_ITER: usize = 10;
 
 impl Sqp<'_> {
     /// Print the iteration's line (verbose).
