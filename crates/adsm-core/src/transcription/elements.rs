@@ -1,0 +1,113 @@
+//! The element functions, in physical units and generic over the scalar: collocation
+//! defects, periodicity, powers, J_f's residuals.
+
+use super::layout::Phase;
+use super::problem::Transcription;
+use crate::model::{hermite_mid, Scalar};
+use nalgebra::SVector;
+
+pub(super) fn gather<const M: usize>(x: &[f64], idx: &[usize; M]) -> [f64; M] {
+    std::array::from_fn(|i| x[idx[i]])
+}
+
+pub(super) fn to_arr<D: Copy, const M: usize>(sv: &SVector<D, M>) -> [D; M] {
+    std::array::from_fn(|i| sv[i])
+}
+
+impl Transcription {
+    pub(super) fn defect_ds<D: Scalar>(&self, v: &[D; 19]) -> [D; 8] {
+        let za: [D; 8] = std::array::from_fn(|i| v[i]);
+        let zb: [D; 8] = std::array::from_fn(|i| v[8 + i]);
+        let h = self.h_of(Phase::Ds, v[18]);
+        let fa = self.model.rhs_ds(&za, v[16], v[17]);
+        let fb = self.model.rhs_ds(&zb, v[16], v[17]);
+        std::array::from_fn(|k| zb[k] - za[k] - h * 0.5 * (fa[k] + fb[k]))
+    }
+
+    pub(super) fn defect_ss<D: Scalar>(&self, v: &[D; 14]) -> [D; 6] {
+        let za: [D; 6] = std::array::from_fn(|i| v[i]);
+        let zb: [D; 6] = std::array::from_fn(|i| v[6 + i]);
+        let h = self.h_of(Phase::Ss, v[13]);
+        let fa = self.model.rhs_ss(&za, v[12]);
+        let fb = self.model.rhs_ss(&zb, v[12]);
+        std::array::from_fn(|k| zb[k] - za[k] - h * 0.5 * (fa[k] + fb[k]))
+    }
+
+    /// −(h/2)·λᵀ f(z, u) for one node of a DS interval: v = (z(8), u1, u2, T_DS).
+    pub(super) fn defect_ds_node_phi<D: Scalar>(&self, v: &[D; 11], lam: &[f64; 8]) -> D {
+        let z: [D; 8] = std::array::from_fn(|i| v[i]);
+        let f = self.model.rhs_ds(&z, v[8], v[9]);
+        let h = self.h_of(Phase::Ds, v[10]);
+        let mut acc = D::from(0.0);
+        for k in 0..8 {
+            acc += f[k] * lam[k];
+        }
+        -h * 0.5 * acc
+    }
+
+    /// −(h/2)·λᵀ f(z, u) for one node of an SS interval: v = (z(6), u1, T_DS).
+    pub(super) fn defect_ss_node_phi<D: Scalar>(&self, v: &[D; 8], lam: &[f64; 6]) -> D {
+        let z: [D; 6] = std::array::from_fn(|i| v[i]);
+        let f = self.model.rhs_ss(&z, v[6]);
+        let h = self.h_of(Phase::Ss, v[7]);
+        let mut acc = D::from(0.0);
+        for k in 0..6 {
+            acc += f[k] * lam[k];
+        }
+        -h * 0.5 * acc
+    }
+
+    pub(super) fn periodic<D: Scalar>(&self, v: &[D; 12]) -> [D; 6] {
+        let mut c: [D; 6] = std::array::from_fn(|k| v[6 + k] - v[k]);
+        c[0] -= self.params.step_length;
+        c
+    }
+
+    /// Power of a leg at a node: v = (x, y, ẋ, ẏ, s, ṡ).
+    pub(super) fn power_node<D: Scalar>(&self, v: &[D; 6], foot: f64) -> D {
+        self.model
+            .leg_power(&[v[0], v[1], v[2], v[3]], v[4], v[5], foot)
+    }
+
+    /// Power of leg `leg` at the midpoint of a DS interval: v = (z_j(8), z_{j+1}(8), T_DS).
+    pub(super) fn power_mid_ds<D: Scalar>(&self, v: &[D; 17], leg: usize) -> D {
+        let za: [D; 8] = std::array::from_fn(|i| v[i]);
+        let zb: [D; 8] = std::array::from_fn(|i| v[8 + i]);
+        let h = self.h_of(Phase::Ds, v[16]);
+        let zero = D::from(0.0);
+        let fa = self.model.rhs_ds(&za, zero, zero);
+        let fb = self.model.rhs_ds(&zb, zero, zero);
+        let com: [D; 4] = std::array::from_fn(|k| hermite_mid(za[k], zb[k], fa[k], fb[k], h));
+        let (is, isd) = if leg == 1 { (4, 5) } else { (6, 7) };
+        let s = hermite_mid(za[is], zb[is], za[isd], zb[isd], h);
+        let sd = (za[isd] + zb[isd]) * 0.5;
+        self.model.leg_power(&com, s, sd, self.model.foot_x(leg))
+    }
+
+    /// Power of leg 1 at the midpoint of an SS interval: v = (z_j(6), z_{j+1}(6), T_DS).
+    pub(super) fn power_mid_ss<D: Scalar>(&self, v: &[D; 13]) -> D {
+        let za: [D; 6] = std::array::from_fn(|i| v[i]);
+        let zb: [D; 6] = std::array::from_fn(|i| v[6 + i]);
+        let h = self.h_of(Phase::Ss, v[12]);
+        let zero = D::from(0.0);
+        let fa = self.model.rhs_ss(&za, zero);
+        let fb = self.model.rhs_ss(&zb, zero);
+        let com: [D; 4] = std::array::from_fn(|k| hermite_mid(za[k], zb[k], fa[k], fb[k], h));
+        let s = hermite_mid(za[4], zb[4], za[5], zb[5], h);
+        let sd = (za[5] + zb[5]) * 0.5;
+        self.model.leg_power(&com, s, sd, self.model.foot_x(1))
+    }
+
+    /// J_f residual r_i = sqrt(w_i)·D2_i: v = (s, ṡ) of samples i−1, i, i+1, then T_DS.
+    pub(super) fn jf_residual<D: Scalar>(&self, v: &[D; 7], g0: Phase, g1: Phase) -> D {
+        let f0 = self.model.leg_force(v[0], v[1]);
+        let f1 = self.model.leg_force(v[2], v[3]);
+        let f2 = self.model.leg_force(v[4], v[5]);
+        let h0 = self.h_of(g0, v[6]);
+        let h1 = self.h_of(g1, v[6]);
+        let d2 = ((f2 - f1) / h1 - (f1 - f0) / h0) * 2.0 / (h0 + h1);
+        ((h0 + h1) * 0.5).sqrt() * d2
+    }
+
+    // ----- assembled evaluations -----
+}

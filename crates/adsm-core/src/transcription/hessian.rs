@@ -1,0 +1,340 @@
+//! The exact Lagrangian Hessian, and its element-wise PSD clipping for the fallback
+//! model.
+
+use super::elements::{gather, to_arr};
+use super::problem::Transcription;
+use crate::linalg::Entries;
+use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
+use num_dual::hessian;
+
+impl Transcription {
+    /// Block-convexified Hessian of the scaled Lagrangian
+    /// `f̃ + Σ λ̃_r c̃_r` with respect to x̃: each element's exact Hessian (in scaled
+    /// variables) has its negative eigenvalues clipped to zero, so the sum is PSD.
+    /// Entries are upper-triangular (row ≤ col), in a fixed order.
+    ///
+    /// The J_f part contributes `alpha/J0 · Σ (r_i/J_f)·∇²r_i`; the curvature of the norm
+    /// itself comes from [`Self::jf_norm_model`] (exact model) or from the second-order
+    /// cone of the subproblem (clipped fallback). Entries in the T_DS row
+    /// stay exact in both modes: the convexified matrix is PSD except possibly through
+    /// T_DS, which [`crate::convexify`] repairs by its Schur complement.
+    pub fn lagrangian_hessian(&self, xs: &[f64], lam: &[f64], convexify: bool, out: &mut Entries) {
+        let mut outs = if convexify {
+            HessianOuts {
+                exact: None,
+                clipped: Some(out),
+            }
+        } else {
+            HessianOuts {
+                exact: Some(out),
+                clipped: None,
+            }
+        };
+        self.lagrangian_hessians(xs, lam, &mut outs);
+    }
+
+    /// Both Hessians of [`Transcription::lagrangian_hessian`] (exact and convexified)
+    /// from one pass over the elements: the element Hessians, the costly part, are
+    /// evaluated once. Each output gets the same entries as its own call would.
+    pub fn lagrangian_hessian_pair(
+        &self,
+        xs: &[f64],
+        lam: &[f64],
+        exact: &mut Entries,
+        clipped: &mut Entries,
+    ) {
+        let mut outs = HessianOuts {
+            exact: Some(exact),
+            clipped: Some(clipped),
+        };
+        self.lagrangian_hessians(xs, lam, &mut outs);
+    }
+
+    fn lagrangian_hessians(&self, xs: &[f64], lam: &[f64], outs: &mut HessianOuts) {
+        let out = outs;
+        let x = self.unscale(xs);
+        let l = &self.layout;
+        out.start();
+        // physical multiplier of row r: λ̃_r / σ_r
+        let lp = |r: usize| lam[r] / self.row_scale[r];
+        let mut row = 0;
+        for j in 0..l.n() {
+            if j < l.n_ds {
+                let lam8: [f64; 8] = std::array::from_fn(|k| lp(row + k));
+                for node in [j, j + 1] {
+                    let mut idx = [0usize; 11];
+                    idx[..8].copy_from_slice(&l.ds_state(node));
+                    idx[8] = l.u1(j);
+                    idx[9] = l.u2(j);
+                    idx[10] = l.tds;
+                    let (idx, h) = element_hessian!(x, idx, |v| self.defect_ds_node_phi(v, &lam8));
+                    self.push_psd(out, &idx, h);
+                }
+                row += 8;
+            } else {
+                let lam6: [f64; 6] = std::array::from_fn(|k| lp(row + k));
+                for node in [j, j + 1] {
+                    let mut idx = [0usize; 8];
+                    idx[..6].copy_from_slice(&l.ss_state(node));
+                    idx[6] = l.u1(j);
+                    idx[7] = l.tds;
+                    let (idx, h) = element_hessian!(x, idx, |v| self.defect_ss_node_phi(v, &lam6));
+                    self.push_psd(out, &idx, h);
+                }
+                row += 6;
+            }
+        }
+        row += 6; // periodicity is linear
+        if l.has_slacks {
+            for leg in [1usize, 2] {
+                let n_int = if leg == 1 { l.n() } else { l.n_ds };
+                let foot = self.model.foot_x(leg);
+                for pt in 0..=2 * n_int {
+                    let mu = lp(row);
+                    row += 1;
+                    if pt % 2 == 0 {
+                        let node = pt / 2;
+                        let (is, isd) = if leg == 1 {
+                            (l.z1(node, 4), l.z1(node, 5))
+                        } else {
+                            (l.z2(node, 0), l.z2(node, 1))
+                        };
+                        let idx = [
+                            l.z1(node, 0),
+                            l.z1(node, 1),
+                            l.z1(node, 2),
+                            l.z1(node, 3),
+                            is,
+                            isd,
+                        ];
+                        let (idx, h) = element_hessian!(x, idx, |v| self.power_node(v, foot) * mu);
+                        self.push_psd(out, &idx, h);
+                    } else {
+                        let j = pt / 2;
+                        if j < l.n_ds {
+                            let mut idx = [0usize; 17];
+                            idx[..8].copy_from_slice(&l.ds_state(j));
+                            idx[8..16].copy_from_slice(&l.ds_state(j + 1));
+                            idx[16] = l.tds;
+                            let (idx, h) =
+                                element_hessian!(x, idx, |v| self.power_mid_ds(v, leg) * mu);
+                            self.push_psd(out, &idx, h);
+                        } else {
+                            let mut idx = [0usize; 13];
+                            idx[..6].copy_from_slice(&l.ss_state(j));
+                            idx[6..12].copy_from_slice(&l.ss_state(j + 1));
+                            idx[12] = l.tds;
+                            let (idx, h) = element_hessian!(x, idx, |v| self.power_mid_ss(v) * mu);
+                            self.push_psd(out, &idx, h);
+                        }
+                    }
+                }
+            }
+        }
+        let lmax = self.params.l_max;
+        for (leg, nodes) in [(1usize, 0..=l.n()), (2, 1..=l.n_ds)] {
+            let foot = self.model.foot_x(leg);
+            for node in nodes {
+                let mu = lp(row);
+                row += 1;
+                let idx = [l.z1(node, 0), l.z1(node, 1)];
+                let (idx, h) =
+                    element_hessian!(x, idx, |v| (self.model.leg_length(v[0], v[1], foot) - lmax)
+                        * mu);
+                self.push_psd(out, &idx, h);
+            }
+        }
+        for (leg, nodes) in [(1usize, 1..=l.n()), (2, 1..=l.n_ds.saturating_sub(1))] {
+            for node in nodes {
+                if leg == 2 && node >= l.n_ds {
+                    continue;
+                }
+                let mu = lp(row);
+                row += 1;
+                let idx = if leg == 1 {
+                    [l.z1(node, 4), l.z1(node, 5)]
+                } else {
+                    [l.z2(node, 0), l.z2(node, 1)]
+                };
+                let (idx, h) = element_hessian!(x, idx, |v| -self.model.leg_force(v[0], v[1]) * mu);
+                self.push_psd(out, &idx, h);
+            }
+        }
+        debug_assert_eq!(row, self.n_rows());
+        if l.has_slacks {
+            self.work_tds_coupling(out);
+        }
+        if self.params.alpha > 0.0 {
+            self.jf_hessian(xs, &x, out);
+        }
+    }
+
+    /// J_w is bilinear in T_DS and the slacks: exact entries, or zero (same pattern)
+    /// in the convexified model: the slacks have no curvature of their own, so no PSD
+    /// completion of this coupling exists short of a huge T_DS curvature.
+    fn work_tds_coupling(&self, out: &mut HessianOuts) {
+        let l = &self.layout;
+        let w = (1.0 - self.params.alpha) / self.scales.obj;
+        let (bp, bm) = (self.params.b_pos, self.params.b_neg);
+        let mut coef = vec![0.0; l.n_var];
+        for leg in [1usize, 2] {
+            let n_int = if leg == 1 { l.n() } else { l.n_ds };
+            for j in 0..n_int {
+                let dh = self.dh_dtds(l.phase(j)) / 6.0;
+                for (pt, wt) in [(2 * j, 1.0), (2 * j + 1, 4.0), (2 * j + 2, 1.0)] {
+                    let (ip, im) = if leg == 1 {
+                        (l.p1(pt, false), l.p1(pt, true))
+                    } else {
+                        (l.p2(pt, false), l.p2(pt, true))
+                    };
+                    coef[ip] += w * dh * wt / bp;
+                    coef[im] += w * dh * wt / bm;
+                }
+            }
+        }
+        let st = self.var_scale[l.tds];
+        for (i, &cf) in coef.iter().enumerate().skip(l.tds + 1) {
+            out.push(l.tds, i, cf * st * self.var_scale[i], 0.0);
+        }
+    }
+
+    /// J_f's curvature through its residuals' second derivatives, weighted by r/J_f.
+    fn jf_hessian(&self, xs: &[f64], x: &[f64], out: &mut HessianOuts) {
+        let l = &self.layout;
+        let r = self.jf_residuals(xs, None);
+        let jf = Self::jf_from_residuals(&r);
+        let k = l.n_force_samples();
+        for i in 1..k - 1 {
+            let (a0, a1) = l.force_sample(i - 1);
+            let (b0, b1) = l.force_sample(i);
+            let (c0, c1) = l.force_sample(i + 1);
+            let idx = [a0, a1, b0, b1, c0, c1, l.tds];
+            let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
+            let wgt = self.params.alpha / self.scales.obj * r[i - 1] / jf;
+            let (idx, h) = element_hessian!(x, idx, |v| self.jf_residual(v, g0, g1) * wgt);
+            self.push_psd(out, &idx, h);
+        }
+    }
+
+    /// Scale an element Hessian to x̃, push its upper triangle to the exact output
+    /// and, with negative eigenvalues clipped, to the convexified one.
+    fn push_psd<const M: usize>(
+        &self,
+        out: &mut HessianOuts,
+        idx: &[usize; M],
+        h: SMatrix<f64, M, M>,
+    ) {
+        let mut hs = h;
+        for a in 0..M {
+            for b in 0..M {
+                hs[(a, b)] *= self.var_scale[idx[a]] * self.var_scale[idx[b]];
+            }
+        }
+        // T_DS (when present, always the last index) is left exact: clipping it in every
+        // element would pile up curvature on the one variable all elements share. The
+        // model builder restores PSD through the Schur complement of T_DS instead.
+        let tds_last = idx[M - 1] == self.layout.tds;
+        let clipped = if out.clipped.is_none() {
+            hs
+        } else if tds_last {
+            let mut out = hs;
+            let sub = DMatrix::from_fn(M - 1, M - 1, |a, b| hs[(a, b)]);
+            let c = clip_psd_dyn(sub);
+            for a in 0..M - 1 {
+                for b in 0..M - 1 {
+                    out[(a, b)] = c[(a, b)];
+                }
+            }
+            out
+        } else {
+            clip_psd(hs)
+        };
+        for a in 0..M {
+            for b in a..M {
+                let (r, c) = if idx[a] <= idx[b] {
+                    (idx[a], idx[b])
+                } else {
+                    (idx[b], idx[a])
+                };
+                out.push(r, c, hs[(a, b)], clipped[(a, b)]);
+            }
+        }
+    }
+}
+
+/// Where one pass of the Lagrangian Hessian goes: the exact entries, the
+/// convexified ones, or both (same pattern and order).
+struct HessianOuts<'a> {
+    exact: Option<&'a mut Entries>,
+    clipped: Option<&'a mut Entries>,
+}
+
+impl HessianOuts<'_> {
+    fn start(&mut self) {
+        for e in [self.exact.as_deref_mut(), self.clipped.as_deref_mut()]
+            .into_iter()
+            .flatten()
+        {
+            e.start();
+        }
+    }
+
+    fn push(&mut self, r: usize, c: usize, exact: f64, clipped: f64) {
+        if let Some(e) = self.exact.as_deref_mut() {
+            e.push(r, c, exact);
+        }
+        if let Some(e) = self.clipped.as_deref_mut() {
+            e.push(r, c, clipped);
+        }
+    }
+}
+
+/// Nearest PSD matrix of a dynamic symmetric matrix: negative eigenvalues set to zero.
+pub fn clip_psd_dyn(h: DMatrix<f64>) -> DMatrix<f64> {
+    let m = h.nrows();
+    let sym = (&h + h.transpose()) * 0.5;
+    let eig = SymmetricEigen::new(sym.clone());
+    if eig.eigenvalues.iter().all(|&e| e >= 0.0) {
+        return sym;
+    }
+    let mut out = DMatrix::zeros(m, m);
+    for (k, &e) in eig.eigenvalues.iter().enumerate() {
+        if e > 0.0 {
+            let q = eig.eigenvectors.column(k);
+            out += e * q * q.transpose();
+        }
+    }
+    out
+}
+
+/// Nearest PSD matrix (Frobenius): negative eigenvalues set to zero.
+pub fn clip_psd<const M: usize>(h: SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
+    if h.amax() == 0.0 {
+        return h;
+    }
+    let sym = (h + h.transpose()) * 0.5;
+    // Cheap exit: diagonally dominant with a non-negative diagonal is PSD.
+    let dominant = (0..M).all(|a| {
+        let off: f64 = (0..M).filter(|&b| b != a).map(|b| sym[(a, b)].abs()).sum();
+        sym[(a, a)] >= off
+    });
+    if dominant {
+        return sym;
+    }
+    let eig = SymmetricEigen::new(DMatrix::from_column_slice(M, M, sym.as_slice()));
+    if eig.eigenvalues.iter().all(|&e| e >= 0.0) {
+        return sym;
+    }
+    let mut out = SMatrix::<f64, M, M>::zeros();
+    for (k, &e) in eig.eigenvalues.iter().enumerate() {
+        if e > 0.0 {
+            let q = eig.eigenvectors.column(k);
+            for a in 0..M {
+                for b in 0..M {
+                    out[(a, b)] += e * q[a] * q[b];
+                }
+            }
+        }
+    }
+    out
+}

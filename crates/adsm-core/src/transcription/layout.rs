@@ -1,0 +1,213 @@
+//! The index map of the variable vector and the kinds of constraint rows.
+
+use serde::{Deserialize, Serialize};
+
+/// Phase of a collocation interval (or of a gap between two J_f samples).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Double support: length T_DS / N_DS.
+    Ds,
+    /// Single support: length (T − T_DS) / N_SS.
+    Ss,
+}
+
+/// Index map of the variable vector (see the module docs).
+#[derive(Clone, Debug)]
+pub struct Layout {
+    /// Intervals in double support.
+    pub n_ds: usize,
+    /// Intervals in single support.
+    pub n_ss: usize,
+    /// Whether the power slacks (and their definitions) exist (alpha < 1).
+    pub has_slacks: bool,
+    off_z2: usize,
+    off_u1: usize,
+    off_u2: usize,
+    /// Index of T_DS.
+    pub tds: usize,
+    off_p1: usize,
+    off_p2: usize,
+    /// Number of variables.
+    pub n_var: usize,
+}
+
+impl Layout {
+    /// Layout for a mesh.
+    pub fn new(n_ds: usize, n_ss: usize, has_slacks: bool) -> Layout {
+        let n = n_ds + n_ss;
+        let off_z2 = 6 * (n + 1);
+        let off_u1 = off_z2 + 2 * (n_ds + 1);
+        let off_u2 = off_u1 + n;
+        let tds = off_u2 + n_ds;
+        let off_p1 = tds + 1;
+        let (off_p2, n_var) = if has_slacks {
+            let p2 = off_p1 + 2 * (2 * n + 1);
+            (p2, p2 + 2 * (2 * n_ds + 1))
+        } else {
+            (off_p1, off_p1)
+        };
+        Layout {
+            n_ds,
+            n_ss,
+            has_slacks,
+            off_z2,
+            off_u1,
+            off_u2,
+            tds,
+            off_p1,
+            off_p2,
+            n_var,
+        }
+    }
+
+    /// Total number of intervals N.
+    pub fn n(&self) -> usize {
+        self.n_ds + self.n_ss
+    }
+    /// Index of component `k` of (x, y, ẋ, ẏ, s1, ṡ1) at node `n`.
+    pub fn z1(&self, n: usize, k: usize) -> usize {
+        6 * n + k
+    }
+    /// Index of component `k` of (s2, ṡ2) at double-support node `n`.
+    pub fn z2(&self, n: usize, k: usize) -> usize {
+        self.off_z2 + 2 * n + k
+    }
+    /// Index of s̈1 on interval `j`.
+    pub fn u1(&self, j: usize) -> usize {
+        self.off_u1 + j
+    }
+    /// Index of s̈2 on interval `j < N_DS`.
+    pub fn u2(&self, j: usize) -> usize {
+        self.off_u2 + j
+    }
+    /// Index of leg 1's slack at point `pt` (`neg`: P⁻, else P⁺).
+    pub fn p1(&self, pt: usize, neg: bool) -> usize {
+        self.off_p1 + 2 * pt + neg as usize
+    }
+    /// Index of leg 2's slack at point `pt`.
+    pub fn p2(&self, pt: usize, neg: bool) -> usize {
+        self.off_p2 + 2 * pt + neg as usize
+    }
+    /// Phase of interval `j`.
+    pub fn phase(&self, j: usize) -> Phase {
+        if j < self.n_ds {
+            Phase::Ds
+        } else {
+            Phase::Ss
+        }
+    }
+    /// Double-support state indices (x, y, ẋ, ẏ, s1, ṡ1, s2, ṡ2) at node `n ≤ N_DS`.
+    pub fn ds_state(&self, n: usize) -> [usize; 8] {
+        let mut i = [0; 8];
+        for (k, v) in i.iter_mut().take(6).enumerate() {
+            *v = self.z1(n, k);
+        }
+        i[6] = self.z2(n, 0);
+        i[7] = self.z2(n, 1);
+        i
+    }
+    /// Single-support state indices (x, y, ẋ, ẏ, s1, ṡ1) at node `n`.
+    pub fn ss_state(&self, n: usize) -> [usize; 6] {
+        std::array::from_fn(|k| self.z1(n, k))
+    }
+    /// Number of J_f force samples: leg 1 on nodes 0..=N, then leg 2 on DS nodes 1..=N_DS.
+    pub fn n_force_samples(&self) -> usize {
+        self.n() + 1 + self.n_ds
+    }
+    /// (s, ṡ) indices of J_f force sample `q`.
+    pub fn force_sample(&self, q: usize) -> (usize, usize) {
+        let n = self.n();
+        if q <= n {
+            (self.z1(q, 4), self.z1(q, 5))
+        } else {
+            (self.z2(q - n, 0), self.z2(q - n, 1))
+        }
+    }
+    /// Phase of the gap between J_f samples `g` and `g + 1`.
+    pub fn gap_phase(&self, g: usize) -> Phase {
+        if g < self.n() {
+            self.phase(g)
+        } else {
+            Phase::Ds
+        }
+    }
+}
+
+/// Kind of a constraint row, for diagnostics ("which constraint, where").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RowKind {
+    /// Collocation defect of state component `comp` on interval `interval`.
+    Defect {
+        /// Interval.
+        interval: usize,
+        /// 0..8: x, y, ẋ, ẏ, s1, ṡ1, s2, ṡ2.
+        comp: usize,
+    },
+    /// Periodicity of component `comp` (x, y, ẋ, ẏ, s, ṡ).
+    Periodic {
+        /// Component.
+        comp: usize,
+    },
+    /// Power-slack definition of leg `leg` at point `point`.
+    Power {
+        /// Leg (1, 2).
+        leg: usize,
+        /// Point (even: node, odd: midpoint).
+        point: usize,
+    },
+    /// Leg length ≤ Lmax.
+    LegLength {
+        /// Leg.
+        leg: usize,
+        /// Node.
+        node: usize,
+    },
+    /// Leg force ≥ 0.
+    LegForce {
+        /// Leg.
+        leg: usize,
+        /// Node.
+        node: usize,
+    },
+}
+
+impl RowKind {
+    /// Human-readable description with units of the physical residual.
+    pub fn describe(&self) -> String {
+        const NAMES: [&str; 8] = ["x", "y", "xdot", "ydot", "s1", "s1dot", "s2", "s2dot"];
+        match *self {
+            RowKind::Defect { interval, comp } => {
+                format!(
+                    "collocation defect of {} on interval {interval}",
+                    NAMES[comp]
+                )
+            }
+            RowKind::Periodic { comp } => format!(
+                "periodicity of {}",
+                ["x", "y", "xdot", "ydot", "s", "sdot"][comp]
+            ),
+            RowKind::Power { leg, point } => format!(
+                "power definition of leg {leg} at {} {}",
+                if point % 2 == 0 {
+                    "node"
+                } else {
+                    "midpoint of interval"
+                },
+                point / 2
+            ),
+            RowKind::LegLength { leg, node } => format!("leg {leg} length <= Lmax at node {node}"),
+            RowKind::LegForce { leg, node } => format!("leg {leg} force >= 0 at node {node}"),
+        }
+    }
+    /// Unit of the physical residual.
+    pub fn unit(&self) -> &'static str {
+        match *self {
+            RowKind::Defect { comp, .. } | RowKind::Periodic { comp } => {
+                ["m", "m", "m/s", "m/s", "m", "m/s", "m", "m/s"][comp]
+            }
+            RowKind::Power { .. } => "W",
+            RowKind::LegLength { .. } => "m",
+            RowKind::LegForce { .. } => "N",
+        }
+    }
+}

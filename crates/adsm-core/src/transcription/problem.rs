@@ -1,0 +1,263 @@
+//! The discretized problem: parameters, layout, scales and bounds, and the
+//! double-support controls' scale factor.
+
+use super::layout::{Layout, Phase, RowKind};
+use super::scaling::Scales;
+use crate::model::{Model, Scalar};
+use crate::params::Params;
+
+/// Smallest factor other than 1 that [`Transcription::ds_control_factor_for`] gives
+/// the double-support controls' scale. A factor of 1.3 (Fig. 4 at 1.5 m/s, T_DS
+/// 0.076 s) changes nothing about the conditioning, only the iterates (its warm
+/// re-solve took 10 iterations instead of 6).
+pub const DS_CONTROL_FACTOR_MIN: f64 = 2.0;
+
+/// Fraction of the step time T spent in double support by the default guess.
+pub const DEFAULT_TDS_FRACTION: f64 = 0.2;
+
+/// Largest factor [`Transcription::ds_control_factor_for`] gives the double-support
+/// controls' scale. T_DS at its 0.005 s bound is 1/20 of the default guess's ~0.1 s.
+pub const DS_CONTROL_FACTOR_MAX: f64 = 30.0;
+
+/// Regularization of J_f = sqrt(Σ w·D2² + ε) (N²/s³), SPEC §4.
+pub const JF_EPS: f64 = 1.0;
+
+/// The discretized problem: layout, scales, bounds and exact derivatives.
+#[derive(Clone, Debug)]
+pub struct Transcription {
+    /// Problem parameters.
+    pub params: Params,
+    /// Model constants.
+    pub model: Model,
+    /// Variable layout.
+    pub layout: Layout,
+    /// Scales.
+    pub scales: Scales,
+    /// Step time T (s).
+    pub step_time: f64,
+    /// Scale of each variable.
+    pub var_scale: Vec<f64>,
+    /// Lower bounds (physical).
+    pub lo: Vec<f64>,
+    /// Upper bounds (physical).
+    pub hi: Vec<f64>,
+    /// Row descriptions, equalities first.
+    pub rows: Vec<RowKind>,
+    /// Scale of each row (physical units per scaled unit).
+    pub row_scale: Vec<f64>,
+    /// Number of equality rows.
+    pub n_eq: usize,
+    /// The double-support controls' scale factor (σ = factor·σ_u), exactly as set.
+    pub(super) ds_factor: f64,
+}
+
+impl Transcription {
+    /// Transcribe the problem `p` (assumed validated).
+    pub fn new(p: &Params) -> Transcription {
+        let layout = Layout::new(p.mesh.n_ds, p.mesh.n_ss, p.alpha < 1.0);
+        let scales = Scales::new(p);
+        let model = Model::new(p);
+        let step_time = p.step_time();
+        let nv = layout.n_var;
+        let (n, n_ds) = (layout.n(), layout.n_ds);
+        let mut var_scale = vec![1.0; nv];
+        let mut lo = vec![f64::NEG_INFINITY; nv];
+        let mut hi = vec![f64::INFINITY; nv];
+        let state_scales = [
+            scales.pos, scales.pos, scales.vel, scales.vel, scales.s, scales.sd,
+        ];
+        for node in 0..=n {
+            for (k, &sc) in state_scales.iter().enumerate() {
+                var_scale[layout.z1(node, k)] = sc;
+            }
+            // Safety bounds that no gait reaches: keep iterates physical.
+            lo[layout.z1(node, 1)] = 0.3 * p.l_max;
+            hi[layout.z1(node, 1)] = p.l_max;
+            lo[layout.z1(node, 4)] = -0.5 * p.l_max;
+            hi[layout.z1(node, 4)] = 0.0;
+        }
+        for node in 0..=n_ds {
+            var_scale[layout.z2(node, 0)] = scales.s;
+            var_scale[layout.z2(node, 1)] = scales.sd;
+            lo[layout.z2(node, 0)] = -0.5 * p.l_max;
+            hi[layout.z2(node, 0)] = 0.0;
+        }
+        // Heel strike of leg 1 and toe-off of leg 2 at rest (SPEC §3).
+        for i in [
+            layout.z1(0, 4),
+            layout.z1(0, 5),
+            layout.z2(n_ds, 0),
+            layout.z2(n_ds, 1),
+        ] {
+            lo[i] = 0.0;
+            hi[i] = 0.0;
+        }
+        for j in 0..n {
+            var_scale[layout.u1(j)] = scales.u;
+        }
+        for j in 0..n_ds {
+            var_scale[layout.u2(j)] = scales.u;
+        }
+        var_scale[layout.tds] = scales.tds;
+        lo[layout.tds] = 0.005;
+        hi[layout.tds] = 0.9 * step_time;
+        if layout.has_slacks {
+            for i in layout.p1(0, false)..nv {
+                var_scale[i] = scales.power;
+                lo[i] = 0.0;
+            }
+        }
+        let mut t = Transcription {
+            params: p.clone(),
+            model,
+            layout,
+            scales,
+            step_time,
+            var_scale,
+            lo,
+            hi,
+            rows: Vec::new(),
+            row_scale: Vec::new(),
+            n_eq: 0,
+            ds_factor: 1.0,
+        };
+        t.build_rows();
+        t
+    }
+
+    fn build_rows(&mut self) {
+        let l = &self.layout;
+        let sc = &self.scales;
+        let comp_scale = [sc.pos, sc.pos, sc.vel, sc.vel, sc.s, sc.sd, sc.s, sc.sd];
+        let mut rows = Vec::new();
+        let mut scale = Vec::new();
+        for j in 0..l.n() {
+            let nc = if j < l.n_ds { 8 } else { 6 };
+            for (comp, &cs) in comp_scale.iter().enumerate().take(nc) {
+                rows.push(RowKind::Defect { interval: j, comp });
+                scale.push(cs);
+            }
+        }
+        for (comp, &cs) in comp_scale.iter().enumerate().take(6) {
+            rows.push(RowKind::Periodic { comp });
+            scale.push(cs);
+        }
+        if l.has_slacks {
+            for point in 0..=2 * l.n() {
+                rows.push(RowKind::Power { leg: 1, point });
+                scale.push(sc.power);
+            }
+            for point in 0..=2 * l.n_ds {
+                rows.push(RowKind::Power { leg: 2, point });
+                scale.push(sc.power);
+            }
+        }
+        let n_eq = rows.len();
+        for node in 0..=l.n() {
+            rows.push(RowKind::LegLength { leg: 1, node });
+            scale.push(sc.pos);
+        }
+        for node in 1..=l.n_ds {
+            rows.push(RowKind::LegLength { leg: 2, node });
+            scale.push(sc.pos);
+        }
+        for node in 1..=l.n() {
+            rows.push(RowKind::LegForce { leg: 1, node });
+            scale.push(sc.force);
+        }
+        for node in 1..l.n_ds {
+            rows.push(RowKind::LegForce { leg: 2, node });
+            scale.push(sc.force);
+        }
+        self.rows = rows;
+        self.row_scale = scale;
+        self.n_eq = n_eq;
+    }
+
+    /// Number of constraint rows.
+    pub fn n_rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// The double-support controls' scale factor suited to a start whose double
+    /// support lasts `t_ds`: T_DS,ref / t_ds, with T_DS,ref the default guess's, where
+    /// that is at least [`DS_CONTROL_FACTOR_MIN`] (1 below, so a double support near
+    /// the default guess's keeps the plain scaling), at most [`DS_CONTROL_FACTOR_MAX`].
+    /// A control moves ṡ by h·s̈ over an interval of length h = T_DS/N_DS, so with a
+    /// short double support (stiff springs: T_DS ≈ 0.012 s at k = 1e5) one scaled unit
+    /// of a DS control does little, the reduced Hessian is flat along the DS controls,
+    /// and the SQP drifts along them at the step box (warm k = 9.5e4 at alpha = 0 from
+    /// 9e4's solution: 205 iterations with factor 1, 82 with the 5.9 this gives).
+    pub fn ds_control_factor_for(&self, t_ds: f64) -> f64 {
+        let f = self.ds_control_ratio(t_ds);
+        if f >= DS_CONTROL_FACTOR_MIN {
+            f
+        } else {
+            1.0
+        }
+    }
+
+    /// T_DS,ref / t_ds clamped to [1, [`DS_CONTROL_FACTOR_MAX`]] (1 where not finite):
+    /// [`Transcription::ds_control_factor_for`] without its dead zone below
+    /// [`DS_CONTROL_FACTOR_MIN`]. The SQP's rescaling test compares this with the
+    /// factor in use, so a T_DS near the dead zone's edge does not toggle the scaling.
+    pub fn ds_control_ratio(&self, t_ds: f64) -> f64 {
+        let reference = DEFAULT_TDS_FRACTION * self.step_time;
+        let f = reference / t_ds;
+        if f.is_finite() {
+            f.clamp(1.0, DS_CONTROL_FACTOR_MAX)
+        } else {
+            1.0
+        }
+    }
+
+    /// Scale the double-support controls by `factor` × σ_u (see
+    /// [`Transcription::ds_control_factor_for`]); `factor` is clamped to
+    /// [1, [`DS_CONTROL_FACTOR_MAX`]].
+    pub fn set_ds_control_factor(&mut self, factor: f64) {
+        let f = if factor.is_finite() {
+            factor.clamp(1.0, DS_CONTROL_FACTOR_MAX)
+        } else {
+            1.0
+        };
+        self.ds_factor = f;
+        for j in 0..self.layout.n_ds {
+            let (a, b) = (self.layout.u1(j), self.layout.u2(j));
+            self.var_scale[a] = f * self.scales.u;
+            self.var_scale[b] = f * self.scales.u;
+        }
+    }
+
+    /// The double-support controls' scale factor in use.
+    pub fn ds_control_factor(&self) -> f64 {
+        self.ds_factor
+    }
+
+    /// Physical variables from scaled ones.
+    pub fn unscale(&self, xs: &[f64]) -> Vec<f64> {
+        xs.iter().zip(&self.var_scale).map(|(a, s)| a * s).collect()
+    }
+
+    /// Scaled variables from physical ones.
+    pub fn scale(&self, x: &[f64]) -> Vec<f64> {
+        x.iter().zip(&self.var_scale).map(|(a, s)| a / s).collect()
+    }
+
+    /// Interval length of a phase for a given T_DS.
+    pub fn h_of<D: Scalar>(&self, phase: Phase, tds: D) -> D {
+        match phase {
+            Phase::Ds => tds / self.layout.n_ds as f64,
+            Phase::Ss => (-tds + self.step_time) / self.layout.n_ss as f64,
+        }
+    }
+
+    /// d h / d T_DS of a phase.
+    pub fn dh_dtds(&self, phase: Phase) -> f64 {
+        match phase {
+            Phase::Ds => 1.0 / self.layout.n_ds as f64,
+            Phase::Ss => -1.0 / self.layout.n_ss as f64,
+        }
+    }
+
+    // ----- element functions (physical units, generic scalar) -----
+}
