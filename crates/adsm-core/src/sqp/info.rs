@@ -178,24 +178,12 @@ impl SolveInfo {
     }
 }
 
-/// Why one SQP run stopped; a rescale stop is internal to [`crate::solve::solve`],
-/// everything else maps to a public [`Status`].
+/// Why one SQP run stopped: a public [`Status`], or a rescale stop, which is internal
+/// to [`crate::solve::solve`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Stop {
-    /// Scaled KKT test passed at the requested tolerance.
-    Converged,
-    /// Passed at the acceptable tolerance only.
-    Acceptable,
-    /// Iteration limit.
-    MaxIterations,
-    /// Time limit.
-    MaxTime,
-    /// Locally infeasible.
-    Infeasible,
-    /// No acceptable step.
-    LineSearchFailed,
-    /// A subproblem failed, or a non-finite value appeared.
-    NumericalError,
+    /// Finished with the status a user sees.
+    Done(Status),
     /// T_DS moved far from the one the double-support controls' scale was set for:
     /// the caller rescales and resumes (see [`crate::sqp::Sqp::stop_for_rescale`]).
     Rescale,
@@ -206,13 +194,8 @@ impl Stop {
     /// iteration limit).
     pub(crate) fn status(self) -> Status {
         match self {
-            Stop::Converged => Status::Converged,
-            Stop::Acceptable => Status::Acceptable,
-            Stop::MaxIterations | Stop::Rescale => Status::MaxIterations,
-            Stop::MaxTime => Status::MaxTime,
-            Stop::Infeasible => Status::Infeasible,
-            Stop::LineSearchFailed => Status::LineSearchFailed,
-            Stop::NumericalError => Status::NumericalError,
+            Stop::Done(s) => s,
+            Stop::Rescale => Status::MaxIterations,
         }
     }
 }

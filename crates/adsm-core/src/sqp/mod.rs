@@ -47,7 +47,7 @@ impl Sqp<'_> {
         let stop = loop {
             // --- evaluate, test for convergence and the limits
             if !self.evaluate(&it.xs, &mut e) {
-                break Stop::NumericalError;
+                break Stop::Done(Status::NumericalError);
             }
             let kkt = self.kkt(&it.xs, &e.grad_full, &e.ev, &it.lam, &it.zb);
             self.log_iteration(&it, &kkt);
@@ -73,7 +73,7 @@ impl Sqp<'_> {
                     it.retry_clipped = true;
                     continue;
                 }
-                break Stop::NumericalError;
+                break Stop::Done(Status::NumericalError);
             }
             self.unaugment(&mut qp, &qm, &e.ev.jac);
             step::update_penalty(&mut it.nu, &qp.lam);

@@ -2,7 +2,7 @@
 //! the linearization is inconsistent), the penalty update, and taking the accepted
 //! step (multipliers, box, stall counters).
 
-use super::info::{note_qp, Stop};
+use super::info::{note_qp, Status, Stop};
 use super::line_search::Trial;
 use super::model::QuadModel;
 use super::solver::Sqp;
@@ -224,9 +224,9 @@ impl Sqp<'_> {
                 let k = &it.last_kkt;
                 return Some(
                     if k.feas <= st.acceptable_tol && k.stat <= st.acceptable_tol {
-                        Stop::Acceptable
+                        Stop::Done(Status::Acceptable)
                     } else {
-                        Stop::LineSearchFailed
+                        Stop::Done(Status::LineSearchFailed)
                     },
                 );
             }

@@ -1,7 +1,7 @@
 //! When a run stops: the KKT test, the limits, the rescale test, the verdict of a
 //! failed line search, and the final diagnostics.
 
-use super::info::{SqpOutput, Stop};
+use super::info::{SqpOutput, Status, Stop};
 use super::solver::Sqp;
 use super::state::{Evaluation, Iterate, Kkt, Workspace};
 use std::time::Instant;
@@ -41,13 +41,13 @@ impl Sqp<'_> {
             && kkt.stat <= st.tol
             && kkt.compl <= st.tol
         {
-            return Some(Stop::Converged);
+            return Some(Stop::Done(Status::Converged));
         }
         if it.iter >= st.max_iter {
-            return Some(Stop::MaxIterations);
+            return Some(Stop::Done(Status::MaxIterations));
         }
         if t0.elapsed().as_secs_f64() > st.max_time {
-            return Some(Stop::MaxTime);
+            return Some(Stop::Done(Status::MaxTime));
         }
         if self.stop_for_rescale && it.iter >= RESCALE_MIN_ITER {
             let l = &tr.layout;
@@ -68,11 +68,11 @@ impl Sqp<'_> {
             && kkt.stat <= st.acceptable_tol
             && kkt.compl <= st.acceptable_tol
         {
-            Stop::Acceptable
+            Stop::Done(Status::Acceptable)
         } else if lin_viol > 0.0 && kkt.feas > st.acceptable_tol {
-            Stop::Infeasible
+            Stop::Done(Status::Infeasible)
         } else {
-            Stop::LineSearchFailed
+            Stop::Done(Status::LineSearchFailed)
         }
     }
 
