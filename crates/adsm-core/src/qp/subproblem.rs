@@ -208,6 +208,7 @@ fn a_pairs(
 /// Write A's constant entries (fixed rows, bounds, elastic, lift and τ coefficients)
 /// at the positions `apos` of [`a_pairs`]; returns the positions of the lift row's
 /// and the cone Jacobian's entries.
+#[allow(clippy::too_many_arguments)]
 fn set_constants(
     a: &mut CscMatrix<f64>,
     apos: &[usize],

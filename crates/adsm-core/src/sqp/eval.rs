@@ -91,8 +91,8 @@ impl Sqp<'_> {
                 compl = compl.max(-zb[i] * (xs[i] - self.lo_s[i]));
             }
         }
-        for i in ne..ev.c.len() {
-            compl = compl.max((lam[i] * ev.c[i]).abs());
+        for (l, c) in lam[ne..].iter().zip(&ev.c[ne..]) {
+            compl = compl.max((l * c).abs());
             // wrong-signed inequality multipliers count as stationarity error
         }
         let lam_norm: f64 =

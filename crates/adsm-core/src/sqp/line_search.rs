@@ -197,8 +197,8 @@ impl Sqp<'_> {
         if !q2.usable() {
             return None;
         }
-        for i in 0..n {
-            xt[i] = (it.xs[i] + q2.d[i]).clamp(self.lo_s[i], self.hi_s[i]);
+        for (i, v) in xt.iter_mut().enumerate().take(n) {
+            *v = (it.xs[i] + q2.d[i]).clamp(self.lo_s[i], self.hi_s[i]);
         }
         self.constraints(xt, trial, false);
         Some(q2)

@@ -147,9 +147,9 @@ impl Sqp<'_> {
         for ((&row, &col), &v) in jac.rows.iter().zip(&jac.cols).zip(&jac.vals) {
             jd[row] += v * qp.d[col];
         }
-        for r in 0..m {
+        for (r, &jdr) in jd.iter().enumerate() {
             if qm.row_w[r] > 0.0 && (r < self.tr.n_eq || qp.lam[r] > 1e-9) {
-                qp.lam[r] += rho * jd[r];
+                qp.lam[r] += rho * jdr;
             }
         }
         for i in 0..n {

@@ -119,8 +119,8 @@ impl Sqp<'_> {
         let tr = self.tr;
         let n = xs.len();
         let m = tr.n_rows();
-        for i in 0..n {
-            xs[i] = xs[i].clamp(self.lo_s[i], self.hi_s[i]);
+        for (i, x) in xs.iter_mut().enumerate() {
+            *x = x.clamp(self.lo_s[i], self.hi_s[i]);
         }
         let warm0 = warm0.filter(|(l, z)| l.len() == m && z.len() == n);
         let warm = warm0.is_some();
