@@ -1,0 +1,297 @@
+//! One chain of the continuation: the forward pass with its jump test and cold
+//! retries, and the backward pass.
+
+use super::checkpoint::*;
+use super::rows::*;
+use super::spec::*;
+use crate::error::AdsmError;
+use crate::params::Params;
+use crate::reference::{pearson_r, rmse, Reference};
+use crate::solution::Solution;
+use crate::solve::solve;
+use crate::sqp::Settings;
+use std::time::Instant;
+
+/// Relative change of J against the previous converged point that counts as a jump.
+pub const J_JUMP_REL: f64 = 0.5;
+/// Change of T_DS or T_stance (s) against the previous converged point that counts
+/// as a jump.
+pub const TIME_JUMP_S: f64 = 0.05;
+
+/// Relative J decrease that makes a backward (next-neighbour) re-solve replace a
+/// point's solution.
+pub const BACKWARD_GAIN: f64 = 1e-9;
+
+pub(super) fn timed_solve(
+    p: &Params,
+    settings: &Settings,
+    init: Option<&Solution>,
+) -> Result<(Solution, f64), AdsmError> {
+    let t0 = Instant::now();
+    let s = solve(p, settings, init)?;
+    Ok((s, t0.elapsed().as_secs_f64()))
+}
+
+pub(super) fn attempt(start: Start, s: &Solution, time: f64) -> Attempt {
+    Attempt {
+        start,
+        status: s.status,
+        iterations: s.info.iterations,
+        j: s.j,
+        time,
+    }
+}
+
+/// What jumped between `prev` and `s` (None: no jump), per [`J_JUMP_REL`] and
+/// [`TIME_JUMP_S`].
+pub fn jump(prev: &Solution, s: &Solution) -> Option<String> {
+    let rel = (s.j - prev.j).abs() / prev.j.abs().max(1e-12);
+    if !(rel <= J_JUMP_REL) {
+        return Some(format!("J {:.4} -> {:.4}", prev.j, s.j));
+    }
+    if !((s.t_ds - prev.t_ds).abs() <= TIME_JUMP_S) {
+        return Some(format!("T_DS {:.4} -> {:.4} s", prev.t_ds, s.t_ds));
+    }
+    if !((s.t_stance - prev.t_stance).abs() <= TIME_JUMP_S) {
+        return Some(format!(
+            "T_stance {:.4} -> {:.4} s",
+            prev.t_stance, s.t_stance
+        ));
+    }
+    None
+}
+
+/// Whether candidate `a` is better than `b` (success first, then lower J; between
+/// failures the lower constraint violation).
+pub(super) fn better(a: &Solution, b: &Solution) -> bool {
+    match (a.status.is_success(), b.status.is_success()) {
+        (true, false) => true,
+        (false, true) => false,
+        (true, true) => a.j < b.j,
+        (false, false) => a.info.constraint_violation < b.info.constraint_violation,
+    }
+}
+
+pub(super) fn make_row(
+    param: SweepParam,
+    value: f64,
+    sol: Solution,
+    start: Start,
+    retry: Retry,
+    attempts: Vec<Attempt>,
+    reference: Option<&Reference>,
+) -> SweepRow {
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let r = reference.and_then(|rf| finite(pearson_r(&sol.vgrf_101, rf)));
+    let e = reference.and_then(|rf| finite(rmse(&sol.vgrf_101, rf)));
+    SweepRow {
+        param,
+        value,
+        status: sol.status,
+        iterations: sol.info.iterations,
+        total_iterations: attempts.iter().map(|a| a.iterations).sum(),
+        j: sol.j,
+        j_w: sol.j_w,
+        j_f: sol.j_f,
+        t_ds: sol.t_ds,
+        t_stance: sol.t_stance,
+        peak_vgrf: sol.peak_vgrf,
+        n_peaks: sol.n_peaks,
+        r,
+        rmse: e,
+        time: attempts.iter().map(|a| a.time).sum(),
+        start,
+        retry,
+        attempts,
+        solution: sol,
+    }
+}
+
+/// Run one chain (points `range` of `spec`) sequentially.
+pub(super) fn run_chain(
+    spec: &SweepSpec,
+    range: std::ops::Range<usize>,
+    settings: &Settings,
+    reference: Option<&Reference>,
+    progress: Progress,
+    checkpoint: Option<&Checkpoint>,
+) -> Result<Vec<SweepRow>, AdsmError> {
+    let matches = |row: &SweepRow, i: usize| -> bool {
+        spec.point_params(i).is_ok_and(|p| row.solution.params == p)
+            && row.value.to_bits() == spec.values[i].to_bits()
+            && row.param == spec.param
+    };
+    if let Some(cp) = checkpoint {
+        let path = cp.chain_path(spec.param, &range);
+        if let Some(rows) = cp.load::<Vec<SweepRow>>(&path, settings, (spec.warm, spec.guard)) {
+            if rows.len() == range.len()
+                && rows.iter().zip(range.clone()).all(|(r, i)| matches(r, i))
+            {
+                for (row, i) in rows.iter().zip(range.clone()) {
+                    progress(&PointEvent::of(row, i));
+                }
+                return Ok(rows);
+            }
+        }
+    }
+    let mut rows: Vec<SweepRow> = Vec::with_capacity(range.len());
+    let mut last_good: Option<Solution> = None;
+    let chain_range = range.clone();
+    for i in range {
+        let saved = checkpoint.and_then(|cp| {
+            cp.load::<SweepRow>(
+                &cp.point_path(spec.param, i),
+                settings,
+                (spec.warm, spec.guard),
+            )
+            .filter(|r| matches(r, i))
+        });
+        let resumed = saved.is_some();
+        let p = spec.point_params(i)?;
+        let neighbour = if spec.warm { last_good.as_ref() } else { None };
+        let row = if let Some(row) = saved {
+            row
+        } else {
+            match neighbour {
+                None => {
+                    let (s, t) = timed_solve(&p, settings, None)?;
+                    let a = vec![attempt(Start::Cold, &s, t)];
+                    make_row(
+                        spec.param,
+                        spec.values[i],
+                        s,
+                        Start::Cold,
+                        Retry::None,
+                        a,
+                        reference,
+                    )
+                }
+                Some(prev) => {
+                    // Guard::Always needs the cold solve at every point: run it beside
+                    // the warm one (rayon::join; the same results on one thread).
+                    let (warm, cold) = if spec.guard == Guard::Always {
+                        let (w, c) = rayon::join(
+                            || timed_solve(&p, settings, Some(prev)),
+                            || timed_solve(&p, settings, None),
+                        );
+                        (w, Some(c))
+                    } else {
+                        (timed_solve(&p, settings, Some(prev)), None)
+                    };
+                    let (w, tw) = warm?;
+                    let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
+                    let retry = if !w.status.is_success() {
+                        Retry::WarmFailed
+                    } else if let Some(what) = jump(prev, &w) {
+                        Retry::Jump(what)
+                    } else if spec.guard == Guard::Always {
+                        Retry::Always
+                    } else {
+                        Retry::None
+                    };
+                    if retry == Retry::None {
+                        make_row(
+                            spec.param,
+                            spec.values[i],
+                            w,
+                            Start::Neighbour,
+                            retry,
+                            attempts,
+                            reference,
+                        )
+                    } else {
+                        let (c, tc) = match cold {
+                            Some(c) => c?,
+                            None => timed_solve(&p, settings, None)?,
+                        };
+                        attempts.push(attempt(Start::Cold, &c, tc));
+                        let (s, start) = if better(&c, &w) {
+                            (c, Start::Cold)
+                        } else {
+                            (w, Start::Neighbour)
+                        };
+                        make_row(
+                            spec.param,
+                            spec.values[i],
+                            s,
+                            start,
+                            retry,
+                            attempts,
+                            reference,
+                        )
+                    }
+                }
+            }
+        };
+        if row.is_success() {
+            last_good = Some(row.solution.clone());
+        }
+        if let (Some(cp), false) = (checkpoint, resumed) {
+            cp.save(
+                &cp.point_path(spec.param, i),
+                settings,
+                (spec.warm, spec.guard),
+                &row,
+            )?;
+        }
+        progress(&PointEvent::of(&row, i));
+        rows.push(row);
+    }
+    if spec.warm {
+        backward_pass(spec, &mut rows, settings, reference)?;
+    }
+    if let Some(cp) = checkpoint {
+        cp.save(
+            &cp.chain_path(spec.param, &chain_range),
+            settings,
+            (spec.warm, spec.guard),
+            &rows,
+        )?;
+    }
+    Ok(rows)
+}
+
+/// The backward (next-neighbour) pass of the continuation policy, in place.
+pub(super) fn backward_pass(
+    spec: &SweepSpec,
+    rows: &mut [SweepRow],
+    settings: &Settings,
+    reference: Option<&Reference>,
+) -> Result<(), AdsmError> {
+    let n = rows.len();
+    let mut improved_next = false;
+    for i in (0..n.saturating_sub(1)).rev() {
+        let next = &rows[i + 1];
+        let suspect = !rows[i].is_success() || next.retry != Retry::None || improved_next;
+        improved_next = false;
+        if !(suspect && next.is_success()) {
+            continue;
+        }
+        let p = rows[i].solution.params.clone();
+        let (b, tb) = timed_solve(&p, settings, Some(&next.solution))?;
+        let cur = &rows[i];
+        let wins = b.status.is_success()
+            && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs());
+        let mut attempts = cur.attempts.clone();
+        attempts.push(attempt(Start::NextNeighbour, &b, tb));
+        if wins {
+            let retry = cur.retry.clone();
+            rows[i] = make_row(
+                spec.param,
+                cur.value,
+                b,
+                Start::NextNeighbour,
+                retry,
+                attempts,
+                reference,
+            );
+            improved_next = true;
+        } else {
+            let row = &mut rows[i];
+            row.total_iterations += b.info.iterations;
+            row.time += tb;
+            row.attempts = attempts;
+        }
+    }
+    Ok(())
+}

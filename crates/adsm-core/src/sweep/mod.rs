@@ -1,0 +1,119 @@
+//! Parameter sweeps (SPEC §7, the paper's Table 1) with continuation, run as
+//! independent deterministic chains in parallel, and their output files.
+//!
+//! # Continuation policy
+//!
+//! A sweep is split into `segments` contiguous chains (default 1). In a chain the
+//! first point is solved from the default guess ("cold"). With `warm = true` every
+//! later point is first solved warm from the chain's most recent converged solution
+//! (normally the previous point: trajectory and multipliers, [`crate::solve`]'s
+//! `init`). That result is *checked*; the point is also solved cold when
+//!
+//! * the warm solve did not succeed ([`Status::is_success`]), or
+//! * it jumped against the previous converged point: J changed by more than
+//!   [`J_JUMP_REL`] (50 %) relative, or T_DS or T_stance by more than
+//!   [`TIME_JUMP_S`] (0.05 s), or
+//! * the spec's [`Guard`] is [`Guard::Always`] (the default): every warm point is also
+//!   solved cold (and so every point gets the backward pass), because at alpha = 0 a
+//!   warm and a cold start often end in different local optima without any jump. (With
+//!   [`Guard::Jumps`] the stiffness chain once followed a branch of J ≈ 7–8.6 from
+//!   k = 1e4 to 1e5, where the cold solves reach 0.3–2.8.)
+//!
+//! Of the attempts, a successful one beats a failed one, and among successful ones
+//! the lower J wins (ties: the neighbour). Between failures the lower constraint
+//! violation wins.
+//!
+//! After the forward pass a backward pass tries the *other* neighbour: point i is
+//! re-solved warm from point i+1's kept solution when i failed, when i+1 was
+//! checked (a cold retry was made there) or when i+1 was itself improved by the
+//! backward pass; the result replaces i's only if it is better by more than
+//! [`BACKWARD_GAIN`] relative in J (or converges where i had failed). This repairs
+//! a chain that followed a worse local optimum before a jump.
+//!
+//! The row records which start won ([`Start`]), why a cold retry was made
+//! ([`Retry`]) and every attempt. Cost: one extra cold solve per checked point (the
+//! `--cold` cost at those points only) plus one warm solve per backward try; points
+//! that pass the check cost one warm solve. With `warm = false` every point is
+//! solved cold once, with no backward pass.
+//!
+//! A point never aborts the sweep: a failed solve is a row with its status.
+//!
+//! # Determinism
+//!
+//! Each chain is sequential and depends only on its spec and settings, so results
+//! (all but wall times) are the same whatever the number of threads; chains run on
+//! the current rayon pool. Without continuation every point is a chain of its own.
+//!
+//! Files: `spec.rs` (what to sweep), `rows.rs` (what a sweep returns), `chain.rs` (the
+//! continuation of one chain), `checkpoint.rs`, `run.rs` (chains in parallel),
+//! `output.rs` (the files of a run).
+
+mod chain;
+mod checkpoint;
+mod output;
+mod rows;
+mod run;
+mod spec;
+
+pub use chain::{jump, BACKWARD_GAIN, J_JUMP_REL, TIME_JUMP_S};
+pub use checkpoint::Checkpoint;
+pub use output::{curves_csv, results_json, summary_csv, write_outputs, SUMMARY_HEADER};
+pub use rows::{no_progress, Attempt, PointEvent, Progress, Retry, Start, SweepResult, SweepRow};
+pub use run::{run_sweep, run_sweeps, run_sweeps_checkpointed, with_threads};
+pub use spec::{
+    table1_base, table1_held, table1_values, Guard, SweepParam, SweepSpec, FIG4_CASES,
+    TABLE1_SPEED, TABLE1_STEP_LENGTH,
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::AdsmError;
+    use crate::params::Mesh;
+
+    #[test]
+    fn table1_has_twenty_values_each() {
+        for p in SweepParam::ALL {
+            let v = table1_values(p);
+            assert_eq!(v.len(), 20, "{p}");
+            assert!(v.windows(2).all(|w| w[0] < w[1]), "{p}: {v:?}");
+        }
+        let k = table1_values(SweepParam::K);
+        assert_eq!((k[0], k[19]), (5e3, 1e5));
+        let c = table1_values(SweepParam::C);
+        assert_eq!(&c[..4], &[0.0, 1e3, 2.5e3, 5e3]);
+        assert_eq!(&c[16..], &[3.75e4, 4e4, 5e4, 6e4]);
+        let a = table1_values(SweepParam::Alpha);
+        assert_eq!((a[0], a[8], a[19]), (0.0, 2.5e-4, 1.0));
+    }
+
+    #[test]
+    fn table1_base_holds_the_table_values() {
+        let m = Mesh { n_ds: 3, n_ss: 4 };
+        let b = table1_base(SweepParam::C, m).unwrap();
+        assert_eq!(
+            (b.k, b.alpha, b.speed, b.step_length),
+            (2e4, 0.0, 1.25, 0.62)
+        );
+        let b = table1_base(SweepParam::Alpha, m).unwrap();
+        assert_eq!((b.k, b.c), (5e4, 100.0));
+        let b = table1_base(SweepParam::K, m).unwrap();
+        assert_eq!((b.c, b.alpha), (100.0, 0.0));
+    }
+
+    #[test]
+    fn chains_cover_all_points_in_order() {
+        let mut s = SweepSpec::table1(SweepParam::K, Mesh::default()).unwrap();
+        s.segments = 3;
+        let c = s.chains();
+        assert_eq!(c, vec![0..6, 6..13, 13..20]);
+        s.segments = 0;
+        assert!(s.validate().is_err());
+        s.segments = 1;
+        s.values.push(-1.0);
+        assert!(matches!(
+            s.validate(),
+            Err(AdsmError::InvalidParameter { field, .. }) if field == "k"
+        ));
+    }
+}

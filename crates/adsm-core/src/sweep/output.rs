@@ -1,0 +1,124 @@
+//! The output files of a run: `summary.csv`, `curves.csv`, `results.json`.
+
+use super::chain::*;
+use super::rows::*;
+use crate::error::AdsmError;
+use crate::io::write_atomic;
+use crate::sqp::Settings;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+pub(super) fn opt(v: Option<f64>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
+/// Header of `summary.csv`.
+pub const SUMMARY_HEADER: &str = "param,value,speed,step_length,k,c,alpha,status,iterations,\
+total_iterations,j,j_w,j_f,t_ds,t_stance,peak_vgrf,n_peaks,r,rmse,time_s,start,retry";
+
+/// `summary.csv`: one line per row of every sweep (header [`SUMMARY_HEADER`]).
+pub fn summary_csv(results: &[SweepResult]) -> String {
+    let mut s = String::from(SUMMARY_HEADER);
+    s.push('\n');
+    for res in results {
+        for r in &res.rows {
+            let p = &r.solution.params;
+            let retry = match &r.retry {
+                Retry::None => String::new(),
+                Retry::WarmFailed => "warm_failed".into(),
+                Retry::Jump(w) => format!("jump: {w}").replace(',', ";"),
+                Retry::Always => "always".into(),
+            };
+            s.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                r.param,
+                r.value,
+                p.speed,
+                p.step_length,
+                p.k,
+                p.c,
+                p.alpha,
+                r.status,
+                r.iterations,
+                r.total_iterations,
+                r.j,
+                r.j_w,
+                r.j_f,
+                r.t_ds,
+                r.t_stance,
+                r.peak_vgrf,
+                r.n_peaks,
+                opt(r.r),
+                opt(r.rmse),
+                r.time,
+                r.start,
+                retry
+            ));
+        }
+    }
+    s
+}
+
+/// `curves.csv`, long format: `param,value,stance_pct,vgrf_bw` (101 lines per row).
+pub fn curves_csv(results: &[SweepResult]) -> String {
+    let mut s = String::from("param,value,stance_pct,vgrf_bw\n");
+    for res in results {
+        for r in &res.rows {
+            for (i, v) in r.solution.vgrf_101.iter().enumerate() {
+                s.push_str(&format!("{},{},{},{}\n", r.param, r.value, i, v));
+            }
+        }
+    }
+    s
+}
+
+/// Everything needed to reproduce a run, as written to `results.json`.
+#[derive(Serialize)]
+pub(super) struct ResultsFile<'a> {
+    version: &'static str,
+    settings: &'a Settings,
+    continuation: Continuation,
+    sweeps: &'a [SweepResult],
+}
+
+#[derive(Serialize)]
+pub(super) struct Continuation {
+    j_jump_rel: f64,
+    time_jump_s: f64,
+}
+
+/// `results.json`: the crate version, the settings, the continuation thresholds and
+/// every sweep (spec, reference source, rows with their solutions).
+pub fn results_json(results: &[SweepResult], settings: &Settings) -> String {
+    serde_json::to_string_pretty(&ResultsFile {
+        version: env!("CARGO_PKG_VERSION"),
+        settings,
+        continuation: Continuation {
+            j_jump_rel: J_JUMP_REL,
+            time_jump_s: TIME_JUMP_S,
+        },
+        sweeps: results,
+    })
+    .expect("results serialize")
+}
+
+/// Write `summary.csv`, `curves.csv` and `results.json` into `dir` (created if
+/// needed), each atomically. Returns the paths written.
+pub fn write_outputs(
+    dir: &Path,
+    results: &[SweepResult],
+    settings: &Settings,
+) -> Result<Vec<PathBuf>, AdsmError> {
+    let files = [
+        ("summary.csv", summary_csv(results)),
+        ("curves.csv", curves_csv(results)),
+        ("results.json", results_json(results, settings)),
+    ];
+    let mut out = Vec::new();
+    for (name, text) in files {
+        let p = dir.join(name);
+        write_atomic(&p, text.as_bytes())?;
+        out.push(p);
+    }
+    Ok(out)
+}

@@ -1,0 +1,162 @@
+//! What a sweep returns: the attempts at a point, its row, the finished sweep, and
+//! the progress events.
+
+use super::spec::*;
+use crate::solution::Solution;
+use crate::sqp::Status;
+use serde::{Deserialize, Serialize};
+
+/// Where a solve started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Start {
+    /// The default initial guess.
+    Cold,
+    /// The chain's previous converged solution.
+    Neighbour,
+    /// The next point's solution (the backward pass).
+    NextNeighbour,
+}
+
+impl std::fmt::Display for Start {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Start::Cold => "cold",
+            Start::Neighbour => "neighbour",
+            Start::NextNeighbour => "next_neighbour",
+        })
+    }
+}
+
+/// Why a warm-started point was also solved cold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Retry {
+    /// No retry (or no warm start to check).
+    None,
+    /// The warm solve did not succeed.
+    WarmFailed,
+    /// The warm solve jumped against the previous point (what jumped).
+    Jump(String),
+    /// Every warm point is checked ([`Guard::Always`]).
+    Always,
+}
+
+/// One solve of a point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Attempt {
+    /// Where it started.
+    pub start: Start,
+    /// How it ended.
+    pub status: Status,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Objective J.
+    pub j: f64,
+    /// Wall time (s).
+    pub time: f64,
+}
+
+/// One point of a sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    /// The swept parameter.
+    pub param: SweepParam,
+    /// Its value at this point.
+    pub value: f64,
+    /// Status of the kept solution.
+    pub status: Status,
+    /// SQP iterations of the kept solution.
+    pub iterations: usize,
+    /// SQP iterations of all attempts.
+    pub total_iterations: usize,
+    /// J.
+    pub j: f64,
+    /// J_w (J).
+    pub j_w: f64,
+    /// J_f.
+    pub j_f: f64,
+    /// T_DS (s).
+    pub t_ds: f64,
+    /// T_stance (s).
+    pub t_stance: f64,
+    /// Peak per-leg vertical GRF (BW).
+    pub peak_vgrf: f64,
+    /// Number of vGRF peaks.
+    pub n_peaks: usize,
+    /// Pearson r against the reference (None without reference or if undefined).
+    pub r: Option<f64>,
+    /// RMSE (BW) against the reference.
+    pub rmse: Option<f64>,
+    /// Wall time of all attempts (s).
+    pub time: f64,
+    /// Which start the kept solution came from.
+    pub start: Start,
+    /// Why a cold retry was made.
+    pub retry: Retry,
+    /// Every solve made for this point, in order.
+    pub attempts: Vec<Attempt>,
+    /// The kept solution.
+    pub solution: Solution,
+}
+
+impl SweepRow {
+    /// Whether the kept solution converged (or is acceptable).
+    pub fn is_success(&self) -> bool {
+        self.status.is_success()
+    }
+}
+
+/// A finished sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepResult {
+    /// What was run.
+    pub spec: SweepSpec,
+    /// The reference compared with (its `source`), if any.
+    pub reference: Option<String>,
+    /// One row per value, in the spec's order.
+    pub rows: Vec<SweepRow>,
+}
+
+impl SweepResult {
+    /// Number of points that did not succeed.
+    pub fn failed(&self) -> usize {
+        self.rows.iter().filter(|r| !r.is_success()).count()
+    }
+
+    /// Sum of the points' wall times (s).
+    pub fn total_time(&self) -> f64 {
+        self.rows.iter().map(|r| r.time).sum()
+    }
+}
+
+/// Reported after each finished point.
+#[derive(Clone, Debug)]
+pub struct PointEvent {
+    /// The sweep's parameter.
+    pub param: SweepParam,
+    /// Index of the point in its sweep.
+    pub index: usize,
+    /// The value.
+    pub value: f64,
+    /// Whether it succeeded.
+    pub success: bool,
+}
+
+impl PointEvent {
+    /// The event for finished row `row`, point `index` of its sweep.
+    pub fn of(row: &SweepRow, index: usize) -> PointEvent {
+        PointEvent {
+            param: row.param,
+            index,
+            value: row.value,
+            success: row.is_success(),
+        }
+    }
+}
+
+/// A progress callback (called from worker threads).
+pub type Progress<'a> = &'a (dyn Fn(&PointEvent) + Sync);
+
+/// A progress callback that does nothing.
+pub fn no_progress(_: &PointEvent) {}
