@@ -1,9 +1,9 @@
 //! One chain of the continuation: the forward pass with its jump test and cold
 //! retries, and the backward pass.
 
-use super::checkpoint::*;
-use super::rows::*;
-use super::spec::*;
+use super::checkpoint::Checkpoint;
+use super::rows::{Attempt, PointEvent, Progress, Retry, Start, SweepRow};
+use super::spec::{Guard, SweepParam, SweepSpec};
 use crate::error::AdsmError;
 use crate::params::Params;
 use crate::reference::{pearson_r, rmse, Reference};

@@ -1,6 +1,6 @@
 //! Checkpoints of finished points and chains, so that an interrupted sweep resumes.
 
-use super::spec::*;
+use super::spec::{Guard, SweepParam};
 use crate::error::AdsmError;
 use crate::io::write_atomic;
 use crate::sqp::Settings;

@@ -1,7 +1,7 @@
 //! The output files of a run: `summary.csv`, `curves.csv`, `results.json`.
 
-use super::chain::*;
-use super::rows::*;
+use super::chain::{J_JUMP_REL, TIME_JUMP_S};
+use super::rows::{Retry, SweepResult};
 use crate::error::AdsmError;
 use crate::io::write_atomic;
 use crate::sqp::Settings;

@@ -1,7 +1,7 @@
 //! What a sweep returns: the attempts at a point, its row, the finished sweep, and
 //! the progress events.
 
-use super::spec::*;
+use super::spec::{SweepParam, SweepSpec};
 use crate::solution::Solution;
 use crate::sqp::Status;
 use serde::{Deserialize, Serialize};
@@ -38,7 +38,7 @@ pub enum Retry {
     WarmFailed,
     /// The warm solve jumped against the previous point (what jumped).
     Jump(String),
-    /// Every warm point is checked ([`Guard::Always`]).
+    /// Every warm point is checked ([`Guard::Always`](crate::sweep::Guard::Always)).
     Always,
 }
 

@@ -1,9 +1,9 @@
 //! Running sweeps: chains in parallel on a rayon pool, with or without checkpoints.
 
-use super::chain::*;
-use super::checkpoint::*;
-use super::rows::*;
-use super::spec::*;
+use super::chain::run_chain;
+use super::checkpoint::Checkpoint;
+use super::rows::{Progress, SweepResult, SweepRow};
+use super::spec::SweepSpec;
 use crate::error::{AdsmError, Range};
 use crate::reference::Reference;
 use crate::sqp::Settings;
