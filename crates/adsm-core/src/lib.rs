@@ -5,10 +5,10 @@
 //! Public modules: [`params`] (validated inputs), [`model`] (dynamics, generic over
 //! the scalar; the leg's force law), [`transcription`] (variables, constraints, exact
 //! derivatives), [`convexify`] (the PSD quadratic model of each iteration), [`sqp`]
-//! (globalized SQP: settings, status, diagnostics), [`solve`] (the entry point with
+//! (globalized SQP: settings, status, diagnostics), [`solve`](mod@solve) (the entry point with
 //! its rescaling restarts), [`guess`] (initial guesses and warm starts), [`solution`]
 //! (results), [`signal`] (resampling, peak counts), [`check`] (independent
-//! feasibility re-check, energy balance, re-integration), [`reference`] (measured GRF
+//! feasibility re-check, energy balance, re-integration), [`reference`](mod@reference) (measured GRF
 //! files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with guarded
 //! continuation), [`io`] (atomic file writes), [`error`] (input errors). Internal:
 //! `linalg` (sparse entries, patterns, cached LDLᵀ) and `qp` (the subproblem and

@@ -72,7 +72,7 @@ pub struct SolveInfo {
     #[serde(default)]
     pub secant_models: usize,
     /// Subproblems solved on the previous subproblem's active set (one LDLᵀ solve
-    /// each, no interior-point iterations; see [`crate::qp`]).
+    /// each, no interior-point iterations; see `crate::qp`).
     #[serde(default)]
     pub active_set_solves: usize,
     /// LDLᵀ factorizations of those attempts (accepted or not).

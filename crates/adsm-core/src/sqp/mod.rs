@@ -2,7 +2,7 @@
 //! [`crate::convexify`]; J_f by its exact quadratic, or by the second-order cone of its
 //! linearization in the clipped fallback, which at alpha = 0 gets a secant correction
 //! along the last step) and the linearized constraints, solved by the solvers of
-//! [`crate::qp`]; a filter line search (the ℓ1 merit where it rejects) with a
+//! `crate::qp`; a filter line search (the ℓ1 merit where it rejects) with a
 //! second-order correction; elastic mode when the linearization is inconsistent. Stops
 //! on a scaled KKT test.
 //!

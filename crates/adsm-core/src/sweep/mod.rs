@@ -6,10 +6,10 @@
 //! A sweep is split into `segments` contiguous chains (default 1). In a chain the
 //! first point is solved from the default guess ("cold"). With `warm = true` every
 //! later point is first solved warm from the chain's most recent converged solution
-//! (normally the previous point: trajectory and multipliers, [`crate::solve`]'s
+//! (normally the previous point: trajectory and multipliers, [`crate::solve`](fn@crate::solve)'s
 //! `init`). That result is *checked*; the point is also solved cold when
 //!
-//! * the warm solve did not succeed ([`Status::is_success`]), or
+//! * the warm solve did not succeed ([`Status::is_success`](crate::sqp::Status::is_success)), or
 //! * it jumped against the previous converged point: J changed by more than
 //!   [`J_JUMP_REL`] (50 %) relative, or T_DS or T_stance by more than
 //!   [`TIME_JUMP_S`] (0.05 s), or

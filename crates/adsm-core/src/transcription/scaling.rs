@@ -15,7 +15,7 @@ pub struct Scales {
     /// Deflection rate ṡ (m/s): 5·σ_s/T.
     pub sd: f64,
     /// Control s̈ (m/s²): 25·σ_s/T²; on the double-support intervals times the factor
-    /// [`Transcription::set_ds_control_factor`] sets for the start (1 for the default
+    /// [`Transcription::set_ds_control_factor`](super::Transcription::set_ds_control_factor) sets for the start (1 for the default
     /// guess).
     pub u: f64,
     /// T_DS (s): 0.1·T.
