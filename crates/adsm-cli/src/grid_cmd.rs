@@ -8,11 +8,12 @@
 //! (every point in point order).
 
 use crate::grid_parquet::{self, batch, part_metadata, read_part, schema, PartFile};
-use crate::sweep_cmd::{mesh, parse_range, parse_values, points_bar, settings, SolverOpts};
+use crate::sweep_cmd::{
+    load_spec, mesh, parse_range, parse_values, points_bar, settings, SolverOpts,
+};
 use crate::Failure;
 use adsm_core::grid::{check_parts, run_chains, ChainResult, GridManifest, GridSpec, Part, Shard};
 use adsm_core::io::write_atomic;
-use adsm_core::reference::load_reference;
 use adsm_core::sweep::{with_threads, PointEvent};
 use anyhow::Context;
 use std::collections::HashMap;
@@ -59,10 +60,10 @@ pub struct GridArgs {
     /// only the others.
     #[arg(long)]
     resume: bool,
-    /// Measured vGRF (CSV: stance_pct, mean_bw[, sd_bw]) for the r and rmse columns
-    /// (without it they are empty).
-    #[arg(long, value_name = "FILE")]
-    reference: Option<PathBuf>,
+    /// Measured vGRF for the r and rmse columns: a CSV file (stance_pct, mean_bw[,
+    /// sd_bw]) or `wbds:SPEED`, a bundled curve (without it they are empty).
+    #[arg(long, value_name = "FILE|wbds:SPEED")]
+    reference: Option<String>,
     #[command(flatten)]
     solver: SolverOpts,
 }
@@ -149,7 +150,7 @@ fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
     spec.warm = !a.solver.cold;
     spec.guard = a.solver.guard.into();
     let settings = settings(&a.solver)?;
-    let reference = a.reference.as_deref().map(load_reference).transpose()?;
+    let reference = a.reference.as_deref().map(load_spec).transpose()?;
     Ok(GridManifest::new(&spec, &settings, reference.as_ref()))
 }
 

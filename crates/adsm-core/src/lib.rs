@@ -2,36 +2,45 @@
 //! Li et al. (J. Biomech. 2019), its two-phase trapezoidal transcription, an SQP
 //! solver on Clarabel, and the results a biomechanist compares with measured GRF.
 //!
-//! Modules, one concept each: [`params`] (validated inputs), [`model`] (dynamics,
-//! generic over the scalar), [`transcription`] (variables, constraints, exact
-//! derivatives), [`convexify`] (the PSD quadratic model of each iteration),
-//! [`subproblem`] (the convex QP/SOCP solved by Clarabel), [`active_set`] (the same QP
-//! solved on a guessed active set by one LDLᵀ solve), [`sqp`] (globalized SQP), [`filter`] (its line-search filter),
-//! [`guess`] (initial guesses and warm starts), [`solution`] (results), [`check`]
-//! (independent feasibility re-check, energy balance, re-integration), [`reference`]
-//! (measured GRF files, Pearson r, template curves), [`sweep`] (Table 1 sweeps with
-//! guarded continuation), [`grid`] (parameter grids as chains and shards), [`io`]
-//! (atomic file writes), [`error`] (input errors).
+//! Public modules: [`params`] (validated inputs), [`model`] (dynamics, generic over
+//! the scalar; the leg's force law), [`transcription`] (variables, constraints, exact
+//! derivatives), [`convexify`] (the PSD quadratic model of each iteration), [`sqp`]
+//! (globalized SQP: settings, status, diagnostics), [`solve`](mod@solve) (the entry point with
+//! its rescaling restarts), [`guess`] (initial guesses and warm starts), [`solution`]
+//! (results), [`signal`] (resampling, peak counts), [`check`] (independent
+//! feasibility re-check, energy balance, re-integration), [`reference`](mod@reference) (measured GRF
+//! files, Pearson r, template curves), [`datasets`] (the bundled WBDS treadmill
+//! curves), [`sweep`] (Table 1 sweeps with guarded
+//! continuation), [`grid`] (parameter grids as chains and shards), [`io`] (atomic
+//! file writes), [`error`] (input errors). Internal:
+//! `linalg` (sparse entries, patterns, cached LDLᵀ) and `qp` (the subproblem and
+//! its solvers). The module map is in `docs/architecture.md`.
 #![warn(missing_docs)]
 
-pub mod active_set;
 pub mod check;
 pub mod convexify;
+pub mod datasets;
 pub mod error;
-pub mod filter;
 pub mod grid;
 pub mod guess;
 pub mod io;
+pub(crate) mod linalg;
 pub mod model;
 pub mod params;
+pub(crate) mod qp;
 pub mod reference;
+#[cfg(test)]
+mod seams;
+pub mod signal;
 pub mod solution;
+pub mod solve;
 pub mod sqp;
-pub mod subproblem;
 pub mod sweep;
 pub mod transcription;
 
 pub use error::{AdsmError, Range};
+pub use model::LegLaw;
 pub use params::{Mesh, Params, ParamsBuilder};
-pub use solution::{solve, Solution};
-pub use sqp::{Globalization, Settings, SolveInfo, Status};
+pub use solution::Solution;
+pub use solve::solve;
+pub use sqp::{Globalization, IterTrace, Settings, SolveInfo, Status};
