@@ -16,6 +16,9 @@
 //!
 //! The model's dimension is `n + 1` when J_f is present (the lifted variable, index
 //! `n`); its entries are zero in the fallback, whose subproblem has no such variable.
+//!
+//! The measurements behind ρ, δ, the fallback and the secant correction:
+//! `docs/solver.md`, section Convexification.
 
 use crate::linalg::{factor_cached, pattern, Entries};
 use clarabel::algebra::CscMatrix;

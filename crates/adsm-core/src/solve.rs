@@ -1,6 +1,9 @@
 //! The `solve` entry point: validation, the initial point (default guess or warm
 //! start, its multipliers moved into the new scaling), and the SQP runs with their
 //! rescaling restarts.
+//!
+//! Why the restarts exist and their thresholds: `docs/solver.md`, sections Scaling and
+//! Rescaling restarts.
 
 use crate::error::AdsmError;
 use crate::guess::{default_guess, warm_start};

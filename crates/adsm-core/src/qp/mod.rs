@@ -13,6 +13,8 @@
 //! variant without cone), then Clarabel's interior-point method (`clarabel.rs`). A
 //! solver reports its own `QpStatus`; the SQP sees only the step, the multipliers
 //! and whether they can be used.
+//!
+//! When the active-set solve is used and why: `docs/solver.md`, section Subproblems.
 
 mod active_set;
 mod chain;

@@ -11,6 +11,9 @@
 //! `step.rs` (the subproblem and taking the step), `line_search.rs` with
 //! `acceptance.rs` (filter or merit) and `filter.rs`; `solver.rs` holds the solver's
 //! data, `state.rs` what the iterations share, `settings.rs` and `info.rs` the public types.
+//!
+//! Why each step is as it is, with the measurements: `docs/solver.md` (Globalization,
+//! Convexification); what each step costs: `docs/performance.md`.
 
 mod acceptance;
 mod eval;

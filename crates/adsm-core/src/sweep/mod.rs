@@ -47,6 +47,8 @@
 //! Files: `spec.rs` (what to sweep), `rows.rs` (what a sweep returns), `chain.rs` (the
 //! continuation of one chain), `checkpoint.rs`, `run.rs` (chains in parallel),
 //! `output.rs` (the files of a run).
+//!
+//! The policies measured against each other: `docs/solver.md`, section Sweeps.
 
 mod chain;
 mod checkpoint;

@@ -1,4 +1,7 @@
 //! Variable and constraint scales.
+//!
+//! The scale table and the double-support control factor, with their measurements:
+//! `docs/solver.md`, section Scaling.
 
 use crate::params::Params;
 use serde::{Deserialize, Serialize};
