@@ -122,7 +122,32 @@ pub struct SolveInfo {
     /// Per-iteration record of the accepted steps (not written to files; the golden
     /// traces of `tests/golden.rs` compare it bit for bit).
     #[serde(skip)]
-    pub trace: Vec<IterTrace>,
+    pub trace: Trace,
+}
+
+/// The per-iteration records of a run: a diagnostic of how the run went, not part of
+/// its result. It is not written to files, and two [`SolveInfo`]s compare equal
+/// whatever their traces, so a result read back from its file equals the one written.
+#[derive(Clone, Debug, Default)]
+pub struct Trace(pub Vec<IterTrace>);
+
+impl PartialEq for Trace {
+    fn eq(&self, _: &Trace) -> bool {
+        true
+    }
+}
+
+impl std::ops::Deref for Trace {
+    type Target = Vec<IterTrace>;
+    fn deref(&self) -> &Vec<IterTrace> {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Trace {
+    fn deref_mut(&mut self) -> &mut Vec<IterTrace> {
+        &mut self.0
+    }
 }
 
 /// One accepted SQP iteration: the values at its start point and the step it took.
@@ -222,4 +247,35 @@ pub(crate) fn note_qp(info: &mut SolveInfo, qp: &QpResult) {
     info.active_set_solves += qp.on_active_set as usize;
     info.kkt_factorizations += qp.kkt_factorizations as u64;
     info.times.active_set += qp.active_set_time;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A result read back from its file (which has no trace) equals the one written.
+    #[test]
+    fn infos_that_differ_only_in_their_trace_are_equal() {
+        let mut a = SolveInfo {
+            iterations: 3,
+            ..SolveInfo::default()
+        };
+        let b = a.clone();
+        a.trace.push(IterTrace {
+            f: 1.0,
+            step: 0.5,
+            ..IterTrace::default()
+        });
+        assert_eq!(a, b);
+        let back: SolveInfo = serde_json::from_str(&serde_json::to_string(&a).unwrap()).unwrap();
+        assert!(back.trace.is_empty());
+        assert_eq!(back, a);
+        assert_ne!(
+            SolveInfo {
+                iterations: 4,
+                ..b.clone()
+            },
+            b
+        );
+    }
 }

@@ -27,7 +27,7 @@ mod state;
 mod step;
 mod termination;
 
-pub use info::{IterTrace, PhaseTimes, SolveInfo, Status};
+pub use info::{IterTrace, PhaseTimes, SolveInfo, Status, Trace};
 pub(crate) use info::{SqpOutput, Stop};
 pub use settings::{Globalization, Settings, SettingsBuilder};
 pub(crate) use solver::Sqp;
