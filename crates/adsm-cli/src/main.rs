@@ -5,6 +5,7 @@
 //! point of a sweep) did not converge (the summary is still printed and `--out` still
 //! written); 1 any other failure (e.g. the output file cannot be written).
 
+mod fit_cmd;
 mod plot_cmd;
 mod sweep_cmd;
 
@@ -39,6 +40,8 @@ enum Command {
     Sweep(sweep_cmd::SweepArgs),
     /// Solve the paper's three Fig. 4 best fits (1.0, 1.25, 1.5 m/s) and their r.
     Bestfit(sweep_cmd::BestfitArgs),
+    /// Fit k, c and alpha to a measured vGRF curve (fit.json, history.csv).
+    Fit(fit_cmd::FitArgs),
     /// Draw a figure (SVG and PNG): vGRF with the reference, trajectory panels, a
     /// sweep's vGRF family or its summary.
     Plot(plot_cmd::PlotArgs),
@@ -140,6 +143,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => run_solve(&args),
         Command::Sweep(args) => sweep_cmd::run_sweep_cmd(&args),
         Command::Bestfit(args) => sweep_cmd::run_bestfit_cmd(&args),
+        Command::Fit(args) => fit_cmd::run_fit_cmd(&args),
         Command::Plot(args) => plot_cmd::run_plot_cmd(&args),
     };
     match result {

@@ -20,6 +20,7 @@ pub mod check;
 pub mod convexify;
 pub mod datasets;
 pub mod error;
+pub mod fit;
 pub mod guess;
 pub mod io;
 pub(crate) mod linalg;

@@ -1,0 +1,173 @@
+//! `adsm fit`: identify k, c and alpha from a measured vGRF curve.
+
+use crate::{Failure, EXIT_NOT_CONVERGED};
+use adsm_core::datasets::{self, WBDS_PREFIX};
+use adsm_core::fit::{fit, reference_stance_time, Bounds, Evaluation, FitParam, FitSpec, FitStatus, Metric};
+use adsm_core::io::write_atomic;
+use adsm_core::{AdsmError, Params, Settings};
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// `--metric` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MetricArg {
+    /// Pearson r (the curve's shape).
+    R,
+    /// RMSE in BW (shape and magnitude).
+    Rmse,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FitArgs {
+    /// The measured curve: a CSV file (stance_pct, mean_bw[, sd_bw]) or wbds:SPEED.
+    #[arg(long, value_name = "FILE|wbds:SPEED")]
+    reference: String,
+    /// Walking speed v (m/s). 1.0, 1.25 and 1.5 fill in the paper's step length.
+    #[arg(long, allow_negative_numbers = true)]
+    speed: f64,
+    /// Step length (m); required at speeds other than 1.0, 1.25, 1.5.
+    #[arg(long, allow_negative_numbers = true)]
+    step_length: Option<f64>,
+    /// The parameters fitted, comma-separated (k, c, alpha).
+    #[arg(long, default_value = "k,c,alpha")]
+    fit: String,
+    /// Bounds NAME=LO:HI, comma-separated, over the defaults k=1e3:2e5,c=0:1e5,alpha=0:1e-2.
+    #[arg(long, default_value = "")]
+    bounds: String,
+    /// The match: Pearson r or RMSE.
+    #[arg(long, value_enum, default_value_t = MetricArg::R)]
+    metric: MetricArg,
+    /// Starts of the outer loop (1..=8, a fixed deterministic list).
+    #[arg(long, default_value_t = 3)]
+    starts: usize,
+    /// Nelder–Mead iterations per start at most.
+    #[arg(long, default_value_t = 40)]
+    iters_per_start: u64,
+    /// Leg stiffness k (N/m) where not fitted.
+    #[arg(long, default_value_t = 5e4, allow_negative_numbers = true)]
+    k: f64,
+    /// Leg damping c (N·s/m²) where not fitted.
+    #[arg(long, default_value_t = 2e4, allow_negative_numbers = true)]
+    c: f64,
+    /// Objective weight alpha where not fitted.
+    #[arg(long, default_value_t = 2.2e-4, allow_negative_numbers = true)]
+    alpha: f64,
+    /// Collocation intervals in double support.
+    #[arg(long, default_value_t = 20)]
+    n_ds: usize,
+    /// Collocation intervals in single support.
+    #[arg(long, default_value_t = 40)]
+    n_ss: usize,
+    /// Directory for fit.json and history.csv (written atomically).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
+    let fit = a
+        .fit
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(FitParam::parse)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(Failure::Usage)?;
+    let bounds = Bounds::parse(&a.bounds).map_err(Failure::Usage)?;
+    let base = Params::builder()
+        .speed(a.speed)
+        .k(a.k)
+        .c(a.c)
+        .alpha(a.alpha)
+        .step_length_opt(a.step_length)
+        .mesh(a.n_ds, a.n_ss)
+        .build()?;
+    let reference = datasets::reference(&a.reference)?;
+    let text = match a.reference.strip_prefix(WBDS_PREFIX) {
+        Some(_) => datasets::wbds_csv(
+            a.reference[WBDS_PREFIX.len()..].trim().parse().unwrap_or(f64::NAN),
+        )
+        .ok()
+        .map(str::to_string),
+        None => std::fs::read_to_string(&a.reference).ok(),
+    };
+    let mut spec = FitSpec::new(reference, base);
+    spec.reference_stance_time = text.as_deref().and_then(reference_stance_time);
+    spec.fit = fit;
+    spec.bounds = bounds;
+    spec.metric = match a.metric {
+        MetricArg::R => Metric::R,
+        MetricArg::Rmse => Metric::Rmse,
+    };
+    spec.starts = a.starts;
+    spec.iters_per_start = a.iters_per_start;
+    spec.settings = Settings::default();
+    spec.validate()?;
+    Ok(spec)
+}
+
+/// Run `adsm fit`.
+pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
+    let spec = spec_from(a)?;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{elapsed_precise} {spinner} {pos} solves, {msg}")
+                .expect("valid template"),
+        );
+        b
+    });
+    let mut best = f64::NEG_INFINITY;
+    let mut on_eval = |e: &Evaluation| {
+        if e.r > best {
+            best = e.r;
+        }
+        if let Some(b) = &bar {
+            b.inc(1);
+            b.set_message(format!("start {}, best r {best:.4}", e.start + 1));
+        }
+    };
+    let res = fit(&spec, &mut on_eval).map_err(|e: AdsmError| Failure::Input(e))?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let p = &res.params;
+    println!("reference    {}", res.reference);
+    println!("status       {:?} (inner solve {})", res.status, res.solve_status);
+    println!("k            {:.6e} N/m", p.k);
+    println!("c            {:.6e} N·s/m²", p.c);
+    println!("alpha        {:.6e}", p.alpha);
+    println!("r            {:.4}", res.r);
+    println!("RMSE         {:.4} BW", res.rmse);
+    match res.t_stance_reference {
+        Some(t) => println!("stance time  {:.4} s model, {t:.4} s reference", res.t_stance_model),
+        None => println!("stance time  {:.4} s model", res.t_stance_model),
+    }
+    println!(
+        "KKT          violation {:.3e}, stationarity {:.3e} (scaled)",
+        res.constraint_violation, res.stationarity
+    );
+    for u in &res.uncertainty {
+        println!(
+            "r − 0.001    {} in [{:.4e}, {:.4e}]{}",
+            u.param.name(),
+            u.lower,
+            u.upper,
+            if u.identifiable { "" } else { " (not identifiable)" }
+        );
+    }
+    println!("solves       {} in {:.1} s", res.evaluations, res.wall_s);
+    if let Some(dir) = &a.out {
+        let j = dir.join("fit.json");
+        write_atomic(&j, res.to_json().as_bytes()).with_context(|| format!("writing {}", j.display()))?;
+        let h = dir.join("history.csv");
+        write_atomic(&h, res.history_csv().as_bytes())
+            .with_context(|| format!("writing {}", h.display()))?;
+        println!("wrote        {} and {}", j.display(), h.display());
+    }
+    Ok(if res.status == FitStatus::NoSolution {
+        EXIT_NOT_CONVERGED
+    } else {
+        0
+    })
+}
