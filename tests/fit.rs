@@ -27,7 +27,9 @@ fn invalid_field(spec: &FitSpec) -> String {
 
 #[test]
 fn bad_input_is_an_error_naming_it() {
-    assert!(FitParam::parse("stiffness").unwrap_err().contains("`stiffness`"));
+    assert!(FitParam::parse("stiffness")
+        .unwrap_err()
+        .contains("`stiffness`"));
     assert!(Bounds::parse("q=0:1").unwrap_err().contains("`q`"));
     assert!(Bounds::parse("k=1e3").unwrap_err().contains("NAME=LO:HI"));
     assert!(Bounds::parse("k=a:2").unwrap_err().contains("`a`"));
@@ -38,18 +40,17 @@ fn bad_input_is_an_error_naming_it() {
 
     let good = FitSpec::new(datasets::wbds(1.25).unwrap(), base(20, 40));
     good.validate().unwrap();
-    let mut s = good.clone();
-    s.bounds.set(FitParam::K, 5e4, 5e4);
-    assert!(invalid_field(&s).contains("upper bound of k"));
-    let mut s = good.clone();
-    s.bounds.set(FitParam::C, 10.0, 1.0);
-    assert!(invalid_field(&s).contains("upper bound of c"));
-    let mut s = good.clone();
-    s.bounds.set(FitParam::K, 0.0, 1e5);
-    assert!(invalid_field(&s).contains("lower bound of k"));
-    let mut s = good.clone();
-    s.bounds.set(FitParam::Alpha, 0.0, 2.0);
-    assert!(invalid_field(&s).contains("upper bound of alpha"));
+    // empty, inverted, and outside the parameter's range
+    for (p, lo, hi, field) in [
+        (FitParam::K, 5e4, 5e4, "upper bound of k"),
+        (FitParam::C, 10.0, 1.0, "upper bound of c"),
+        (FitParam::K, 0.0, 1e5, "lower bound of k"),
+        (FitParam::Alpha, 0.0, 2.0, "upper bound of alpha"),
+    ] {
+        let mut s = good.clone();
+        s.bounds.set(p, lo, hi);
+        assert!(invalid_field(&s).contains(field), "{field}");
+    }
     let mut s = good.clone();
     s.fit = vec![FitParam::K, FitParam::K];
     assert!(invalid_field(&s).contains("`k` named twice"));
@@ -132,7 +133,12 @@ fn a_generated_curve_is_fitted_back() {
         );
         if u.identifiable {
             identified += 1;
-            assert!((u.value / t - 1.0).abs() < 0.05, "{}: {} vs {t}", u.param.name(), u.value);
+            assert!(
+                (u.value / t - 1.0).abs() < 0.05,
+                "{}: {} vs {t}",
+                u.param.name(),
+                u.value
+            );
         }
     }
     assert!(identified >= 1, "no parameter identifiable");
@@ -163,7 +169,11 @@ fn one_parameter_by_rmse() {
     spec.metric = Metric::Rmse;
     spec.starts = 1;
     let res = fit(&spec, &mut |_| {}).unwrap();
-    assert!((res.params.k / 3e4 - 1.0).abs() < 0.05, "k {}", res.params.k);
+    assert!(
+        (res.params.k / 3e4 - 1.0).abs() < 0.05,
+        "k {}",
+        res.params.k
+    );
     assert_eq!(res.params.c, 2e4);
     assert_eq!(res.params.alpha, 2.2e-4);
     assert!(res.rmse < 0.01, "rmse {}", res.rmse);

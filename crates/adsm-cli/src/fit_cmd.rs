@@ -2,13 +2,16 @@
 
 use crate::{Failure, EXIT_NOT_CONVERGED};
 use adsm_core::datasets::{self, WBDS_PREFIX};
-use adsm_core::fit::{fit, reference_stance_time, Bounds, Evaluation, FitParam, FitSpec, FitStatus, Metric};
+use adsm_core::fit::{
+    fit, reference_stance_time, Bounds, Evaluation, FitParam, FitSpec, FitStatus, Metric,
+};
 use adsm_core::io::write_atomic;
-use adsm_core::{AdsmError, Params, Settings};
+use adsm_core::reference::Reference;
+use adsm_core::{AdsmError, Params, Settings, Solution};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// `--metric` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -85,7 +88,10 @@ fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
     let reference = datasets::reference(&a.reference)?;
     let text = match a.reference.strip_prefix(WBDS_PREFIX) {
         Some(_) => datasets::wbds_csv(
-            a.reference[WBDS_PREFIX.len()..].trim().parse().unwrap_or(f64::NAN),
+            a.reference[WBDS_PREFIX.len()..]
+                .trim()
+                .parse()
+                .unwrap_or(f64::NAN),
         )
         .ok()
         .map(str::to_string),
@@ -133,14 +139,20 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
     }
     let p = &res.params;
     println!("reference    {}", res.reference);
-    println!("status       {:?} (inner solve {})", res.status, res.solve_status);
+    println!(
+        "status       {:?} (inner solve {})",
+        res.status, res.solve_status
+    );
     println!("k            {:.6e} N/m", p.k);
     println!("c            {:.6e} N·s/m²", p.c);
     println!("alpha        {:.6e}", p.alpha);
     println!("r            {:.4}", res.r);
     println!("RMSE         {:.4} BW", res.rmse);
     match res.t_stance_reference {
-        Some(t) => println!("stance time  {:.4} s model, {t:.4} s reference", res.t_stance_model),
+        Some(t) => println!(
+            "stance time  {:.4} s model, {t:.4} s reference",
+            res.t_stance_model
+        ),
         None => println!("stance time  {:.4} s model", res.t_stance_model),
     }
     println!(
@@ -153,13 +165,18 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
             u.param.name(),
             u.lower,
             u.upper,
-            if u.identifiable { "" } else { " (not identifiable)" }
+            if u.identifiable {
+                ""
+            } else {
+                " (not identifiable)"
+            }
         );
     }
     println!("solves       {} in {:.1} s", res.evaluations, res.wall_s);
     if let Some(dir) = &a.out {
         let j = dir.join("fit.json");
-        write_atomic(&j, res.to_json().as_bytes()).with_context(|| format!("writing {}", j.display()))?;
+        write_atomic(&j, res.to_json().as_bytes())
+            .with_context(|| format!("writing {}", j.display()))?;
         let h = dir.join("history.csv");
         write_atomic(&h, res.history_csv().as_bytes())
             .with_context(|| format!("writing {}", h.display()))?;
@@ -170,4 +187,28 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
     } else {
         0
     })
+}
+
+/// For `adsm plot --fit DIR`: the fitted solution of `DIR/fit.json` and the fit's
+/// reference.
+pub fn read_fit(dir: &Path) -> Result<(Solution, Reference), Failure> {
+    let file = dir.join("fit.json");
+    let text = std::fs::read_to_string(&file).map_err(|source| {
+        Failure::Input(AdsmError::Io {
+            path: file.display().to_string(),
+            source,
+        })
+    })?;
+    let bad = |m: String| Failure::Usage(format!("{}: not a fit.json: {m}", file.display()));
+    let mut v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let sol = v
+        .get_mut("solution")
+        .map(serde_json::Value::take)
+        .filter(|s| !s.is_null())
+        .ok_or_else(|| bad("no fitted solution (status no_solution)".into()))?;
+    let sol: Solution = serde_json::from_value(sol).map_err(|e| bad(e.to_string()))?;
+    let spec = v["reference"]
+        .as_str()
+        .ok_or_else(|| bad("no `reference` field".into()))?;
+    Ok((sol, datasets::reference(spec)?))
 }

@@ -14,8 +14,12 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Debug)]
 pub struct PlotArgs {
     /// A solution JSON (`adsm solve --out FILE.json`): kinds grf and trajectory.
-    #[arg(long, value_name = "FILE.json", required_unless_present = "sweep")]
+    #[arg(long, value_name = "FILE.json", required_unless_present_any = ["sweep", "fit"])]
     solution: Option<PathBuf>,
+    /// A fit's directory (`adsm fit --out DIR`): the fitted vGRF over the fit's
+    /// reference (mean ± sd).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["solution", "sweep", "kind", "param", "values"])]
+    fit: Option<PathBuf>,
     /// A sweep's results.json (or its directory; `adsm sweep --out DIR`): kinds
     /// family and summary.
     #[arg(long, value_name = "DIR/results.json", conflicts_with = "solution")]
@@ -128,6 +132,14 @@ pub fn run_plot_cmd(a: &PlotArgs) -> Result<u8, Failure> {
         Kind::Grf
     });
     let reference = a.reference.as_deref().map(load_spec).transpose()?;
+    if let Some(dir) = &a.fit {
+        let (sol, fit_ref) = crate::fit_cmd::read_fit(dir)?;
+        let r = reference.unwrap_or(fit_ref);
+        for p in write_figure(&GrfFigure::new(&sol, Some(&r)), &a.out)? {
+            println!("wrote {}", p.display());
+        }
+        return Ok(0);
+    }
     let written = match (kind, &a.solution, &a.sweep) {
         (Kind::Grf | Kind::Trajectory, Some(path), _) => {
             if a.param.is_some() || a.values.is_some() {

@@ -36,14 +36,29 @@ fn bad_fit_input_exits_2_naming_it() {
     let rows: String = (0..=20).map(|i| format!("{},1.0\n", i * 5)).collect();
     std::fs::write(&flat, format!("stance_pct,mean_bw\n{rows}")).unwrap();
     refused(
-        &["fit", "--reference", short.to_str().unwrap(), "--speed", "1.25"],
+        &[
+            "fit",
+            "--reference",
+            short.to_str().unwrap(),
+            "--speed",
+            "1.25",
+        ],
         "at least 10",
     );
     refused(
-        &["fit", "--reference", flat.to_str().unwrap(), "--speed", "1.25"],
+        &[
+            "fit",
+            "--reference",
+            flat.to_str().unwrap(),
+            "--speed",
+            "1.25",
+        ],
         "constant",
     );
-    refused(&["fit", "--reference", "wbds:1.3", "--speed", "1.25"], "wbds:1.3");
+    refused(
+        &["fit", "--reference", "wbds:1.3", "--speed", "1.25"],
+        "wbds:1.3",
+    );
 }
 
 #[test]
@@ -51,18 +66,78 @@ fn a_one_parameter_fit_writes_its_files() {
     let dir = std::env::temp_dir().join(format!("adsm-fit-cli-out-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let o = adsm(&[
-        "fit", "--reference", "wbds:1.25", "--speed", "1.25", "--fit", "k", "--alpha", "5e-4",
-        "--c", "300", "--n-ds", "10", "--n-ss", "20", "--starts", "1", "--iters-per-start", "15",
-        "--out", dir.to_str().unwrap(),
+        "fit",
+        "--reference",
+        "wbds:1.25",
+        "--speed",
+        "1.25",
+        "--fit",
+        "k",
+        "--alpha",
+        "5e-4",
+        "--c",
+        "300",
+        "--n-ds",
+        "10",
+        "--n-ss",
+        "20",
+        "--starts",
+        "1",
+        "--iters-per-start",
+        "15",
+        "--out",
+        dir.to_str().unwrap(),
     ]);
     let out = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(0), "{out}{}", String::from_utf8_lossy(&o.stderr));
-    assert!(out.contains("stance time") && out.contains("0.5950 s reference"), "{out}");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.contains("stance time") && out.contains("0.5950 s reference"),
+        "{out}"
+    );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("fit.json")).unwrap()).unwrap();
     assert_eq!(json["params"]["c"], 300.0);
     assert!(json["r"].as_f64().unwrap() > 0.9);
     let csv = std::fs::read_to_string(dir.join("history.csv")).unwrap();
-    assert_eq!(csv.lines().count(), json["evaluations"].as_u64().unwrap() as usize + 1);
+    assert_eq!(
+        csv.lines().count(),
+        json["evaluations"].as_u64().unwrap() as usize + 1
+    );
     assert!(csv.starts_with("index,start,kind,k,c,alpha,cost,r,rmse"));
+    // adsm plot --fit DIR: the fitted curve over the fit's reference
+    let fig = dir.join("fit");
+    let o = adsm(&[
+        "plot",
+        "--fit",
+        dir.to_str().unwrap(),
+        "--out",
+        fig.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let svg = std::fs::read_to_string(dir.join("fit.svg")).unwrap();
+    assert!(
+        svg.contains("wbds:1.25") || svg.contains("WBDS"),
+        "reference not in the figure"
+    );
+    assert!(std::fs::metadata(dir.join("fit.png")).unwrap().len() > 1000);
+    // a directory without fit.json: exit 2 naming the file
+    let o = adsm(&[
+        "plot",
+        "--fit",
+        "/nonexistent-fit-dir",
+        "--out",
+        fig.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fit.json"));
 }

@@ -21,6 +21,6 @@ mod result;
 mod run;
 mod spec;
 
-pub use result::{Evaluation, EvalKind, FitResult, FitStatus, Uncertainty};
+pub use result::{EvalKind, Evaluation, FitResult, FitStatus, Uncertainty};
 pub use run::fit;
 pub use spec::{reference_stance_time, Bounds, FitParam, FitSpec, Metric, DEFAULT_BOUNDS};

@@ -30,10 +30,7 @@ const Q_STEP: f64 = 0.05;
 /// Fit `spec`; `progress` is called after every evaluation. Bad input is an error
 /// (before any solve); a fit whose inner solves all fail is a result with status
 /// [`FitStatus::NoSolution`].
-pub fn fit(
-    spec: &FitSpec,
-    progress: &mut dyn FnMut(&Evaluation),
-) -> Result<FitResult, AdsmError> {
+pub fn fit(spec: &FitSpec, progress: &mut dyn FnMut(&Evaluation)) -> Result<FitResult, AdsmError> {
     spec.validate()?;
     let t0 = Instant::now();
     let ev = RefCell::new(Evaluator {
@@ -85,7 +82,11 @@ pub fn fit(
     // the best point's cold check: the inner problem's better local optimum is kept
     let p_best = ev.points[best].0.clone();
     let mut best = best;
-    if ev.points[best].1.as_ref().is_some_and(|_| ev.history[ev.points[best].2].warm) {
+    if ev.points[best]
+        .1
+        .as_ref()
+        .is_some_and(|_| ev.history[ev.points[best].2].warm)
+    {
         let cold = ev.evaluate_with(&p_best, EvalKind::ColdCheck, None);
         if let (Some(c), Some(b)) = (&ev.points[cold].1, &ev.points[best].1) {
             if c.j < b.j - 1e-9 * b.j.abs().max(1.0) {
@@ -227,7 +228,9 @@ impl Evaluator<'_> {
             cost,
             r,
             rmse: e,
-            status: ok.as_ref().map_or(crate::sqp::Status::NumericalError, |s| s.status),
+            status: ok
+                .as_ref()
+                .map_or(crate::sqp::Status::NumericalError, |s| s.status),
             iterations: ok.as_ref().map_or(0, |s| s.info.iterations),
             j: ok.as_ref().map_or(f64::NAN, |s| s.j),
             t_stance: ok.as_ref().map_or(f64::NAN, |s| s.t_stance),
@@ -332,14 +335,19 @@ impl Evaluator<'_> {
     ) -> FitResult {
         let spec = self.spec;
         let (r, e) = sol.as_ref().map_or((f64::NAN, f64::NAN), |s| {
-            (pearson_r(&s.vgrf_101, &spec.reference), rmse(&s.vgrf_101, &spec.reference))
+            (
+                pearson_r(&s.vgrf_101, &spec.reference),
+                rmse(&s.vgrf_101, &spec.reference),
+            )
         });
         FitResult {
             status,
             fitted: spec.fit.clone(),
             metric: spec.metric,
             reference: spec.reference.source.clone(),
-            params: sol.as_ref().map_or_else(|| spec.base.clone(), |s| s.params.clone()),
+            params: sol
+                .as_ref()
+                .map_or_else(|| spec.base.clone(), |s| s.params.clone()),
             r,
             rmse: e,
             t_stance_model: sol.as_ref().map_or(f64::NAN, |s| s.t_stance),
@@ -347,7 +355,9 @@ impl Evaluator<'_> {
             solve_status: sol
                 .as_ref()
                 .map_or(crate::sqp::Status::NumericalError, |s| s.status),
-            constraint_violation: sol.as_ref().map_or(f64::NAN, |s| s.info.constraint_violation),
+            constraint_violation: sol
+                .as_ref()
+                .map_or(f64::NAN, |s| s.info.constraint_violation),
             stationarity: sol.as_ref().map_or(f64::NAN, |s| s.info.stationarity),
             uncertainty,
             evaluations: self.history.len(),
@@ -357,4 +367,3 @@ impl Evaluator<'_> {
         }
     }
 }
-

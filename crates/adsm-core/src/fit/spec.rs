@@ -198,7 +198,11 @@ impl FitSpec {
             range,
         };
         if self.fit.is_empty() {
-            return Err(inv("number of fitted parameters".into(), 0.0, Range::IntClosed(1, 3)));
+            return Err(inv(
+                "number of fitted parameters".into(),
+                0.0,
+                Range::IntClosed(1, 3),
+            ));
         }
         for (i, p) in self.fit.iter().enumerate() {
             if self.fit[..i].contains(p) {
@@ -248,7 +252,9 @@ impl FitSpec {
         let (mn, mx) = r
             .mean_bw
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
         if mx - mn <= 1e-9 * mx.abs().max(1.0) {
             return Err(AdsmError::Reference {
                 path: r.source.clone(),
@@ -299,12 +305,17 @@ pub fn reference_stance_time(csv_text: &str) -> Option<f64> {
         .lines()
         .take_while(|l| l.trim_start().starts_with('#') || l.trim().is_empty())
         .find_map(|l| {
-            let rest = l.trim_start_matches('#').trim().strip_prefix("stance_time_s")?;
+            let rest = l
+                .trim_start_matches('#')
+                .trim()
+                .strip_prefix("stance_time_s")?;
             let v = rest.trim().strip_prefix("mean=")?;
             let num: String = v
                 .chars()
                 .take_while(|c| c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '-' | '+'))
                 .collect();
-            num.parse::<f64>().ok().filter(|t| t.is_finite() && *t > 0.0)
+            num.parse::<f64>()
+                .ok()
+                .filter(|t| t.is_finite() && *t > 0.0)
         })
 }
