@@ -18,6 +18,18 @@ fn base(n_ds: usize, n_ss: usize) -> Params {
         .unwrap()
 }
 
+/// The model's own vGRF at `truth`, as a reference of 101 points.
+fn generated(truth: &Params) -> Reference {
+    let s = solve(truth, &Settings::default(), None).unwrap();
+    assert!(s.status.is_success());
+    Reference {
+        stance_pct: (0..=100).map(f64::from).collect(),
+        mean_bw: s.vgrf_101,
+        sd_bw: None,
+        source: "generated".into(),
+    }
+}
+
 fn invalid_field(spec: &FitSpec) -> String {
     match spec.validate() {
         Err(AdsmError::InvalidParameter { field, .. }) => field,
@@ -97,14 +109,7 @@ fn a_generated_curve_is_fitted_back() {
     truth.k = k;
     truth.c = c;
     truth.alpha = alpha;
-    let s = solve(&truth, &Settings::default(), None).unwrap();
-    assert!(s.status.is_success());
-    let reference = Reference {
-        stance_pct: (0..=100).map(f64::from).collect(),
-        mean_bw: s.vgrf_101.clone(),
-        sd_bw: None,
-        source: "generated".into(),
-    };
+    let reference = generated(&truth);
     let mut spec = FitSpec::new(reference, base(10, 20));
     spec.starts = 2;
     spec.iters_per_start = 60;
@@ -157,13 +162,7 @@ fn a_generated_curve_is_fitted_back() {
 fn one_parameter_by_rmse() {
     let mut truth = base(10, 20);
     truth.k = 3e4;
-    let s = solve(&truth, &Settings::default(), None).unwrap();
-    let reference = Reference {
-        stance_pct: (0..=100).map(f64::from).collect(),
-        mean_bw: s.vgrf_101.clone(),
-        sd_bw: None,
-        source: "generated".into(),
-    };
+    let reference = generated(&truth);
     let mut spec = FitSpec::new(reference, base(10, 20));
     spec.fit = vec![FitParam::K];
     spec.metric = Metric::Rmse;
