@@ -7,6 +7,7 @@
 
 mod grid_cmd;
 mod grid_parquet;
+mod fit_cmd;
 mod plot_cmd;
 mod sweep_cmd;
 
@@ -41,6 +42,8 @@ enum Command {
     Sweep(sweep_cmd::SweepArgs),
     /// Solve the paper's three Fig. 4 best fits (1.0, 1.25, 1.5 m/s) and their r.
     Bestfit(sweep_cmd::BestfitArgs),
+    /// Fit k, c and alpha to a measured vGRF curve (fit.json, history.csv).
+    Fit(fit_cmd::FitArgs),
     /// Draw a figure (SVG and PNG): vGRF with the reference, trajectory panels, a
     /// sweep's vGRF family or its summary.
     Plot(plot_cmd::PlotArgs),
@@ -147,6 +150,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => run_solve(&args),
         Command::Sweep(args) => sweep_cmd::run_sweep_cmd(&args),
         Command::Bestfit(args) => sweep_cmd::run_bestfit_cmd(&args),
+        Command::Fit(args) => fit_cmd::run_fit_cmd(&args),
         Command::Plot(args) => plot_cmd::run_plot_cmd(&args),
         Command::Grid(args) => grid_cmd::run_grid_cmd(&args),
         Command::Merge(args) => grid_cmd::run_merge_cmd(&args),

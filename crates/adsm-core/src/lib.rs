@@ -22,6 +22,7 @@ pub mod convexify;
 pub mod datasets;
 pub mod error;
 pub mod grid;
+pub mod fit;
 pub mod guess;
 pub mod io;
 pub(crate) mod linalg;
