@@ -90,6 +90,11 @@ struct SolveArgs {
     /// this off.
     #[arg(long)]
     active_set_rounds: Option<usize>,
+    /// Starting points (the default guess, an alpha homotopy, shaped guesses; see
+    /// docs/multistart.md), solved in parallel, the best kept and every distinct
+    /// optimum listed; with --init the warm start is tried too.
+    #[arg(long, default_value_t = 1)]
+    starts: usize,
     /// Print one line per SQP iteration to stderr.
     #[arg(long)]
     verbose: bool,
@@ -199,8 +204,26 @@ fn run_solve(a: &SolveArgs) -> Result<u8, Failure> {
     let params = build_params(a)?;
     let settings = build_settings(a)?;
     let init = a.init.as_deref().map(read_init).transpose()?;
-    let sol = adsm_core::solve(&params, &settings, init.as_ref())?;
+    let sol = if a.starts == 1 {
+        adsm_core::solve(&params, &settings, init.as_ref())?
+    } else {
+        adsm_core::solve_starts(&params, &settings, init.as_ref(), a.starts)?
+    };
     print!("{}", summary(&sol));
+    for (i, o) in sol.optima.iter().enumerate() {
+        println!(
+            "optimum {:<3} J {:.6}, T_DS {:.4} s, T_stance {:.4} s, peak {:.3} BW, {} peaks, from {} ({} of {} starts)",
+            i + 1,
+            o.j,
+            o.t_ds,
+            o.t_stance,
+            o.peak_vgrf,
+            o.n_peaks,
+            o.start,
+            o.found,
+            a.starts + usize::from(init.is_some())
+        );
+    }
     if let Some(out) = &a.out {
         let text = match a.format {
             Format::Json => sol.to_json(),

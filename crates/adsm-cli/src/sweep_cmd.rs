@@ -52,6 +52,11 @@ pub struct RunOpts {
     /// then follow a worse branch of local optima).
     #[arg(long, value_enum, default_value_t = GuardArg::Always)]
     guard: GuardArg,
+    /// Starting points per cold solve (the default guess, an alpha homotopy, shaped
+    /// guesses; see docs/multistart.md), solved in parallel, the best kept; above 1
+    /// the backward pass becomes the smoothing pass. 1: the default guess only.
+    #[arg(long, default_value_t = 1)]
+    starts: usize,
     /// Worker threads for the independent chains (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -255,6 +260,7 @@ fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
     let mut spec = SweepSpec::new(param, values, base);
     spec.warm = !a.run.cold;
     spec.guard = a.run.guard.into();
+    spec.starts = a.run.starts;
     if a.segments == 0 || a.segments > spec.values.len() {
         return Err(usage(format!(
             "--segments {}: must be in [1, {}] (the number of points)",
@@ -313,6 +319,7 @@ pub fn run_bestfit_cmd(a: &BestfitArgs) -> Result<u8, Failure> {
     for mut spec in SweepSpec::bestfit(mesh(&a.run))? {
         spec.warm = !a.run.cold;
         spec.guard = a.run.guard.into();
+        spec.starts = a.run.starts;
         let v = spec.base.speed;
         let reference = match &a.reference_dir {
             Some(d) => load(&d.join(format!("vgrf_{v:?}.csv")))?,
@@ -470,7 +477,24 @@ pub fn sweep_table(r: &SweepResult) -> String {
     for row in &r.rows {
         o.push_str(&format!("{:<9} {}\n", num(row.value), row_tail(row)));
     }
+    o.push_str(&format!("{}\n", optima_line(r)));
     o
+}
+
+/// `# starts N: summed J … over k converged points; distinct optima …`.
+pub fn optima_line(r: &SweepResult) -> String {
+    let ok: Vec<&SweepRow> = r.rows.iter().filter(|row| row.is_success()).collect();
+    let counts: Vec<usize> = r.rows.iter().map(|row| row.optima.len()).collect();
+    format!(
+        "# starts {}: summed J {:.4} over {} of {} converged points; distinct optima {} (per point {}–{})",
+        r.spec.starts,
+        ok.iter().map(|row| row.j).sum::<f64>(),
+        ok.len(),
+        r.rows.len(),
+        counts.iter().sum::<usize>(),
+        counts.iter().min().unwrap_or(&0),
+        counts.iter().max().unwrap_or(&0)
+    )
 }
 
 /// The table of the Fig. 4 cases, with the paper's r beside ours.

@@ -88,9 +88,17 @@ impl NodeTrajectory {
 /// contact and lift-off) between 0 and the static −M·g/k over double support;
 /// T_DS = 0.2·T; power slacks consistent with the guess.
 pub fn default_guess(tr: &Transcription) -> Vec<f64> {
+    shaped_guess(tr, DEFAULT_TDS_FRACTION, 0.0)
+}
+
+/// The default guess with T_DS = `tds_fraction`·T and the CoM height raised by
+/// `bounce`·(1 − cos(2π·t/T))/2 (m; negative lowers it, most at mid-step; 0 is the
+/// default guess's constant height). The starts of
+/// [`StartFamily`](crate::starts::StartFamily) vary these two.
+pub fn shaped_guess(tr: &Transcription, tds_fraction: f64, bounce: f64) -> Vec<f64> {
     let p = &tr.params;
     let t = tr.step_time;
-    let tds = DEFAULT_TDS_FRACTION * t;
+    let tds = tds_fraction * t;
     let v = p.speed;
     let s_static = -p.weight() / p.k;
     let x_at = |time: f64| -0.5 * p.step_length + v * (time - 0.5 * tds);
@@ -123,7 +131,18 @@ pub fn default_guess(tr: &Transcription) -> Vec<f64> {
     let traj = sample(
         tr,
         tds,
-        |time| [x_at(time), y0, v, 0.0, s1(time), sd1(time)],
+        |time| {
+            let (y, yd) = if bounce == 0.0 {
+                (y0, 0.0)
+            } else {
+                let wb = 2.0 * std::f64::consts::PI / t;
+                (
+                    y0 + 0.5 * bounce * (1.0 - (wb * time).cos()),
+                    0.5 * bounce * wb * (wb * time).sin(),
+                )
+            };
+            [x_at(time), y, v, yd, s1(time), sd1(time)]
+        },
         |time| [s_static - s1(time), -sd1(time)],
         u1,
         |time| -u1(time),

@@ -87,6 +87,35 @@ pub struct Solution {
     /// written before it was stored).
     #[serde(default = "unit_factor")]
     pub ds_control_factor: f64,
+    /// The distinct local optima found by a multi-start solve
+    /// ([`crate::multistart::solve_starts`]), lowest J first; empty for a plain
+    /// [`crate::solve()`] and in files written before it was stored.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub optima: Vec<Optimum>,
+}
+
+/// One distinct local optimum of a problem (see [`crate::multistart`] for what
+/// counts as distinct).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Optimum {
+    /// Objective J.
+    pub j: f64,
+    /// J_w (J).
+    pub j_w: f64,
+    /// J_f (N/s^1.5).
+    pub j_f: f64,
+    /// T_DS (s).
+    pub t_ds: f64,
+    /// T_stance (s).
+    pub t_stance: f64,
+    /// Peak per-leg vGRF (BW).
+    pub peak_vgrf: f64,
+    /// Number of vGRF peaks.
+    pub n_peaks: usize,
+    /// The first start that found it (e.g. `default`, `shaped(…)`, `neighbour`).
+    pub start: String,
+    /// How many of the tried starts reached it.
+    pub found: usize,
 }
 
 fn unit_factor() -> f64 {
@@ -205,6 +234,7 @@ pub fn build_solution(
         multipliers,
         bound_multipliers,
         ds_control_factor: tr.ds_control_factor(),
+        optima: Vec::new(),
     }
 }
 

@@ -17,7 +17,7 @@ pub fn solve(
 ) -> Result<Solution, AdsmError> {
     p.validate()?;
     settings.validate()?;
-    let mut tr = Transcription::new(p);
+    let tr = Transcription::new(p);
     let x0 = match init {
         Some(s) => {
             s.trajectory.validate().map_err(AdsmError::InvalidGuess)?;
@@ -25,6 +25,29 @@ pub fn solve(
         }
         None => default_guess(&tr),
     };
+    run_from(tr, settings, &x0, init)
+}
+
+/// Solve `p` from the physical point `x0` (a start of a
+/// [`StartFamily`](crate::starts::StartFamily)): no multipliers are handed over.
+pub(crate) fn solve_from_point(
+    p: &Params,
+    settings: &Settings,
+    x0: &[f64],
+) -> Result<Solution, AdsmError> {
+    p.validate()?;
+    settings.validate()?;
+    run_from(Transcription::new(p), settings, x0, None)
+}
+
+/// The SQP runs from `x0` (multipliers from `init` where its mesh matches).
+fn run_from(
+    mut tr: Transcription,
+    settings: &Settings,
+    x0: &[f64],
+    init: Option<&Solution>,
+) -> Result<Solution, AdsmError> {
+    let p = &tr.params.clone();
     // (1 from the default guess)
     tr.set_ds_control_factor(tr.ds_control_factor_for(x0[tr.layout.tds]));
     let lam0 = init.and_then(|s| {
@@ -42,7 +65,7 @@ pub fn solve(
     // DS controls' scale was set for, and the next run resumes from its point and
     // multipliers in the new scaling (cold k = 1e5 at alpha = 0: T_DS falls from 0.1 to
     // 0.012 s, and the solve took 269 iterations in the start's scaling).
-    let mut xs = tr.scale(&x0);
+    let mut xs = tr.scale(x0);
     let mut warm = lam0;
     let mut info = SolveInfo::default();
     let t0 = std::time::Instant::now();

@@ -3,10 +3,13 @@
 
 use super::checkpoint::Checkpoint;
 use super::rows::{Attempt, PointEvent, Progress, Retry, Start, SweepRow};
+use super::smooth::smooth_pass;
 use super::spec::{Guard, SweepParam, SweepSpec};
 use crate::error::AdsmError;
+use crate::multistart::{better, record, solve_family};
 use crate::params::Params;
 use crate::reference::{pearson_r, rmse, Reference};
+use crate::solution::Optimum;
 use crate::solution::Solution;
 use crate::solve::solve;
 use crate::sqp::Settings;
@@ -61,17 +64,6 @@ pub fn jump(prev: &Solution, s: &Solution) -> Option<String> {
     None
 }
 
-/// Whether candidate `a` is better than `b` (success first, then lower J; between
-/// failures the lower constraint violation).
-pub(super) fn better(a: &Solution, b: &Solution) -> bool {
-    match (a.status.is_success(), b.status.is_success()) {
-        (true, false) => true,
-        (false, true) => false,
-        (true, true) => a.j < b.j,
-        (false, false) => a.info.constraint_violation < b.info.constraint_violation,
-    }
-}
-
 pub(super) fn make_row(
     param: SweepParam,
     value: f64,
@@ -104,7 +96,28 @@ pub(super) fn make_row(
         retry,
         attempts,
         solution: sol,
+        optima: Vec::new(),
     }
+}
+
+/// A point's cold solve: the best of its `starts` start family (start 0, the default
+/// guess, alone when `starts` = 1), every start's attempt, and the optima found.
+pub(super) fn cold_solve(
+    p: &Params,
+    settings: &Settings,
+    starts: usize,
+) -> Result<(Solution, Start, Vec<Attempt>, Vec<Optimum>), AdsmError> {
+    let fam = solve_family(p, settings, starts)?;
+    let optima = fam.optima();
+    let attempts = fam
+        .solves
+        .iter()
+        .enumerate()
+        .map(|(i, (_, s, t))| attempt(Start::family(i), s, *t))
+        .collect();
+    let b = fam.best();
+    let s = fam.solves.into_iter().nth(b).expect("starts >= 1").1;
+    Ok((s, Start::family(b), attempts, optima))
 }
 
 /// Run one chain (points `range` of `spec`) sequentially.
@@ -123,7 +136,9 @@ pub(super) fn run_chain(
     };
     if let Some(cp) = checkpoint {
         let path = cp.chain_path(spec.param, &range);
-        if let Some(rows) = cp.load::<Vec<SweepRow>>(&path, settings, (spec.warm, spec.guard)) {
+        if let Some(rows) =
+            cp.load::<Vec<SweepRow>>(&path, settings, (spec.warm, spec.guard, spec.starts))
+        {
             if rows.len() == range.len()
                 && rows.iter().zip(range.clone()).all(|(r, i)| matches(r, i))
             {
@@ -142,7 +157,7 @@ pub(super) fn run_chain(
             cp.load::<SweepRow>(
                 &cp.point_path(spec.param, i),
                 settings,
-                (spec.warm, spec.guard),
+                (spec.warm, spec.guard, spec.starts),
             )
             .filter(|r| matches(r, i))
         });
@@ -154,17 +169,18 @@ pub(super) fn run_chain(
         } else {
             match neighbour {
                 None => {
-                    let (s, t) = timed_solve(&p, settings, None)?;
-                    let a = vec![attempt(Start::Cold, &s, t)];
-                    make_row(
+                    let (s, start, a, optima) = cold_solve(&p, settings, spec.starts)?;
+                    let mut row = make_row(
                         spec.param,
                         spec.values[i],
                         s,
-                        Start::Cold,
+                        start,
                         Retry::None,
                         a,
                         reference,
-                    )
+                    );
+                    row.optima = optima;
+                    row
                 }
                 Some(prev) => {
                     // Guard::Always needs the cold solve at every point: run it beside
@@ -172,7 +188,7 @@ pub(super) fn run_chain(
                     let (warm, cold) = if spec.guard == Guard::Always {
                         let (w, c) = rayon::join(
                             || timed_solve(&p, settings, Some(prev)),
-                            || timed_solve(&p, settings, None),
+                            || cold_solve(&p, settings, spec.starts),
                         );
                         (w, Some(c))
                     } else {
@@ -180,6 +196,8 @@ pub(super) fn run_chain(
                     };
                     let (w, tw) = warm?;
                     let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
+                    let mut optima = Vec::new();
+                    record(&mut optima, &w, &Start::Neighbour.to_string());
                     let retry = if !w.status.is_success() {
                         Retry::WarmFailed
                     } else if let Some(what) = jump(prev, &w) {
@@ -189,7 +207,7 @@ pub(super) fn run_chain(
                     } else {
                         Retry::None
                     };
-                    if retry == Retry::None {
+                    let mut row = if retry == Retry::None {
                         make_row(
                             spec.param,
                             spec.values[i],
@@ -200,13 +218,14 @@ pub(super) fn run_chain(
                             reference,
                         )
                     } else {
-                        let (c, tc) = match cold {
+                        let (c, cold_start, cold_attempts, cold_optima) = match cold {
                             Some(c) => c?,
-                            None => timed_solve(&p, settings, None)?,
+                            None => cold_solve(&p, settings, spec.starts)?,
                         };
-                        attempts.push(attempt(Start::Cold, &c, tc));
+                        attempts.extend(cold_attempts);
+                        crate::multistart::merge(&mut optima, &cold_optima);
                         let (s, start) = if better(&c, &w) {
-                            (c, Start::Cold)
+                            (c, cold_start)
                         } else {
                             (w, Start::Neighbour)
                         };
@@ -219,7 +238,9 @@ pub(super) fn run_chain(
                             attempts,
                             reference,
                         )
-                    }
+                    };
+                    row.optima = optima;
+                    row
                 }
             }
         };
@@ -230,21 +251,23 @@ pub(super) fn run_chain(
             cp.save(
                 &cp.point_path(spec.param, i),
                 settings,
-                (spec.warm, spec.guard),
+                (spec.warm, spec.guard, spec.starts),
                 &row,
             )?;
         }
         progress(&PointEvent::of(&row, i));
         rows.push(row);
     }
-    if spec.warm {
+    if spec.warm && spec.starts > 1 {
+        smooth_pass(spec, &mut rows, settings, reference)?;
+    } else if spec.warm {
         backward_pass(spec, &mut rows, settings, reference)?;
     }
     if let Some(cp) = checkpoint {
         cp.save(
             &cp.chain_path(spec.param, &chain_range),
             settings,
-            (spec.warm, spec.guard),
+            (spec.warm, spec.guard, spec.starts),
             &rows,
         )?;
     }
@@ -274,6 +297,8 @@ pub(super) fn backward_pass(
             && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs());
         let mut attempts = cur.attempts.clone();
         attempts.push(attempt(Start::NextNeighbour, &b, tb));
+        let mut optima = cur.optima.clone();
+        record(&mut optima, &b, &Start::NextNeighbour.to_string());
         if wins {
             let retry = cur.retry.clone();
             rows[i] = make_row(
@@ -285,9 +310,11 @@ pub(super) fn backward_pass(
                 attempts,
                 reference,
             );
+            rows[i].optima = optima;
             improved_next = true;
         } else {
             let row = &mut rows[i];
+            row.optima = optima;
             row.total_iterations += b.info.iterations;
             row.time += tb;
             row.attempts = attempts;

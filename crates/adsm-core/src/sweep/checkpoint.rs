@@ -23,7 +23,13 @@ pub(super) struct Saved<T> {
     warm: bool,
     #[serde(default)]
     guard: Guard,
+    #[serde(default = "one")]
+    starts: usize,
     item: T,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Checkpoint {
@@ -47,7 +53,7 @@ impl Checkpoint {
         &self,
         path: &Path,
         settings: &Settings,
-        (warm, guard): (bool, Guard),
+        (warm, guard, starts): (bool, Guard, usize),
         item: T,
     ) -> Result<(), AdsmError> {
         std::fs::create_dir_all(&self.dir).map_err(|e| AdsmError::Io {
@@ -58,6 +64,7 @@ impl Checkpoint {
             settings: settings.clone(),
             warm,
             guard,
+            starts,
             item,
         })
         .expect("rows serialize");
@@ -68,11 +75,14 @@ impl Checkpoint {
         &self,
         path: &Path,
         settings: &Settings,
-        (warm, guard): (bool, Guard),
+        (warm, guard, starts): (bool, Guard, usize),
     ) -> Option<T> {
         let text = std::fs::read_to_string(path).ok()?;
         let saved: Saved<T> = serde_json::from_str(&text).ok()?;
-        (saved.settings == *settings && saved.warm == warm && saved.guard == guard)
+        (saved.settings == *settings
+            && saved.warm == warm
+            && saved.guard == guard
+            && saved.starts == starts)
             .then_some(saved.item)
     }
 

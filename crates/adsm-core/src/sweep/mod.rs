@@ -53,6 +53,7 @@ mod checkpoint;
 mod output;
 mod rows;
 mod run;
+mod smooth;
 mod spec;
 
 pub use chain::{jump, BACKWARD_GAIN, J_JUMP_REL, TIME_JUMP_S};

@@ -2,7 +2,7 @@
 //! the progress events.
 
 use super::spec::{SweepParam, SweepSpec};
-use crate::solution::Solution;
+use crate::solution::{Optimum, Solution};
 use crate::sqp::Status;
 use serde::{Deserialize, Serialize};
 
@@ -14,8 +14,22 @@ pub enum Start {
     Cold,
     /// The chain's previous converged solution.
     Neighbour,
-    /// The next point's solution (the backward pass).
+    /// The next point's solution (the backward or smoothing pass).
     NextNeighbour,
+    /// Start `i` ≥ 1 of the point's start family ([`crate::starts::StartFamily`];
+    /// start 0 is [`Start::Cold`]).
+    Family(usize),
+}
+
+impl Start {
+    /// Start `i` of a start family (0: the default guess, [`Start::Cold`]).
+    pub fn family(i: usize) -> Start {
+        if i == 0 {
+            Start::Cold
+        } else {
+            Start::Family(i)
+        }
+    }
 }
 
 impl std::fmt::Display for Start {
@@ -24,6 +38,7 @@ impl std::fmt::Display for Start {
             Start::Cold => "cold",
             Start::Neighbour => "neighbour",
             Start::NextNeighbour => "next_neighbour",
+            Start::Family(i) => return write!(f, "family_{i}"),
         })
     }
 }
@@ -98,6 +113,10 @@ pub struct SweepRow {
     pub attempts: Vec<Attempt>,
     /// The kept solution.
     pub solution: Solution,
+    /// Every distinct local optimum found at this point over all its attempts,
+    /// lowest J first ([`crate::multistart`]; empty in files written before).
+    #[serde(default)]
+    pub optima: Vec<Optimum>,
 }
 
 impl SweepRow {

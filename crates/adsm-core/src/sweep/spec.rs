@@ -154,6 +154,14 @@ pub struct SweepSpec {
     /// When a warm point is also solved cold (default: at every point).
     #[serde(default = "Guard::before_field")]
     pub guard: Guard,
+    /// Starts per cold solve ([`crate::starts`]; 1: the default guess only). Above 1
+    /// the backward pass becomes the smoothing pass ([`super::smooth`]).
+    #[serde(default = "one_start")]
+    pub starts: usize,
+}
+
+fn one_start() -> usize {
+    1
 }
 
 /// When the continuation also solves a warm-started point from the default guess.
@@ -196,6 +204,7 @@ impl SweepSpec {
             warm: true,
             segments: 1,
             guard: Guard::Always,
+            starts: 1,
         }
     }
 
@@ -246,6 +255,7 @@ impl SweepSpec {
         for i in 0..self.values.len() {
             self.point_params(i)?;
         }
+        crate::starts::validate_starts(self.starts)?;
         if self.segments == 0 || self.segments > self.values.len() {
             return Err(AdsmError::InvalidParameter {
                 field: "segments".into(),
