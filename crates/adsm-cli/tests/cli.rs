@@ -70,6 +70,15 @@ fn invalid_settings_exit_2() {
     let out = adsm(&["solve", "--tol", "-1"]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("tol"));
+    for bad in ["0", "257"] {
+        let out = adsm(&["solve", "--starts", bad]);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("starts") && err.contains(bad) && err.contains("[1, 256]"),
+            "{err}"
+        );
+    }
 }
 
 #[test]

@@ -28,6 +28,8 @@ fn bad_sweep_input_exits_2_naming_it() {
         (&["--param", "k", "--range", "0:1e4:3", "--log"], "log"),
         (&["--param", "k", "--segments", "0"], "segments"),
         (&["--param", "k", "--threads", "0"], "threads"),
+        (&["--param", "k", "--starts", "0"], "starts"),
+        (&["--param", "k", "--starts", "257"], "[1, 256]"),
         (&["--param", "k", "--resume"], "out"),
         (&["--param", "k", "--guard", "sometimes"], "guard"),
         (

@@ -78,6 +78,16 @@ impl Solution {
         self.inner.status.is_success()
     }
 
+    /// The distinct local optima found by a multi-start solve (``starts`` > 1, or
+    /// ``init`` with ``starts``), lowest J first: one dict each with ``j``, ``j_w``,
+    /// ``j_f``, ``t_ds``, ``t_stance``, ``peak_vgrf``, ``n_peaks``, ``start`` (the
+    /// first start that found it) and ``found`` (how many starts did). Empty for a
+    /// plain solve.
+    #[getter]
+    fn optima<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.inner.optima)
+    }
+
     /// SQP iterations taken.
     #[getter]
     fn iterations(&self) -> usize {
@@ -451,6 +461,10 @@ impl Count {
 /// raise_on_failure : bool, default False
 ///     Raise :class:`SolveError` instead of returning a solution that did not
 ///     converge.
+/// starts : int, default 1
+///     Starting points (the default guess, an alpha homotopy, shaped guesses),
+///     solved in parallel, the best kept; every distinct optimum is listed in
+///     ``solution.optima``. With ``init`` the warm start is tried too. In [1, 256].
 ///
 /// Returns
 /// -------
@@ -477,7 +491,7 @@ impl Count {
     speed = 1.25, k = 5e4, c = 2e4, alpha = 2.2e-4, step_length = None,
     n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
     acceptable_tol = None, max_time = None, globalization = "filter", verbose = false,
-    raise_on_failure = false, active_set_rounds = None
+    raise_on_failure = false, active_set_rounds = None, starts = 1
 ))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
@@ -498,6 +512,7 @@ fn solve(
     verbose: bool,
     raise_on_failure: bool,
     active_set_rounds: Option<i64>,
+    starts: i64,
 ) -> PyResult<Py<Solution>> {
     let globalization = match globalization {
         "filter" => adsm_core::Globalization::Filter,
@@ -535,9 +550,17 @@ fn solve(
         .build()
         .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))?;
     let guess = init.as_ref().map(|s| &s.get().inner);
+    let starts = Count::new("starts", starts);
+    let n_starts = starts.get();
     let inner = py
-        .detach(|| adsm_core::solve(&params, &settings, guess))
-        .map_err(error::to_py)?;
+        .detach(|| {
+            if n_starts == 1 {
+                adsm_core::solve(&params, &settings, guess)
+            } else {
+                adsm_core::solve_starts(&params, &settings, guess, n_starts)
+            }
+        })
+        .map_err(|e| error::to_py(starts.fix(e)))?;
     let failed = !inner.status.is_success();
     let message = format!(
         "solve did not converge: status {} after {} iterations (worst constraint {}, \

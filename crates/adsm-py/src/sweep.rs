@@ -56,6 +56,12 @@ impl SweepResult {
         self.inner.spec.warm
     }
 
+    /// Starts per cold solve (1: the default guess only).
+    #[getter]
+    fn starts(&self) -> usize {
+        self.inner.spec.starts
+    }
+
     /// The base parameters (the held values; the swept field is overwritten per
     /// point), as a dict.
     #[getter]
@@ -76,8 +82,10 @@ impl SweepResult {
     /// ``T_DS``, ``T_stance``, ``peak_vgrf`` (float), ``n_peaks`` (int), ``r`` and
     /// ``rmse`` (float, or None when undefined), ``time`` (s, all attempts),
     /// ``start`` (``"cold"``, ``"neighbour"`` or ``"next_neighbour"``: where the kept
-    /// solve started) and ``retry`` (None, ``"warm_failed"``, ``"jump: ..."`` or ``"always"``: why
-    /// a warm-started point was also solved cold).
+    /// solve started; ``"family_I"``: start I of a multi-start family), ``retry``
+    /// (None, ``"warm_failed"``, ``"jump: ..."`` or ``"always"``: why a warm-started
+    /// point was also solved cold) and ``optima`` (the distinct local optima found at
+    /// the point, as in :attr:`Solution.optima`).
     #[getter]
     fn rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
@@ -99,6 +107,7 @@ impl SweepResult {
             d.set_item("time", r.time)?;
             d.set_item("start", r.start.to_string())?;
             d.set_item("retry", retry_text(&r.retry))?;
+            d.set_item("optima", crate::to_python(py, &r.optima)?)?;
             list.append(d)?;
         }
         Ok(list)
@@ -344,6 +353,11 @@ fn reference_arg(
 ///     row keeps the lower J, so no point ends above its own cold solve; about twice
 ///     the work of ``warm=False``), or only when the warm solve failed or J, T_DS or
 ///     T_stance jumped (faster; a chain can then follow a worse branch of optima).
+/// starts : int, default 1
+///     Starting points per cold solve (the default guess, an alpha homotopy,
+///     shaped guesses), solved in parallel, the best kept; above 1 the backward pass
+///     becomes the smoothing pass (every point re-solved from both neighbours until
+///     nothing improves). In [1, 256]. Results do not depend on ``threads``.
 ///
 /// Returns
 /// -------
@@ -369,7 +383,7 @@ fn reference_arg(
     param = "k", values = None, reference = None, warm = true, threads = None,
     progress = false, speed = 1.25, step_length = None, k = None, c = None,
     alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None,
-    guard = "always", active_set_rounds = None
+    guard = "always", active_set_rounds = None, starts = 1
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
@@ -392,6 +406,7 @@ pub fn sweep(
     tol: Option<f64>,
     guard: &str,
     active_set_rounds: Option<i64>,
+    starts: i64,
 ) -> PyResult<SweepResult> {
     let guard = match guard {
         "jumps" => adsm_core::sweep::Guard::Jumps,
@@ -454,6 +469,8 @@ pub fn sweep(
     spec.guard = guard;
     let segments = Count::new("segments", segments);
     spec.segments = segments.get();
+    let starts = Count::new("starts", starts);
+    spec.starts = starts.get();
     let threads = threads.map(|t| Count::new("threads", t));
     let reference = reference_arg(py, reference.as_ref(), speed)?;
 
@@ -479,7 +496,7 @@ pub fn sweep(
         })
         .and_then(|r| r)
         .map_err(|e| {
-            let e = segments.fix(e);
+            let e = starts.fix(segments.fix(e));
             error::to_py(match &threads {
                 Some(t) => t.fix(e),
                 None => e,

@@ -192,6 +192,9 @@ INVALID = [
     ("acceptable_tol", 0.0),
     ("max_time", 0.0),
     ("max_time", -1.0),
+    ("starts", 0),
+    ("starts", -1),
+    ("starts", 257),
 ]
 
 
@@ -411,3 +414,19 @@ def test_readme_examples_run_and_type_check(tmp_path: Path) -> None:
     assert run.returncode == 0, run.stdout + run.stderr
     checked = _mypy("mypy", "--strict", "--no-incremental", str(example))
     assert checked.returncode == 0, checked.stdout + checked.stderr
+
+
+def test_multistart_solve_lists_its_optima() -> None:
+    one = adsm.solve(k=1e5, c=100.0, alpha=0.0, n_ds=5, n_ss=10)
+    assert one.optima == []
+    many = adsm.solve(k=1e5, c=100.0, alpha=0.0, n_ds=5, n_ss=10, starts=3)
+    assert many.converged
+    assert many.optima and many.optima[0]["j"] == many.J
+    assert many.J <= one.J
+    assert [o["j"] for o in many.optima] == sorted(o["j"] for o in many.optima)
+    assert {"j", "j_w", "j_f", "t_ds", "t_stance", "peak_vgrf", "n_peaks", "start", "found"} <= set(
+        many.optima[0]
+    )
+    res = adsm.sweep("k", [9e4, 1e5], n_ds=3, n_ss=4, starts=2, c=100.0, alpha=0.0)
+    assert res.starts == 2
+    assert all(isinstance(r["optima"], list) for r in res.rows)

@@ -36,6 +36,12 @@
 //! that pass the check cost one warm solve. With `warm = false` every point is
 //! solved cold once, with no backward pass.
 //!
+//! With `starts` > 1 ([`SweepSpec::starts`]) every cold solve is the best of the
+//! point's start family ([`crate::starts`], solved in parallel), and the backward
+//! pass becomes the smoothing pass (`smooth.rs`): every point re-solved from both
+//! neighbours' kept solutions until nothing improves. Each row lists the distinct
+//! optima found over all its attempts ([`SweepRow::optima`]).
+//!
 //! A point never aborts the sweep: a failed solve is a row with its status.
 //!
 //! # Determinism
@@ -45,7 +51,8 @@
 //! the current rayon pool. Without continuation every point is a chain of its own.
 //!
 //! Files: `spec.rs` (what to sweep), `rows.rs` (what a sweep returns), `chain.rs` (the
-//! continuation of one chain), `checkpoint.rs`, `run.rs` (chains in parallel),
+//! continuation of one chain), `smooth.rs` (the smoothing pass of a multi-start
+//! sweep), `checkpoint.rs`, `run.rs` (chains in parallel),
 //! `output.rs` (the files of a run).
 
 mod chain;

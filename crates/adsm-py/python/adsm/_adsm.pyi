@@ -40,6 +40,10 @@ class Solution:
     def converged(self) -> bool:
         """Status is ``"Converged"`` or ``"Acceptable"``."""
     @property
+    def optima(self) -> List[Dict[str, Any]]:
+        """Distinct local optima of a multi-start solve, lowest J first (empty for a
+        plain solve)."""
+    @property
     def iterations(self) -> int:
         """SQP iterations taken."""
     @property
@@ -153,6 +157,7 @@ def solve(
     verbose: bool = False,
     raise_on_failure: bool = False,
     active_set_rounds: Optional[int] = None,
+    starts: int = 1,
 ) -> Solution:
     """Solve one ADSM walking problem; releases the GIL while solving."""
 
@@ -199,6 +204,9 @@ class SweepResult:
     @property
     def warm(self) -> bool:
         """Whether continuation from the neighbour was used."""
+    @property
+    def starts(self) -> int:
+        """Starts per cold solve (1: the default guess only)."""
     @property
     def base(self) -> Dict[str, Any]:
         """The base (held) parameters."""
@@ -275,5 +283,6 @@ def sweep(
     tol: Optional[float] = None,
     guard: Literal["always", "jumps"] = "always",
     active_set_rounds: Optional[int] = None,
+    starts: int = 1,
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""

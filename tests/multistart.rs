@@ -1,0 +1,151 @@
+//! Multi-start solves and sweeps (`starts` > 1): a point with several optima where
+//! more starts find a lower J, every recorded optimum passes the independent re-check,
+//! and the results do not depend on the thread count.
+
+use adsm::check::recheck;
+use adsm::multistart::{solve_starts, DISTINCT_REL, RECHECK_TOL};
+use adsm::sweep::{no_progress, run_sweep, with_threads, SweepParam, SweepResult, SweepSpec};
+use adsm::{AdsmError, Params, Settings, Solution};
+
+fn stiff() -> Params {
+    // k = 1e5, alpha = 0: many local optima (the default guess reaches J = 2.84)
+    Params::builder()
+        .k(1e5)
+        .c(100.0)
+        .alpha(0.0)
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn more_starts_find_a_lower_optimum_and_every_optimum_rechecks() {
+    let p = stiff();
+    let st = Settings::default();
+    let one = solve_starts(&p, &st, None, 1).unwrap();
+    let plain = adsm::solve(&p, &st, None).unwrap();
+    assert_eq!(
+        one.j.to_bits(),
+        plain.j.to_bits(),
+        "starts = 1 is the plain solve"
+    );
+    assert_eq!(one.optima.len(), 1);
+    let three = solve_starts(&p, &st, None, 3).unwrap();
+    assert!(three.status.is_success());
+    assert!(
+        three.j < one.j - 1e-3,
+        "3 starts: J {} not below 1 start's {}",
+        three.j,
+        one.j
+    );
+    assert!(three.optima.len() >= 2, "{:?}", three.optima);
+    assert_eq!(
+        three.optima[0].j, three.j,
+        "the kept solve is the lowest optimum"
+    );
+    for w in three.optima.windows(2) {
+        assert!(
+            w[1].j - w[0].j > DISTINCT_REL * w[0].j,
+            "distinct and sorted"
+        );
+    }
+    assert!(recheck(&three).max_scaled <= RECHECK_TOL);
+    // every start's solve that counted as an optimum passed the re-check: re-solve
+    // the family and check each one
+    let fam = adsm::multistart::solve_family(&p, &st, 3).unwrap();
+    let mut counted = 0;
+    for (k, s, _) in &fam.solves {
+        if s.status.is_success() && recheck(s).max_scaled <= RECHECK_TOL {
+            counted += 1;
+            assert!(
+                three
+                    .optima
+                    .iter()
+                    .any(|o| (o.j - s.j).abs() <= DISTINCT_REL * s.j),
+                "{k}: J {} not recorded",
+                s.j
+            );
+        }
+    }
+    assert_eq!(counted, three.optima.iter().map(|o| o.found).sum::<usize>());
+    // a warm start from the best optimum comes first and wins the ties
+    let again = solve_starts(&p, &st, Some(&three), 1).unwrap();
+    assert!(again.j <= three.j * (1.0 + 1e-9));
+    assert_eq!(again.optima[0].start, "init");
+}
+
+#[test]
+fn a_bad_number_of_starts_is_refused_by_name() {
+    let p = stiff();
+    for bad in [0usize, adsm::starts::MAX_STARTS + 1] {
+        match solve_starts(&p, &Settings::default(), None, bad) {
+            Err(AdsmError::InvalidParameter { field, value, .. }) => {
+                assert_eq!(field, "starts");
+                assert_eq!(value, bad as f64);
+            }
+            other => panic!("{bad}: {:?}", other.map(|s| s.j)),
+        }
+        let mut spec = SweepSpec::new(SweepParam::K, vec![1e5], p.clone());
+        spec.starts = bad;
+        let err = run_sweep(&spec, &Settings::default(), None, &no_progress).unwrap_err();
+        assert!(err.to_string().contains("starts"), "{err}");
+    }
+}
+
+fn small_sweep(threads: usize) -> SweepResult {
+    let base = Params::builder()
+        .k(8e4)
+        .c(100.0)
+        .alpha(0.0)
+        .mesh(5, 10)
+        .build()
+        .unwrap();
+    let mut spec = SweepSpec::new(SweepParam::K, vec![8e4, 9e4, 1e5], base);
+    spec.starts = 3;
+    with_threads(Some(threads), || {
+        run_sweep(&spec, &Settings::default(), None, &no_progress)
+    })
+    .unwrap()
+    .unwrap()
+}
+
+fn bits(r: &SweepResult) -> Vec<(u64, String, usize, Vec<u64>, usize)> {
+    r.rows
+        .iter()
+        .map(|row| {
+            (
+                row.j.to_bits(),
+                row.start.to_string(),
+                row.total_iterations,
+                row.optima.iter().map(|o| o.j.to_bits()).collect(),
+                row.attempts.len(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
+    let a = small_sweep(1);
+    let b = small_sweep(2);
+    assert_eq!(bits(&a), bits(&b));
+    for row in &a.rows {
+        assert!(row.is_success());
+        assert!(!row.optima.is_empty());
+        assert_eq!(
+            row.optima[0].j, row.j,
+            "the kept solution is the lowest optimum"
+        );
+        assert!(recheck(&row.solution).max_scaled <= RECHECK_TOL);
+    }
+    // files written before `optima` existed still read
+    let mut v = serde_json::to_value(&a.rows[0]).unwrap();
+    v.as_object_mut().unwrap().remove("optima");
+    let row: adsm::sweep::SweepRow = serde_json::from_value(v).unwrap();
+    assert!(row.optima.is_empty());
+    let mut v = serde_json::to_value(&a.spec).unwrap();
+    v.as_object_mut().unwrap().remove("starts");
+    let spec: SweepSpec = serde_json::from_value(v).unwrap();
+    assert_eq!(spec.starts, 1);
+    let s: Solution = Solution::from_json(&a.rows[0].solution.to_json()).unwrap();
+    assert_eq!(s.j, a.rows[0].j);
+}
