@@ -274,6 +274,13 @@ pub(super) fn run_chain(
     Ok(rows)
 }
 
+/// Whether a neighbour's re-solve `b` replaces the kept solution of `cur` (backward
+/// and smoothing passes): it succeeds, and `cur` failed or `b`'s J is lower by more
+/// than [`BACKWARD_GAIN`] relative.
+pub(super) fn replaces(b: &Solution, cur: &SweepRow) -> bool {
+    b.status.is_success() && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs())
+}
+
 /// The backward (next-neighbour) pass of the continuation policy, in place.
 pub(super) fn backward_pass(
     spec: &SweepSpec,
@@ -293,8 +300,7 @@ pub(super) fn backward_pass(
         let p = rows[i].solution.params.clone();
         let (b, tb) = timed_solve(&p, settings, Some(&next.solution))?;
         let cur = &rows[i];
-        let wins = b.status.is_success()
-            && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs());
+        let wins = replaces(&b, cur);
         let mut attempts = cur.attempts.clone();
         attempts.push(attempt(Start::NextNeighbour, &b, tb));
         let mut optima = cur.optima.clone();

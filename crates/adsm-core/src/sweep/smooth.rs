@@ -11,7 +11,9 @@
 //! Every re-solve's optimum is recorded in the point's `optima`. At most
 //! [`MAX_SMOOTH_ROUNDS`] rounds (each replacement lowers a J, so the pass ends anyway).
 
-use super::chain::{attempt, make_row, timed_solve, BACKWARD_GAIN};
+#[cfg(doc)]
+use super::chain::BACKWARD_GAIN;
+use super::chain::{attempt, make_row, replaces, timed_solve};
 use super::rows::{Start, SweepRow};
 use super::spec::SweepSpec;
 use crate::error::AdsmError;
@@ -60,8 +62,7 @@ pub(super) fn smooth_pass(
             let (b, tb) = timed_solve(&p, settings, Some(&rows[j].solution))?;
             let cur = &mut rows[i];
             record(&mut cur.optima, &b, &start.to_string());
-            let wins = b.status.is_success()
-                && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs());
+            let wins = replaces(&b, cur);
             cur.attempts.push(attempt(start, &b, tb));
             if wins {
                 let (retry, attempts) = (cur.retry.clone(), cur.attempts.clone());
