@@ -50,7 +50,7 @@ pub struct GridArgs {
     /// tasks 1..N of a job array cover the grid exactly once.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
-    /// Starts per point; only 1 (multi-start is not available yet).
+    /// Starts per point; only 1 in grids (multi-start runs on solve, sweep and bestfit).
     #[arg(long, default_value_t = 1)]
     starts: usize,
     /// Output directory: grid.json and parts/*.parquet (one file per chain).
@@ -133,7 +133,7 @@ fn part_path(dir: &Path, chain: usize, shard: Shard) -> PathBuf {
 fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
     if a.starts != 1 {
         return Err(usage(format!(
-            "--starts {}: only 1 is supported (multi-start is not available yet)",
+            "--starts {}: only 1 is supported in grids (multi-start runs on solve, sweep and bestfit)",
             a.starts
         )));
     }
