@@ -27,7 +27,7 @@ REFERENCE_125 = REFERENCE_DIR / "vgrf_1.25.csv"
 TINY: Dict[str, Any] = dict(n_ds=3, n_ss=4, max_iter=50)
 ROW_KEYS = {
     "value", "status", "iterations", "total_iterations", "J", "J_w", "J_f", "T_DS",
-    "T_stance", "peak_vgrf", "n_peaks", "r", "rmse", "time", "start", "retry",
+    "T_stance", "peak_vgrf", "n_peaks", "r", "rmse", "time", "start", "retry", "optima",
 }
 
 
