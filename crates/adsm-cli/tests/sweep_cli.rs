@@ -52,17 +52,14 @@ fn bad_sweep_input_exits_2_naming_it() {
     }
 }
 
-#[test]
-fn guard_policy_is_announced() {
-    // the default (always) and --guard jumps each name their policy in the header
-    for (args, says) in [
-        (&[][..], "every point also cold"),
-        (&["--guard", "always"][..], "every point also cold"),
-        (&["--guard", "jumps"][..], "--guard jumps"),
-    ] {
+/// Run `adsm sweep` on the tiny mesh with `head` then `args`; assert it succeeds and
+/// that its stdout contains each `(args, says)` pair's text.
+fn sweep_announces(head: &[&str], cases: &[(&[&str], &str)]) {
+    for (args, says) in cases {
         let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
-            .args(["sweep", "--param", "k", "--values", "1e4,1.5e4"])
-            .args(args)
+            .arg("sweep")
+            .args(head)
+            .args(*args)
             .args(["--n-ds", "3", "--n-ss", "4"])
             .output()
             .unwrap();
@@ -73,22 +70,28 @@ fn guard_policy_is_announced() {
 }
 
 #[test]
+fn guard_policy_is_announced() {
+    // the default (always) and --guard jumps each name their policy in the header
+    sweep_announces(
+        &["--param", "k", "--values", "1e4,1.5e4"],
+        &[
+            (&[], "every point also cold"),
+            (&["--guard", "always"], "every point also cold"),
+            (&["--guard", "jumps"], "--guard jumps"),
+        ],
+    );
+}
+
+#[test]
 fn the_bundled_curves_are_the_default_and_a_named_reference() {
     // default at 1.25 m/s: the bundled measured curve; --reference wbds:1.0 names another;
     // at a speed without bundled data: the template, said so in the header
-    for (args, says) in [
-        (&[][..], "wbds:1.25"),
-        (&["--reference", "wbds:1.0"][..], "wbds:1.0"),
-        (&["--speed", "1.1", "--step-length", "0.6"][..], "TEMPLATE"),
-    ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_adsm"))
-            .args(["sweep", "--param", "k", "--values", "1e4", "--cold"])
-            .args(args)
-            .args(["--n-ds", "3", "--n-ss", "4"])
-            .output()
-            .unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        assert_eq!(out.status.code(), Some(0), "{stdout}");
-        assert!(stdout.contains(says), "{args:?}: {stdout}");
-    }
+    sweep_announces(
+        &["--param", "k", "--values", "1e4", "--cold"],
+        &[
+            (&[], "wbds:1.25"),
+            (&["--reference", "wbds:1.0"], "wbds:1.0"),
+            (&["--speed", "1.1", "--step-length", "0.6"], "TEMPLATE"),
+        ],
+    );
 }
