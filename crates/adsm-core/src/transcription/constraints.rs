@@ -158,22 +158,10 @@ impl Transcription {
                     (l.p2(pt, false), l.p2(pt, true))
                 };
                 if pt % 2 == 0 {
-                    let node = pt / 2;
-                    let (is, isd) = if leg == 1 {
-                        (l.z1(node, 4), l.z1(node, 5))
-                    } else {
-                        (l.z2(node, 0), l.z2(node, 1))
-                    };
-                    let idx = [
-                        l.z1(node, 0),
-                        l.z1(node, 1),
-                        l.z1(node, 2),
-                        l.z1(node, 3),
-                        is,
-                        isd,
-                        pp,
-                        pm,
-                    ];
+                    let mut idx = [0usize; 8];
+                    idx[..6].copy_from_slice(&l.leg_node_state(leg, pt / 2));
+                    idx[6] = pp;
+                    idx[7] = pm;
                     put!(
                         element!(x, idx, want_jac, |v| {
                             let core = [v[0], v[1], v[2], v[3], v[4], v[5]];

@@ -93,20 +93,7 @@ impl Transcription {
                     let mu = lp(row);
                     row += 1;
                     if pt % 2 == 0 {
-                        let node = pt / 2;
-                        let (is, isd) = if leg == 1 {
-                            (l.z1(node, 4), l.z1(node, 5))
-                        } else {
-                            (l.z2(node, 0), l.z2(node, 1))
-                        };
-                        let idx = [
-                            l.z1(node, 0),
-                            l.z1(node, 1),
-                            l.z1(node, 2),
-                            l.z1(node, 3),
-                            is,
-                            isd,
-                        ];
+                        let idx = l.leg_node_state(leg, pt / 2);
                         let (idx, h) = element_hessian!(x, idx, |v| self.power_node(v, foot) * mu);
                         self.push_psd(out, &idx, h);
                     } else {

@@ -110,6 +110,23 @@ impl Layout {
     pub fn ss_state(&self, n: usize) -> [usize; 6] {
         std::array::from_fn(|k| self.z1(n, k))
     }
+    /// The state a leg's power sees at node `n`: CoM (x, y, ẋ, ẏ) and that leg's (s, ṡ)
+    /// (leg 2's only on double-support nodes).
+    pub fn leg_node_state(&self, leg: usize, n: usize) -> [usize; 6] {
+        let (is, isd) = if leg == 1 {
+            (self.z1(n, 4), self.z1(n, 5))
+        } else {
+            (self.z2(n, 0), self.z2(n, 1))
+        };
+        [
+            self.z1(n, 0),
+            self.z1(n, 1),
+            self.z1(n, 2),
+            self.z1(n, 3),
+            is,
+            isd,
+        ]
+    }
     /// Number of J_f force samples: leg 1 on nodes 0..=N, then leg 2 on DS nodes 1..=N_DS.
     pub fn n_force_samples(&self) -> usize {
         self.n() + 1 + self.n_ds
