@@ -60,30 +60,84 @@ pub(crate) fn factor_cached(
 }
 
 /// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
-/// input pair, its position in `nzval`.
+/// input pair, its position in `nzval`. Pairs are bucketed by column (a counting
+/// sort) and each column's rows sorted: O(nnz + n) plus the short per-column sorts,
+/// where one sort of all pairs by (col, row) took 10–15 % of a warm solve.
 pub(crate) fn pattern(
     m: usize,
     n: usize,
     pairs: &[(usize, usize)],
 ) -> (CscMatrix<f64>, Vec<usize>) {
-    let mut order: Vec<usize> = (0..pairs.len()).collect();
-    order.sort_by_key(|&k| (pairs[k].1, pairs[k].0));
-    let mut colptr = vec![0usize; n + 1];
-    let mut rowval = Vec::new();
-    let mut pos = vec![0usize; pairs.len()];
-    let mut last: Option<(usize, usize)> = None;
-    for &k in &order {
-        let (r, c) = pairs[k];
-        if last != Some((r, c)) {
-            rowval.push(r);
-            colptr[c + 1] += 1;
-            last = Some((r, c));
-        }
-        pos[k] = rowval.len() - 1;
+    let mut start = vec![0usize; n + 1];
+    for &(_, c) in pairs {
+        start[c + 1] += 1;
     }
     for c in 0..n {
-        colptr[c + 1] += colptr[c];
+        start[c + 1] += start[c];
+    }
+    let mut order = vec![0usize; pairs.len()];
+    let mut next = start.clone();
+    for (k, &(_, c)) in pairs.iter().enumerate() {
+        order[next[c]] = k;
+        next[c] += 1;
+    }
+    let mut colptr = vec![0usize; n + 1];
+    let mut rowval = Vec::with_capacity(pairs.len());
+    let mut pos = vec![0usize; pairs.len()];
+    for c in 0..n {
+        let col = &mut order[start[c]..start[c + 1]];
+        // (equal rows share one position, so their order does not matter)
+        col.sort_unstable_by_key(|&k| pairs[k].0);
+        let mut last: Option<usize> = None;
+        for &k in col.iter() {
+            let r = pairs[k].0;
+            if last != Some(r) {
+                rowval.push(r);
+                last = Some(r);
+            }
+            pos[k] = rowval.len() - 1;
+        }
+        colptr[c + 1] = rowval.len();
     }
     let nnz = rowval.len();
     (CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]), pos)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pattern;
+
+    /// Every pair lands on an entry with its own row and column; each column's rows
+    /// are strictly increasing (duplicates share an entry); nothing else is stored.
+    #[test]
+    fn pattern_places_every_pair_once_in_sorted_columns() {
+        let mut state = 7u64;
+        let mut next = |m: usize| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as usize % m
+        };
+        let (m, n) = (40, 30);
+        let mut pairs: Vec<(usize, usize)> = (0..500).map(|_| (next(m), next(n))).collect();
+        pairs.push(pairs[3]);
+        let (csc, pos) = pattern(m, n, &pairs);
+        assert_eq!(csc.colptr.len(), n + 1);
+        for c in 0..n {
+            let rows = &csc.rowval[csc.colptr[c]..csc.colptr[c + 1]];
+            assert!(rows.windows(2).all(|w| w[0] < w[1]), "column {c}: {rows:?}");
+        }
+        for (k, &(r, c)) in pairs.iter().enumerate() {
+            let p = pos[k];
+            assert!(
+                csc.colptr[c] <= p && p < csc.colptr[c + 1],
+                "pair {k}: column"
+            );
+            assert_eq!(csc.rowval[p], r, "pair {k}: row");
+        }
+        let mut distinct = pairs.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(csc.rowval.len(), distinct.len());
+    }
 }
