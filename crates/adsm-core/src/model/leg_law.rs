@@ -2,31 +2,32 @@
 //! rate ṡ. Hunt–Crossley (SPEC §1) is the model's; another law is one more variant
 //! here, written once, generic over the scalar like the rest of the model.
 
-use super::scalar::Scalar;
+use super::scalar::{Param, ScalarOver};
 
 /// Force law of the leg's spring-damper, positive when pushing.
+/// `P` is the parameters' type: `f64`, or a dual number for parameter derivatives.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum LegLaw {
+pub enum LegLaw<P = f64> {
     /// Hunt–Crossley contact: F = −s·(k − c·ṡ), stiffness k (N/m), damping c (N·s/m²).
     HuntCrossley {
         /// Stiffness k (N/m).
-        k: f64,
+        k: P,
         /// Damping c (N·s/m²).
-        c: f64,
+        c: P,
     },
     /// The Hunt–Crossley force in another algebraic form, F = c·s·ṡ − k·s (test seam).
     #[cfg(test)]
     HuntCrossleyExpanded {
         /// Stiffness k (N/m).
-        k: f64,
+        k: P,
         /// Damping c (N·s/m²).
-        c: f64,
+        c: P,
     },
 }
 
-impl LegLaw {
+impl<P: Param> LegLaw<P> {
     /// Leg force F(s, ṡ) (N).
-    pub fn force<D: Scalar>(&self, s: D, sd: D) -> D {
+    pub fn force<D: ScalarOver<P>>(&self, s: D, sd: D) -> D {
         match *self {
             LegLaw::HuntCrossley { k, c } => -s * (-sd * c + k),
             #[cfg(test)]

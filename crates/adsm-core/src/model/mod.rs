@@ -6,21 +6,23 @@ mod leg_law;
 mod scalar;
 
 pub use leg_law::LegLaw;
-pub use scalar::Scalar;
+pub use scalar::{Param, Scalar, ScalarOver};
 
 use crate::params::Params;
 
 /// Physical constants of one problem, copied out of [`Params`] for the hot loops.
+/// `P` is the type of the parameters a sensitivity differentiates by (the force law's
+/// and the step length): `f64` for every solve, a dual number in [`crate::sensitivity`].
 #[derive(Clone, Copy, Debug)]
-pub struct Model {
+pub struct Model<P = f64> {
     /// Body mass M (kg).
     pub mass: f64,
     /// Gravity g (m/s²).
     pub gravity: f64,
     /// The leg's force law.
-    pub law: LegLaw,
+    pub law: LegLaw<P>,
     /// Step length (m): leg 2's foot is at (−Lstep, 0).
-    pub step_length: f64,
+    pub step_length: P,
     /// Maximal leg length (m).
     pub l_max: f64,
 }
@@ -36,48 +38,50 @@ impl Model {
             l_max: p.l_max,
         }
     }
+}
 
+impl<P: Param> Model<P> {
     /// Horizontal foot position of leg `leg` (1 or 2).
-    pub fn foot_x(&self, leg: usize) -> f64 {
+    pub fn foot_x(&self, leg: usize) -> P {
         if leg == 1 {
-            0.0
+            P::from(0.0)
         } else {
             -self.step_length
         }
     }
 
     /// Leg force of the law, positive when pushing (N).
-    pub fn leg_force<D: Scalar>(&self, s: D, sd: D) -> D {
+    pub fn leg_force<D: ScalarOver<P>>(&self, s: D, sd: D) -> D {
         self.law.force(s, sd)
     }
 
     /// Leg length from the foot at `foot_x` to the CoM (m).
-    pub fn leg_length<D: Scalar>(&self, x: D, y: D, foot_x: f64) -> D {
+    pub fn leg_length<D: ScalarOver<P>>(&self, x: D, y: D, foot_x: P) -> D {
         let dx = x - foot_x;
         (dx * dx + y * y).sqrt()
     }
 
     /// Rate of change of leg length L̇ (m/s).
-    pub fn leg_rate<D: Scalar>(&self, x: D, y: D, vx: D, vy: D, foot_x: f64) -> D {
+    pub fn leg_rate<D: ScalarOver<P>>(&self, x: D, y: D, vx: D, vy: D, foot_x: P) -> D {
         let dx = x - foot_x;
         (dx * vx + y * vy) / self.leg_length(x, y, foot_x)
     }
 
     /// Actuator power P = F·(L̇ − ṡ) of one leg (W).
-    pub fn leg_power<D: Scalar>(&self, com: &[D; 4], s: D, sd: D, foot_x: f64) -> D {
+    pub fn leg_power<D: ScalarOver<P>>(&self, com: &[D; 4], s: D, sd: D, foot_x: P) -> D {
         let f = self.leg_force(s, sd);
         f * (self.leg_rate(com[0], com[1], com[2], com[3], foot_x) - sd)
     }
 
     /// Force components (F·e_x, F·e_y) of one leg on the CoM (N).
-    pub fn leg_force_xy<D: Scalar>(&self, x: D, y: D, s: D, sd: D, foot_x: f64) -> (D, D) {
+    pub fn leg_force_xy<D: ScalarOver<P>>(&self, x: D, y: D, s: D, sd: D, foot_x: P) -> (D, D) {
         let f = self.leg_force(s, sd);
         let l = self.leg_length(x, y, foot_x);
         (f * (x - foot_x) / l, f * y / l)
     }
 
     /// CoM acceleration (eq. 1) with the legs given as (s, ṡ, foot_x).
-    pub fn com_accel<D: Scalar>(&self, x: D, y: D, legs: &[(D, D, f64)]) -> (D, D) {
+    pub fn com_accel<D: ScalarOver<P>>(&self, x: D, y: D, legs: &[(D, D, P)]) -> (D, D) {
         let mut fx = D::from(0.0);
         let mut fy = D::from(-self.mass * self.gravity);
         for &(s, sd, foot) in legs {
@@ -90,7 +94,7 @@ impl Model {
 
     /// State derivative in double support. State z = (x, y, ẋ, ẏ, s1, ṡ1, s2, ṡ2),
     /// controls (s̈1, s̈2).
-    pub fn rhs_ds<D: Scalar>(&self, z: &[D; 8], u1: D, u2: D) -> [D; 8] {
+    pub fn rhs_ds<D: ScalarOver<P>>(&self, z: &[D; 8], u1: D, u2: D) -> [D; 8] {
         let (ax, ay) = self.com_accel(
             z[0],
             z[1],
@@ -100,7 +104,7 @@ impl Model {
     }
 
     /// State derivative in single support. State z = (x, y, ẋ, ẏ, s1, ṡ1), control s̈1.
-    pub fn rhs_ss<D: Scalar>(&self, z: &[D; 6], u1: D) -> [D; 6] {
+    pub fn rhs_ss<D: ScalarOver<P>>(&self, z: &[D; 6], u1: D) -> [D; 6] {
         let (ax, ay) = self.com_accel(z[0], z[1], &[(z[4], z[5], self.foot_x(1))]);
         [z[2], z[3], ax, ay, z[5], u1]
     }
