@@ -7,7 +7,7 @@
 //! derivatives), [`convexify`] (the PSD quadratic model of each iteration), [`sqp`]
 //! (globalized SQP: settings, status, diagnostics), [`solve`](mod@solve) (the entry point with
 //! its rescaling restarts), [`guess`] (initial guesses and warm starts), [`solution`]
-//! (results), [`signal`] (resampling, peak counts), [`check`] (independent
+//! (results), [`signal`] (resampling, peak counts), [`sensitivity`] (parametric sensitivities of an optimum), [`check`] (independent
 //! feasibility re-check, energy balance, re-integration), [`reference`](mod@reference) (measured GRF
 //! files, Pearson r, template curves), [`datasets`] (the bundled WBDS treadmill
 //! curves), [`sweep`] (Table 1 sweeps with guarded
@@ -33,6 +33,7 @@ pub(crate) mod qp;
 pub mod reference;
 #[cfg(test)]
 mod seams;
+pub mod sensitivity;
 pub mod signal;
 pub mod solution;
 pub mod solve;

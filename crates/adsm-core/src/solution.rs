@@ -92,6 +92,10 @@ pub struct Solution {
     /// [`crate::solve()`] and in files written before it was stored.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub optima: Vec<Optimum>,
+    /// Parametric sensitivities of the optimum ([`crate::sensitivity::sensitivities`]),
+    /// where asked for; absent otherwise and in files written before they existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivities: Option<crate::sensitivity::Sensitivities>,
 }
 
 /// One distinct local optimum of a problem (see [`crate::multistart`] for what
@@ -235,6 +239,7 @@ pub fn build_solution(
         bound_multipliers,
         ds_control_factor: tr.ds_control_factor(),
         optima: Vec::new(),
+        sensitivities: None,
     }
 }
 

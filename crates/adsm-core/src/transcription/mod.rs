@@ -25,7 +25,8 @@
 //! Files: `problem.rs` (the [`Transcription`] with its bounds and scales),
 //! `layout.rs` (variable index map, row kinds), `scaling.rs`, `elements.rs` (the
 //! element functions), `constraints.rs`, `objective.rs` (J_w, J_f and J_f's norm
-//! model), `hessian.rs` (the Lagrangian Hessian and its clipped variant).
+//! model), `hessian.rs` (the Lagrangian Hessian and its clipped variant), `parametric.rs` (derivatives
+//! with respect to the parameters k, c, T, L_step and alpha, for sensitivities).
 
 /// Evaluate an element's values and, in Jacobian mode, its dense local Jacobian,
 /// from one generic body. `$v` is bound to `&[D; M]`.
@@ -73,14 +74,18 @@ mod elements;
 mod hessian;
 mod layout;
 mod objective;
+mod parametric;
 mod problem;
 mod scaling;
 
 pub use crate::linalg::Entries;
 pub use constraints::ConstraintEval;
+pub(crate) use elements::Physics;
 pub use hessian::{clip_psd, clip_psd_dyn};
 pub use layout::{Layout, Phase, RowKind};
 pub use objective::NormModel;
+pub(crate) use parametric::physics_at;
+pub use parametric::{theta, ParamDerivatives, N_THETA};
 pub use problem::{
     Transcription, DEFAULT_TDS_FRACTION, DS_CONTROL_FACTOR_MAX, DS_CONTROL_FACTOR_MIN, JF_EPS,
 };

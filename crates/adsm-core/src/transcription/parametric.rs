@@ -1,0 +1,438 @@
+//! Exact derivatives of the transcription's functions with respect to the problem's
+//! parameters θ = (k, c, T, L_step, alpha): of the scaled constraints, of the scaled
+//! objective and of the scaled Lagrangian's gradient, at fixed scales.
+//!
+//! k, c, the step time T and the step length (as the foot position of leg 2 and the
+//! periodicity shift) enter the element functions through [`Physics`]; each element is
+//! evaluated once more with its local variables *and* θ as num-dual inputs, and the
+//! mixed block ∂²/∂x∂θ of its multiplier-weighted Hessian and the θ columns of its
+//! Jacobian are kept. J_w depends on T only through the single-support interval length
+//! and on alpha only through its weight; those terms are written out. The scales
+//! (σ_x, σ_c, J0) are held at the values of this transcription: the derivatives are those
+//! of the fixed-scale problem, whose solution is the physical solution.
+
+use super::elements::{to_arr, Physics};
+use super::layout::Phase;
+use super::problem::Transcription;
+use crate::model::{LegLaw, Model, Scalar};
+use nalgebra::SVector;
+use num_dual::{hessian, jacobian};
+
+/// Number of transcription parameters θ = (k, c, T, L_step, alpha).
+pub const N_THETA: usize = 5;
+
+/// Index of each transcription parameter in θ.
+pub mod theta {
+    /// Stiffness k (N/m).
+    pub const K: usize = 0;
+    /// Damping c (N·s/m²).
+    pub const C: usize = 1;
+    /// Step time T (s), held apart from the step length.
+    pub const T: usize = 2;
+    /// Step length (m) as geometry: leg 2's foot and the periodic shift, T held.
+    pub const L: usize = 3;
+    /// Objective weight alpha.
+    pub const ALPHA: usize = 4;
+}
+
+/// Derivatives with respect to θ (physical units of θ) of the scaled problem's
+/// functions at one point, at fixed scales.
+#[derive(Clone, Debug)]
+pub struct ParamDerivatives {
+    /// ∂c̃_r/∂θ per row.
+    pub dc: Vec<[f64; N_THETA]>,
+    /// ∂(∇_x̃ L̃)/∂θ per variable, L̃ = f̃ + Σ λ̃_r·c̃_r.
+    pub dgrad: Vec<[f64; N_THETA]>,
+    /// ∂f̃/∂θ (explicit).
+    pub df: [f64; N_THETA],
+}
+
+/// The element functions' physics with k, c, T and L_step taken from `th`.
+pub(crate) fn physics_at<D: Scalar>(base: &Physics<f64>, th: [D; 4]) -> Physics<D> {
+    let [k, c, t, ls] = th;
+    let law = match base.model.law {
+        LegLaw::HuntCrossley { .. } => LegLaw::HuntCrossley { k, c },
+        #[cfg(test)]
+        LegLaw::HuntCrossleyExpanded { .. } => LegLaw::HuntCrossleyExpanded { k, c },
+    };
+    Physics {
+        model: Model {
+            mass: base.model.mass,
+            gravity: base.model.gravity,
+            law,
+            step_length: ls,
+            l_max: base.model.l_max,
+        },
+        step_time: t,
+        n_ds: base.n_ds,
+        n_ss: base.n_ss,
+    }
+}
+
+/// One element with θ appended to its local variables: `$ne` = local size + 4.
+/// Returns (values, ∂values/∂θ[0..4] per output, ∇_v of values per output,
+/// mixed Hessian ∂²(Σ w_k·value_k)/∂v∂θ per local variable) in physical units.
+macro_rules! param_element {
+    ($base:expr, $x:expr, $idx:expr, $th:expr, $w:expr, $ne:literal, |$ph:ident, $v:ident| $body:expr) => {{
+        let idx = $idx;
+        let m = idx.len();
+        let mut xe = [0.0f64; $ne];
+        for (a, &i) in idx.iter().enumerate() {
+            xe[a] = $x[i];
+        }
+        xe[m..].copy_from_slice(&$th);
+        let base = $base;
+        let (val, jac) = jacobian(
+            |sv| {
+                let a = to_arr(&sv);
+                let $ph = physics_at(&base, [a[m], a[m + 1], a[m + 2], a[m + 3]]);
+                let vv: [_; $ne - 4] = std::array::from_fn(|i| a[i]);
+                let $v = &vv;
+                SVector::from($body)
+            },
+            &SVector::from(xe),
+        );
+        let w = $w;
+        let (_, _, h) = hessian(
+            |sv| {
+                let a = to_arr(&sv);
+                let $ph = physics_at(&base, [a[m], a[m + 1], a[m + 2], a[m + 3]]);
+                let vv: [_; $ne - 4] = std::array::from_fn(|i| a[i]);
+                let $v = &vv;
+                let out = $body;
+                let mut acc = out[0] * 0.0;
+                for (k, o) in out.iter().enumerate() {
+                    acc += *o * w[k];
+                }
+                acc
+            },
+            &SVector::from(xe),
+        );
+        let nout = val.len();
+        let vals: Vec<f64> = val.iter().copied().collect();
+        let dth: Vec<[f64; 4]> = (0..nout)
+            .map(|k| std::array::from_fn(|j| jac[(k, m + j)]))
+            .collect();
+        let grad: Vec<Vec<f64>> = (0..nout)
+            .map(|k| (0..m).map(|a| jac[(k, a)]).collect())
+            .collect();
+        let mixed: Vec<[f64; 4]> = (0..m)
+            .map(|a| std::array::from_fn(|j| h[(a, m + j)]))
+            .collect();
+        (idx, vals, dth, grad, mixed)
+    }};
+}
+
+impl Transcription {
+    /// θ = (k, c, T, L_step, alpha) of this problem.
+    pub fn theta(&self) -> [f64; N_THETA] {
+        let p = &self.params;
+        [p.k, p.c, self.step_time, p.step_length, p.alpha]
+    }
+
+    /// Exact derivatives with respect to θ at the scaled point `xs` with scaled
+    /// multipliers `lam` (see [`ParamDerivatives`]).
+    pub fn parameter_derivatives(&self, xs: &[f64], lam: &[f64]) -> ParamDerivatives {
+        let x = self.unscale(xs);
+        let l = &self.layout;
+        let base = self.physics();
+        let th4 = [
+            self.params.k,
+            self.params.c,
+            self.step_time,
+            self.params.step_length,
+        ];
+        let nv = l.n_var;
+        let mut dc = vec![[0.0; N_THETA]; self.n_rows()];
+        let mut dgrad = vec![[0.0; N_THETA]; nv];
+        // physical multiplier of row r
+        let lp = |r: usize| lam[r] / self.row_scale[r];
+        let mut row = 0;
+        macro_rules! rows {
+            ($nout:expr, $res:expr) => {{
+                let (idx, _vals, dth, _grad, mixed) = $res;
+                for k in 0..$nout {
+                    for j in 0..4 {
+                        dc[row + k][j] = dth[k][j] / self.row_scale[row + k];
+                    }
+                }
+                for (a, &i) in idx.iter().enumerate() {
+                    for j in 0..4 {
+                        dgrad[i][j] += mixed[a][j] * self.var_scale[i];
+                    }
+                }
+                row += $nout;
+            }};
+        }
+        for j in 0..l.n() {
+            if j < l.n_ds {
+                let w: [f64; 8] = std::array::from_fn(|k| lp(row + k));
+                let mut idx = [0usize; 19];
+                idx[..8].copy_from_slice(&l.ds_state(j));
+                idx[8..16].copy_from_slice(&l.ds_state(j + 1));
+                idx[16] = l.u1(j);
+                idx[17] = l.u2(j);
+                idx[18] = l.tds;
+                rows!(
+                    8,
+                    param_element!(base, x, idx, th4, w, 23, |ph, v| ph.defect_ds(v))
+                );
+            } else {
+                let w: [f64; 6] = std::array::from_fn(|k| lp(row + k));
+                let mut idx = [0usize; 14];
+                idx[..6].copy_from_slice(&l.ss_state(j));
+                idx[6..12].copy_from_slice(&l.ss_state(j + 1));
+                idx[12] = l.u1(j);
+                idx[13] = l.tds;
+                rows!(
+                    6,
+                    param_element!(base, x, idx, th4, w, 18, |ph, v| ph.defect_ss(v))
+                );
+            }
+        }
+        {
+            let n = l.n();
+            let idx = [
+                l.z1(0, 0),
+                l.z1(0, 1),
+                l.z1(0, 2),
+                l.z1(0, 3),
+                l.z2(0, 0),
+                l.z2(0, 1),
+                l.z1(n, 0),
+                l.z1(n, 1),
+                l.z1(n, 2),
+                l.z1(n, 3),
+                l.z1(n, 4),
+                l.z1(n, 5),
+            ];
+            let w: [f64; 6] = std::array::from_fn(|k| lp(row + k));
+            rows!(
+                6,
+                param_element!(base, x, idx, th4, w, 16, |ph, v| ph.periodic(v))
+            );
+        }
+        if l.has_slacks {
+            for leg in [1usize, 2] {
+                let n_int = if leg == 1 { l.n() } else { l.n_ds };
+                for pt in 0..=2 * n_int {
+                    let (pp, pm) = if leg == 1 {
+                        (l.p1(pt, false), l.p1(pt, true))
+                    } else {
+                        (l.p2(pt, false), l.p2(pt, true))
+                    };
+                    let w = [lp(row)];
+                    if pt % 2 == 0 {
+                        let mut idx = [0usize; 8];
+                        idx[..6].copy_from_slice(&l.leg_node_state(leg, pt / 2));
+                        idx[6] = pp;
+                        idx[7] = pm;
+                        rows!(
+                            1,
+                            param_element!(base, x, idx, th4, w, 12, |ph, v| {
+                                let core = [v[0], v[1], v[2], v[3], v[4], v[5]];
+                                [ph.power_node(&core, ph.model.foot_x(leg)) - v[6] + v[7]]
+                            })
+                        );
+                    } else {
+                        let j = pt / 2;
+                        if j < l.n_ds {
+                            let mut idx = [0usize; 19];
+                            idx[..8].copy_from_slice(&l.ds_state(j));
+                            idx[8..16].copy_from_slice(&l.ds_state(j + 1));
+                            idx[16] = l.tds;
+                            idx[17] = pp;
+                            idx[18] = pm;
+                            rows!(
+                                1,
+                                param_element!(base, x, idx, th4, w, 23, |ph, v| {
+                                    let core: [_; 17] = std::array::from_fn(|i| v[i]);
+                                    [ph.power_mid_ds(&core, leg) - v[17] + v[18]]
+                                })
+                            );
+                        } else {
+                            let mut idx = [0usize; 15];
+                            idx[..6].copy_from_slice(&l.ss_state(j));
+                            idx[6..12].copy_from_slice(&l.ss_state(j + 1));
+                            idx[12] = l.tds;
+                            idx[13] = pp;
+                            idx[14] = pm;
+                            rows!(
+                                1,
+                                param_element!(base, x, idx, th4, w, 19, |ph, v| {
+                                    let core: [_; 13] = std::array::from_fn(|i| v[i]);
+                                    [ph.power_mid_ss(&core) - v[13] + v[14]]
+                                })
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        debug_assert_eq!(row, self.n_eq);
+        let lmax = self.params.l_max;
+        for (leg, nodes) in [(1usize, 0..=l.n()), (2, 1..=l.n_ds)] {
+            for node in nodes {
+                let idx = [l.z1(node, 0), l.z1(node, 1)];
+                let w = [lp(row)];
+                rows!(
+                    1,
+                    param_element!(base, x, idx, th4, w, 6, |ph, v| [ph.model.leg_length(
+                        v[0],
+                        v[1],
+                        ph.model.foot_x(leg)
+                    ) - lmax])
+                );
+            }
+        }
+        for (leg, nodes) in [(1usize, 1..=l.n()), (2, 1..=l.n_ds.saturating_sub(1))] {
+            for node in nodes {
+                if leg == 2 && node >= l.n_ds {
+                    continue;
+                }
+                let idx = if leg == 1 {
+                    [l.z1(node, 4), l.z1(node, 5)]
+                } else {
+                    [l.z2(node, 0), l.z2(node, 1)]
+                };
+                let w = [lp(row)];
+                rows!(
+                    1,
+                    param_element!(base, x, idx, th4, w, 6, |ph, v| [-ph
+                        .model
+                        .leg_force(v[0], v[1])])
+                );
+            }
+        }
+        debug_assert_eq!(row, self.n_rows());
+
+        // objective: f̃ = ((1 − alpha)·J_w + alpha·J_f)/J0
+        let a = self.params.alpha;
+        let j0 = self.scales.obj;
+        let mut df = [0.0; N_THETA];
+        let work = self.work_parts(&x);
+        let jf = self.jf_parts(&x, &base, th4);
+        for (d, v) in df.iter_mut().zip(&jf.dvalue) {
+            *d = a * v / j0;
+        }
+        df[theta::T] += (1.0 - a) * work.dvalue_dt / j0;
+        df[theta::ALPHA] = (jf.value - work.value) / j0;
+        for (i, g) in dgrad.iter_mut().enumerate() {
+            let s = self.var_scale[i] / j0;
+            for (gj, v) in g.iter_mut().zip(&jf.dgrad[i]) {
+                *gj += a * v * s;
+            }
+            g[theta::T] += (1.0 - a) * work.dgrad_dt[i] * s;
+            g[theta::ALPHA] = (jf.grad[i] - work.grad[i]) * s;
+        }
+        ParamDerivatives { dc, dgrad, df }
+    }
+
+    /// J_w (Simpson on the slacks), its physical gradient, and their derivatives by T.
+    fn work_parts(&self, x: &[f64]) -> WorkParts {
+        let l = &self.layout;
+        let nv = l.n_var;
+        let mut w = WorkParts {
+            value: 0.0,
+            grad: vec![0.0; nv],
+            dvalue_dt: 0.0,
+            dgrad_dt: vec![0.0; nv],
+        };
+        if !l.has_slacks {
+            return w;
+        }
+        let (bp, bm) = (self.params.b_pos, self.params.b_neg);
+        let tds = x[l.tds];
+        for leg in [1usize, 2] {
+            let n_int = if leg == 1 { l.n() } else { l.n_ds };
+            for j in 0..n_int {
+                let ph = l.phase(j);
+                let h = self.h_of(ph, tds);
+                // ∂h/∂T: 1/N_SS in single support, 0 in double support
+                let dh_dt = if ph == Phase::Ss {
+                    1.0 / l.n_ss as f64
+                } else {
+                    0.0
+                };
+                let mut acc = 0.0;
+                for (pt, wt) in [(2 * j, 1.0), (2 * j + 1, 4.0), (2 * j + 2, 1.0)] {
+                    let (ip, im) = if leg == 1 {
+                        (l.p1(pt, false), l.p1(pt, true))
+                    } else {
+                        (l.p2(pt, false), l.p2(pt, true))
+                    };
+                    acc += wt * (x[ip] / bp + x[im] / bm);
+                    w.grad[ip] += wt * h / 6.0 / bp;
+                    w.grad[im] += wt * h / 6.0 / bm;
+                    w.dgrad_dt[ip] += wt * dh_dt / 6.0 / bp;
+                    w.dgrad_dt[im] += wt * dh_dt / 6.0 / bm;
+                }
+                w.value += h / 6.0 * acc;
+                w.grad[l.tds] += self.dh_dtds(ph) / 6.0 * acc;
+                w.dvalue_dt += dh_dt / 6.0 * acc;
+            }
+        }
+        w
+    }
+
+    /// J_f, its physical gradient, and their derivatives by (k, c, T, L_step).
+    fn jf_parts(&self, x: &[f64], base: &Physics<f64>, th4: [f64; 4]) -> JfParts {
+        let l = &self.layout;
+        let nv = l.n_var;
+        let k = l.n_force_samples();
+        let mut r = Vec::with_capacity(k - 2);
+        let mut dr = Vec::with_capacity(k - 2);
+        // Σ r_i ∇r_i and Σ (∂θ r_i ∇r_i + r_i ∂θ∇r_i)
+        let mut s = vec![0.0; nv];
+        let mut s_th = vec![[0.0; 4]; nv];
+        for i in 1..k - 1 {
+            let (a0, a1) = l.force_sample(i - 1);
+            let (b0, b1) = l.force_sample(i);
+            let (c0, c1) = l.force_sample(i + 1);
+            let idx = [a0, a1, b0, b1, c0, c1, l.tds];
+            let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
+            let (idx, vals, dth, grad, mixed) =
+                param_element!(*base, x, idx, th4, [1.0], 11, |ph, v| [
+                    ph.jf_residual(v, g0, g1)
+                ]);
+            let ri = vals[0];
+            for (a, &col) in idx.iter().enumerate() {
+                s[col] += ri * grad[0][a];
+                for j in 0..4 {
+                    s_th[col][j] += dth[0][j] * grad[0][a] + ri * mixed[a][j];
+                }
+            }
+            r.push(ri);
+            dr.push(dth[0]);
+        }
+        let jf = Self::jf_from_residuals(&r);
+        let dvalue: [f64; 4] =
+            std::array::from_fn(|j| r.iter().zip(&dr).map(|(ri, d)| ri * d[j]).sum::<f64>() / jf);
+        let grad: Vec<f64> = s.iter().map(|v| v / jf).collect();
+        let dgrad = (0..nv)
+            .map(|i| std::array::from_fn(|j| -dvalue[j] / (jf * jf) * s[i] + s_th[i][j] / jf))
+            .collect();
+        JfParts {
+            value: jf,
+            grad,
+            dvalue,
+            dgrad,
+        }
+    }
+}
+
+/// J_w and its T-derivatives (physical).
+struct WorkParts {
+    value: f64,
+    grad: Vec<f64>,
+    dvalue_dt: f64,
+    dgrad_dt: Vec<f64>,
+}
+
+/// J_f and its derivatives by (k, c, T, L_step) (physical).
+struct JfParts {
+    value: f64,
+    grad: Vec<f64>,
+    dvalue: [f64; 4],
+    dgrad: Vec<[f64; 4]>,
+}
