@@ -105,6 +105,11 @@ struct SolveArgs {
     /// optimum listed; with --init the warm start is tried too.
     #[arg(long, default_value_t = 1)]
     starts: usize,
+    /// Compute the optimum's parametric sensitivities (dJ*/dp, d vgrf_101/dp,
+    /// dT_stance/dp for k, c, alpha, speed, step length; docs/fit.md) into the JSON
+    /// and a summary on stdout.
+    #[arg(long)]
+    sensitivities: bool,
     /// Print one line per SQP iteration to stderr.
     #[arg(long)]
     verbose: bool,
@@ -217,12 +222,18 @@ fn run_solve(a: &SolveArgs) -> Result<u8, Failure> {
     let params = build_params(a)?;
     let settings = build_settings(a)?;
     let init = a.init.as_deref().map(read_init).transpose()?;
-    let sol = if a.starts == 1 {
+    let mut sol = if a.starts == 1 {
         adsm_core::solve(&params, &settings, init.as_ref())?
     } else {
         adsm_core::solve_starts(&params, &settings, init.as_ref(), a.starts)?
     };
+    if a.sensitivities {
+        sol.sensitivities = Some(adsm_core::sensitivity::sensitivities(&sol)?);
+    }
     print!("{}", summary(&sol));
+    if let Some(sens) = &sol.sensitivities {
+        print!("{}", sensitivity_summary(sens));
+    }
     for (i, o) in sol.optima.iter().enumerate() {
         println!(
             "optimum {:<3} J {:.6}, T_DS {:.4} s, T_stance {:.4} s, peak {:.3} BW, {} peaks, from {} ({} of {} starts)",
@@ -250,6 +261,28 @@ fn run_solve(a: &SolveArgs) -> Result<u8, Failure> {
     } else {
         EXIT_NOT_CONVERGED
     })
+}
+
+/// The sensitivities' lines on stdout: status, then per parameter dJ*/dp, the
+/// elasticity (p/J)·dJ/dp, dT_stance/dp and the largest |d vgrf_101/dp|·p.
+fn sensitivity_summary(s: &adsm_core::sensitivity::Sensitivities) -> String {
+    let mut o = format!(
+        "{:<12} {}: {}\n",
+        "sensitivity",
+        serde_json::to_value(s.status)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default(),
+        s.note
+    );
+    for p in &s.params {
+        let vmax = p.dvgrf_101.iter().fold(0.0f64, |a, v| a.max(v.abs())) * p.value;
+        o.push_str(&format!(
+            "  d/d{:<12} dJ {:+.4e} (chain {:+.4e}), dT_stance {:+.3e} s, max|dvGRF|·{} {:.3e} BW\n",
+            p.param, p.dj, p.dj_chain, p.dt_stance, p.param, vmax
+        ));
+    }
+    o
 }
 
 /// The readable summary printed to stdout.
