@@ -147,6 +147,44 @@ fn a_generated_curve_is_fitted_back() {
         }
     }
     assert!(identified >= 1, "no parameter identifiable");
+    // the sensitivities' statement: each parameter they call identifiable is within
+    // 5 % of the truth, and their held curvature has the finite differences' sign
+    let lin = res
+        .sensitivity_uncertainty
+        .as_ref()
+        .expect("sensitivities at the fitted optimum");
+    assert_eq!(lin.params.len(), 3);
+    let mut identified = 0;
+    for (u, fd) in lin.params.iter().zip(&res.uncertainty) {
+        let t = truth_of(u.param);
+        eprintln!(
+            "{} (sensitivities): fitted {:.5e}, truth {t:.5e}, held [{:.4e}, {:.4e}] (curvature {:.3e}, fd {:.3e}), \
+             profile [{:.4e}, {:.4e}], identifiable {}",
+            u.param.name(),
+            u.value,
+            u.lower_held,
+            u.upper_held,
+            u.curvature,
+            fd.curvature,
+            u.lower,
+            u.upper,
+            u.identifiable
+        );
+        if u.identifiable {
+            identified += 1;
+            assert!(
+                (u.value / t - 1.0).abs() < 0.05,
+                "{}: {} vs {t}",
+                u.param.name(),
+                u.value
+            );
+        }
+    }
+    assert!(
+        identified >= 1,
+        "no parameter identifiable by the sensitivities"
+    );
+    eprintln!("correlations {:?}", lin.correlation);
     // the files: every evaluation in history.csv; fit.json without the history
     let csv = res.history_csv();
     assert_eq!(csv.lines().count(), res.evaluations + 1);

@@ -172,6 +172,23 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
             }
         );
     }
+    if let Some(lin) = &res.sensitivity_uncertainty {
+        for u in &lin.params {
+            println!(
+                "sensitivity  {} in [{:.4e}, {:.4e}] others re-fitted, [{:.4e}, {:.4e}] held{}",
+                u.param.name(),
+                u.lower,
+                u.upper,
+                u.lower_held,
+                u.upper_held,
+                if u.identifiable {
+                    ""
+                } else {
+                    " (not identifiable)"
+                }
+            );
+        }
+    }
     println!("solves       {} in {:.1} s", res.evaluations, res.wall_s);
     if let Some(dir) = &a.out {
         let j = dir.join("fit.json");

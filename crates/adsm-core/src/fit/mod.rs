@@ -12,15 +12,22 @@
 //! - `run.rs`: [`fit`]: the evaluations (warm starts from the nearest point already
 //!   solved, a cold solve where the warm one fails), the starts, the best local
 //!   optimum kept, the uncertainty of each parameter at the optimum;
+//! - `linearized.rs`: [`SensitivityUncertainty`]: the uncertainty and identifiability
+//!   from the fitted optimum's parametric sensitivities (r linearized in the
+//!   parameters, correlations included);
 //! - `result.rs`: [`FitResult`], [`Evaluation`], [`Uncertainty`], `fit.json` and
 //!   `history.csv`.
 //!
 //! The design and its reasons are in `docs/fit.md`.
 
+mod linearized;
 mod result;
 mod run;
 mod spec;
 
+pub use linearized::{
+    linearized_uncertainty, LinearizedUncertainty, SensitivityUncertainty, R_LOSS,
+};
 pub use result::{EvalKind, Evaluation, FitResult, FitStatus, Uncertainty};
 pub use run::fit;
 pub use spec::{reference_stance_time, Bounds, FitParam, FitSpec, Metric, DEFAULT_BOUNDS};

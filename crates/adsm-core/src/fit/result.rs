@@ -20,7 +20,8 @@ pub enum EvalKind {
 }
 
 impl EvalKind {
-    fn as_str(self) -> &'static str {
+    /// The name written in `history.csv`'s `kind` column.
+    pub fn as_str(self) -> &'static str {
         match self {
             EvalKind::Search => "search",
             EvalKind::ColdCheck => "cold_check",
@@ -129,6 +130,11 @@ pub struct FitResult {
     pub stationarity: f64,
     /// Each fitted parameter's uncertainty.
     pub uncertainty: Vec<Uncertainty>,
+    /// The uncertainty from the fitted optimum's sensitivities (r linearized in the
+    /// fitted parameters; the others held and re-fitted), and the identifiability it
+    /// gives; absent where the sensitivities could not be computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity_uncertainty: Option<super::SensitivityUncertainty>,
     /// Inner solves made.
     pub evaluations: usize,
     /// Wall time of the fit (s).

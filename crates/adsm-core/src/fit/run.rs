@@ -2,6 +2,7 @@
 //! transformed coordinates, one inner solve per point, then the best point's cold
 //! check and uncertainty.
 
+use super::linearized::linearized_uncertainty;
 use super::result::{EvalKind, Evaluation, FitResult, FitStatus, Uncertainty};
 use super::spec::{FitSpec, Metric, START_FRACTIONS};
 use crate::error::AdsmError;
@@ -95,8 +96,18 @@ pub fn fit(spec: &FitSpec, progress: &mut dyn FnMut(&Evaluation)) -> Result<FitR
         }
     }
     let unc = ev.uncertainty(best);
-    let sol = ev.points[best].1.clone();
-    Ok(ev.result(sol, best_status, unc, t0))
+    let mut sol = ev.points[best].1.clone();
+    // the fitted optimum's sensitivities, and the uncertainty they give
+    let mut lin = None;
+    if let Some(s) = sol.as_mut() {
+        if let Ok(sens) = crate::sensitivity::sensitivities(s) {
+            lin = linearized_uncertainty(spec, &s.vgrf_101, &sens);
+            s.sensitivities = Some(sens);
+        }
+    }
+    let mut res = ev.result(sol, best_status, unc, t0);
+    res.sensitivity_uncertainty = lin;
+    Ok(res)
 }
 
 /// One Nelder–Mead run from the angles `u0` with an initial simplex of `step` rad:
@@ -360,6 +371,7 @@ impl Evaluator<'_> {
                 .map_or(f64::NAN, |s| s.info.constraint_violation),
             stationarity: sol.as_ref().map_or(f64::NAN, |s| s.info.stationarity),
             uncertainty,
+            sensitivity_uncertainty: None,
             evaluations: self.history.len(),
             wall_s: t0.elapsed().as_secs_f64(),
             solution: sol,
