@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple, PyType};
 
 mod error;
+mod fit;
 mod grid;
 mod reference;
 mod sweep;
@@ -42,7 +43,7 @@ fn rows<'py, const C: usize>(py: Python<'py>, r: &[[f64; C]]) -> Bound<'py, PyAr
 }
 
 /// A float64 vector.
-fn vector<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+pub(crate) fn vector<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v)
 }
 
@@ -57,7 +58,10 @@ pub(crate) fn reduce_via_json<'py, T: pyo3::PyClass>(
     PyTuple::new(py, [load.into_any(), PyTuple::new(py, [text])?.into_any()])
 }
 
-fn to_python<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn to_python<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    v: &T,
+) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(v)
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     py.import("json")?.call_method1("loads", (text,))
@@ -240,6 +244,43 @@ impl Solution {
         to_python(py, &self.inner.info)
     }
 
+    /// Parametric sensitivities of the optimum (``adsm.solve(..., sensitivities=True)``),
+    /// or None. A dict: ``status`` (``"ok"``, ``"degenerate"``, ``"singular"``,
+    /// ``"not_converged"``), ``note``, ``kkt_size``, ``pivot_ratio``,
+    /// ``solve_residual``, ``stationarity``, and ``params``: for each of ``"k"``,
+    /// ``"c"``, ``"alpha"``, ``"speed"``, ``"step_length"`` a dict with ``value``,
+    /// ``dj`` (dJ*/dp, envelope theorem), ``dj_chain`` (chain rule), ``dt_ds``,
+    /// ``dt_stance`` and ``dvgrf_101`` (a numpy array of 101 values, BW per unit of p).
+    #[getter]
+    fn sensitivities<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(s) = &self.inner.sensitivities else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("status", to_python(py, &s.status)?)?;
+        d.set_item("note", &s.note)?;
+        d.set_item("kkt_size", s.kkt_size)?;
+        d.set_item("pivot_ratio", s.pivot_ratio)?;
+        d.set_item("solve_residual", s.solve_residual)?;
+        d.set_item("stationarity", s.stationarity)?;
+        d.set_item("active_inequalities", s.active_inequalities)?;
+        d.set_item("active_bounds", s.active_bounds)?;
+        d.set_item("weakly_active", s.weakly_active)?;
+        let ps = PyDict::new(py);
+        for p in &s.params {
+            let e = PyDict::new(py);
+            e.set_item("value", p.value)?;
+            e.set_item("dj", p.dj)?;
+            e.set_item("dj_chain", p.dj_chain)?;
+            e.set_item("dt_ds", p.dt_ds)?;
+            e.set_item("dt_stance", p.dt_stance)?;
+            e.set_item("dvgrf_101", vector(py, &p.dvgrf_101))?;
+            ps.set_item(&p.param, e)?;
+        }
+        d.set_item("params", ps)?;
+        Ok(Some(d))
+    }
+
     /// The parameters solved, as a dict (mass, speed, step_length, k, c, alpha, mesh, ...).
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -387,7 +428,7 @@ impl Solution {
 
 /// A count argument: negative values become 0 (which the core rejects) and are put
 /// back in the error afterwards, so the message shows what the user passed.
-struct Count {
+pub(crate) struct Count {
     field: &'static str,
     given: i64,
 }
@@ -492,7 +533,7 @@ impl Count {
     speed = 1.25, k = 5e4, c = 2e4, alpha = 2.2e-4, step_length = None,
     n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
     acceptable_tol = None, max_time = None, globalization = "filter", verbose = false,
-    raise_on_failure = false, active_set_rounds = None, starts = 1
+    raise_on_failure = false, active_set_rounds = None, starts = 1, sensitivities = false
 ))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
@@ -514,6 +555,7 @@ fn solve(
     raise_on_failure: bool,
     active_set_rounds: Option<i64>,
     starts: i64,
+    sensitivities: bool,
 ) -> PyResult<Py<Solution>> {
     let globalization = match globalization {
         "filter" => adsm_core::Globalization::Filter,
@@ -555,11 +597,15 @@ fn solve(
     let n_starts = starts.get();
     let inner = py
         .detach(|| {
-            if n_starts == 1 {
+            let mut s = if n_starts == 1 {
                 adsm_core::solve(&params, &settings, guess)
             } else {
                 adsm_core::solve_starts(&params, &settings, guess, n_starts)
+            }?;
+            if sensitivities {
+                s.sensitivities = Some(adsm_core::sensitivity::sensitivities(&s)?);
             }
+            Ok(s)
         })
         .map_err(|e| error::to_py(starts.fix(e)))?;
     let failed = !inner.status.is_success();
@@ -587,6 +633,7 @@ fn _adsm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     reference::register(m)?;
     sweep::register(m)?;
     grid::register(m)?;
+    fit::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -62,11 +62,13 @@ SolveError
 """
 
 from ._adsm import (
+    FitResult,
     Reference,
     Solution,
     SweepResult,
     __version__,
     correlation,
+    fit,
     load_reference,
     rmse,
     solve,
@@ -86,6 +88,7 @@ from ._errors import (
 
 __all__ = [
     "AdsmError",
+    "FitResult",
     "GridResult",
     "InvalidGuessError",
     "InvalidParameterError",
@@ -97,6 +100,7 @@ __all__ = [
     "__version__",
     "correlation",
     "datasets",
+    "fit",
     "grid",
     "load_reference",
     "plot_solution",

@@ -7,6 +7,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "FitResult",
     "GridPlan",
     "Reference",
     "Solution",
@@ -14,6 +15,7 @@ __all__ = [
     "__version__",
     "correlation",
     "default_reference",
+    "fit",
     "grid_plan",
     "load_reference",
     "rmse",
@@ -121,6 +123,12 @@ class Solution:
     def params(self) -> Dict[str, Any]:
         """The parameters solved."""
     @property
+    def sensitivities(self) -> Optional[Dict[str, Any]]:
+        """Parametric sensitivities (``solve(..., sensitivities=True)``) or None:
+        ``status``, ``note``, and ``params[name]`` with ``dj``, ``dj_chain``,
+        ``dt_ds``, ``dt_stance`` and ``dvgrf_101`` (numpy, 101 values) for
+        ``"k"``, ``"c"``, ``"alpha"``, ``"speed"``, ``"step_length"``."""
+    @property
     def settings(self) -> Dict[str, Any]:
         """The solver settings used."""
     def to_dict(self) -> Dict[str, Any]:
@@ -160,8 +168,66 @@ def solve(
     raise_on_failure: bool = False,
     active_set_rounds: Optional[int] = None,
     starts: int = 1,
+    sensitivities: bool = False,
 ) -> Solution:
     """Solve one ADSM walking problem; releases the GIL while solving."""
+
+@final
+class FitResult:
+    """Result of :func:`fit`."""
+    @property
+    def status(self) -> str: ...
+    @property
+    def params(self) -> Dict[str, float]:
+        """``k``, ``c``, ``alpha``, ``speed``, ``step_length`` of the fitted solution."""
+    @property
+    def fitted(self) -> List[str]: ...
+    @property
+    def r(self) -> float: ...
+    @property
+    def rmse(self) -> float: ...
+    @property
+    def t_stance_model(self) -> float: ...
+    @property
+    def solution(self) -> Optional[Solution]: ...
+    @property
+    def uncertainty(self) -> List[Dict[str, Any]]:
+        """Finite-difference intervals for a 0.001 loss of r (others held)."""
+    @property
+    def sensitivity_uncertainty(self) -> Optional[Dict[str, Any]]:
+        """Intervals and identifiability from the optimum's sensitivities."""
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def wall_s(self) -> float: ...
+    @property
+    def history(self) -> Dict[str, Any]:
+        """Every evaluation: numpy arrays and lists by column (as ``history.csv``)."""
+    def to_pandas(self) -> Any:
+        """:attr:`history` as a ``pandas.DataFrame``."""
+    def to_json(self) -> str: ...
+    @classmethod
+    def from_json(cls, text: str) -> "FitResult": ...
+
+def fit(
+    reference: Union["Reference", str, "os.PathLike[str]", None] = None,
+    *,
+    speed: float = 1.25,
+    fit: Optional[Sequence[str]] = None,
+    bounds: Optional[Dict[str, tuple[float, float]]] = None,
+    metric: Literal["r", "rmse"] = "r",
+    starts: int = 3,
+    iters_per_start: int = 40,
+    k: float = 5e4,
+    c: float = 2e4,
+    alpha: float = 2.2e-4,
+    step_length: Optional[float] = None,
+    n_ds: int = 20,
+    n_ss: int = 40,
+    max_iter: Optional[int] = None,
+    tol: Optional[float] = None,
+) -> FitResult:
+    """Fit k, c, alpha to a vGRF curve; releases the GIL while fitting."""
 
 @final
 class Reference:
