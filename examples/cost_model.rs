@@ -3,8 +3,9 @@
 //! case on three meshes, one line per solve with its status, J, SQP and interior-point
 //! iterations, active-set factorizations, inertia tests and phase times.
 //!
-//! Run: `cargo run --release --example cost_model [-- --fine]` (`--fine` adds the
-//! (80, 160) mesh). Counters and J are exact; times depend on the machine's load.
+//! Run: `cargo run --release --example cost_model [-- --fine] [--active-set-rounds N]`
+//! (`--fine` adds the (80, 160) mesh). Counters and J are exact; times depend on the
+//! machine's load.
 
 use adsm::{solve, Params, Settings, Solution};
 
@@ -63,8 +64,12 @@ fn line(name: &str, s: &Solution, sum: &mut Sum) {
 }
 
 fn main() {
-    let fine = std::env::args().any(|a| a == "--fine");
-    let st = Settings::default();
+    let args: Vec<String> = std::env::args().collect();
+    let fine = args.iter().any(|a| a == "--fine");
+    let mut st = Settings::default();
+    if let Some(i) = args.iter().position(|a| a == "--active-set-rounds") {
+        st.active_set_rounds = args[i + 1].parse().expect("a count");
+    }
     let mut sum = Sum::default();
     for (v, k, c, a) in FIG4 {
         let p = params(v, k, c, a, (20, 40));

@@ -4,7 +4,9 @@
 
 use adsm::check::recheck;
 use adsm::multistart::{solve_starts, DISTINCT_REL, RECHECK_TOL};
-use adsm::sweep::{no_progress, run_sweep, with_threads, SweepParam, SweepResult, SweepSpec};
+use adsm::sweep::{
+    no_progress, run_sweep, summary_csv, with_threads, SweepParam, SweepResult, SweepSpec,
+};
 use adsm::{AdsmError, Params, Settings, Solution};
 
 fn stiff() -> Params {
@@ -128,6 +130,11 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
     let a = small_sweep(1);
     let b = small_sweep(2);
     assert_eq!(bits(&a), bits(&b));
+    let (sa, sb) = (
+        summary_csv(std::slice::from_ref(&a)),
+        summary_csv(std::slice::from_ref(&b)),
+    );
+    assert_eq!(sa, sb, "summary.csv is the same byte for byte");
     for row in &a.rows {
         assert!(row.is_success());
         assert!(!row.optima.is_empty());

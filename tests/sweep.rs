@@ -4,7 +4,7 @@
 use adsm::reference::template;
 use adsm::sweep::{
     no_progress, run_sweep, run_sweeps, with_threads, write_outputs, Guard, Retry, Start,
-    SweepParam, SweepResult, SweepSpec, SUMMARY_HEADER,
+    SweepParam, SweepResult, SweepSpec, SUMMARY_HEADER, TIMINGS_HEADER,
 };
 use adsm::{AdsmError, Params, Settings, Solution, Status};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -186,7 +186,7 @@ fn outputs_are_written_atomically_and_parse_back() {
     let dir = std::env::temp_dir().join(format!("adsm-sweep-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let files = write_outputs(&dir, std::slice::from_ref(&res), &settings).unwrap();
-    assert_eq!(files.len(), 3);
+    assert_eq!(files.len(), 4);
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -194,7 +194,7 @@ fn outputs_are_written_atomically_and_parse_back() {
     names.sort();
     assert_eq!(
         names,
-        ["curves.csv", "results.json", "summary.csv"],
+        ["curves.csv", "results.json", "summary.csv", "timings.csv"],
         "no temp files left"
     );
 
@@ -215,6 +215,17 @@ fn outputs_are_written_atomically_and_parse_back() {
         assert_eq!(get("r").parse::<f64>().unwrap(), row.r.unwrap());
         assert_eq!(get("start"), row.start.to_string());
     }
+
+    // timings.csv: one wall time per row, apart from the reproducible summary
+    let timings = std::fs::read_to_string(dir.join("timings.csv")).unwrap();
+    let lines: Vec<&str> = timings.lines().collect();
+    assert_eq!(lines[0], TIMINGS_HEADER);
+    for (line, row) in lines[1..].iter().zip(&res.rows) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[1].parse::<f64>().unwrap(), row.value);
+        assert_eq!(f[2].parse::<f64>().unwrap(), row.time);
+    }
+    assert!(!SUMMARY_HEADER.contains("time"));
 
     // curves.csv: long format, 101 points per row
     let curves = std::fs::read_to_string(dir.join("curves.csv")).unwrap();

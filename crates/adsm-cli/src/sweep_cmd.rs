@@ -73,7 +73,7 @@ pub struct SolverOpts {
 pub struct RunOpts {
     #[command(flatten)]
     solver: SolverOpts,
-    /// Write summary.csv, curves.csv and results.json into this directory (finished
+    /// Write summary.csv, curves.csv, timings.csv and results.json into this directory (finished
     /// points are also kept in DIR/checkpoint as they complete).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,

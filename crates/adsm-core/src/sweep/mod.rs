@@ -67,7 +67,10 @@ mod spec;
 
 pub use chain::{jump, BACKWARD_GAIN, J_JUMP_REL, TIME_JUMP_S};
 pub use checkpoint::Checkpoint;
-pub use output::{curves_csv, results_json, summary_csv, write_outputs, SUMMARY_HEADER};
+pub use output::{
+    curves_csv, results_json, summary_csv, timings_csv, write_outputs, SUMMARY_HEADER,
+    TIMINGS_HEADER,
+};
 pub use rows::{no_progress, Attempt, PointEvent, Progress, Retry, Start, SweepResult, SweepRow};
 pub use run::{run_sweep, run_sweeps, run_sweeps_checkpointed, with_threads};
 pub use spec::{

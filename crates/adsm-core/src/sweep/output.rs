@@ -1,4 +1,6 @@
-//! The output files of a run: `summary.csv`, `curves.csv`, `results.json`.
+//! The output files of a run: `summary.csv`, `curves.csv`, `results.json` and
+//! `timings.csv`. Everything but `timings.csv` (wall times) and the timings inside
+//! `results.json` is identical across runs and thread counts.
 
 use super::chain::{J_JUMP_REL, TIME_JUMP_S};
 use super::rows::{Retry, SweepResult};
@@ -14,7 +16,10 @@ pub(super) fn opt(v: Option<f64>) -> String {
 
 /// Header of `summary.csv`.
 pub const SUMMARY_HEADER: &str = "param,value,speed,step_length,k,c,alpha,status,iterations,\
-total_iterations,j,j_w,j_f,t_ds,t_stance,peak_vgrf,n_peaks,r,rmse,time_s,start,retry";
+total_iterations,j,j_w,j_f,t_ds,t_stance,peak_vgrf,n_peaks,r,rmse,start,retry";
+
+/// Header of `timings.csv`.
+pub const TIMINGS_HEADER: &str = "param,value,time_s";
 
 /// `summary.csv`: one line per row of every sweep (header [`SUMMARY_HEADER`]).
 pub fn summary_csv(results: &[SweepResult]) -> String {
@@ -30,7 +35,7 @@ pub fn summary_csv(results: &[SweepResult]) -> String {
                 Retry::Always => "always".into(),
             };
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 r.param,
                 r.value,
                 p.speed,
@@ -50,10 +55,22 @@ pub fn summary_csv(results: &[SweepResult]) -> String {
                 r.n_peaks,
                 opt(r.r),
                 opt(r.rmse),
-                r.time,
                 r.start,
                 retry
             ));
+        }
+    }
+    s
+}
+
+/// `timings.csv`: the wall time of every row (s), apart from `summary.csv` so that
+/// the summary of a run is reproducible byte for byte.
+pub fn timings_csv(results: &[SweepResult]) -> String {
+    let mut s = String::from(TIMINGS_HEADER);
+    s.push('\n');
+    for res in results {
+        for r in &res.rows {
+            s.push_str(&format!("{},{},{}\n", r.param, r.value, r.time));
         }
     }
     s
@@ -102,8 +119,8 @@ pub fn results_json(results: &[SweepResult], settings: &Settings) -> String {
     .expect("results serialize")
 }
 
-/// Write `summary.csv`, `curves.csv` and `results.json` into `dir` (created if
-/// needed), each atomically. Returns the paths written.
+/// Write `summary.csv`, `curves.csv`, `results.json` and `timings.csv` into `dir`
+/// (created if needed), each atomically. Returns the paths written.
 pub fn write_outputs(
     dir: &Path,
     results: &[SweepResult],
@@ -113,6 +130,7 @@ pub fn write_outputs(
         ("summary.csv", summary_csv(results)),
         ("curves.csv", curves_csv(results)),
         ("results.json", results_json(results, settings)),
+        ("timings.csv", timings_csv(results)),
     ];
     let mut out = Vec::new();
     for (name, text) in files {
