@@ -3,7 +3,8 @@
 //! case on three meshes, one line per solve with its status, J, SQP and interior-point
 //! iterations, active-set factorizations, inertia tests and phase times.
 //!
-//! Run: `cargo run --release --example cost_model [-- --fine] [--active-set-rounds N]`
+//! Run: `cargo run --release --example cost_model [-- --fine] [--active-set-rounds N]
+//! [--qp-tol T] [--trust-box R]`
 //! (`--fine` adds the (80, 160) mesh). Counters and J are exact; times depend on the
 //! machine's load.
 
@@ -67,8 +68,19 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let fine = args.iter().any(|a| a == "--fine");
     let mut st = Settings::default();
-    if let Some(i) = args.iter().position(|a| a == "--active-set-rounds") {
-        st.active_set_rounds = args[i + 1].parse().expect("a count");
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .map(|i| args[i + 1].parse::<f64>().expect("a number"))
+    };
+    if let Some(v) = arg("--active-set-rounds") {
+        st.active_set_rounds = v as usize;
+    }
+    if let Some(v) = arg("--qp-tol") {
+        st.qp_tol = v;
+    }
+    if let Some(v) = arg("--trust-box") {
+        st.trust_box = v;
     }
     let mut sum = Sum::default();
     for (v, k, c, a) in FIG4 {

@@ -325,9 +325,13 @@ fn reintegration_error_shrinks_as_the_mesh_is_refined() {
 /// Mesh convergence on the 1.25 m/s Fig. 4 case: every mesh converges cold, passes
 /// the independent re-check, and J changes monotonically and by less than 1.5 % from
 /// (20, 40) to (80, 160).
+/// J converges monotonically over three meshes, and the SQP iterations grow less
+/// than the mesh (the step box scales with it: `Settings::trust_box`): (40, 80) takes
+/// at most 1.5×, (80, 160) at most 2.5× the iterations of (20, 40).
 #[test]
 fn mesh_convergence_1_25() {
     let mut js = Vec::new();
+    let mut its = Vec::new();
     for (a, b) in [(20, 40), (40, 80), (80, 160)] {
         let p = Params::builder()
             .speed(1.25)
@@ -356,7 +360,16 @@ fn mesh_convergence_1_25() {
             sol.j, sol.info.iterations, sol.info.times.total
         );
         js.push(sol.j);
+        its.push(sol.info.iterations as f64);
     }
+    assert!(
+        its[1] <= 1.5 * its[0],
+        "SQP iterations over the meshes: {its:?}"
+    );
+    assert!(
+        its[2] <= 2.5 * its[0],
+        "SQP iterations over the meshes: {its:?}"
+    );
     let (d1, d2) = (js[1] - js[0], js[2] - js[1]);
     assert!(d1 * d2 > 0.0, "J not monotone over the meshes: {js:?}");
     let rel = ((js[2] - js[0]) / js[0]).abs();

@@ -24,8 +24,9 @@ pub struct Settings {
     pub max_iter: usize,
     /// Wall-time limit (s). 300.
     pub max_time: f64,
-    /// Largest box on each scaled step component; the box adapts below it to the
-    /// steps the line search accepts. 10.
+    /// Largest box on each scaled step component at the default mesh (20, 40); finer
+    /// meshes scale it by N_SS/40. The box adapts below it to the steps the line
+    /// search accepts. 10.
     pub trust_box: f64,
     /// Diagonal regularization δ added to the convexified Hessian (scaled). 1e-8:
     /// at alpha = 0 the reduced Hessian has directions of curvature ~1e-8 (the

@@ -23,6 +23,23 @@ pub(crate) struct Sqp<'a> {
     pub(super) stop_for_rescale: bool,
     /// Builds each subproblem structure's solvers.
     pub(super) qp_chain: SolverChain,
+    /// The largest step box on this mesh (see [`mesh_box`]).
+    pub(super) trust_box: f64,
+}
+
+/// Single-support intervals of the default mesh (20, 40), where the step box is
+/// `Settings::trust_box` itself.
+const BOX_MESH_REF: f64 = 40.0;
+
+/// The largest step box on a mesh with `n_ss` single-support intervals:
+/// `trust_box`·max(1, n_ss/40). Per scaled variable, J_w's and the defects' curvature
+/// falls like the interval length 1/N, so the same physical step is N times as long
+/// in scaled units on a finer mesh; with a fixed box, 17 of the 29 steps at (40, 80)
+/// ended on it. Measured (1.25 m/s Fig. 4 case, cold, box 10 at (20, 40): 15 SQP
+/// iterations): (40, 80) 29 → 19 iterations, (80, 160) 60 → 31, same J; coarser meshes
+/// keep the box (10 at (10, 20): 9 iterations, 20 would take 11).
+pub(super) fn mesh_box(trust_box: f64, n_ss: usize) -> f64 {
+    trust_box * (n_ss as f64 / BOX_MESH_REF).max(1.0)
 }
 
 impl<'a> Sqp<'a> {
@@ -55,6 +72,7 @@ impl<'a> Sqp<'a> {
             info: SolveInfo::default(),
             stop_for_rescale: false,
             qp_chain: default_chain,
+            trust_box: mesh_box(settings.trust_box, p.mesh.n_ss),
         }
     }
 
@@ -72,5 +90,18 @@ impl<'a> Sqp<'a> {
     pub(crate) fn with_qp_chain(mut self, chain: SolverChain) -> Self {
         self.qp_chain = chain;
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mesh_box;
+
+    #[test]
+    fn the_step_box_grows_with_the_mesh_above_the_default() {
+        assert_eq!(mesh_box(10.0, 40), 10.0);
+        assert_eq!(mesh_box(10.0, 20), 10.0);
+        assert_eq!(mesh_box(10.0, 80), 20.0);
+        assert_eq!(mesh_box(10.0, 160), 40.0);
     }
 }

@@ -140,7 +140,7 @@ impl Sqp<'_> {
             warm,
             iter: 0,
             nu: 1.0,
-            radius: self.settings.trust_box,
+            radius: self.trust_box,
             retry_clipped: false,
             last_kkt: Kkt {
                 feas: f64::INFINITY,

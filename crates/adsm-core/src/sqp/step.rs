@@ -180,7 +180,7 @@ impl Sqp<'_> {
         if t < 1.0 {
             it.radius = (RADIUS_CUT * d_inf).max(t * d_inf).max(MIN_RADIUS);
         } else if d_inf >= 0.99 * it.radius {
-            it.radius = (2.0 * it.radius).min(st.trust_box);
+            it.radius = (2.0 * it.radius).min(self.trust_box);
         }
         let tm = t.min(1.0);
         for i in 0..m {
