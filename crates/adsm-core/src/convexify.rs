@@ -266,14 +266,25 @@ impl Convexifier {
                 return Model::Clipped;
             }
         }
-        // ρ = 0 first: the exact Hessian may already be convex.
-        self.fill(exact, Some(norm), jac, row_w, var_w, 0.0);
+        // The model is the first of ρ = 0, ρ0, 10ρ0, … that is positive definite.
+        // Positive definiteness only gains in ρ, so ρ0 is tested first: where it fails
+        // (the usual case) so does ρ = 0, which is then not tested; where it passes,
+        // ρ = 0 is tested too. Same model as testing ρ = 0 first, one test fewer per
+        // iteration where ρ0 is too small.
+        self.fill(exact, Some(norm), jac, row_w, var_w, rho0);
         if self.is_pd(reg) {
-            self.rho = rho0;
             self.last_failed = false;
-            return Model::Augmented(0.0);
+            self.fill(exact, Some(norm), jac, row_w, var_w, 0.0);
+            if self.is_pd(reg) {
+                self.rho = rho0;
+                return Model::Augmented(0.0);
+            }
+            self.fill(exact, Some(norm), jac, row_w, var_w, rho0);
+            self.rho = rho0;
+            return Model::Augmented(rho0);
         }
         self.last_failed = false;
+        rho *= 10.0;
         while rho <= RHO_MAX {
             self.fill(exact, Some(norm), jac, row_w, var_w, rho);
             if self.is_pd(reg) {
