@@ -69,38 +69,15 @@ impl Transcription {
         }
         for j in 0..l.n() {
             if j < l.n_ds {
-                let mut idx = [0usize; 19];
-                idx[..8].copy_from_slice(&l.ds_state(j));
-                idx[8..16].copy_from_slice(&l.ds_state(j + 1));
-                idx[16] = l.u1(j);
-                idx[17] = l.u2(j);
-                idx[18] = l.tds;
+                let idx = l.ds_defect_vars(j);
                 put!(element!(x, idx, want_jac, |v| self.defect_ds(v)), 8);
             } else {
-                let mut idx = [0usize; 14];
-                idx[..6].copy_from_slice(&l.ss_state(j));
-                idx[6..12].copy_from_slice(&l.ss_state(j + 1));
-                idx[12] = l.u1(j);
-                idx[13] = l.tds;
+                let idx = l.ss_defect_vars(j);
                 put!(element!(x, idx, want_jac, |v| self.defect_ss(v)), 6);
             }
         }
         {
-            let n = l.n();
-            let idx = [
-                l.z1(0, 0),
-                l.z1(0, 1),
-                l.z1(0, 2),
-                l.z1(0, 3),
-                l.z2(0, 0),
-                l.z2(0, 1),
-                l.z1(n, 0),
-                l.z1(n, 1),
-                l.z1(n, 2),
-                l.z1(n, 3),
-                l.z1(n, 4),
-                l.z1(n, 5),
-            ];
+            let idx = l.periodic_vars();
             put!(element!(x, idx, want_jac, |v| self.periodic(v)), 6);
         }
         if l.has_slacks {
@@ -152,11 +129,7 @@ impl Transcription {
             let n_int = if leg == 1 { l.n() } else { l.n_ds };
             let foot = self.model.foot_x(leg);
             for pt in 0..=2 * n_int {
-                let (pp, pm) = if leg == 1 {
-                    (l.p1(pt, false), l.p1(pt, true))
-                } else {
-                    (l.p2(pt, false), l.p2(pt, true))
-                };
+                let (pp, pm) = l.power_slacks(leg, pt);
                 if pt % 2 == 0 {
                     let mut idx = [0usize; 8];
                     idx[..6].copy_from_slice(&l.leg_node_state(leg, pt / 2));
@@ -173,9 +146,7 @@ impl Transcription {
                     let j = pt / 2;
                     if j < l.n_ds {
                         let mut idx = [0usize; 19];
-                        idx[..8].copy_from_slice(&l.ds_state(j));
-                        idx[8..16].copy_from_slice(&l.ds_state(j + 1));
-                        idx[16] = l.tds;
+                        idx[..17].copy_from_slice(&l.ds_mid_vars(j));
                         idx[17] = pp;
                         idx[18] = pm;
                         put!(
@@ -187,9 +158,7 @@ impl Transcription {
                         );
                     } else {
                         let mut idx = [0usize; 15];
-                        idx[..6].copy_from_slice(&l.ss_state(j));
-                        idx[6..12].copy_from_slice(&l.ss_state(j + 1));
-                        idx[12] = l.tds;
+                        idx[..13].copy_from_slice(&l.ss_mid_vars(j));
                         idx[13] = pp;
                         idx[14] = pm;
                         put!(

@@ -99,18 +99,12 @@ impl Transcription {
                     } else {
                         let j = pt / 2;
                         if j < l.n_ds {
-                            let mut idx = [0usize; 17];
-                            idx[..8].copy_from_slice(&l.ds_state(j));
-                            idx[8..16].copy_from_slice(&l.ds_state(j + 1));
-                            idx[16] = l.tds;
+                            let idx = l.ds_mid_vars(j);
                             let (idx, h) =
                                 element_hessian!(x, idx, |v| self.power_mid_ds(v, leg) * mu);
                             self.push_psd(out, &idx, h);
                         } else {
-                            let mut idx = [0usize; 13];
-                            idx[..6].copy_from_slice(&l.ss_state(j));
-                            idx[6..12].copy_from_slice(&l.ss_state(j + 1));
-                            idx[12] = l.tds;
+                            let idx = l.ss_mid_vars(j);
                             let (idx, h) = element_hessian!(x, idx, |v| self.power_mid_ss(v) * mu);
                             self.push_psd(out, &idx, h);
                         }
@@ -169,11 +163,7 @@ impl Transcription {
             for j in 0..n_int {
                 let dh = self.dh_dtds(l.phase(j)) / 6.0;
                 for (pt, wt) in [(2 * j, 1.0), (2 * j + 1, 4.0), (2 * j + 2, 1.0)] {
-                    let (ip, im) = if leg == 1 {
-                        (l.p1(pt, false), l.p1(pt, true))
-                    } else {
-                        (l.p2(pt, false), l.p2(pt, true))
-                    };
+                    let (ip, im) = l.power_slacks(leg, pt);
                     coef[ip] += w * dh * wt / bp;
                     coef[im] += w * dh * wt / bm;
                 }
@@ -192,10 +182,7 @@ impl Transcription {
         let jf = Self::jf_from_residuals(&r);
         let k = l.n_force_samples();
         for i in 1..k - 1 {
-            let (a0, a1) = l.force_sample(i - 1);
-            let (b0, b1) = l.force_sample(i);
-            let (c0, c1) = l.force_sample(i + 1);
-            let idx = [a0, a1, b0, b1, c0, c1, l.tds];
+            let idx = l.jf_residual_vars(i);
             let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
             let wgt = self.params.alpha / self.scales.obj * r[i - 1] / jf;
             let (idx, h) = element_hessian!(x, idx, |v| self.jf_residual(v, g0, g1) * wgt);

@@ -127,6 +127,78 @@ impl Layout {
             isd,
         ]
     }
+    /// The variables of double-support interval `j`'s defects: both nodes' states,
+    /// (s̈1, s̈2), T_DS.
+    pub fn ds_defect_vars(&self, j: usize) -> [usize; 19] {
+        let mut idx = [0usize; 19];
+        idx[..16].copy_from_slice(&self.ds_mid_vars(j)[..16]);
+        idx[16] = self.u1(j);
+        idx[17] = self.u2(j);
+        idx[18] = self.tds;
+        idx
+    }
+    /// The variables of single-support interval `j`'s defects: both nodes' states,
+    /// s̈1, T_DS.
+    pub fn ss_defect_vars(&self, j: usize) -> [usize; 14] {
+        let mut idx = [0usize; 14];
+        idx[..12].copy_from_slice(&self.ss_mid_vars(j)[..12]);
+        idx[12] = self.u1(j);
+        idx[13] = self.tds;
+        idx
+    }
+    /// The variables a double-support interval's midpoint (Hermite) sees: both nodes'
+    /// states and T_DS.
+    pub fn ds_mid_vars(&self, j: usize) -> [usize; 17] {
+        let mut idx = [0usize; 17];
+        idx[..8].copy_from_slice(&self.ds_state(j));
+        idx[8..16].copy_from_slice(&self.ds_state(j + 1));
+        idx[16] = self.tds;
+        idx
+    }
+    /// The variables a single-support interval's midpoint sees: both nodes' states and
+    /// T_DS.
+    pub fn ss_mid_vars(&self, j: usize) -> [usize; 13] {
+        let mut idx = [0usize; 13];
+        idx[..6].copy_from_slice(&self.ss_state(j));
+        idx[6..12].copy_from_slice(&self.ss_state(j + 1));
+        idx[12] = self.tds;
+        idx
+    }
+    /// The variables of the periodicity rows: CoM and leg 2's (s, ṡ) at node 0, the
+    /// single-support state at node N.
+    pub fn periodic_vars(&self) -> [usize; 12] {
+        let n = self.n();
+        [
+            self.z1(0, 0),
+            self.z1(0, 1),
+            self.z1(0, 2),
+            self.z1(0, 3),
+            self.z2(0, 0),
+            self.z2(0, 1),
+            self.z1(n, 0),
+            self.z1(n, 1),
+            self.z1(n, 2),
+            self.z1(n, 3),
+            self.z1(n, 4),
+            self.z1(n, 5),
+        ]
+    }
+    /// The power slacks (P⁺, P⁻) of leg `leg` at Simpson point `pt`.
+    pub fn power_slacks(&self, leg: usize, pt: usize) -> (usize, usize) {
+        if leg == 1 {
+            (self.p1(pt, false), self.p1(pt, true))
+        } else {
+            (self.p2(pt, false), self.p2(pt, true))
+        }
+    }
+    /// The variables of J_f's residual `i` (1 ≤ i < samples − 1): force samples
+    /// i − 1, i and i + 1 and T_DS.
+    pub fn jf_residual_vars(&self, i: usize) -> [usize; 7] {
+        let (a0, a1) = self.force_sample(i - 1);
+        let (b0, b1) = self.force_sample(i);
+        let (c0, c1) = self.force_sample(i + 1);
+        [a0, a1, b0, b1, c0, c1, self.tds]
+    }
     /// Number of J_f force samples: leg 1 on nodes 0..=N, then leg 2 on DS nodes 1..=N_DS.
     pub fn n_force_samples(&self) -> usize {
         self.n() + 1 + self.n_ds

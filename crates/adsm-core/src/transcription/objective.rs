@@ -89,10 +89,7 @@ impl Transcription {
         }
         let mut r = Vec::with_capacity(k - 2);
         for i in 1..k - 1 {
-            let (a0, a1) = l.force_sample(i - 1);
-            let (b0, b1) = l.force_sample(i);
-            let (c0, c1) = l.force_sample(i + 1);
-            let idx = [a0, a1, b0, b1, c0, c1, l.tds];
+            let idx = l.jf_residual_vars(i);
             let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
             let (idx, val, j) = element!(x, idx, want, |v| [self.jf_residual(v, g0, g1)]);
             r.push(val[0]);

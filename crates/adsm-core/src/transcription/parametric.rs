@@ -167,23 +167,14 @@ impl Transcription {
         for j in 0..l.n() {
             if j < l.n_ds {
                 let w: [f64; 8] = std::array::from_fn(|k| lp(row + k));
-                let mut idx = [0usize; 19];
-                idx[..8].copy_from_slice(&l.ds_state(j));
-                idx[8..16].copy_from_slice(&l.ds_state(j + 1));
-                idx[16] = l.u1(j);
-                idx[17] = l.u2(j);
-                idx[18] = l.tds;
+                let idx = l.ds_defect_vars(j);
                 rows!(
                     8,
                     param_element!(base, x, idx, th4, w, 23, |ph, v| ph.defect_ds(v))
                 );
             } else {
                 let w: [f64; 6] = std::array::from_fn(|k| lp(row + k));
-                let mut idx = [0usize; 14];
-                idx[..6].copy_from_slice(&l.ss_state(j));
-                idx[6..12].copy_from_slice(&l.ss_state(j + 1));
-                idx[12] = l.u1(j);
-                idx[13] = l.tds;
+                let idx = l.ss_defect_vars(j);
                 rows!(
                     6,
                     param_element!(base, x, idx, th4, w, 18, |ph, v| ph.defect_ss(v))
@@ -191,21 +182,7 @@ impl Transcription {
             }
         }
         {
-            let n = l.n();
-            let idx = [
-                l.z1(0, 0),
-                l.z1(0, 1),
-                l.z1(0, 2),
-                l.z1(0, 3),
-                l.z2(0, 0),
-                l.z2(0, 1),
-                l.z1(n, 0),
-                l.z1(n, 1),
-                l.z1(n, 2),
-                l.z1(n, 3),
-                l.z1(n, 4),
-                l.z1(n, 5),
-            ];
+            let idx = l.periodic_vars();
             let w: [f64; 6] = std::array::from_fn(|k| lp(row + k));
             rows!(
                 6,
@@ -216,11 +193,7 @@ impl Transcription {
             for leg in [1usize, 2] {
                 let n_int = if leg == 1 { l.n() } else { l.n_ds };
                 for pt in 0..=2 * n_int {
-                    let (pp, pm) = if leg == 1 {
-                        (l.p1(pt, false), l.p1(pt, true))
-                    } else {
-                        (l.p2(pt, false), l.p2(pt, true))
-                    };
+                    let (pp, pm) = l.power_slacks(leg, pt);
                     let w = [lp(row)];
                     if pt % 2 == 0 {
                         let mut idx = [0usize; 8];
@@ -238,9 +211,7 @@ impl Transcription {
                         let j = pt / 2;
                         if j < l.n_ds {
                             let mut idx = [0usize; 19];
-                            idx[..8].copy_from_slice(&l.ds_state(j));
-                            idx[8..16].copy_from_slice(&l.ds_state(j + 1));
-                            idx[16] = l.tds;
+                            idx[..17].copy_from_slice(&l.ds_mid_vars(j));
                             idx[17] = pp;
                             idx[18] = pm;
                             rows!(
@@ -252,9 +223,7 @@ impl Transcription {
                             );
                         } else {
                             let mut idx = [0usize; 15];
-                            idx[..6].copy_from_slice(&l.ss_state(j));
-                            idx[6..12].copy_from_slice(&l.ss_state(j + 1));
-                            idx[12] = l.tds;
+                            idx[..13].copy_from_slice(&l.ss_mid_vars(j));
                             idx[13] = pp;
                             idx[14] = pm;
                             rows!(
@@ -356,11 +325,7 @@ impl Transcription {
                 };
                 let mut acc = 0.0;
                 for (pt, wt) in [(2 * j, 1.0), (2 * j + 1, 4.0), (2 * j + 2, 1.0)] {
-                    let (ip, im) = if leg == 1 {
-                        (l.p1(pt, false), l.p1(pt, true))
-                    } else {
-                        (l.p2(pt, false), l.p2(pt, true))
-                    };
+                    let (ip, im) = l.power_slacks(leg, pt);
                     acc += wt * (x[ip] / bp + x[im] / bm);
                     w.grad[ip] += wt * h / 6.0 / bp;
                     w.grad[im] += wt * h / 6.0 / bm;
@@ -386,10 +351,7 @@ impl Transcription {
         let mut s = vec![0.0; nv];
         let mut s_th = vec![[0.0; 4]; nv];
         for i in 1..k - 1 {
-            let (a0, a1) = l.force_sample(i - 1);
-            let (b0, b1) = l.force_sample(i);
-            let (c0, c1) = l.force_sample(i + 1);
-            let idx = [a0, a1, b0, b1, c0, c1, l.tds];
+            let idx = l.jf_residual_vars(i);
             let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
             let (idx, vals, dth, grad, mixed) =
                 param_element!(*base, x, idx, th4, [1.0], 11, |ph, v| [
