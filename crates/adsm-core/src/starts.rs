@@ -5,6 +5,9 @@
 //!
 //! - **alpha homotopy** (where 0 ≤ alpha < [`HOMOTOPY_ALPHA`]): solve at
 //!   alpha = [`HOMOTOPY_ALPHA`] from the default guess, then warm to the target alpha;
+//! - **damping homotopy** (where c < [`HOMOTOPY_C`]/3): solve at c = [`HOMOTOPY_C`]
+//!   from the default guess, then warm down the decades above the target
+//!   ([`damping_chain`]) to the target c;
 //! - **shaped guesses**: the default guess with another T_DS fraction and a CoM
 //!   bounce ([`crate::guess::shaped_guess`]), first from the fixed table
 //!   [`SHAPES`], then drawn from a seeded generator (SplitMix64 of the start's index),
@@ -28,6 +31,23 @@ pub const MAX_STARTS: usize = 256;
 /// alpha is below it).
 pub const HOMOTOPY_ALPHA: f64 = 1e-4;
 
+/// The damping of the damping homotopy's first solve (N·s/m²; the start is used
+/// where the target c is below a third of it).
+pub const HOMOTOPY_C: f64 = 1e4;
+
+/// The damping values the damping homotopy solves before the target `c`: the decades
+/// from [`HOMOTOPY_C`] down while above 3·c (and at least 10), e.g. 1e4, 1e3 for
+/// c = 100. Empty where c ≥ HOMOTOPY_C/3.
+pub fn damping_chain(c: f64) -> Vec<f64> {
+    let mut v = Vec::new();
+    let mut ci = HOMOTOPY_C;
+    while ci > 3.0 * c && ci >= 10.0 {
+        v.push(ci);
+        ci /= 10.0;
+    }
+    v
+}
+
 /// (T_DS fraction of T, CoM bounce in m) of the shaped guesses, in start order.
 pub const SHAPES: [(f64, f64); 6] = [
     (0.05, 0.0),
@@ -45,6 +65,9 @@ pub enum StartKind {
     Default,
     /// Solve at [`HOMOTOPY_ALPHA`] from the default guess, then warm to the target.
     AlphaHomotopy,
+    /// Solve at c = [`HOMOTOPY_C`] from the default guess, then warm down
+    /// [`damping_chain`] to the target.
+    DampingHomotopy,
     /// [`shaped_guess`] with this T_DS fraction and bounce (m).
     Shaped {
         /// T_DS / T of the guess.
@@ -59,6 +82,7 @@ impl std::fmt::Display for StartKind {
         match self {
             StartKind::Default => f.write_str("default"),
             StartKind::AlphaHomotopy => write!(f, "alpha-homotopy({HOMOTOPY_ALPHA:e})"),
+            StartKind::DampingHomotopy => write!(f, "damping-homotopy({HOMOTOPY_C:e})"),
             StartKind::Shaped {
                 tds_fraction,
                 bounce,
@@ -107,6 +131,9 @@ impl StartFamily {
         if p.alpha < HOMOTOPY_ALPHA {
             kinds.push(StartKind::AlphaHomotopy);
         }
+        if !damping_chain(p.c).is_empty() {
+            kinds.push(StartKind::DampingHomotopy);
+        }
         kinds.extend(
             SHAPES
                 .iter()
@@ -144,6 +171,23 @@ impl StartFamily {
                 s.info.iterations += h.info.iterations;
                 Ok(s)
             }
+            StartKind::DampingHomotopy => {
+                let mut iterations = 0;
+                let mut prev: Option<Solution> = None;
+                for ci in damping_chain(p.c) {
+                    let mut ph = p.clone();
+                    ph.c = ci;
+                    let h = solve(&ph, settings, prev.as_ref())?;
+                    if !h.status.is_success() {
+                        return solve(p, settings, None);
+                    }
+                    iterations += h.info.iterations;
+                    prev = Some(h);
+                }
+                let mut s = solve(p, settings, prev.as_ref())?;
+                s.info.iterations += iterations;
+                Ok(s)
+            }
             StartKind::Shaped {
                 tds_fraction,
                 bounce,
@@ -172,6 +216,13 @@ mod tests {
         assert_eq!(a.kinds.len(), 12);
         assert_eq!(a.kinds[0], StartKind::Default);
         assert_eq!(a.kinds[1], StartKind::AlphaHomotopy);
+        // the default c = 2e4 has no damping homotopy; c = 100 has it next
+        assert!(!a.kinds.contains(&StartKind::DampingHomotopy));
+        let low_c = Params::builder().alpha(0.0).c(100.0).build().unwrap();
+        assert_eq!(
+            StartFamily::new(&low_c, 3).unwrap().kinds[2],
+            StartKind::DampingHomotopy
+        );
         // a prefix of a larger family is the smaller family
         assert_eq!(StartFamily::new(&p, 5).unwrap().kinds, a.kinds[..5]);
         let q = Params::builder().alpha(0.5).build().unwrap();
@@ -185,6 +236,15 @@ mod tests {
                 other => panic!("{bad}: {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn the_damping_chain_descends_by_decades_above_the_target() {
+        assert_eq!(damping_chain(100.0), vec![1e4, 1e3]);
+        assert_eq!(damping_chain(0.0), vec![1e4, 1e3, 1e2, 1e1]);
+        assert_eq!(damping_chain(2e3), vec![1e4]);
+        assert!(damping_chain(HOMOTOPY_C / 3.0).is_empty());
+        assert!(damping_chain(2e4).is_empty());
     }
 
     #[test]
