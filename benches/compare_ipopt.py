@@ -29,14 +29,21 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import os
 import statistics
 import sys
 import time
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
-import casadi as ca
-import numpy as np
+# Both solvers single-threaded (an adsm solve is): BLAS threads inside MUMPS only
+# fight over a shared 2-core machine (Fig. 4 cold under load: IPOPT 0.75 s with the
+# default threads, 0.34 s with one). Set before NumPy and CasADi load BLAS.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
 
 import adsm
 
