@@ -1,9 +1,9 @@
 //! `adsm fit`: identify k, c and alpha from a measured vGRF curve.
 
 use crate::{Failure, EXIT_NOT_CONVERGED};
-use adsm_core::datasets::{self, WBDS_PREFIX};
+use adsm_core::datasets;
 use adsm_core::fit::{
-    fit, reference_stance_time, Bounds, Evaluation, FitParam, FitSpec, FitStatus, Metric,
+    fit, reference_stance_time_of, Bounds, Evaluation, FitParam, FitSpec, FitStatus, Metric,
 };
 use adsm_core::io::write_atomic;
 use adsm_core::reference::Reference;
@@ -86,19 +86,8 @@ fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
         .mesh(a.n_ds, a.n_ss)
         .build()?;
     let reference = datasets::reference(&a.reference)?;
-    let text = match a.reference.strip_prefix(WBDS_PREFIX) {
-        Some(_) => datasets::wbds_csv(
-            a.reference[WBDS_PREFIX.len()..]
-                .trim()
-                .parse()
-                .unwrap_or(f64::NAN),
-        )
-        .ok()
-        .map(str::to_string),
-        None => std::fs::read_to_string(&a.reference).ok(),
-    };
     let mut spec = FitSpec::new(reference, base);
-    spec.reference_stance_time = text.as_deref().and_then(reference_stance_time);
+    spec.reference_stance_time = reference_stance_time_of(&spec.reference.source);
     spec.fit = fit;
     spec.bounds = bounds;
     spec.metric = match a.metric {

@@ -70,6 +70,13 @@ impl FitResult {
         self.inner.t_stance_model
     }
 
+    /// The reference's stance time (s) from its file's ``# stance_time_s mean=…``
+    /// header line (the bundled WBDS curves have one), or None.
+    #[getter]
+    fn t_stance_reference(&self) -> Option<f64> {
+        self.inner.t_stance_reference
+    }
+
     /// The fitted solution (with its ``sensitivities``), or None.
     #[getter]
     fn solution(&self) -> Option<Solution> {
@@ -285,6 +292,8 @@ pub fn fit(
     };
     let reference = reference_arg(py, reference.as_ref(), speed)?;
     let mut spec = FitSpec::new(reference, base);
+    // the header's stance time, found as `adsm fit` finds it
+    spec.reference_stance_time = adsm_core::fit::reference_stance_time_of(&spec.reference.source);
     spec.fit = fitted;
     spec.bounds = b;
     spec.metric = metric;

@@ -75,6 +75,25 @@ def test_fit_recovers_a_generated_curve() -> None:
     assert back.r == res.r
 
 
+def test_fit_reads_the_reference_stance_time(tmp_path: Path) -> None:
+    """The reference's header stance time, read by the same core function as the CLI."""
+    quick: Dict[str, Any] = dict(fit=("k",), starts=1, iters_per_start=2, **SMALL)
+    res = adsm.fit("wbds:1.25", speed=1.25, **quick)
+    assert res.t_stance_reference == pytest.approx(0.595)
+    assert np.isfinite(res.t_stance_model)
+    assert json.loads(res.to_json())["t_stance_reference"] == pytest.approx(0.595)
+    # the default reference at a bundled speed is the WBDS curve
+    assert adsm.fit(speed=1.0, **quick).t_stance_reference == pytest.approx(0.616)
+    path = tmp_path / "ref.csv"
+    lines = ["# stance_time_s mean=0.7 sd=0.01", "stance_pct,mean_bw"]
+    ref = adsm.wbds(1.25)
+    lines += [f"{p},{m}" for p, m in zip(ref.stance_pct, ref.mean_bw)]
+    path.write_text("\n".join(lines) + "\n")
+    assert adsm.fit(str(path), speed=1.25, **quick).t_stance_reference == pytest.approx(0.7)
+    assert adsm.fit(ref, speed=1.25, **quick).t_stance_reference == pytest.approx(0.595)
+    assert adsm.fit(generated(4.5e4, 2e3, 4e-4), speed=1.25, **quick).t_stance_reference is None
+
+
 @pytest.mark.parametrize(
     "kwargs, field",
     [

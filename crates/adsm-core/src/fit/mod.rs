@@ -30,4 +30,7 @@ pub use linearized::{
 };
 pub use result::{EvalKind, Evaluation, FitResult, FitStatus, Uncertainty};
 pub use run::fit;
-pub use spec::{reference_stance_time, Bounds, FitParam, FitSpec, Metric, DEFAULT_BOUNDS};
+pub use spec::{
+    reference_stance_time, reference_stance_time_of, Bounds, FitParam, FitSpec, Metric,
+    DEFAULT_BOUNDS,
+};

@@ -298,6 +298,19 @@ pub(crate) const START_FRACTIONS: [[f64; 3]; 8] = [
     [0.65, 0.1, 0.75],
 ];
 
+/// The stance time (s) in the header of the reference named by `spec` (`wbds:SPEED`
+/// or a CSV file's path, as [`Reference::source`](crate::reference::Reference::source)
+/// names it), if it has one: what `adsm fit` and Python's `adsm.fit` report beside the
+/// model's. None where the file cannot be read or has no such line (a template,
+/// a curve built in memory).
+pub fn reference_stance_time_of(spec: &str) -> Option<f64> {
+    use crate::datasets::{wbds_csv, WBDS_PREFIX};
+    match spec.strip_prefix(WBDS_PREFIX) {
+        Some(v) => reference_stance_time(wbds_csv(v.trim().parse().ok()?).ok()?),
+        None => reference_stance_time(&std::fs::read_to_string(spec).ok()?),
+    }
+}
+
 /// The stance time (s) a reference CSV's header gives in a `# stance_time_s mean=…`
 /// line (the bundled WBDS files have one), if any.
 pub fn reference_stance_time(csv_text: &str) -> Option<f64> {

@@ -189,6 +189,9 @@ class FitResult:
     @property
     def t_stance_model(self) -> float: ...
     @property
+    def t_stance_reference(self) -> Optional[float]:
+        """The reference file's ``# stance_time_s mean=`` header value, or None."""
+    @property
     def solution(self) -> Optional[Solution]: ...
     @property
     def uncertainty(self) -> List[Dict[str, Any]]:
