@@ -11,7 +11,8 @@ best r against the reference, to compare with fit.json's r. Standard library onl
 The grid (default bounds): k at N log-spaced values in [1e3, 2e5]; c at 0 and N-1
 log-spaced values in [10, 1e5]; alpha at 0 and N-1 log-spaced values in [1e-6, 1e-2].
 `--k/--c/--alpha LO:HI` refine: N log-spaced values in [LO, HI] (with 0 first where
-LO is 0, then N-1 log-spaced values from the floor 10 resp. 1e-6). `--starts S` passes
+LO is 0, then N-1 log-spaced values from the floor 10 resp. 1e-6); a single value
+V holds the parameter at V. `--starts S` passes
 `--starts S` to every `adsm solve` (the inner problem's multi-start). The exit status
 is 1 where a grid point beats the fit's r.
 """
@@ -32,6 +33,8 @@ def logspace(lo, hi, n):
 
 
 def axis(spec, floor, n):
+    if ":" not in spec:
+        return [float(spec)]
     lo, hi = (float(x) for x in spec.split(":"))
     if not (0 <= lo < hi):
         raise SystemExit(f"bad range {spec!r}: want 0 <= LO < HI")
@@ -90,6 +93,7 @@ def main():
     ap.add_argument("--c", default="0:1e5", help="c range LO:HI (N*s/m^2)")
     ap.add_argument("--alpha", default="0:1e-2", help="alpha range LO:HI")
     ap.add_argument("--starts", type=int, default=1, help="inner multi-start of each solve")
+    ap.add_argument("--progress", action="store_true", help="every point on stderr")
     ap.add_argument("--top", type=int, default=5, help="best grid points printed")
     a = ap.parse_args()
     here = os.path.dirname(os.path.abspath(__file__))
@@ -119,6 +123,9 @@ def main():
                     solved += 1
                     s = json.load(open(out))
                     results.append((pearson(s["vgrf_101"], ref), k, c, al))
+                    if a.progress:
+                        print(f"  r {results[-1][0]:.5f} at k {k:.4g}, c {c:.4g}, "
+                              f"alpha {al:.4g}", file=sys.stderr, flush=True)
     results.sort(reverse=True)
     print(f"speed {a.speed}: grid {len(ks)}x{len(cs)}x{len(alphas)} (k {a.k}, c {a.c}, "
           f"alpha {a.alpha}, starts {a.starts}), {solved} converged, {failed} not, "

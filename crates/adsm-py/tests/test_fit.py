@@ -86,7 +86,7 @@ def test_fit_reads_the_reference_stance_time(tmp_path: Path) -> None:
     assert adsm.fit(speed=1.0, **quick).t_stance_reference == pytest.approx(0.616)
     path = tmp_path / "ref.csv"
     lines = ["# stance_time_s mean=0.7 sd=0.01", "stance_pct,mean_bw"]
-    ref = adsm.wbds(1.25)
+    ref = adsm.datasets.wbds(1.25)
     lines += [f"{p},{m}" for p, m in zip(ref.stance_pct, ref.mean_bw)]
     path.write_text("\n".join(lines) + "\n")
     assert adsm.fit(str(path), speed=1.25, **quick).t_stance_reference == pytest.approx(0.7)
