@@ -93,6 +93,8 @@ def main():
     ap.add_argument("--c", default="0:1e5", help="c range LO:HI (N*s/m^2)")
     ap.add_argument("--alpha", default="0:1e-2", help="alpha range LO:HI")
     ap.add_argument("--starts", type=int, default=1, help="inner multi-start of each solve")
+    ap.add_argument("--timeout", type=float, help="seconds per solve; a slower solve counts "
+                    "as not converged (a converging solve takes 0.2-3 s)")
     ap.add_argument("--progress", action="store_true", help="every point on stderr")
     ap.add_argument("--top", type=int, default=5, help="best grid points printed")
     a = ap.parse_args()
@@ -106,17 +108,22 @@ def main():
     alphas = axis(a.alpha, 1e-6, a.n)
     results = []
     t0 = time.time()
-    solved = failed = 0
+    solved = failed = timed_out = 0
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "s.json")
         for k in ks:
             for c in cs:
                 for al in alphas:
-                    p = subprocess.run(
-                        [a.adsm, "solve", "--speed", str(a.speed), "--k", repr(k),
-                         "--c", repr(c), "--alpha", repr(al), "--starts", str(a.starts),
-                         "--out", out],
-                        capture_output=True, text=True)
+                    try:
+                        p = subprocess.run(
+                            [a.adsm, "solve", "--speed", str(a.speed), "--k", repr(k),
+                             "--c", repr(c), "--alpha", repr(al), "--starts", str(a.starts),
+                             "--out", out],
+                            capture_output=True, text=True, timeout=a.timeout)
+                    except subprocess.TimeoutExpired:
+                        timed_out += 1
+                        failed += 1
+                        continue
                     if p.returncode != 0:
                         failed += 1
                         continue
@@ -128,7 +135,8 @@ def main():
                               f"alpha {al:.4g}", file=sys.stderr, flush=True)
     results.sort(reverse=True)
     print(f"speed {a.speed}: grid {len(ks)}x{len(cs)}x{len(alphas)} (k {a.k}, c {a.c}, "
-          f"alpha {a.alpha}, starts {a.starts}), {solved} converged, {failed} not, "
+          f"alpha {a.alpha}, starts {a.starts}), {solved} converged, {failed} not "
+          f"({timed_out} over --timeout), "
           f"{time.time() - t0:.0f} s")
     if not results:
         print("no grid point converged")
