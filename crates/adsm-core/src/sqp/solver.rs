@@ -32,10 +32,10 @@ pub(crate) struct Sqp<'a> {
 const BOX_MESH_REF: f64 = 40.0;
 
 /// The largest step box on a mesh with `n_ss` single-support intervals:
-/// `trust_box`·max(1, n_ss/40). Per scaled variable, J_w's and the defects' curvature
-/// falls like the interval length 1/N, so the same physical step is N times as long
-/// in scaled units on a finer mesh; with a fixed box, 17 of the 29 steps at (40, 80)
-/// ended on it. Measured (1.25 m/s Fig. 4 case, cold, box 10 at (20, 40): 15 SQP
+/// `trust_box`·max(1, n_ss/40). With a fixed box, 17 of the 29 steps at (40, 80) ended
+/// on it with the exact model in use; the likely reason is that J_w's Simpson weights
+/// and the defects' interval lengths shrink like 1/N, so the curvature per scaled
+/// variable falls and the model's steps grow on a finer mesh. Measured (1.25 m/s Fig. 4 case, cold, box 10 at (20, 40): 15 SQP
 /// iterations): (40, 80) 29 → 19 iterations, (80, 160) 60 → 31, same J; coarser meshes
 /// keep the box (10 at (10, 20): 9 iterations, 20 would take 11).
 pub(super) fn mesh_box(trust_box: f64, n_ss: usize) -> f64 {
