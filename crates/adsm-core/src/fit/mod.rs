@@ -12,6 +12,7 @@
 //! - `run.rs`: [`fit`]: the evaluations (warm starts from the nearest point already
 //!   solved, a cold solve where the warm one fails), the starts, the best local
 //!   optimum kept, the uncertainty of each parameter at the optimum;
+//! - `scan.rs`: the cold grid around the best point after the starts;
 //! - `linearized.rs`: [`SensitivityUncertainty`]: the uncertainty and identifiability
 //!   from the fitted optimum's parametric sensitivities (r linearized in the
 //!   parameters, correlations included);
@@ -23,6 +24,7 @@
 mod linearized;
 mod result;
 mod run;
+mod scan;
 mod spec;
 
 pub use linearized::{

@@ -13,6 +13,8 @@ use serde::{Deserialize, Serialize};
 pub enum EvalKind {
     /// A point asked for by Nelder–Mead.
     Search,
+    /// A cold solve of the scan around the best point after the starts.
+    Scan,
     /// The cold re-solve at the best point (the better inner optimum is kept).
     ColdCheck,
     /// A point beside the optimum for the uncertainty estimate.
@@ -24,6 +26,7 @@ impl EvalKind {
     pub fn as_str(self) -> &'static str {
         match self {
             EvalKind::Search => "search",
+            EvalKind::Scan => "scan",
             EvalKind::ColdCheck => "cold_check",
             EvalKind::Uncertainty => "uncertainty",
         }

@@ -63,18 +63,15 @@ pub fn fit(spec: &FitSpec, progress: &mut dyn FnMut(&Evaluation)) -> Result<FitR
         keep(nelder_mead(&ev, u0, SIMPLEX_STEP, spec.iters_per_start));
     }
     // a last run from the best point with a smaller simplex (Nelder–Mead restarted
-    // where its simplex has collapsed or its iterations ran out)
-    let polish_from = ev.borrow().best().map(|b| {
-        let e = ev.borrow();
-        let p = &e.points[b].0;
-        spec.fit
-            .iter()
-            .map(|f| spec.fraction_of(*f, f.get(p)).sqrt().asin())
-            .collect::<Vec<f64>>()
-    });
-    if let Some(u0) = polish_from {
-        ev.borrow_mut().start = spec.starts;
-        keep(nelder_mead(&ev, u0, POLISH_STEP, spec.iters_per_start));
+    // where its simplex has collapsed or its iterations ran out); then a cold scan of
+    // that point's neighbourhood (`scan.rs`) and, where the scan found a better
+    // point, one more such run from there
+    ev.borrow_mut().start = spec.starts;
+    keep(polish(&ev, spec));
+    let before = ev.borrow().best();
+    ev.borrow_mut().scan();
+    if ev.borrow().best() != before {
+        keep(polish(&ev, spec));
     }
     let mut ev = ev.into_inner();
     let Some(best) = ev.best() else {
@@ -108,6 +105,20 @@ pub fn fit(spec: &FitSpec, progress: &mut dyn FnMut(&Evaluation)) -> Result<FitR
     let mut res = ev.result(sol, best_status, unc, t0);
     res.sensitivity_uncertainty = lin;
     Ok(res)
+}
+
+/// The polishing run: Nelder–Mead from the best point so far with a simplex of
+/// [`POLISH_STEP`].
+fn polish(ev: &RefCell<Evaluator>, spec: &FitSpec) -> Option<(f64, FitStatus)> {
+    let u0 = ev.borrow().best().map(|b| {
+        let e = ev.borrow();
+        let p = &e.points[b].0;
+        spec.fit
+            .iter()
+            .map(|f| spec.fraction_of(*f, f.get(p)).sqrt().asin())
+            .collect::<Vec<f64>>()
+    })?;
+    nelder_mead(ev, u0, POLISH_STEP, spec.iters_per_start)
 }
 
 /// One Nelder–Mead run from the angles `u0` with an initial simplex of `step` rad:
@@ -159,12 +170,12 @@ impl CostFunction for Objective<'_, '_> {
     }
 }
 
-struct Evaluator<'a> {
-    spec: &'a FitSpec,
+pub(super) struct Evaluator<'a> {
+    pub(super) spec: &'a FitSpec,
     /// Every point: parameters, its solution where the solve succeeded, its index in
     /// the history.
-    points: Vec<(Params, Option<Solution>, usize)>,
-    history: Vec<Evaluation>,
+    pub(super) points: Vec<(Params, Option<Solution>, usize)>,
+    pub(super) history: Vec<Evaluation>,
     progress: &'a mut dyn FnMut(&Evaluation),
     start: usize,
 }
@@ -206,7 +217,12 @@ impl Evaluator<'_> {
         self.evaluate_with(p, kind, init)
     }
 
-    fn evaluate_with(&mut self, p: &Params, kind: EvalKind, init: Option<usize>) -> usize {
+    pub(super) fn evaluate_with(
+        &mut self,
+        p: &Params,
+        kind: EvalKind,
+        init: Option<usize>,
+    ) -> usize {
         let t = Instant::now();
         let settings = &self.spec.settings;
         let warm_sol = init.and_then(|i| self.points[i].1.as_ref());
@@ -257,7 +273,7 @@ impl Evaluator<'_> {
     }
 
     /// The solved point of least cost.
-    fn best(&self) -> Option<usize> {
+    pub(super) fn best(&self) -> Option<usize> {
         self.points
             .iter()
             .enumerate()
