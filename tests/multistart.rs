@@ -93,7 +93,7 @@ fn a_bad_number_of_starts_is_refused_by_name() {
     }
 }
 
-fn small_sweep(threads: usize) -> SweepResult {
+fn small_sweep(threads: usize, starts: usize) -> SweepResult {
     let base = Params::builder()
         .k(8e4)
         .c(100.0)
@@ -102,7 +102,7 @@ fn small_sweep(threads: usize) -> SweepResult {
         .build()
         .unwrap();
     let mut spec = SweepSpec::new(SweepParam::K, vec![8e4, 9e4, 1e5], base);
-    spec.starts = 3;
+    spec.starts = starts;
     with_threads(Some(threads), || {
         run_sweep(&spec, &Settings::default(), None, &no_progress)
     })
@@ -126,9 +126,35 @@ fn bits(r: &SweepResult) -> Vec<(u64, String, usize, Vec<u64>, usize)> {
 }
 
 #[test]
+fn no_point_of_a_multistart_sweep_ends_above_the_single_start_sweep() {
+    let one = small_sweep(2, 1);
+    let three = small_sweep(2, 3);
+    for (a, b) in one.rows.iter().zip(&three.rows) {
+        assert!(a.is_success() && b.is_success());
+        assert!(
+            b.j <= a.j * (1.0 + 1e-9),
+            "k = {}: starts 3 J {} above starts 1 J {}",
+            b.value,
+            b.j,
+            a.j
+        );
+        // the single-start chain's solves are among the multi-start row's attempts
+        assert!(b.attempts.len() > a.attempts.len());
+        assert!(
+            b.optima
+                .iter()
+                .any(|o| (o.j - a.j).abs() <= DISTINCT_REL * a.j),
+            "k = {}: the single-start optimum {} is recorded",
+            b.value,
+            a.j
+        );
+    }
+}
+
+#[test]
 fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
-    let a = small_sweep(1);
-    let b = small_sweep(2);
+    let a = small_sweep(1, 3);
+    let b = small_sweep(2, 3);
     assert_eq!(bits(&a), bits(&b));
     let (sa, sb) = (
         summary_csv(std::slice::from_ref(&a)),

@@ -120,7 +120,9 @@ pub(super) fn cold_solve(
     Ok((s, Start::family(b), attempts, optima))
 }
 
-/// Run one chain (points `range` of `spec`) sequentially.
+/// Run one chain (points `range` of `spec`): the forward pass, then the backward
+/// pass, or, where `starts` > 1, the single-start chain beside the forward pass, its
+/// rows merged in ([`merge_single_start`]), and the smoothing pass.
 pub(super) fn run_chain(
     spec: &SweepSpec,
     range: std::ops::Range<usize>,
@@ -129,11 +131,7 @@ pub(super) fn run_chain(
     progress: Progress,
     checkpoint: Option<&Checkpoint>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
-    let matches = |row: &SweepRow, i: usize| -> bool {
-        spec.point_params(i).is_ok_and(|p| row.solution.params == p)
-            && row.value.to_bits() == spec.values[i].to_bits()
-            && row.param == spec.param
-    };
+    let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
     if let Some(cp) = checkpoint {
         let path = cp.chain_path(spec.param, &range);
         if let Some(rows) =
@@ -149,9 +147,101 @@ pub(super) fn run_chain(
             }
         }
     }
+    let chain_range = range.clone();
+    let mut rows = if spec.warm && spec.starts > 1 {
+        // The single-start chain beside the forward pass (rayon::join; the same
+        // results on one thread), its rows merged in before the smoothing pass.
+        let single = SweepSpec {
+            starts: 1,
+            ..spec.clone()
+        };
+        let single_cp = checkpoint.map(Checkpoint::single_start);
+        let quiet: Progress = &|_: &PointEvent| {};
+        let (rows, plain) = rayon::join(
+            || {
+                forward_pass(
+                    spec,
+                    range.clone(),
+                    settings,
+                    reference,
+                    progress,
+                    checkpoint,
+                )
+            },
+            || {
+                run_chain(
+                    &single,
+                    range.clone(),
+                    settings,
+                    reference,
+                    quiet,
+                    single_cp.as_ref(),
+                )
+            },
+        );
+        let mut rows = rows?;
+        merge_single_start(&mut rows, plain?);
+        rows
+    } else {
+        forward_pass(spec, range, settings, reference, progress, checkpoint)?
+    };
+    if spec.warm && spec.starts > 1 {
+        smooth_pass(spec, &mut rows, settings, reference)?;
+    } else if spec.warm {
+        backward_pass(spec, &mut rows, settings, reference)?;
+    }
+    if let Some(cp) = checkpoint {
+        cp.save(
+            &cp.chain_path(spec.param, &chain_range),
+            settings,
+            (spec.warm, spec.guard, spec.starts),
+            &rows,
+        )?;
+    }
+    Ok(rows)
+}
+
+/// Whether checkpointed `row` belongs to point `i` of `spec`.
+fn matches(spec: &SweepSpec, row: &SweepRow, i: usize) -> bool {
+    spec.point_params(i).is_ok_and(|p| row.solution.params == p)
+        && row.value.to_bits() == spec.values[i].to_bits()
+        && row.param == spec.param
+}
+
+/// Merge the rows of the single-start chain (`starts` = 1, its backward pass
+/// included) into the rows of a multi-start forward pass, point by point: a
+/// single-start row replaces the point's row where it [`replaces`] it (so no point of
+/// a multi-start sweep ends above the single-start sweep's), and its attempts and
+/// optima are kept either way.
+pub(super) fn merge_single_start(rows: &mut [SweepRow], plain: Vec<SweepRow>) {
+    for (row, p) in rows.iter_mut().zip(plain) {
+        let mut attempts = std::mem::take(&mut row.attempts);
+        let mut optima = std::mem::take(&mut row.optima);
+        attempts.extend(p.attempts.iter().cloned());
+        crate::multistart::merge(&mut optima, &p.optima);
+        if replaces(&p.solution, row) {
+            *row = p;
+        }
+        row.total_iterations = attempts.iter().map(|a| a.iterations).sum();
+        row.time = attempts.iter().map(|a| a.time).sum();
+        row.attempts = attempts;
+        row.optima = optima;
+    }
+}
+
+/// The forward pass of one chain: every point warm from the last good one (cold
+/// where there is none), with the guard's cold solves and retries.
+fn forward_pass(
+    spec: &SweepSpec,
+    range: std::ops::Range<usize>,
+    settings: &Settings,
+    reference: Option<&Reference>,
+    progress: Progress,
+    checkpoint: Option<&Checkpoint>,
+) -> Result<Vec<SweepRow>, AdsmError> {
+    let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
     let mut rows: Vec<SweepRow> = Vec::with_capacity(range.len());
     let mut last_good: Option<Solution> = None;
-    let chain_range = range.clone();
     for i in range {
         let saved = checkpoint.and_then(|cp| {
             cp.load::<SweepRow>(
@@ -257,19 +347,6 @@ pub(super) fn run_chain(
         }
         progress(&PointEvent::of(&row, i));
         rows.push(row);
-    }
-    if spec.warm && spec.starts > 1 {
-        smooth_pass(spec, &mut rows, settings, reference)?;
-    } else if spec.warm {
-        backward_pass(spec, &mut rows, settings, reference)?;
-    }
-    if let Some(cp) = checkpoint {
-        cp.save(
-            &cp.chain_path(spec.param, &chain_range),
-            settings,
-            (spec.warm, spec.guard, spec.starts),
-            &rows,
-        )?;
     }
     Ok(rows)
 }

@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 /// Where a sweep keeps finished points so that an interrupted run can resume:
 /// `DIR/checkpoint/<param>-<index>.json` per point of the forward pass and
 /// `DIR/checkpoint/<param>-<first>-<last>.chain.json` once a chain (backward pass
-/// included) is final. Each file is written atomically and holds the row together with
+/// included) is final; a multi-start sweep keeps its single-start chain's files in
+/// `DIR/checkpoint/starts-1/`. Each file is written atomically and holds the row together with
 /// its exact parameters and settings; a file that does not match the run is ignored.
 #[derive(Clone, Debug)]
 pub struct Checkpoint {
@@ -84,6 +85,14 @@ impl Checkpoint {
             && saved.guard == guard
             && saved.starts == starts)
             .then_some(saved.item)
+    }
+
+    /// The checkpoints of the single-start chain that a multi-start sweep runs beside
+    /// its own (`checkpoint/starts-1/`).
+    pub(super) fn single_start(&self) -> Checkpoint {
+        Checkpoint {
+            dir: self.dir.join("starts-1"),
+        }
     }
 
     /// The checkpoint directory.
