@@ -112,11 +112,33 @@ impl FamilySolves {
 
 /// Solve `p` from each of its `n` starts, in parallel on the current rayon pool.
 pub fn solve_family(p: &Params, settings: &Settings, n: usize) -> Result<FamilySolves, AdsmError> {
+    solve_family_with(p, settings, n, &|| {
+        let t0 = std::time::Instant::now();
+        let s = StartFamily::solve(p, settings, StartKind::Default)?;
+        Ok((s, t0.elapsed().as_secs_f64()))
+    })
+}
+
+/// The solve of the default guess with its wall time (s).
+pub type DefaultSolve<'a> = dyn Fn() -> Result<(Solution, f64), AdsmError> + Sync + 'a;
+
+/// [`solve_family`] with start 0 (the default guess) from `default`, so that a caller
+/// holding that solve already (a sweep's single-start chain) does not repeat it.
+pub fn solve_family_with(
+    p: &Params,
+    settings: &Settings,
+    n: usize,
+    default: &DefaultSolve,
+) -> Result<FamilySolves, AdsmError> {
     let family = StartFamily::new(p, n)?;
     let solves: Vec<Result<(StartKind, Solution, f64), AdsmError>> = family
         .kinds
         .par_iter()
         .map(|&k| {
+            if k == StartKind::Default {
+                let (s, t) = default()?;
+                return Ok((k, s, t));
+            }
             let t0 = std::time::Instant::now();
             let s = StartFamily::solve(p, settings, k)?;
             Ok((k, s, t0.elapsed().as_secs_f64()))

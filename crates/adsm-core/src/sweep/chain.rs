@@ -6,13 +6,14 @@ use super::rows::{Attempt, PointEvent, Progress, Retry, Start, SweepRow};
 use super::smooth::smooth_pass;
 use super::spec::{Guard, SweepParam, SweepSpec};
 use crate::error::AdsmError;
-use crate::multistart::{better, record, solve_family};
+use crate::multistart::{better, record, solve_family_with};
 use crate::params::Params;
 use crate::reference::{pearson_r, rmse, Reference};
 use crate::solution::Optimum;
 use crate::solution::Solution;
 use crate::solve::solve;
 use crate::sqp::Settings;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Relative change of J against the previous converged point that counts as a jump.
@@ -100,14 +101,36 @@ pub(super) fn make_row(
     }
 }
 
+/// The default-guess solves of a chain's points, shared by a multi-start forward pass
+/// (start 0 of each family) and the single-start chain beside it: whichever needs a
+/// point's solve first computes it, and the other reuses it. (The solve itself runs
+/// no rayon tasks, so a thread waiting on a cell never waits on its own work.)
+pub(super) struct DefaultSolves(Vec<OnceLock<Option<(Solution, f64)>>>);
+
+impl DefaultSolves {
+    fn new(n: usize) -> DefaultSolves {
+        DefaultSolves((0..n).map(|_| OnceLock::new()).collect())
+    }
+}
+
 /// A point's cold solve: the best of its `starts` start family (start 0, the default
-/// guess, alone when `starts` = 1), every start's attempt, and the optima found.
+/// guess, alone when `starts` = 1; from `shared` where given), every start's attempt,
+/// and the optima found.
 pub(super) fn cold_solve(
     p: &Params,
     settings: &Settings,
     starts: usize,
+    shared: Option<&OnceLock<Option<(Solution, f64)>>>,
 ) -> Result<(Solution, Start, Vec<Attempt>, Vec<Optimum>), AdsmError> {
-    let fam = solve_family(p, settings, starts)?;
+    let default = || -> Result<(Solution, f64), AdsmError> {
+        // an error (invalid input) is not kept: it is computed again, and returned
+        let cell = shared.map(|c| c.get_or_init(|| timed_solve(p, settings, None).ok()));
+        match cell {
+            Some(Some(v)) => Ok(v.clone()),
+            _ => timed_solve(p, settings, None),
+        }
+    };
+    let fam = solve_family_with(p, settings, starts, &default)?;
     let optima = fam.optima();
     let attempts = fam
         .solves
@@ -130,6 +153,19 @@ pub(super) fn run_chain(
     reference: Option<&Reference>,
     progress: Progress,
     checkpoint: Option<&Checkpoint>,
+) -> Result<Vec<SweepRow>, AdsmError> {
+    chain(spec, range, settings, reference, progress, checkpoint, None)
+}
+
+/// [`run_chain`], its default-guess solves from `shared` where given.
+fn chain(
+    spec: &SweepSpec,
+    range: std::ops::Range<usize>,
+    settings: &Settings,
+    reference: Option<&Reference>,
+    progress: Progress,
+    checkpoint: Option<&Checkpoint>,
+    shared: Option<&DefaultSolves>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
     let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
     if let Some(cp) = checkpoint {
@@ -157,33 +193,24 @@ pub(super) fn run_chain(
         };
         let single_cp = checkpoint.map(Checkpoint::single_start);
         let quiet: Progress = &|_: &PointEvent| {};
+        let defaults = DefaultSolves::new(range.len());
         let (rows, plain) = rayon::join(
             || {
-                forward_pass(
-                    spec,
-                    range.clone(),
-                    settings,
-                    reference,
-                    progress,
-                    checkpoint,
-                )
+                let (cp, d) = (checkpoint, Some(&defaults));
+                forward_pass(spec, range.clone(), settings, reference, progress, cp, d)
             },
             || {
-                run_chain(
-                    &single,
-                    range.clone(),
-                    settings,
-                    reference,
-                    quiet,
-                    single_cp.as_ref(),
-                )
+                let (cp, d) = (single_cp.as_ref(), Some(&defaults));
+                chain(&single, range.clone(), settings, reference, quiet, cp, d)
             },
         );
         let mut rows = rows?;
         merge_single_start(&mut rows, plain?);
         rows
     } else {
-        forward_pass(spec, range, settings, reference, progress, checkpoint)?
+        forward_pass(
+            spec, range, settings, reference, progress, checkpoint, shared,
+        )?
     };
     if spec.warm && spec.starts > 1 {
         smooth_pass(spec, &mut rows, settings, reference)?;
@@ -238,8 +265,10 @@ fn forward_pass(
     reference: Option<&Reference>,
     progress: Progress,
     checkpoint: Option<&Checkpoint>,
+    shared: Option<&DefaultSolves>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
     let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
+    let first = range.start;
     let mut rows: Vec<SweepRow> = Vec::with_capacity(range.len());
     let mut last_good: Option<Solution> = None;
     for i in range {
@@ -259,7 +288,8 @@ fn forward_pass(
         } else {
             match neighbour {
                 None => {
-                    let (s, start, a, optima) = cold_solve(&p, settings, spec.starts)?;
+                    let (s, start, a, optima) =
+                        cold_solve(&p, settings, spec.starts, shared.map(|d| &d.0[i - first]))?;
                     let mut row = make_row(
                         spec.param,
                         spec.values[i],
@@ -278,7 +308,14 @@ fn forward_pass(
                     let (warm, cold) = if spec.guard == Guard::Always {
                         let (w, c) = rayon::join(
                             || timed_solve(&p, settings, Some(prev)),
-                            || cold_solve(&p, settings, spec.starts),
+                            || {
+                                cold_solve(
+                                    &p,
+                                    settings,
+                                    spec.starts,
+                                    shared.map(|d| &d.0[i - first]),
+                                )
+                            },
                         );
                         (w, Some(c))
                     } else {
@@ -310,7 +347,12 @@ fn forward_pass(
                     } else {
                         let (c, cold_start, cold_attempts, cold_optima) = match cold {
                             Some(c) => c?,
-                            None => cold_solve(&p, settings, spec.starts)?,
+                            None => cold_solve(
+                                &p,
+                                settings,
+                                spec.starts,
+                                shared.map(|d| &d.0[i - first]),
+                            )?,
                         };
                         attempts.extend(cold_attempts);
                         crate::multistart::merge(&mut optima, &cold_optima);
