@@ -1,15 +1,25 @@
 //! The smoothing pass of a multi-start sweep (`starts` > 1): the backward pass
-//! generalized to both neighbours, repeated until nothing improves.
+//! generalized to both neighbours and to a beam of solutions per point, repeated until
+//! nothing new is found.
 //!
-//! Each round re-solves, in order, every point from its next neighbour's kept
-//! solution (last point to first), then every point from its previous neighbour's
-//! (first to last). A re-solve replaces the point's solution when it succeeds with J
-//! lower by more than [`BACKWARD_GAIN`] relative, or succeeds where the point had
-//! failed. A point is re-solved from a neighbour only when that neighbour's kept
-//! solution changed since the point was last solved from it (the forward pass counts
-//! as solved from the previous point), so a round that changes nothing ends the pass.
-//! Every re-solve's optimum is recorded in the point's `optima`. At most
-//! [`MAX_SMOOTH_ROUNDS`] rounds (each replacement lowers a J, so the pass ends anyway).
+//! Each point carries a **beam**: its [`BEAM_WIDTH`] lowest-J distinct solutions
+//! found so far (distinct by [`DISTINCT_REL`]; at first its kept solution). Each round
+//! re-solves, in order, every point from each member of its next neighbour's beam
+//! (last point to first), then from each member of its previous neighbour's (first to
+//! last); a point's re-solves from one neighbour run in parallel and are reduced in
+//! beam order. A re-solve enters the point's beam where it is among its lowest, and
+//! replaces the point's kept solution when it succeeds with J lower by more than
+//! [`BACKWARD_GAIN`] relative, or succeeds where the point had failed. A point is
+//! solved from each beam member once (the forward pass counts as solved from the
+//! previous point's kept solution), so a round in which no beam changes ends the
+//! pass. Every re-solve's optimum is recorded in the point's `optima`. At most
+//! [`MAX_SMOOTH_ROUNDS`] rounds.
+//!
+//! Why a beam: at alpha = 0 a neighbour's second- or third-best optimum often leads to
+//! a point's best. On `adsm sweep --table1 --starts 8` a beam of 3 in place of the
+//! kept solution alone lowered the stiffness sum from 19.0044 to 18.6505 and the
+//! weight sum from 10196.0858 to 10195.6142, for 11 % more wall time; a beam of 5 gave
+//! 18.4441 and 10195.6086 for 36 % more.
 
 #[cfg(doc)]
 use super::chain::BACKWARD_GAIN;
@@ -17,12 +27,52 @@ use super::chain::{attempt, make_row, replaces, timed_solve};
 use super::rows::{Start, SweepRow};
 use super::spec::SweepSpec;
 use crate::error::AdsmError;
-use crate::multistart::record;
+use crate::multistart::{record, DISTINCT_REL};
 use crate::reference::Reference;
+use crate::solution::Solution;
 use crate::sqp::Settings;
+use rayon::prelude::*;
+use std::collections::HashSet;
 
 /// Rounds of the smoothing pass at most.
 pub const MAX_SMOOTH_ROUNDS: usize = 20;
+
+/// Distinct solutions a point passes on to its neighbours in the smoothing pass (its
+/// lowest-J ones): a neighbour's second-best optimum can lead to a point's best.
+pub const BEAM_WIDTH: usize = 3;
+
+/// One solution of a point's beam, with an id unique within the pass.
+struct Member {
+    id: usize,
+    solution: Solution,
+}
+
+/// Insert `b` into `beam` (lowest J first, at most [`BEAM_WIDTH`], distinct by
+/// [`DISTINCT_REL`]); whether it entered.
+fn enter(beam: &mut Vec<Member>, b: &Solution, next_id: &mut usize) -> bool {
+    if !b.status.is_success() || !b.j.is_finite() {
+        return false;
+    }
+    let same =
+        |m: &Member| (m.solution.j - b.j).abs() <= DISTINCT_REL * m.solution.j.abs().max(b.j.abs());
+    if beam.iter().any(same) {
+        return false;
+    }
+    let at = beam.partition_point(|m| m.solution.j <= b.j);
+    if at >= BEAM_WIDTH {
+        return false;
+    }
+    beam.insert(
+        at,
+        Member {
+            id: *next_id,
+            solution: b.clone(),
+        },
+    );
+    *next_id += 1;
+    beam.truncate(BEAM_WIDTH);
+    true
+}
 
 /// The smoothing pass over one chain's rows, in place.
 pub(super) fn smooth_pass(
@@ -32,15 +82,20 @@ pub(super) fn smooth_pass(
     reference: Option<&Reference>,
 ) -> Result<(), AdsmError> {
     let n = rows.len();
-    // version[i]: how often point i's kept solution was replaced by this pass;
-    // tried[i][side]: the version of neighbour i − 1 (side 0) or i + 1 (side 1)
-    // that point i was last solved from.
-    let mut version = vec![0usize; n];
-    let mut tried: Vec<[Option<usize>; 2]> = (0..n)
-        .map(|i| {
-            let from_prev = i > 0 && rows[i - 1].is_success();
-            [from_prev.then_some(0), None]
+    let mut next_id = 0;
+    let mut beams: Vec<Vec<Member>> = rows
+        .iter()
+        .map(|r| {
+            let mut b = Vec::new();
+            enter(&mut b, &r.solution, &mut next_id);
+            b
         })
+        .collect();
+    // (point, member id) pairs solved already; the forward pass solved every point
+    // from its previous neighbour's kept solution
+    let mut tried: HashSet<(usize, usize)> = (1..n)
+        .filter(|&i| rows[i - 1].is_success())
+        .filter_map(|i| beams[i - 1].first().map(|m| (i, m.id)))
         .collect();
     for _ in 0..MAX_SMOOTH_ROUNDS {
         let mut changed = false;
@@ -49,31 +104,41 @@ pub(super) fn smooth_pass(
             .map(|i| (i, i + 1, 1))
             .chain((1..n).map(|i| (i, i - 1, 0)));
         for (i, j, side) in order {
-            if !rows[j].is_success() || tried[i][side] == Some(version[j]) {
+            let todo: Vec<(usize, Solution)> = beams[j]
+                .iter()
+                .filter(|m| !tried.contains(&(i, m.id)))
+                .map(|m| (m.id, m.solution.clone()))
+                .collect();
+            if todo.is_empty() {
                 continue;
             }
-            tried[i][side] = Some(version[j]);
             let start = if side == 1 {
                 Start::NextNeighbour
             } else {
                 Start::Neighbour
             };
             let p = rows[i].solution.params.clone();
-            let (b, tb) = timed_solve(&p, settings, Some(&rows[j].solution))?;
-            let cur = &mut rows[i];
-            record(&mut cur.optima, &b, &start.to_string());
-            let wins = replaces(&b, cur);
-            cur.attempts.push(attempt(start, &b, tb));
-            if wins {
-                let (retry, attempts) = (cur.retry.clone(), cur.attempts.clone());
-                let optima = std::mem::take(&mut cur.optima);
-                *cur = make_row(spec.param, cur.value, b, start, retry, attempts, reference);
-                cur.optima = optima;
-                version[i] += 1;
-                changed = true;
-            } else {
-                cur.total_iterations += b.info.iterations;
-                cur.time += tb;
+            // the beam's re-solves in parallel, reduced in beam order
+            let solved: Vec<Result<(Solution, f64), AdsmError>> = todo
+                .par_iter()
+                .map(|(_, from)| timed_solve(&p, settings, Some(from)))
+                .collect();
+            for ((id, _), r) in todo.iter().zip(solved) {
+                tried.insert((i, *id));
+                let (b, tb) = r?;
+                let cur = &mut rows[i];
+                record(&mut cur.optima, &b, &start.to_string());
+                cur.attempts.push(attempt(start, &b, tb));
+                changed |= enter(&mut beams[i], &b, &mut next_id);
+                if replaces(&b, cur) {
+                    let (retry, attempts) = (cur.retry.clone(), cur.attempts.clone());
+                    let optima = std::mem::take(&mut cur.optima);
+                    *cur = make_row(spec.param, cur.value, b, start, retry, attempts, reference);
+                    cur.optima = optima;
+                } else {
+                    cur.total_iterations += b.info.iterations;
+                    cur.time += tb;
+                }
             }
         }
         if !changed {
@@ -81,4 +146,52 @@ pub(super) fn smooth_pass(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+    use crate::solution::Solution;
+
+    fn sol(j: f64) -> Solution {
+        let p = Params::builder().mesh(3, 4).build().unwrap();
+        let mut s = crate::solve::solve(&p, &Settings::default(), None).unwrap();
+        s.j = j;
+        s
+    }
+
+    #[test]
+    fn the_beam_keeps_the_lowest_distinct_solutions_in_order() {
+        let base = sol(1.0);
+        let with = |j: f64| {
+            let mut s = base.clone();
+            s.j = j;
+            s
+        };
+        let (mut beam, mut id) = (Vec::new(), 0);
+        assert!(enter(&mut beam, &with(2.0), &mut id));
+        assert!(enter(&mut beam, &with(1.0), &mut id));
+        assert!(
+            !enter(&mut beam, &with(1.0 + 1e-9), &mut id),
+            "not distinct"
+        );
+        assert!(enter(&mut beam, &with(3.0), &mut id));
+        assert!(!enter(&mut beam, &with(4.0), &mut id), "beyond the width");
+        assert!(enter(&mut beam, &with(0.5), &mut id));
+        let js: Vec<f64> = beam.iter().map(|m| m.solution.j).collect();
+        assert_eq!(js, vec![0.5, 1.0, 2.0]);
+        let ids: Vec<usize> = beam.iter().map(|m| m.id).collect();
+        assert_eq!(
+            ids,
+            vec![3, 1, 0],
+            "ids are unique and stay with their solution"
+        );
+        let mut failed = with(0.1);
+        failed.status = crate::sqp::Status::MaxIterations;
+        assert!(
+            !enter(&mut beam, &failed, &mut id),
+            "a failed solve does not enter"
+        );
+    }
 }
