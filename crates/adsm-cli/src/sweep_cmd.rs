@@ -81,9 +81,11 @@ pub struct RunOpts {
     /// there with the same parameters and settings are reused, not solved again.
     #[arg(long, requires = "out")]
     resume: bool,
-    /// Starting points per cold solve (the default guess, an alpha homotopy, shaped
-    /// guesses; see docs/multistart.md), solved in parallel, the best kept; above 1
-    /// the backward pass becomes the smoothing pass. 1: the default guess only.
+    /// Starting points per cold solve (the default guess, alpha and damping
+    /// homotopies, shaped guesses; see docs/multistart.md), solved in parallel, the
+    /// best kept; above 1 the single-start chain runs too and the backward pass
+    /// becomes the smoothing pass (each point re-solved from its neighbours' three
+    /// best solutions), so no point ends above --starts 1. 1: the default guess only.
     #[arg(long, default_value_t = 1)]
     starts: usize,
 }

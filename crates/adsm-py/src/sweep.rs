@@ -376,10 +376,12 @@ pub(crate) fn run_settings(
 ///     the work of ``warm=False``), or only when the warm solve failed or J, T_DS or
 ///     T_stance jumped (faster; a chain can then follow a worse branch of optima).
 /// starts : int, default 1
-///     Starting points per cold solve (the default guess, an alpha homotopy,
-///     shaped guesses), solved in parallel, the best kept; above 1 the backward pass
-///     becomes the smoothing pass (every point re-solved from both neighbours until
-///     nothing improves). In [1, 256]. Results do not depend on ``threads``.
+///     Starting points per cold solve (the default guess, alpha and damping
+///     homotopies, shaped guesses), solved in parallel, the best kept; above 1 the
+///     single-start chain runs too and the backward pass becomes the smoothing pass
+///     (every point re-solved from its neighbours' three best solutions until nothing
+///     new is found), so no point ends above ``starts=1``. In [1, 256]. Results do
+///     not depend on ``threads``.
 ///
 /// Returns
 /// -------
