@@ -3,6 +3,7 @@
 
 use super::checkpoint::Checkpoint;
 use super::rows::{Attempt, PointEvent, Progress, Retry, Start, SweepRow};
+use super::single_start::{merge_single_start, DefaultSolves};
 use super::smooth::smooth_pass;
 use super::spec::{Guard, SweepParam, SweepSpec};
 use crate::error::AdsmError;
@@ -98,18 +99,6 @@ pub(super) fn make_row(
         attempts,
         solution: sol,
         optima: Vec::new(),
-    }
-}
-
-/// The default-guess solves of a chain's points, shared by a multi-start forward pass
-/// (start 0 of each family) and the single-start chain beside it: whichever needs a
-/// point's solve first computes it, and the other reuses it. (The solve itself runs
-/// no rayon tasks, so a thread waiting on a cell never waits on its own work.)
-pub(super) struct DefaultSolves(Vec<OnceLock<Option<(Solution, f64)>>>);
-
-impl DefaultSolves {
-    fn new(n: usize) -> DefaultSolves {
-        DefaultSolves((0..n).map(|_| OnceLock::new()).collect())
     }
 }
 
@@ -235,27 +224,6 @@ fn matches(spec: &SweepSpec, row: &SweepRow, i: usize) -> bool {
         && row.param == spec.param
 }
 
-/// Merge the rows of the single-start chain (`starts` = 1, its backward pass
-/// included) into the rows of a multi-start forward pass, point by point: a
-/// single-start row replaces the point's row where it [`replaces`] it (so no point of
-/// a multi-start sweep ends above the single-start sweep's), and its attempts and
-/// optima are kept either way.
-pub(super) fn merge_single_start(rows: &mut [SweepRow], plain: Vec<SweepRow>) {
-    for (row, p) in rows.iter_mut().zip(plain) {
-        let mut attempts = std::mem::take(&mut row.attempts);
-        let mut optima = std::mem::take(&mut row.optima);
-        attempts.extend(p.attempts.iter().cloned());
-        crate::multistart::merge(&mut optima, &p.optima);
-        if replaces(&p.solution, row) {
-            *row = p;
-        }
-        row.total_iterations = attempts.iter().map(|a| a.iterations).sum();
-        row.time = attempts.iter().map(|a| a.time).sum();
-        row.attempts = attempts;
-        row.optima = optima;
-    }
-}
-
 /// The forward pass of one chain: every point warm from the last good one (cold
 /// where there is none), with the guard's cold solves and retries.
 fn forward_pass(
@@ -289,7 +257,7 @@ fn forward_pass(
             match neighbour {
                 None => {
                     let (s, start, a, optima) =
-                        cold_solve(&p, settings, spec.starts, shared.map(|d| &d.0[i - first]))?;
+                        cold_solve(&p, settings, spec.starts, shared.map(|d| d.cell(i - first)))?;
                     let mut row = make_row(
                         spec.param,
                         spec.values[i],
@@ -313,7 +281,7 @@ fn forward_pass(
                                     &p,
                                     settings,
                                     spec.starts,
-                                    shared.map(|d| &d.0[i - first]),
+                                    shared.map(|d| d.cell(i - first)),
                                 )
                             },
                         );
@@ -351,7 +319,7 @@ fn forward_pass(
                                 &p,
                                 settings,
                                 spec.starts,
-                                shared.map(|d| &d.0[i - first]),
+                                shared.map(|d| d.cell(i - first)),
                             )?,
                         };
                         attempts.extend(cold_attempts);

@@ -62,6 +62,7 @@ mod checkpoint;
 mod output;
 mod rows;
 mod run;
+mod single_start;
 mod smooth;
 mod spec;
 
