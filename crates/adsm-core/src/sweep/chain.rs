@@ -143,19 +143,40 @@ pub(super) fn run_chain(
     progress: Progress,
     checkpoint: Option<&Checkpoint>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
-    chain(spec, range, settings, reference, progress, checkpoint, None)
+    let ctx = Ctx {
+        spec,
+        settings,
+        reference,
+        progress,
+        checkpoint,
+    };
+    chain(ctx, range, None)
+}
+
+/// What every pass of one chain reads: the sweep, the solver settings, the
+/// reference, where progress goes and where checkpoints are kept.
+#[derive(Clone, Copy)]
+struct Ctx<'a> {
+    spec: &'a SweepSpec,
+    settings: &'a Settings,
+    reference: Option<&'a Reference>,
+    progress: Progress<'a>,
+    checkpoint: Option<&'a Checkpoint>,
 }
 
 /// [`run_chain`], its default-guess solves from `shared` where given.
 fn chain(
-    spec: &SweepSpec,
+    ctx: Ctx,
     range: std::ops::Range<usize>,
-    settings: &Settings,
-    reference: Option<&Reference>,
-    progress: Progress,
-    checkpoint: Option<&Checkpoint>,
     shared: Option<&DefaultSolves>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
+    let Ctx {
+        spec,
+        settings,
+        reference,
+        progress,
+        checkpoint,
+    } = ctx;
     let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
     if let Some(cp) = checkpoint {
         let path = cp.chain_path(spec.param, &range);
@@ -183,23 +204,21 @@ fn chain(
         let single_cp = checkpoint.map(Checkpoint::single_start);
         let quiet: Progress = &|_: &PointEvent| {};
         let defaults = DefaultSolves::new(range.len());
+        let single_ctx = Ctx {
+            spec: &single,
+            progress: quiet,
+            checkpoint: single_cp.as_ref(),
+            ..ctx
+        };
         let (rows, plain) = rayon::join(
-            || {
-                let (cp, d) = (checkpoint, Some(&defaults));
-                forward_pass(spec, range.clone(), settings, reference, progress, cp, d)
-            },
-            || {
-                let (cp, d) = (single_cp.as_ref(), Some(&defaults));
-                chain(&single, range.clone(), settings, reference, quiet, cp, d)
-            },
+            || forward_pass(ctx, range.clone(), Some(&defaults)),
+            || chain(single_ctx, range.clone(), Some(&defaults)),
         );
         let mut rows = rows?;
         merge_single_start(&mut rows, plain?);
         rows
     } else {
-        forward_pass(
-            spec, range, settings, reference, progress, checkpoint, shared,
-        )?
+        forward_pass(ctx, range, shared)?
     };
     if spec.warm && spec.starts > 1 {
         smooth_pass(spec, &mut rows, settings, reference)?;
@@ -227,14 +246,17 @@ fn matches(spec: &SweepSpec, row: &SweepRow, i: usize) -> bool {
 /// The forward pass of one chain: every point warm from the last good one (cold
 /// where there is none), with the guard's cold solves and retries.
 fn forward_pass(
-    spec: &SweepSpec,
+    ctx: Ctx,
     range: std::ops::Range<usize>,
-    settings: &Settings,
-    reference: Option<&Reference>,
-    progress: Progress,
-    checkpoint: Option<&Checkpoint>,
     shared: Option<&DefaultSolves>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
+    let Ctx {
+        spec,
+        settings,
+        reference,
+        progress,
+        checkpoint,
+    } = ctx;
     let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
     let first = range.start;
     let mut rows: Vec<SweepRow> = Vec::with_capacity(range.len());
