@@ -24,6 +24,12 @@ use rayon::prelude::*;
 /// Relative J difference above which two optima are distinct.
 pub const DISTINCT_REL: f64 = 1e-6;
 
+/// Whether objective values `a` and `b` are the same optimum (not distinct by
+/// [`DISTINCT_REL`]).
+pub fn same_optimum(a: f64, b: f64) -> bool {
+    (a - b).abs() <= DISTINCT_REL * a.abs().max(b.abs())
+}
+
 /// Largest scaled violation of the independent re-check for a solve to count as an
 /// optimum.
 pub const RECHECK_TOL: f64 = 1e-6;
@@ -35,8 +41,7 @@ pub fn record(optima: &mut Vec<Optimum>, sol: &Solution, start: &str) {
     if !sol.status.is_success() || !sol.j.is_finite() || !(recheck(sol).max_scaled <= RECHECK_TOL) {
         return;
     }
-    let same = |o: &Optimum| (o.j - sol.j).abs() <= DISTINCT_REL * o.j.abs().max(sol.j.abs());
-    if let Some(o) = optima.iter_mut().find(|o| same(o)) {
+    if let Some(o) = optima.iter_mut().find(|o| same_optimum(o.j, sol.j)) {
         o.found += 1;
         return;
     }
@@ -60,8 +65,7 @@ pub fn record(optima: &mut Vec<Optimum>, sol: &Solution, start: &str) {
 /// Merge `other` into `optima` (entries of `optima` first).
 pub fn merge(optima: &mut Vec<Optimum>, other: &[Optimum]) {
     for o in other {
-        let same = |p: &Optimum| (p.j - o.j).abs() <= DISTINCT_REL * p.j.abs().max(o.j.abs());
-        if let Some(p) = optima.iter_mut().find(|p| same(p)) {
+        if let Some(p) = optima.iter_mut().find(|p| same_optimum(p.j, o.j)) {
             p.found += o.found;
         } else {
             let at = optima.partition_point(|p| p.j < o.j);

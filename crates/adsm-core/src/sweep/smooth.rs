@@ -27,7 +27,9 @@ use super::chain::{attempt, make_row, replaces, timed_solve};
 use super::rows::{Start, SweepRow};
 use super::spec::SweepSpec;
 use crate::error::AdsmError;
-use crate::multistart::{record, DISTINCT_REL};
+#[cfg(doc)]
+use crate::multistart::DISTINCT_REL;
+use crate::multistart::{record, same_optimum};
 use crate::reference::Reference;
 use crate::solution::Solution;
 use crate::sqp::Settings;
@@ -53,9 +55,7 @@ fn enter(beam: &mut Vec<Member>, b: &Solution, next_id: &mut usize) -> bool {
     if !b.status.is_success() || !b.j.is_finite() {
         return false;
     }
-    let same =
-        |m: &Member| (m.solution.j - b.j).abs() <= DISTINCT_REL * m.solution.j.abs().max(b.j.abs());
-    if beam.iter().any(same) {
+    if beam.iter().any(|m| same_optimum(m.solution.j, b.j)) {
         return false;
     }
     let at = beam.partition_point(|m| m.solution.j <= b.j);
@@ -104,10 +104,9 @@ pub(super) fn smooth_pass(
             .map(|i| (i, i + 1, 1))
             .chain((1..n).map(|i| (i, i - 1, 0)));
         for (i, j, side) in order {
-            let todo: Vec<(usize, Solution)> = beams[j]
+            let todo: Vec<&Member> = beams[j]
                 .iter()
                 .filter(|m| !tried.contains(&(i, m.id)))
-                .map(|m| (m.id, m.solution.clone()))
                 .collect();
             if todo.is_empty() {
                 continue;
@@ -121,10 +120,11 @@ pub(super) fn smooth_pass(
             // the beam's re-solves in parallel, reduced in beam order
             let solved: Vec<Result<(Solution, f64), AdsmError>> = todo
                 .par_iter()
-                .map(|(_, from)| timed_solve(&p, settings, Some(from)))
+                .map(|m| timed_solve(&p, settings, Some(&m.solution)))
                 .collect();
-            for ((id, _), r) in todo.iter().zip(solved) {
-                tried.insert((i, *id));
+            let ids: Vec<usize> = todo.iter().map(|m| m.id).collect();
+            for (id, r) in ids.into_iter().zip(solved) {
+                tried.insert((i, id));
                 let (b, tb) = r?;
                 let cur = &mut rows[i];
                 record(&mut cur.optima, &b, &start.to_string());
@@ -154,16 +154,14 @@ mod tests {
     use crate::params::Params;
     use crate::solution::Solution;
 
-    fn sol(j: f64) -> Solution {
+    fn converged() -> Solution {
         let p = Params::builder().mesh(3, 4).build().unwrap();
-        let mut s = crate::solve::solve(&p, &Settings::default(), None).unwrap();
-        s.j = j;
-        s
+        crate::solve::solve(&p, &Settings::default(), None).unwrap()
     }
 
     #[test]
     fn the_beam_keeps_the_lowest_distinct_solutions_in_order() {
-        let base = sol(1.0);
+        let base = converged();
         let with = |j: f64| {
             let mut s = base.clone();
             s.j = j;
