@@ -47,6 +47,42 @@ fn a_second_qp_solver_reaches_the_same_optimum() {
     assert!(dx < 1e-3, "points differ by {dx}");
 }
 
+/// The SQP reaches Clarabel's optimum when every subproblem without a cone goes to
+/// the bound-eliminating interior point first (no active-set solve), at alpha > 0
+/// and at alpha = 0.
+#[test]
+fn the_bound_eliminating_interior_point_reaches_clarabels_optimum() {
+    fn ip_first(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
+        let no_active_set = QpSetup {
+            active_set_rounds: 0,
+            ..*setup
+        };
+        default_chain(&no_active_set)
+    }
+    for alpha in [2.2e-4, 0.0] {
+        let p = Params::builder()
+            .mesh(10, 20)
+            .alpha(alpha)
+            .c(if alpha == 0.0 { 100.0 } else { 2e4 })
+            .build()
+            .unwrap();
+        let st = Settings::default();
+        let tr = Transcription::new(&p);
+        let run = |chain: SolverChain| {
+            let xs = tr.scale(&default_guess(&tr));
+            Sqp::new(&tr, &st).with_qp_chain(chain).run(xs, None)
+        };
+        let (a, b) = (run(ip_first), run(clarabel_only));
+        assert!(a.stop.status().is_success() && b.stop.status().is_success());
+        assert_eq!(a.info.active_set_solves, 0);
+        let (fa, fb) = (tr.objective(&a.xs).0, tr.objective(&b.xs).0);
+        assert!(
+            (fa - fb).abs() <= 1e-6 * fa.abs(),
+            "alpha {alpha}: {fa} vs {fb}"
+        );
+    }
+}
+
 /// A transcription whose leg law is the other form reaches the same optimum: the
 /// law is the model's only source of the leg force and its derivatives.
 #[test]

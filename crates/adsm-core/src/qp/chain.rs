@@ -2,10 +2,12 @@
 
 use super::active_set::ActiveSetQp;
 use super::clarabel::ClarabelQp;
+use super::interior_point::InteriorPointQp;
 use super::solver::{QpSetup, QpSolver};
 
 /// The chain in use: the active-set solve where the structure allows it and rounds
-/// are set, then Clarabel.
+/// are set, the bound-eliminating interior point where the structure has no
+/// second-order cone, then Clarabel.
 pub(crate) fn default_chain(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
     let mut chain: Vec<Box<dyn QpSolver>> = Vec::new();
     if let (Some(lay), true) = (setup.layout, setup.active_set_rounds > 0) {
@@ -13,6 +15,9 @@ pub(crate) fn default_chain(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
             lay.clone(),
             setup.active_set_rounds,
         )));
+    }
+    if let Some(ip) = InteriorPointQp::new(setup) {
+        chain.push(Box::new(ip));
     }
     chain.push(Box::new(ClarabelQp::new(setup)));
     chain

@@ -10,7 +10,9 @@
 //! and hands it to a chain of [`QpSolver`]s (`solver.rs`: the trait, its status and
 //! data; `working_set.rs`: active sets), the first that solves it winning: the
 //! active-set solve on the previous subproblem's active set (`active_set.rs`, plain
-//! variant without cone), then Clarabel's interior-point method (`clarabel.rs`). A
+//! variant without cone), then an interior-point method with the bound rows
+//! eliminated from its linear systems (`interior_point.rs`, structures without a
+//! second-order cone), then Clarabel's interior-point method (`clarabel.rs`). A
 //! solver reports its own `QpStatus`; the SQP sees only the step, the multipliers
 //! and whether they can be used.
 //!
@@ -19,6 +21,7 @@
 mod active_set;
 mod chain;
 mod clarabel;
+mod interior_point;
 mod solver;
 mod subproblem;
 mod working_set;

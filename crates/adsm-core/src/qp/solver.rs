@@ -89,6 +89,7 @@ pub(crate) trait QpSolver: Send {
 }
 
 /// What a solver of one subproblem structure may depend on.
+#[derive(Clone, Copy)]
 pub(crate) struct QpSetup<'a> {
     /// The cones K (zero, nonnegative, second-order), in row order.
     pub cones: &'a [SupportedConeT<f64>],

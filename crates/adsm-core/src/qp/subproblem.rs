@@ -625,20 +625,18 @@ mod tests {
     }
 
     fn solve(cs: &Case, rounds: usize, guess: Option<&ActiveSet>) -> QpResult {
+        solve_with(cs, rounds, guess, default_chain)
+    }
+
+    fn solve_with(
+        cs: &Case,
+        rounds: usize,
+        guess: Option<&ActiveSet>,
+        chain: SolverChain,
+    ) -> QpResult {
         let mut sub = Subproblem::new(
-            cs.n,
-            cs.n_eq,
-            cs.n_rows,
-            &cs.fixed,
-            &cs.hess,
-            &cs.jac,
-            None,
-            None,
-            false,
-            1e-10,
-            200,
-            rounds,
-            default_chain,
+            cs.n, cs.n_eq, cs.n_rows, &cs.fixed, &cs.hess, &cs.jac, None, None, false, 1e-10, 200,
+            rounds, chain,
         );
         let data = QpData {
             hess: &cs.hess,
@@ -654,20 +652,129 @@ mod tests {
         sub.solve(&data, 0.0, guess)
     }
 
+    fn clarabel_only(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
+        vec![Box::new(crate::qp::ClarabelQp::new(setup))]
+    }
+
+    fn interior_point_only(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
+        vec![Box::new(
+            crate::qp::interior_point::InteriorPointQp::new(setup).expect("no second-order cone"),
+        )]
+    }
+
+    /// How far the bound-eliminating interior point's step and multipliers may be
+    /// from Clarabel's on these cases. Both stop on the same criteria (relative
+    /// residuals and duality gap below 1e-10); Clarabel's last step overshoots
+    /// them, so along the cases' flat directions (curvature 1e-6) it lands closer
+    /// to the exact solution: measured against solves at 1e-13, the interior
+    /// point's steps are within 4.3e-7 and Clarabel's within 5.3e-9.
+    const IP_STEP_TOL: f64 = 1e-6;
+    const IP_MULTIPLIER_TOL: f64 = 1e-4;
+
+    /// The residuals and duality gap of a solution of `cs`: stationarity of the
+    /// step, the worst violated row or bound, and the complementarity.
+    fn kkt_error(cs: &Case, r: &QpResult) -> f64 {
+        let n = cs.n;
+        let mut g = cs.grad.clone();
+        for ((&i, &j), &v) in cs.hess.rows.iter().zip(&cs.hess.cols).zip(&cs.hess.vals) {
+            g[i] += v * r.d[j];
+            if i != j {
+                g[j] += v * r.d[i];
+            }
+        }
+        for i in 0..n {
+            g[i] += 1e-8 * r.d[i] + r.z_bound[i];
+        }
+        let mut row = cs.c.clone();
+        for ((&i, &j), &v) in cs.jac.rows.iter().zip(&cs.jac.cols).zip(&cs.jac.vals) {
+            row[i] += v * r.d[j];
+            g[j] += v * r.lam[i];
+        }
+        let stat = (0..n)
+            .filter(|&i| !cs.fixed[i])
+            .fold(0.0f64, |m, i| m.max(g[i].abs()));
+        let mut err = stat;
+        for (k, &v) in row.iter().enumerate() {
+            let viol = if k < cs.n_eq { v.abs() } else { v.max(0.0) };
+            err = err.max(viol);
+            if k >= cs.n_eq {
+                err = err.max((r.lam[k] * v).abs()).max((-r.lam[k]).max(0.0));
+            }
+        }
+        for i in 0..n {
+            err = err.max((cs.dlo[i] - r.d[i]).max(r.d[i] - cs.dhi[i]).max(0.0));
+        }
+        err
+    }
+
+    /// The bound-eliminating interior point solves every case itself (the plain
+    /// cases and their moved neighbours) to the subproblem's KKT conditions, at
+    /// Clarabel's objective value, step and multipliers.
+    #[test]
+    fn interior_point_meets_clarabels_tolerance() {
+        for seed in 1..=8 {
+            let mut moved = case(seed);
+            moved
+                .grad
+                .iter_mut()
+                .enumerate()
+                .for_each(|(i, g)| *g += 0.3 * ((i % 3) as f64 - 1.0));
+            for cs in [case(seed), moved] {
+                let ip = solve_with(&cs, 0, None, interior_point_only);
+                let cl = solve_with(&cs, 0, None, clarabel_only);
+                assert_eq!(ip.status, QpStatus::Solved, "seed {seed}");
+                assert!(cl.usable(), "seed {seed}: {:?}", cl.status);
+                assert!(
+                    ip.iterations < 40,
+                    "seed {seed}: {} iterations",
+                    ip.iterations
+                );
+                let (e_ip, e_cl) = (kkt_error(&cs, &ip), kkt_error(&cs, &cl));
+                assert!(
+                    e_ip < 1e-7 && e_cl < 1e-7,
+                    "seed {seed}: KKT {e_ip:e} / {e_cl:e}"
+                );
+                assert!(max_diff(&ip.d, &cl.d) < IP_STEP_TOL, "seed {seed}: step");
+                assert!(
+                    max_diff(&ip.lam, &cl.lam) < IP_MULTIPLIER_TOL,
+                    "seed {seed}: rows"
+                );
+                assert!(
+                    max_diff(&ip.z_bound, &cl.z_bound) < IP_MULTIPLIER_TOL,
+                    "seed {seed}: bounds"
+                );
+            }
+        }
+    }
+
+    /// An infeasible subproblem is not reported solved: the interior point gives it
+    /// up, and the chain's Clarabel says why.
+    #[test]
+    fn interior_point_gives_up_an_infeasible_subproblem() {
+        let mut cs = case(3);
+        // a bound the box cannot meet: row 0 asks for J d = 1e3
+        cs.c[0] = -1e3;
+        let ip = solve_with(&cs, 0, None, interior_point_only);
+        assert!(!ip.status.is_solved(), "{:?}", ip.status);
+        let chain = solve_with(&cs, 0, None, default_chain);
+        assert_eq!(chain.status, QpStatus::Infeasible);
+    }
+
     fn max_diff(a: &[f64], b: &[f64]) -> f64 {
         a.iter()
             .zip(b)
             .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
     }
 
-    /// Whatever the guess, the result is Clarabel's solution: from Clarabel's own
+    /// Whatever the guess, the result is Clarabel's solution (the reference here:
+    /// the bound-eliminating interior point is compared with it below): from Clarabel's own
     /// active set in one LDLᵀ solve, from a perturbed problem's active set after a
     /// few rounds, and from an empty guess either found or left to Clarabel.
     #[test]
     fn active_set_solve_reproduces_the_interior_point_solution() {
         for seed in 1..=5 {
             let cs = case(seed);
-            let ip = solve(&cs, 0, None);
+            let ip = solve_with(&cs, 0, None, clarabel_only);
             assert!(
                 ip.usable() && !ip.on_active_set,
                 "seed {seed}: {:?}",
@@ -702,7 +809,7 @@ mod tests {
                 .iter_mut()
                 .enumerate()
                 .for_each(|(i, g)| *g += 0.3 * ((i % 3) as f64 - 1.0));
-            let ip_moved = solve(&moved, 0, None);
+            let ip_moved = solve_with(&moved, 0, None, clarabel_only);
             let empty = ActiveSet {
                 rows: vec![false; act.rows.len()],
                 bounds: vec![0; act.bounds.len()],
@@ -710,8 +817,19 @@ mod tests {
             for guess in [&act, &empty] {
                 let r = solve(&moved, 8, Some(guess));
                 assert!(r.usable(), "seed {seed}");
-                assert!(max_diff(&r.d, &ip_moved.d) < 1e-7, "seed {seed}: step");
-                assert!(max_diff(&r.lam, &ip_moved.lam) < 1e-6, "seed {seed}: rows");
+                // Where no working set passed, the chain's interior point solved
+                // it: Clarabel's tolerance, not the exact solution (see
+                // `interior_point_meets_clarabels_tolerance`).
+                let (tol_d, tol_lam) = if r.on_active_set {
+                    (1e-7, 1e-6)
+                } else {
+                    (IP_STEP_TOL, IP_MULTIPLIER_TOL)
+                };
+                assert!(max_diff(&r.d, &ip_moved.d) < tol_d, "seed {seed}: step");
+                assert!(
+                    max_diff(&r.lam, &ip_moved.lam) < tol_lam,
+                    "seed {seed}: rows"
+                );
             }
         }
     }

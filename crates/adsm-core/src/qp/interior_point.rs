@@ -1,0 +1,473 @@
+//! A primal–dual interior-point method for the subproblems without a second-order
+//! cone, with the bound rows eliminated from its linear systems.
+//!
+//! Clarabel factors the KKT system of the whole standard form every iteration: one
+//! row per constraint *and two rows per free variable* for the step box, so about
+//! 3165 unknowns for 814 variables at the default mesh. A row of the nonnegative cone
+//! with a single entry (a step bound, or an elastic variable's sign) needs none: its
+//! Newton equation `a Δx_j − w Δz = h` gives `Δz = (a Δx_j − h)/w` and adds `a²/w` to
+//! the diagonal of column j (the diagonal barrier term of an interior-point method
+//! with native bounds). What is factored is then
+//!
+//! ```text
+//! [ P + D + δI   A_kᵀ       ] [ Δx   ]
+//! [ A_k          −(W_k + δI) ] [ Δz_k ]      (k: the rows that are not bounds)
+//! ```
+//!
+//! with D = Σ a²/w over each column's bound rows and W_k = S/Z on the kept
+//! inequality rows (0 on equalities): about half the dimension, with the same
+//! pattern every iteration (QDLDL, ordering and symbolic analysis once per
+//! structure). Each iteration is Mehrotra's predictor–corrector: one factorization,
+//! two solves, each refined against the unregularized matrix.
+//!
+//! Termination follows Clarabel's criteria (relative primal and dual residuals and
+//! the duality gap, absolute or relative, below the subproblem tolerance), so a
+//! solution is as good as Clarabel's. Where it stops short (iteration limit, a
+//! stalled step, infeasible data) it reports `Failed` and the next solver of the
+//! chain, Clarabel, takes the subproblem.
+
+use super::solver::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus};
+use super::working_set::ActiveSet;
+use crate::linalg::{factor_cached, pattern};
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+use clarabel::solver::SupportedConeT;
+
+/// Static regularization of the dual block (removed again by iterative refinement);
+/// the primal block P + D is positive definite already (P carries the SQP's own
+/// regularization).
+const STATIC_REG: f64 = 1e-8;
+
+/// Fraction of the step to the boundary of the cone.
+const STEP_FRACTION: f64 = 0.99;
+
+/// Iterative refinement: at most this many steps per solve (more cost more than the
+/// interior-point iterations they save, measured over the cost-model set) ...
+const REFINE_STEPS: usize = 1;
+
+/// ... stopping once the residual is this small relative to the right-hand side.
+const REFINE_TOL: f64 = 1e-13;
+
+/// Iteration limit of this method (Clarabel, after it, has the structure's own).
+const MAX_ITER: u32 = 60;
+
+/// A nonnegative-cone row with one entry: a bound `a x_j ≤ b` on column j.
+#[derive(Clone, Copy)]
+struct BoundRow {
+    row: usize,
+    col: usize,
+    /// Position of its entry in A's values.
+    nz: usize,
+}
+
+/// The reduced KKT system of one standard-form structure.
+struct Reduced {
+    n: usize,
+    m: usize,
+    bounds: Vec<BoundRow>,
+    /// Rows kept in the system, in order (equalities and general inequalities).
+    kept: Vec<usize>,
+    /// KKT position of each entry of P.
+    map_p: Vec<usize>,
+    /// (entry of A, KKT position) for the kept rows' entries.
+    map_a: Vec<(usize, usize)>,
+    /// KKT position of each column's diagonal.
+    diag_x: Vec<usize>,
+    /// KKT position of each kept row's diagonal.
+    diag_z: Vec<usize>,
+    /// The unregularized matrix (upper triangle) and the regularized values factored.
+    kkt: CscMatrix<f64>,
+    reg_vals: Vec<f64>,
+    all: Vec<usize>,
+    fact: Option<QDLDLFactorisation<f64>>,
+}
+
+fn norm2(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// y = K x for a symmetric K stored as its upper triangle.
+fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            let (i, v) = (k.rowval[p], k.nzval[p]);
+            y[i] += v * x[j];
+            if i != j {
+                y[j] += v * x[i];
+            }
+        }
+    }
+}
+
+/// y = A x.
+fn a_mul(a: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for (j, &xj) in x.iter().enumerate().take(a.n) {
+        for p in a.colptr[j]..a.colptr[j + 1] {
+            y[a.rowval[p]] += a.nzval[p] * xj;
+        }
+    }
+}
+
+/// y = Aᵀ z.
+fn at_mul(a: &CscMatrix<f64>, z: &[f64], y: &mut [f64]) {
+    for (j, v) in y.iter_mut().enumerate() {
+        *v = (a.colptr[j]..a.colptr[j + 1])
+            .map(|p| a.nzval[p] * z[a.rowval[p]])
+            .sum();
+    }
+}
+
+impl Reduced {
+    fn new(p: &CscMatrix<f64>, a: &CscMatrix<f64>, n_zero: usize) -> Reduced {
+        let (n, m) = (a.n, a.m);
+        let mut count = vec![0usize; m];
+        let mut last = vec![(0usize, 0usize); m];
+        for j in 0..n {
+            for k in a.colptr[j]..a.colptr[j + 1] {
+                let r = a.rowval[k];
+                count[r] += 1;
+                last[r] = (j, k);
+            }
+        }
+        let is_bound = |r: usize| r >= n_zero && count[r] == 1;
+        let bounds: Vec<BoundRow> = (0..m)
+            .filter(|&r| is_bound(r))
+            .map(|r| BoundRow {
+                row: r,
+                col: last[r].0,
+                nz: last[r].1,
+            })
+            .collect();
+        let kept: Vec<usize> = (0..m).filter(|&r| !is_bound(r)).collect();
+        let mut kkt_row = vec![usize::MAX; m];
+        for (i, &r) in kept.iter().enumerate() {
+            kkt_row[r] = n + i;
+        }
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        for j in 0..n {
+            for k in p.colptr[j]..p.colptr[j + 1] {
+                pairs.push((p.rowval[k], j));
+            }
+        }
+        let n_p = pairs.len();
+        pairs.extend((0..n).map(|j| (j, j)));
+        let mut a_src = Vec::new();
+        for j in 0..n {
+            for k in a.colptr[j]..a.colptr[j + 1] {
+                let r = a.rowval[k];
+                if kkt_row[r] != usize::MAX {
+                    a_src.push(k);
+                    pairs.push((j, kkt_row[r]));
+                }
+            }
+        }
+        let n_a_end = pairs.len();
+        pairs.extend((0..kept.len()).map(|i| (n + i, n + i)));
+        let dim = n + kept.len();
+        let (kkt, pos) = pattern(dim, dim, &pairs);
+        let map_a = a_src
+            .iter()
+            .zip(&pos[n + n_p..n_a_end])
+            .map(|(&k, &q)| (k, q))
+            .collect();
+        let nnz = kkt.nzval.len();
+        Reduced {
+            n,
+            m,
+            bounds,
+            kept,
+            map_p: pos[..n_p].to_vec(),
+            map_a,
+            diag_x: pos[n_p..n + n_p].to_vec(),
+            diag_z: pos[n_a_end..].to_vec(),
+            kkt,
+            reg_vals: vec![0.0; nnz],
+            all: (0..nnz).collect(),
+            fact: None,
+        }
+    }
+
+    /// Fill and factor the system for the row weights `w` (s/z on the nonnegative
+    /// rows, 0 on the equalities). False where the factorization fails.
+    fn factor(&mut self, p: &CscMatrix<f64>, a: &CscMatrix<f64>, w: &[f64]) -> bool {
+        let v = &mut self.kkt.nzval;
+        v.iter_mut().for_each(|x| *x = 0.0);
+        for (k, &q) in self.map_p.iter().enumerate() {
+            v[q] += p.nzval[k];
+        }
+        for b in &self.bounds {
+            let c = a.nzval[b.nz];
+            v[self.diag_x[b.col]] += c * c / w[b.row];
+        }
+        for &(k, q) in &self.map_a {
+            v[q] = a.nzval[k];
+        }
+        for (i, &r) in self.kept.iter().enumerate() {
+            v[self.diag_z[i]] = -w[r];
+        }
+        self.reg_vals.copy_from_slice(v);
+        for &q in &self.diag_z {
+            self.reg_vals[q] -= STATIC_REG;
+        }
+        let (n, dim) = (self.n, self.kkt.n);
+        let opts = || {
+            let signs: Vec<i8> = (0..dim).map(|i| if i < n { 1 } else { -1 }).collect();
+            QDLDLSettingsBuilder::default()
+                .Dsigns(signs)
+                .regularize_enable(true)
+                .regularize_eps(1e-13)
+                .regularize_delta(2e-7)
+                .build()
+                .expect("qdldl settings")
+        };
+        let usable = |f: &QDLDLFactorisation<f64>| f.D.iter().all(|d| d.is_finite() && *d != 0.0);
+        // factor_cached refills from the matrix it is given: hand it the regularized
+        // values, then restore the unregularized ones kept for refinement.
+        std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
+        let ok = factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable);
+        std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
+        ok
+    }
+
+    /// Solve the Newton system for the residual targets `rx` (stationarity
+    /// right-hand side) and `h` (row right-hand sides, `a Δx − w Δz = h`), with the
+    /// weights `w` the system was factored for. Returns (Δx, Δz).
+    fn solve(
+        &mut self,
+        a: &CscMatrix<f64>,
+        w: &[f64],
+        rx: &[f64],
+        h: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n;
+        let dim = self.kkt.n;
+        let mut rhs = vec![0.0; dim];
+        rhs[..n].copy_from_slice(rx);
+        for b in &self.bounds {
+            rhs[b.col] += a.nzval[b.nz] * h[b.row] / w[b.row];
+        }
+        for (i, &r) in self.kept.iter().enumerate() {
+            rhs[n + i] = h[r];
+        }
+        let fact = self.fact.as_mut().expect("factored before solving");
+        let mut u = rhs.clone();
+        fact.solve(&mut u);
+        let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        let mut ku = vec![0.0; dim];
+        let mut last = f64::INFINITY;
+        for _ in 0..REFINE_STEPS {
+            sym_mul(&self.kkt, &u, &mut ku);
+            let mut r: Vec<f64> = rhs.iter().zip(&ku).map(|(a, b)| a - b).collect();
+            let res = r.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
+            if res <= REFINE_TOL || res > 0.5 * last {
+                break;
+            }
+            last = res;
+            fact.solve(&mut r);
+            u.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+        }
+        let mut dz = vec![0.0; self.m];
+        for (i, &r) in self.kept.iter().enumerate() {
+            dz[r] = u[n + i];
+        }
+        for b in &self.bounds {
+            dz[b.row] = (a.nzval[b.nz] * u[b.col] - h[b.row]) / w[b.row];
+        }
+        u.truncate(n);
+        (u, dz)
+    }
+}
+
+/// The interior-point method as a [`QpSolver`] for one structure of zero and
+/// nonnegative cones.
+pub(crate) struct InteriorPointQp {
+    n_zero: usize,
+    tol: f64,
+    max_iter: u32,
+    sys: Option<Reduced>,
+}
+
+impl InteriorPointQp {
+    /// For the cones of `setup`; `None` where they include a second-order cone.
+    pub(crate) fn new(setup: &QpSetup) -> Option<InteriorPointQp> {
+        let mut n_zero = 0;
+        let mut seen_nonneg = false;
+        for cone in setup.cones {
+            match cone {
+                SupportedConeT::ZeroConeT(k) if !seen_nonneg => n_zero += k,
+                SupportedConeT::NonnegativeConeT(_) => seen_nonneg = true,
+                _ => return None,
+            }
+        }
+        Some(InteriorPointQp {
+            n_zero,
+            tol: setup.tol,
+            max_iter: setup.max_iter.min(MAX_ITER),
+            sys: None,
+        })
+    }
+}
+
+/// The largest α ≤ 1 with v + α dv ≥ 0 on `range`.
+fn max_step(v: &[f64], dv: &[f64], range: std::ops::Range<usize>) -> f64 {
+    let mut alpha = 1.0f64;
+    for i in range {
+        if dv[i] < 0.0 {
+            alpha = alpha.min(-v[i] / dv[i]);
+        }
+    }
+    alpha
+}
+
+impl QpSolver for InteriorPointQp {
+    fn solve(&mut self, qp: &QpProblem, _guess: Option<&ActiveSet>) -> QpSolution {
+        let (p, q, a, b) = (qp.p, qp.q.as_slice(), qp.a, qp.b.as_slice());
+        let (n, m, n_zero) = (a.n, a.m, self.n_zero);
+        let sys = self.sys.get_or_insert_with(|| Reduced::new(p, a, n_zero));
+        let failed = |iterations| QpSolution {
+            status: QpStatus::Failed,
+            x: vec![f64::NAN; n],
+            z: vec![0.0; m],
+            s: Vec::new(),
+            iterations,
+            active: None,
+            kkt_factorizations: 0,
+        };
+        let nn = m - n_zero;
+        let norm_q = norm2(q);
+        let norm_b = norm2(b);
+
+        // Starting point: the solve with unit weights on the nonnegative rows,
+        // P x + Aᵀz = −q, A x − z = b there (A x = b on the equalities), s = b − A x,
+        // then s and z shifted into the cone's interior.
+        let mut w = vec![0.0; m];
+        w[n_zero..].iter_mut().for_each(|v| *v = 1.0);
+        if !sys.factor(p, a, &w) {
+            return failed(0);
+        }
+        let mq: Vec<f64> = q.iter().map(|v| -v).collect();
+        let (mut x, z0) = sys.solve(a, &w, &mq, b);
+        let mut ax = vec![0.0; m];
+        a_mul(a, &x, &mut ax);
+        let mut s: Vec<f64> = vec![0.0; m];
+        for r in n_zero..m {
+            s[r] = b[r] - ax[r];
+        }
+        let mut z = z0;
+        for v in [&mut s, &mut z] {
+            let lo = v[n_zero..].iter().fold(f64::INFINITY, |a, &x| a.min(x));
+            if nn > 0 && lo <= 0.0 {
+                v[n_zero..].iter_mut().for_each(|x| *x += 1.0 - lo);
+            }
+        }
+
+        let mut px = vec![0.0; n];
+        let mut atz = vec![0.0; n];
+        for iter in 0..=self.max_iter {
+            // residuals and termination (Clarabel's criteria)
+            sym_mul(p, &x, &mut px);
+            at_mul(a, &z, &mut atz);
+            a_mul(a, &x, &mut ax);
+            let rx: Vec<f64> = (0..n).map(|j| px[j] + q[j] + atz[j]).collect();
+            let rp: Vec<f64> = (0..m).map(|r| ax[r] + s[r] - b[r]).collect();
+            let xpx = dot(&x, &px);
+            let cost_p = 0.5 * xpx + dot(q, &x);
+            let cost_d = -0.5 * xpx - dot(b, &z);
+            let (nx, nz, ns) = (norm2(&x), norm2(&z), norm2(&s));
+            let res_p = norm2(&rp) / (norm_b + nx + ns).max(1.0);
+            let res_d = norm2(&rx) / (norm_q + nx + nz).max(1.0);
+            let gap_abs = (cost_p - cost_d).abs();
+            let gap_rel = gap_abs / cost_p.abs().min(cost_d.abs()).max(1.0);
+            if !(res_p.is_finite() && res_d.is_finite() && gap_abs.is_finite()) {
+                return failed(iter);
+            }
+            if (gap_abs < self.tol || gap_rel < self.tol) && res_p < self.tol && res_d < self.tol {
+                return QpSolution {
+                    status: QpStatus::Solved,
+                    x,
+                    z,
+                    s,
+                    iterations: iter,
+                    active: None,
+                    kkt_factorizations: 0,
+                };
+            }
+            let mu = if nn > 0 {
+                dot(&s[n_zero..], &z[n_zero..]) / nn as f64
+            } else {
+                0.0
+            };
+            for r in n_zero..m {
+                w[r] = s[r] / z[r];
+            }
+            if !sys.factor(p, a, &w) {
+                return failed(iter);
+            }
+            let mrx: Vec<f64> = rx.iter().map(|v| -v).collect();
+            // Newton system: P Δx + AᵀΔz = −r_x, A Δx + Δs = −r_p,
+            // z∘Δs + s∘Δz = −r_c, i.e. A Δx − w Δz = −r_p + r_c / z.
+            let rhs_rows = |rc: &dyn Fn(usize) -> f64| -> Vec<f64> {
+                (0..m)
+                    .map(|r| {
+                        if r < n_zero {
+                            -rp[r]
+                        } else {
+                            -rp[r] + rc(r) / z[r]
+                        }
+                    })
+                    .collect()
+            };
+            let ds_of = |dz: &[f64], rc: &dyn Fn(usize) -> f64| -> Vec<f64> {
+                (0..m)
+                    .map(|r| {
+                        if r < n_zero {
+                            0.0
+                        } else {
+                            -(rc(r) + s[r] * dz[r]) / z[r]
+                        }
+                    })
+                    .collect()
+            };
+            // predictor (affine scaling)
+            let rc_aff = |r: usize| s[r] * z[r];
+            let h = rhs_rows(&rc_aff);
+            let (_, dz_a) = sys.solve(a, &w, &mrx, &h);
+            let ds_a = ds_of(&dz_a, &rc_aff);
+            let alpha_a = max_step(&s, &ds_a, n_zero..m).min(max_step(&z, &dz_a, n_zero..m));
+            let mu_a = if nn > 0 {
+                (n_zero..m)
+                    .map(|r| (s[r] + alpha_a * ds_a[r]) * (z[r] + alpha_a * dz_a[r]))
+                    .sum::<f64>()
+                    / nn as f64
+            } else {
+                0.0
+            };
+            let sigma = if mu > 0.0 {
+                (mu_a / mu).powi(3).min(1.0)
+            } else {
+                0.0
+            };
+            // corrector (centring and second-order term)
+            let rc = |r: usize| s[r] * z[r] + ds_a[r] * dz_a[r] - sigma * mu;
+            let h = rhs_rows(&rc);
+            let (dx, dz) = sys.solve(a, &w, &mrx, &h);
+            let ds = ds_of(&dz, &rc);
+            let alpha = (STEP_FRACTION
+                * max_step(&s, &ds, n_zero..m).min(max_step(&z, &dz, n_zero..m)))
+            .min(1.0);
+            if !(alpha.is_finite()) || alpha < 1e-10 {
+                return failed(iter + 1);
+            }
+            x.iter_mut().zip(&dx).for_each(|(v, d)| *v += alpha * d);
+            z.iter_mut().zip(&dz).for_each(|(v, d)| *v += alpha * d);
+            s.iter_mut().zip(&ds).for_each(|(v, d)| *v += alpha * d);
+        }
+        failed(self.max_iter)
+    }
+}
