@@ -47,9 +47,9 @@ fn a_second_qp_solver_reaches_the_same_optimum() {
     assert!(dx < 1e-3, "points differ by {dx}");
 }
 
-/// The SQP reaches Clarabel's optimum when every subproblem without a cone goes to
-/// the bound-eliminating interior point first (no active-set solve), at alpha > 0
-/// and at alpha = 0.
+/// The SQP reaches Clarabel's optimum when every subproblem goes to the
+/// bound-eliminating interior point first (no active-set solve), at alpha > 0 (with
+/// J_f's cone in the clipped iterations) and at alpha = 0.
 #[test]
 fn the_bound_eliminating_interior_point_reaches_clarabels_optimum() {
     fn ip_first(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {

@@ -6,8 +6,8 @@ use super::interior_point::InteriorPointQp;
 use super::solver::{QpSetup, QpSolver};
 
 /// The chain in use: the active-set solve where the structure allows it and rounds
-/// are set, the bound-eliminating interior point where the structure has no
-/// second-order cone, then Clarabel.
+/// are set, the bound-eliminating interior point, then Clarabel (for what the
+/// interior point gives up).
 pub(crate) fn default_chain(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
     let mut chain: Vec<Box<dyn QpSolver>> = Vec::new();
     if let (Some(lay), true) = (setup.layout, setup.active_set_rounds > 0) {

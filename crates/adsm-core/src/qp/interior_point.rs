@@ -1,5 +1,5 @@
-//! A primal–dual interior-point method for the subproblems without a second-order
-//! cone, with the bound rows eliminated from its linear systems.
+//! A primal–dual interior-point method for the subproblems, with the bound rows
+//! eliminated from its linear systems.
 //!
 //! Clarabel factors the KKT system of the whole standard form every iteration: one
 //! row per constraint *and two rows per free variable* for the step box, so about
@@ -10,22 +10,23 @@
 //! with native bounds). What is factored is then
 //!
 //! ```text
-//! [ P + D + δI   A_kᵀ       ] [ Δx   ]
+//! [ P + D        A_kᵀ       ] [ Δx   ]
 //! [ A_k          −(W_k + δI) ] [ Δz_k ]      (k: the rows that are not bounds)
 //! ```
 //!
 //! with D = Σ a²/w over each column's bound rows and W_k = S/Z on the kept
-//! inequality rows (0 on equalities): about half the dimension, with the same
-//! pattern every iteration (QDLDL, ordering and symbolic analysis once per
-//! structure). Each iteration is Mehrotra's predictor–corrector: one factorization,
-//! two solves, each refined against the unregularized matrix.
+//! inequality rows, 0 on equalities and the NT scaling's dense block W² on J_f's
+//! second-order cone (`soc.rs`): about half the dimension, with the same pattern
+//! every iteration (QDLDL, ordering and symbolic analysis once per structure). Each
+//! iteration is Mehrotra's predictor–corrector: one factorization, two solves, each
+//! refined once against the unregularized matrix.
 //!
 //! Termination follows Clarabel's criteria (relative primal and dual residuals and
-//! the duality gap, absolute or relative, below the subproblem tolerance), so a
-//! solution is as good as Clarabel's. Where it stops short (iteration limit, a
-//! stalled step, infeasible data) it reports `Failed` and the next solver of the
-//! chain, Clarabel, takes the subproblem.
+//! the duality gap, absolute or relative, below the subproblem tolerance). Where it
+//! stops short (iteration limit, a stalled step, infeasible data) it reports
+//! `Failed` and the next solver of the chain, Clarabel, takes the subproblem.
 
+use super::soc;
 use super::solver::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus};
 use super::working_set::ActiveSet;
 use crate::linalg::{factor_cached, pattern};
@@ -75,6 +76,9 @@ struct Reduced {
     diag_x: Vec<usize>,
     /// KKT position of each kept row's diagonal.
     diag_z: Vec<usize>,
+    /// KKT positions of the second-order cone's dense block `−W²` (upper triangle,
+    /// row by row), empty without a cone.
+    soc_block: Vec<usize>,
     /// The unregularized matrix (upper triangle) and the regularized values factored.
     kkt: CscMatrix<f64>,
     reg_vals: Vec<f64>,
@@ -124,7 +128,7 @@ fn at_mul(a: &CscMatrix<f64>, z: &[f64], y: &mut [f64]) {
 }
 
 impl Reduced {
-    fn new(p: &CscMatrix<f64>, a: &CscMatrix<f64>, n_zero: usize) -> Reduced {
+    fn new(p: &CscMatrix<f64>, a: &CscMatrix<f64>, n_zero: usize, soc: Option<Soc>) -> Reduced {
         let (n, m) = (a.n, a.m);
         let mut count = vec![0usize; m];
         let mut last = vec![(0usize, 0usize); m];
@@ -135,7 +139,8 @@ impl Reduced {
                 last[r] = (j, k);
             }
         }
-        let is_bound = |r: usize| r >= n_zero && count[r] == 1;
+        let soc0 = soc.map(|c| c.start).unwrap_or(m);
+        let is_bound = |r: usize| r >= n_zero && r < soc0 && count[r] == 1;
         let bounds: Vec<BoundRow> = (0..m)
             .filter(|&r| is_bound(r))
             .map(|r| BoundRow {
@@ -169,6 +174,14 @@ impl Reduced {
         }
         let n_a_end = pairs.len();
         pairs.extend((0..kept.len()).map(|i| (n + i, n + i)));
+        let n_diag_end = pairs.len();
+        if let Some(c) = soc {
+            for i in 0..c.dim {
+                for j in i..c.dim {
+                    pairs.push((kkt_row[c.start + i], kkt_row[c.start + j]));
+                }
+            }
+        }
         let dim = n + kept.len();
         let (kkt, pos) = pattern(dim, dim, &pairs);
         let map_a = a_src
@@ -185,7 +198,8 @@ impl Reduced {
             map_p: pos[..n_p].to_vec(),
             map_a,
             diag_x: pos[n_p..n + n_p].to_vec(),
-            diag_z: pos[n_a_end..].to_vec(),
+            diag_z: pos[n_a_end..n_diag_end].to_vec(),
+            soc_block: pos[n_diag_end..].to_vec(),
             kkt,
             reg_vals: vec![0.0; nnz],
             all: (0..nnz).collect(),
@@ -194,8 +208,9 @@ impl Reduced {
     }
 
     /// Fill and factor the system for the row weights `w` (s/z on the nonnegative
-    /// rows, 0 on the equalities). False where the factorization fails.
-    fn factor(&mut self, p: &CscMatrix<f64>, a: &CscMatrix<f64>, w: &[f64]) -> bool {
+    /// rows, 0 on the equalities and the cone) and the cone's `W²` (upper triangle,
+    /// see [`soc::NtScaling::squared_upper`]). False where the factorization fails.
+    fn factor(&mut self, p: &CscMatrix<f64>, a: &CscMatrix<f64>, w: &[f64], w2: &[f64]) -> bool {
         let v = &mut self.kkt.nzval;
         v.iter_mut().for_each(|x| *x = 0.0);
         for (k, &q) in self.map_p.iter().enumerate() {
@@ -210,6 +225,9 @@ impl Reduced {
         }
         for (i, &r) in self.kept.iter().enumerate() {
             v[self.diag_z[i]] = -w[r];
+        }
+        for (&q, &val) in self.soc_block.iter().zip(w2) {
+            v[q] -= val;
         }
         self.reg_vals.copy_from_slice(v);
         for &q in &self.diag_z {
@@ -284,29 +302,49 @@ impl Reduced {
     }
 }
 
-/// The interior-point method as a [`QpSolver`] for one structure of zero and
-/// nonnegative cones.
+/// Where the second-order cone's rows sit: `[start, start + dim)`, the last rows.
+#[derive(Clone, Copy)]
+struct Soc {
+    start: usize,
+    dim: usize,
+}
+
+/// The interior-point method as a [`QpSolver`] for one structure of zero,
+/// nonnegative and at most one second-order cone, in that row order.
 pub(crate) struct InteriorPointQp {
     n_zero: usize,
+    soc: Option<Soc>,
     tol: f64,
     max_iter: u32,
     sys: Option<Reduced>,
 }
 
 impl InteriorPointQp {
-    /// For the cones of `setup`; `None` where they include a second-order cone.
+    /// For the cones of `setup`; `None` where their order or kinds are other than
+    /// zero, nonnegative, then one second-order cone.
     pub(crate) fn new(setup: &QpSetup) -> Option<InteriorPointQp> {
-        let mut n_zero = 0;
-        let mut seen_nonneg = false;
+        let (mut n_zero, mut rows) = (0, 0);
+        let mut soc = None;
         for cone in setup.cones {
-            match cone {
-                SupportedConeT::ZeroConeT(k) if !seen_nonneg => n_zero += k,
-                SupportedConeT::NonnegativeConeT(_) => seen_nonneg = true,
+            match *cone {
+                SupportedConeT::ZeroConeT(k) if rows == n_zero => {
+                    n_zero += k;
+                    rows += k;
+                }
+                SupportedConeT::NonnegativeConeT(k) if soc.is_none() => rows += k,
+                SupportedConeT::SecondOrderConeT(k) if soc.is_none() && k >= 2 => {
+                    soc = Some(Soc {
+                        start: rows,
+                        dim: k,
+                    });
+                    rows += k;
+                }
                 _ => return None,
             }
         }
         Some(InteriorPointQp {
             n_zero,
+            soc,
             tol: setup.tol,
             max_iter: setup.max_iter.min(MAX_ITER),
             sys: None,
@@ -325,11 +363,63 @@ fn max_step(v: &[f64], dv: &[f64], range: std::ops::Range<usize>) -> f64 {
     alpha
 }
 
+/// The rows of one structure by cone: the nonnegative rows and the cone's.
+#[derive(Clone, Copy)]
+struct Cones {
+    n_zero: usize,
+    /// End of the nonnegative rows (start of the cone's, or m).
+    nn_end: usize,
+    soc: Option<Soc>,
+}
+
+impl Cones {
+    fn soc_range(&self) -> std::ops::Range<usize> {
+        self.soc.map(|c| c.start..c.start + c.dim).unwrap_or(0..0)
+    }
+    /// Degree of the cone: one per nonnegative row, one for the second-order cone.
+    fn degree(&self) -> usize {
+        self.nn_end - self.n_zero + self.soc.is_some() as usize
+    }
+    /// The largest α ≤ 1 keeping s + α ds and z + α dz in the cone.
+    fn max_step(&self, s: &[f64], ds: &[f64], z: &[f64], dz: &[f64]) -> f64 {
+        let nn = self.n_zero..self.nn_end;
+        let mut alpha = max_step(s, ds, nn.clone()).min(max_step(z, dz, nn));
+        let r = self.soc_range();
+        if !r.is_empty() {
+            alpha = alpha
+                .min(soc::max_step(&s[r.clone()], &ds[r.clone()]))
+                .min(soc::max_step(&z[r.clone()], &dz[r]));
+        }
+        alpha
+    }
+    /// Shift v's cone part into the interior (the +1 shift of the smallest element,
+    /// v₀ − ‖v₁‖ for the second-order cone).
+    fn shift_inside(&self, v: &mut [f64]) {
+        let lo = v[self.n_zero..self.nn_end]
+            .iter()
+            .fold(f64::INFINITY, |a, &x| a.min(x));
+        if lo <= 0.0 {
+            v[self.n_zero..self.nn_end]
+                .iter_mut()
+                .for_each(|x| *x += 1.0 - lo);
+        }
+        let r = self.soc_range();
+        if !r.is_empty() {
+            let mg = soc::margin(&v[r.clone()]);
+            if mg <= 0.0 {
+                v[r.start] += 1.0 - mg;
+            }
+        }
+    }
+}
+
 impl QpSolver for InteriorPointQp {
     fn solve(&mut self, qp: &QpProblem, _guess: Option<&ActiveSet>) -> QpSolution {
         let (p, q, a, b) = (qp.p, qp.q.as_slice(), qp.a, qp.b.as_slice());
-        let (n, m, n_zero) = (a.n, a.m, self.n_zero);
-        let sys = self.sys.get_or_insert_with(|| Reduced::new(p, a, n_zero));
+        let (n, m, n_zero, soc) = (a.n, a.m, self.n_zero, self.soc);
+        let sys = self
+            .sys
+            .get_or_insert_with(|| Reduced::new(p, a, n_zero, soc));
         let failed = |iterations| QpSolution {
             status: QpStatus::Failed,
             x: vec![f64::NAN; n],
@@ -339,33 +429,35 @@ impl QpSolver for InteriorPointQp {
             active: None,
             kkt_factorizations: 0,
         };
-        let nn = m - n_zero;
+        let cones = Cones {
+            n_zero,
+            nn_end: soc.map(|c| c.start).unwrap_or(m),
+            soc,
+        };
+        let (nn, sr) = (n_zero..cones.nn_end, cones.soc_range());
+        let degree = cones.degree();
         let norm_q = norm2(q);
         let norm_b = norm2(b);
 
-        // Starting point: the solve with unit weights on the nonnegative rows,
+        // Starting point: the solve with unit weights on the cone rows,
         // P x + Aᵀz = −q, A x − z = b there (A x = b on the equalities), s = b − A x,
         // then s and z shifted into the cone's interior.
         let mut w = vec![0.0; m];
-        w[n_zero..].iter_mut().for_each(|v| *v = 1.0);
-        if !sys.factor(p, a, &w) {
+        w[nn.clone()].iter_mut().for_each(|v| *v = 1.0);
+        let mut w2 = soc::identity_upper(sr.len());
+        if !sys.factor(p, a, &w, &w2) {
             return failed(0);
         }
         let mq: Vec<f64> = q.iter().map(|v| -v).collect();
-        let (mut x, z0) = sys.solve(a, &w, &mq, b);
+        let (mut x, mut z) = sys.solve(a, &w, &mq, b);
         let mut ax = vec![0.0; m];
         a_mul(a, &x, &mut ax);
         let mut s: Vec<f64> = vec![0.0; m];
         for r in n_zero..m {
             s[r] = b[r] - ax[r];
         }
-        let mut z = z0;
-        for v in [&mut s, &mut z] {
-            let lo = v[n_zero..].iter().fold(f64::INFINITY, |a, &x| a.min(x));
-            if nn > 0 && lo <= 0.0 {
-                v[n_zero..].iter_mut().for_each(|x| *x += 1.0 - lo);
-            }
-        }
+        cones.shift_inside(&mut s);
+        cones.shift_inside(&mut z);
 
         let mut px = vec![0.0; n];
         let mut atz = vec![0.0; n];
@@ -398,53 +490,63 @@ impl QpSolver for InteriorPointQp {
                     kkt_factorizations: 0,
                 };
             }
-            let mu = if nn > 0 {
-                dot(&s[n_zero..], &z[n_zero..]) / nn as f64
+            if iter == self.max_iter {
+                break;
+            }
+            let mu = if degree > 0 {
+                dot(&s[n_zero..], &z[n_zero..]) / degree as f64
             } else {
                 0.0
             };
-            for r in n_zero..m {
+            for r in nn.clone() {
                 w[r] = s[r] / z[r];
             }
-            if !sys.factor(p, a, &w) {
+            let nt = if sr.is_empty() {
+                None
+            } else {
+                match soc::NtScaling::new(&s[sr.clone()], &z[sr.clone()]) {
+                    Some(nt) => Some(nt),
+                    None => return failed(iter),
+                }
+            };
+            if let Some(nt) = &nt {
+                w2 = nt.squared_upper();
+            }
+            if !sys.factor(p, a, &w, &w2) {
                 return failed(iter);
             }
             let mrx: Vec<f64> = rx.iter().map(|v| -v).collect();
-            // Newton system: P Δx + AᵀΔz = −r_x, A Δx + Δs = −r_p,
-            // z∘Δs + s∘Δz = −r_c, i.e. A Δx − w Δz = −r_p + r_c / z.
-            let rhs_rows = |rc: &dyn Fn(usize) -> f64| -> Vec<f64> {
-                (0..m)
-                    .map(|r| {
-                        if r < n_zero {
-                            -rp[r]
-                        } else {
-                            -rp[r] + rc(r) / z[r]
-                        }
-                    })
-                    .collect()
-            };
-            let ds_of = |dz: &[f64], rc: &dyn Fn(usize) -> f64| -> Vec<f64> {
-                (0..m)
-                    .map(|r| {
-                        if r < n_zero {
-                            0.0
-                        } else {
-                            -(rc(r) + s[r] * dz[r]) / z[r]
-                        }
-                    })
-                    .collect()
-            };
-            // predictor (affine scaling)
-            let rc_aff = |r: usize| s[r] * z[r];
-            let h = rhs_rows(&rc_aff);
+            // Newton system: P Δx + AᵀΔz = −r_x, A Δx + Δs = −r_p and the linearized
+            // complementarity λ∘(W⁻¹Δs + WΔz) = −r_c, with W the scaling (√(s/z) on
+            // the nonnegative rows, NT on the cone) and λ = W z. With
+            // ξ = λ \ (−r_c): Δs = Wξ − W²Δz, so A Δx − W²Δz = −r_p − Wξ.
+            //
+            // Predictor (affine scaling, r_c = λ∘λ): ξ = −λ, Wξ = −s.
+            let h: Vec<f64> = (0..m)
+                .map(|r| if r < n_zero { -rp[r] } else { -rp[r] + s[r] })
+                .collect();
             let (_, dz_a) = sys.solve(a, &w, &mrx, &h);
-            let ds_a = ds_of(&dz_a, &rc_aff);
-            let alpha_a = max_step(&s, &ds_a, n_zero..m).min(max_step(&z, &dz_a, n_zero..m));
-            let mu_a = if nn > 0 {
+            let mut ds_a: Vec<f64> = (0..m)
+                .map(|r| {
+                    if nn.contains(&r) {
+                        -s[r] - w[r] * dz_a[r]
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            if let Some(nt) = &nt {
+                let w2dz = nt.apply(&nt.apply(&dz_a[sr.clone()]));
+                for (k, r) in sr.clone().enumerate() {
+                    ds_a[r] = -s[r] - w2dz[k];
+                }
+            }
+            let alpha_a = cones.max_step(&s, &ds_a, &z, &dz_a);
+            let mu_a = if degree > 0 {
                 (n_zero..m)
                     .map(|r| (s[r] + alpha_a * ds_a[r]) * (z[r] + alpha_a * dz_a[r]))
                     .sum::<f64>()
-                    / nn as f64
+                    / degree as f64
             } else {
                 0.0
             };
@@ -453,14 +555,46 @@ impl QpSolver for InteriorPointQp {
             } else {
                 0.0
             };
-            // corrector (centring and second-order term)
-            let rc = |r: usize| s[r] * z[r] + ds_a[r] * dz_a[r] - sigma * mu;
-            let h = rhs_rows(&rc);
+            // Corrector (centring and second-order term):
+            // r_c = λ∘λ + (W⁻¹Δs_a)∘(WΔz_a) − σμe.
+            let mut wxi = vec![0.0; m];
+            for r in nn.clone() {
+                let rc = s[r] * z[r] + ds_a[r] * dz_a[r] - sigma * mu;
+                wxi[r] = -rc / z[r];
+            }
+            if let Some(nt) = &nt {
+                let lam = nt.apply(&z[sr.clone()]);
+                let mut t = soc::jordan(
+                    &nt.apply_inv(&ds_a[sr.clone()]),
+                    &nt.apply(&dz_a[sr.clone()]),
+                );
+                t.iter_mut().for_each(|v| *v = -*v);
+                t[0] += sigma * mu;
+                let mut xi = soc::jordan_solve(&lam, &t);
+                xi.iter_mut().zip(&lam).for_each(|(v, l)| *v -= l);
+                let wx = nt.apply(&xi);
+                for (k, r) in sr.clone().enumerate() {
+                    wxi[r] = wx[k];
+                }
+            }
+            let h: Vec<f64> = (0..m).map(|r| -rp[r] - wxi[r]).collect();
             let (dx, dz) = sys.solve(a, &w, &mrx, &h);
-            let ds = ds_of(&dz, &rc);
-            let alpha = (STEP_FRACTION
-                * max_step(&s, &ds, n_zero..m).min(max_step(&z, &dz, n_zero..m)))
-            .min(1.0);
+            let mut ds: Vec<f64> = (0..m)
+                .map(|r| {
+                    if nn.contains(&r) {
+                        wxi[r] - w[r] * dz[r]
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            if let Some(nt) = &nt {
+                let w2dz = nt.apply(&nt.apply(&dz[sr.clone()]));
+                for (k, r) in sr.clone().enumerate() {
+                    ds[r] = wxi[r] - w2dz[k];
+                }
+            }
+            let alpha = (STEP_FRACTION * cones.max_step(&s, &ds, &z, &dz)).min(1.0);
             if !(alpha.is_finite()) || alpha < 1e-10 {
                 return failed(iter + 1);
             }

@@ -652,13 +652,129 @@ mod tests {
         sub.solve(&data, 0.0, guess)
     }
 
+    /// J_f's cone data for `cs`: twelve residuals r̂ over a band of the columns, their
+    /// Jacobian Ĵ.
+    fn cone_data(cs: &Case, seed: u64) -> (Vec<f64>, Entries) {
+        let mut rng = Lcg(seed + 100);
+        let n_r = 12;
+        let mut cj = Entries::default();
+        for row in 0..n_r {
+            for k in 0..5 {
+                cj.rows.push(row);
+                cj.cols.push((4 * row + k) % cs.n);
+                cj.vals.push(rng.next());
+            }
+        }
+        ((0..n_r).map(|_| 2.0 * rng.next()).collect(), cj)
+    }
+
+    /// ‖(r̂ + Ĵd, √ε̂)‖ with √ε̂ = 0.5.
+    fn cone_norm(cs: &Case, seed: u64, d: &[f64]) -> f64 {
+        let (mut r, cj) = cone_data(cs, seed);
+        for ((&i, &j), &v) in cj.rows.iter().zip(&cj.cols).zip(&cj.vals) {
+            r[i] += v * d[j];
+        }
+        (r.iter().map(|v| v * v).sum::<f64>() + 0.25).sqrt()
+    }
+
+    /// The case with J_f's cone: τ ≥ ‖(r̂ + Ĵd, √ε̂)‖ at weight 1 ([`cone_data`]).
+    /// Returns (result, the model's objective ½dᵀ(H + δI)d + gᵀd + τ).
+    fn solve_cone(cs: &Case, seed: u64, chain: SolverChain) -> (QpResult, f64) {
+        let (r, cj) = cone_data(cs, seed);
+        let n_r = r.len();
+        let mut sub = Subproblem::new(
+            cs.n,
+            cs.n_eq,
+            cs.n_rows,
+            &cs.fixed,
+            &cs.hess,
+            &cs.jac,
+            Some((&cj, n_r)),
+            None,
+            false,
+            1e-10,
+            200,
+            0,
+            chain,
+        );
+        let data = QpData {
+            hess: &cs.hess,
+            reg: 1e-8,
+            grad: &cs.grad,
+            c: &cs.c,
+            jac: &cs.jac,
+            cone: Some(ConeData {
+                r: &r,
+                jac: &cj,
+                sqrt_eps: 0.5,
+                weight: 1.0,
+            }),
+            dlo: &cs.dlo,
+            dhi: &cs.dhi,
+            lift_row: None,
+        };
+        let res = sub.solve(&data, 0.0, None);
+        let d = &res.d;
+        let mut f = res.tau;
+        for ((&i, &j), &v) in cs.hess.rows.iter().zip(&cs.hess.cols).zip(&cs.hess.vals) {
+            f += if i == j { 0.5 } else { 1.0 } * v * d[i] * d[j];
+        }
+        f += (0..cs.n)
+            .map(|i| 0.5e-8 * d[i] * d[i] + cs.grad[i] * d[i])
+            .sum::<f64>();
+        (res, f)
+    }
+
+    /// With J_f's second-order cone, the interior point solves every case itself and
+    /// reaches Clarabel's solution: the objective, τ, the step and the multipliers;
+    /// τ is the norm it bounds.
+    #[test]
+    fn interior_point_solves_the_cone_subproblem() {
+        for seed in 1..=8 {
+            let cs = case(seed);
+            let (ip, f_ip) = solve_cone(&cs, seed, interior_point_only);
+            let (cl, f_cl) = solve_cone(&cs, seed, clarabel_only);
+            assert_eq!(ip.status, QpStatus::Solved, "seed {seed}");
+            assert!(cl.usable(), "seed {seed}: {:?}", cl.status);
+            assert!(
+                ip.iterations < 40,
+                "seed {seed}: {} iterations",
+                ip.iterations
+            );
+            assert!(
+                (f_ip - f_cl).abs() <= 1e-9 * f_cl.abs().max(1.0),
+                "seed {seed}: objective {f_ip} vs {f_cl}"
+            );
+            assert!((ip.tau - cl.tau).abs() < IP_STEP_TOL, "seed {seed}: tau");
+            // τ is the norm of the cone's argument (the weight keeps it on the cone)
+            let norm = cone_norm(&cs, seed, &ip.d);
+            assert!(
+                (ip.tau - norm).abs() < 1e-7,
+                "seed {seed}: τ {} vs {norm}",
+                ip.tau
+            );
+            // Objective values agree to 2e-11 and τ to 2.2e-7 here; along the case's
+            // flat directions (curvature 1e-6) the steps differ by up to 3.5e-6 and
+            // the multipliers by 4e-6, both solvers within their tolerance.
+            assert!(max_diff(&ip.d, &cl.d) < 1e-5, "seed {seed}: step");
+            assert!(
+                max_diff(&ip.lam, &cl.lam) < IP_MULTIPLIER_TOL,
+                "seed {seed}: rows"
+            );
+            assert!(
+                max_diff(&ip.z_bound, &cl.z_bound) < IP_MULTIPLIER_TOL,
+                "seed {seed}: bounds"
+            );
+        }
+    }
+
     fn clarabel_only(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
         vec![Box::new(crate::qp::ClarabelQp::new(setup))]
     }
 
     fn interior_point_only(setup: &QpSetup) -> Vec<Box<dyn QpSolver>> {
         vec![Box::new(
-            crate::qp::interior_point::InteriorPointQp::new(setup).expect("no second-order cone"),
+            crate::qp::interior_point::InteriorPointQp::new(setup).expect("cones it solves"),
         )]
     }
 
