@@ -49,6 +49,14 @@ const REFINE_STEPS: usize = 1;
 /// ... stopping once the residual is this small relative to the right-hand side.
 const REFINE_TOL: f64 = 1e-13;
 
+/// The largest second-order cone solved here. Its rows stay in the Newton system
+/// with the dense block −W², whose factorization grows like its dimension cubed:
+/// J_f's cone has 81 / 161 / 321 rows at the meshes (20, 40) / (40, 80) / (80, 160),
+/// and at 321 the solve took 7.8 s against 6.4 s with Clarabel on the cone
+/// (cost-model set, 1.25 m/s cold), while at 161 it saved 11 %. Larger cones go to
+/// Clarabel, whose sparse form of W² does not grow so.
+const MAX_SOC_DIM: usize = 200;
+
 /// Iteration limit of this method (Clarabel, after it, has the structure's own).
 const MAX_ITER: u32 = 60;
 
@@ -321,7 +329,7 @@ pub(crate) struct InteriorPointQp {
 
 impl InteriorPointQp {
     /// For the cones of `setup`; `None` where their order or kinds are other than
-    /// zero, nonnegative, then one second-order cone.
+    /// zero, nonnegative, then one second-order cone of at most [`MAX_SOC_DIM`] rows.
     pub(crate) fn new(setup: &QpSetup) -> Option<InteriorPointQp> {
         let (mut n_zero, mut rows) = (0, 0);
         let mut soc = None;
@@ -332,7 +340,9 @@ impl InteriorPointQp {
                     rows += k;
                 }
                 SupportedConeT::NonnegativeConeT(k) if soc.is_none() => rows += k,
-                SupportedConeT::SecondOrderConeT(k) if soc.is_none() && k >= 2 => {
+                SupportedConeT::SecondOrderConeT(k)
+                    if soc.is_none() && (2..=MAX_SOC_DIM).contains(&k) =>
+                {
                     soc = Some(Soc {
                         start: rows,
                         dim: k,
