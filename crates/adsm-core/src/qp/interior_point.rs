@@ -3,51 +3,25 @@
 //!
 //! Clarabel factors the KKT system of the whole standard form every iteration: one
 //! row per constraint *and two rows per free variable* for the step box, so about
-//! 3165 unknowns for 814 variables at the default mesh. A row of the nonnegative cone
-//! with a single entry (a step bound, or an elastic variable's sign) needs none: its
-//! Newton equation `a Δx_j − w Δz = h` gives `Δz = (a Δx_j − h)/w` and adds `a²/w` to
-//! the diagonal of column j (the diagonal barrier term of an interior-point method
-//! with native bounds). What is factored is then
-//!
-//! ```text
-//! [ P + D        A_kᵀ       ] [ Δx   ]
-//! [ A_k          −(W_k + δI) ] [ Δz_k ]      (k: the rows that are not bounds)
-//! ```
-//!
-//! with D = Σ a²/w over each column's bound rows and W_k = S/Z on the kept
-//! inequality rows, 0 on equalities and the NT scaling's dense block W² on J_f's
-//! second-order cone (`soc.rs`): about half the dimension, with the same pattern
-//! every iteration (QDLDL, ordering and symbolic analysis once per structure). Each
-//! iteration is Mehrotra's predictor–corrector: one factorization, two solves, each
-//! refined once against the unregularized matrix.
+//! 3165 unknowns for 814 variables at the default mesh. Here the single-entry rows
+//! (the bounds) leave the Newton system as diagonal terms, as in an interior point
+//! with native bounds, so about 1547 unknowns are factored (`newton_system.rs`); J_f's
+//! second-order cone is scaled by Nesterov–Todd (`soc.rs`). Each iteration is
+//! Mehrotra's predictor–corrector: one factorization and two refined solves.
 //!
 //! Termination follows Clarabel's criteria (relative primal and dual residuals and
 //! the duality gap, absolute or relative, below the subproblem tolerance). Where it
 //! stops short (iteration limit, a stalled step, infeasible data) it reports
 //! `Failed` and the next solver of the chain, Clarabel, takes the subproblem.
 
+use super::newton_system::{a_mul, at_mul, dot, norm2, sym_mul, Reduced, Soc};
 use super::soc;
 use super::solver::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus};
 use super::working_set::ActiveSet;
-use crate::linalg::{factor_cached, pattern};
-use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 use clarabel::solver::SupportedConeT;
-
-/// Static regularization of the dual block (removed again by iterative refinement);
-/// the primal block P + D is positive definite already (P carries the SQP's own
-/// regularization).
-const STATIC_REG: f64 = 1e-8;
 
 /// Fraction of the step to the boundary of the cone.
 const STEP_FRACTION: f64 = 0.99;
-
-/// Iterative refinement: at most this many steps per solve (more cost more than the
-/// interior-point iterations they save, measured over the cost-model set) ...
-const REFINE_STEPS: usize = 1;
-
-/// ... stopping once the residual is this small relative to the right-hand side.
-const REFINE_TOL: f64 = 1e-13;
 
 /// The largest second-order cone solved here. Its rows stay in the Newton system
 /// with the dense block −W², whose factorization grows like its dimension cubed:
@@ -59,263 +33,6 @@ const MAX_SOC_DIM: usize = 200;
 
 /// Iteration limit of this method (Clarabel, after it, has the structure's own).
 const MAX_ITER: u32 = 60;
-
-/// A nonnegative-cone row with one entry: a bound `a x_j ≤ b` on column j.
-#[derive(Clone, Copy)]
-struct BoundRow {
-    row: usize,
-    col: usize,
-    /// Position of its entry in A's values.
-    nz: usize,
-}
-
-/// The reduced KKT system of one standard-form structure.
-struct Reduced {
-    n: usize,
-    m: usize,
-    bounds: Vec<BoundRow>,
-    /// Rows kept in the system, in order (equalities and general inequalities).
-    kept: Vec<usize>,
-    /// KKT position of each entry of P.
-    map_p: Vec<usize>,
-    /// (entry of A, KKT position) for the kept rows' entries.
-    map_a: Vec<(usize, usize)>,
-    /// KKT position of each column's diagonal.
-    diag_x: Vec<usize>,
-    /// KKT position of each kept row's diagonal.
-    diag_z: Vec<usize>,
-    /// KKT positions of the second-order cone's dense block `−W²` (upper triangle,
-    /// row by row), empty without a cone.
-    soc_block: Vec<usize>,
-    /// The unregularized matrix (upper triangle) and the regularized values factored.
-    kkt: CscMatrix<f64>,
-    reg_vals: Vec<f64>,
-    all: Vec<usize>,
-    fact: Option<QDLDLFactorisation<f64>>,
-}
-
-fn norm2(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// y = K x for a symmetric K stored as its upper triangle.
-fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().for_each(|v| *v = 0.0);
-    for j in 0..k.n {
-        for p in k.colptr[j]..k.colptr[j + 1] {
-            let (i, v) = (k.rowval[p], k.nzval[p]);
-            y[i] += v * x[j];
-            if i != j {
-                y[j] += v * x[i];
-            }
-        }
-    }
-}
-
-/// y = A x.
-fn a_mul(a: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().for_each(|v| *v = 0.0);
-    for (j, &xj) in x.iter().enumerate().take(a.n) {
-        for p in a.colptr[j]..a.colptr[j + 1] {
-            y[a.rowval[p]] += a.nzval[p] * xj;
-        }
-    }
-}
-
-/// y = Aᵀ z.
-fn at_mul(a: &CscMatrix<f64>, z: &[f64], y: &mut [f64]) {
-    for (j, v) in y.iter_mut().enumerate() {
-        *v = (a.colptr[j]..a.colptr[j + 1])
-            .map(|p| a.nzval[p] * z[a.rowval[p]])
-            .sum();
-    }
-}
-
-impl Reduced {
-    fn new(p: &CscMatrix<f64>, a: &CscMatrix<f64>, n_zero: usize, soc: Option<Soc>) -> Reduced {
-        let (n, m) = (a.n, a.m);
-        let mut count = vec![0usize; m];
-        let mut last = vec![(0usize, 0usize); m];
-        for j in 0..n {
-            for k in a.colptr[j]..a.colptr[j + 1] {
-                let r = a.rowval[k];
-                count[r] += 1;
-                last[r] = (j, k);
-            }
-        }
-        let soc0 = soc.map(|c| c.start).unwrap_or(m);
-        let is_bound = |r: usize| r >= n_zero && r < soc0 && count[r] == 1;
-        let bounds: Vec<BoundRow> = (0..m)
-            .filter(|&r| is_bound(r))
-            .map(|r| BoundRow {
-                row: r,
-                col: last[r].0,
-                nz: last[r].1,
-            })
-            .collect();
-        let kept: Vec<usize> = (0..m).filter(|&r| !is_bound(r)).collect();
-        let mut kkt_row = vec![usize::MAX; m];
-        for (i, &r) in kept.iter().enumerate() {
-            kkt_row[r] = n + i;
-        }
-        let mut pairs: Vec<(usize, usize)> = Vec::new();
-        for j in 0..n {
-            for k in p.colptr[j]..p.colptr[j + 1] {
-                pairs.push((p.rowval[k], j));
-            }
-        }
-        let n_p = pairs.len();
-        pairs.extend((0..n).map(|j| (j, j)));
-        let mut a_src = Vec::new();
-        for j in 0..n {
-            for k in a.colptr[j]..a.colptr[j + 1] {
-                let r = a.rowval[k];
-                if kkt_row[r] != usize::MAX {
-                    a_src.push(k);
-                    pairs.push((j, kkt_row[r]));
-                }
-            }
-        }
-        let n_a_end = pairs.len();
-        pairs.extend((0..kept.len()).map(|i| (n + i, n + i)));
-        let n_diag_end = pairs.len();
-        if let Some(c) = soc {
-            for i in 0..c.dim {
-                for j in i..c.dim {
-                    pairs.push((kkt_row[c.start + i], kkt_row[c.start + j]));
-                }
-            }
-        }
-        let dim = n + kept.len();
-        let (kkt, pos) = pattern(dim, dim, &pairs);
-        let map_a = a_src
-            .iter()
-            .zip(&pos[n + n_p..n_a_end])
-            .map(|(&k, &q)| (k, q))
-            .collect();
-        let nnz = kkt.nzval.len();
-        Reduced {
-            n,
-            m,
-            bounds,
-            kept,
-            map_p: pos[..n_p].to_vec(),
-            map_a,
-            diag_x: pos[n_p..n + n_p].to_vec(),
-            diag_z: pos[n_a_end..n_diag_end].to_vec(),
-            soc_block: pos[n_diag_end..].to_vec(),
-            kkt,
-            reg_vals: vec![0.0; nnz],
-            all: (0..nnz).collect(),
-            fact: None,
-        }
-    }
-
-    /// Fill and factor the system for the row weights `w` (s/z on the nonnegative
-    /// rows, 0 on the equalities and the cone) and the cone's `W²` (upper triangle,
-    /// see [`soc::NtScaling::squared_upper`]). False where the factorization fails.
-    fn factor(&mut self, p: &CscMatrix<f64>, a: &CscMatrix<f64>, w: &[f64], w2: &[f64]) -> bool {
-        let v = &mut self.kkt.nzval;
-        v.iter_mut().for_each(|x| *x = 0.0);
-        for (k, &q) in self.map_p.iter().enumerate() {
-            v[q] += p.nzval[k];
-        }
-        for b in &self.bounds {
-            let c = a.nzval[b.nz];
-            v[self.diag_x[b.col]] += c * c / w[b.row];
-        }
-        for &(k, q) in &self.map_a {
-            v[q] = a.nzval[k];
-        }
-        for (i, &r) in self.kept.iter().enumerate() {
-            v[self.diag_z[i]] = -w[r];
-        }
-        for (&q, &val) in self.soc_block.iter().zip(w2) {
-            v[q] -= val;
-        }
-        self.reg_vals.copy_from_slice(v);
-        for &q in &self.diag_z {
-            self.reg_vals[q] -= STATIC_REG;
-        }
-        let (n, dim) = (self.n, self.kkt.n);
-        let opts = || {
-            let signs: Vec<i8> = (0..dim).map(|i| if i < n { 1 } else { -1 }).collect();
-            QDLDLSettingsBuilder::default()
-                .Dsigns(signs)
-                .regularize_enable(true)
-                .regularize_eps(1e-13)
-                .regularize_delta(2e-7)
-                .build()
-                .expect("qdldl settings")
-        };
-        let usable = |f: &QDLDLFactorisation<f64>| f.D.iter().all(|d| d.is_finite() && *d != 0.0);
-        // factor_cached refills from the matrix it is given: hand it the regularized
-        // values, then restore the unregularized ones kept for refinement.
-        std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
-        let ok = factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable);
-        std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
-        ok
-    }
-
-    /// Solve the Newton system for the residual targets `rx` (stationarity
-    /// right-hand side) and `h` (row right-hand sides, `a Δx − w Δz = h`), with the
-    /// weights `w` the system was factored for. Returns (Δx, Δz).
-    fn solve(
-        &mut self,
-        a: &CscMatrix<f64>,
-        w: &[f64],
-        rx: &[f64],
-        h: &[f64],
-    ) -> (Vec<f64>, Vec<f64>) {
-        let n = self.n;
-        let dim = self.kkt.n;
-        let mut rhs = vec![0.0; dim];
-        rhs[..n].copy_from_slice(rx);
-        for b in &self.bounds {
-            rhs[b.col] += a.nzval[b.nz] * h[b.row] / w[b.row];
-        }
-        for (i, &r) in self.kept.iter().enumerate() {
-            rhs[n + i] = h[r];
-        }
-        let fact = self.fact.as_mut().expect("factored before solving");
-        let mut u = rhs.clone();
-        fact.solve(&mut u);
-        let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-        let mut ku = vec![0.0; dim];
-        let mut last = f64::INFINITY;
-        for _ in 0..REFINE_STEPS {
-            sym_mul(&self.kkt, &u, &mut ku);
-            let mut r: Vec<f64> = rhs.iter().zip(&ku).map(|(a, b)| a - b).collect();
-            let res = r.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
-            if res <= REFINE_TOL || res > 0.5 * last {
-                break;
-            }
-            last = res;
-            fact.solve(&mut r);
-            u.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
-        }
-        let mut dz = vec![0.0; self.m];
-        for (i, &r) in self.kept.iter().enumerate() {
-            dz[r] = u[n + i];
-        }
-        for b in &self.bounds {
-            dz[b.row] = (a.nzval[b.nz] * u[b.col] - h[b.row]) / w[b.row];
-        }
-        u.truncate(n);
-        (u, dz)
-    }
-}
-
-/// Where the second-order cone's rows sit: `[start, start + dim)`, the last rows.
-#[derive(Clone, Copy)]
-struct Soc {
-    start: usize,
-    dim: usize,
-}
 
 /// The interior-point method as a [`QpSolver`] for one structure of zero,
 /// nonnegative and at most one second-order cone, in that row order.

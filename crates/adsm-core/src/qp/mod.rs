@@ -11,8 +11,9 @@
 //! data; `working_set.rs`: active sets), the first that solves it winning: the
 //! active-set solve on the previous subproblem's active set (`active_set.rs`, plain
 //! variant without cone), then an interior-point method with the bound rows
-//! eliminated from its linear systems (`interior_point.rs`; the second-order cone's
-//! algebra in `soc.rs`), then Clarabel's interior-point method (`clarabel.rs`). A
+//! eliminated from its linear systems (`interior_point.rs`; its Newton system in
+//! `newton_system.rs`, the second-order cone's algebra in `soc.rs`), then Clarabel's
+//! interior-point method (`clarabel.rs`). A
 //! solver reports its own `QpStatus`; the SQP sees only the step, the multipliers
 //! and whether they can be used.
 //!
@@ -22,6 +23,7 @@ mod active_set;
 mod chain;
 mod clarabel;
 mod interior_point;
+mod newton_system;
 mod soc;
 mod solver;
 mod subproblem;
