@@ -1,6 +1,7 @@
 //! adsm-core: the actuated dissipative spring-mass (ADSM) walking model of
 //! Li et al. (J. Biomech. 2019), its two-phase trapezoidal transcription, an SQP
-//! solver on Clarabel, and the results a biomechanist compares with measured GRF.
+//! solver (subproblems by a bound-eliminating interior point, Clarabel behind it), and
+//! the results a biomechanist compares with measured GRF.
 //!
 //! Public modules: [`params`] (validated inputs), [`model`] (dynamics, generic over
 //! the scalar; the leg's force law), [`transcription`] (variables, constraints, exact

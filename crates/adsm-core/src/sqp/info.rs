@@ -44,7 +44,8 @@ pub struct PhaseTimes {
     pub evaluation: f64,
     /// Hessian evaluation and convexification.
     pub hessian: f64,
-    /// Subproblems: Clarabel (setup and solve) and the active-set attempts.
+    /// Subproblems: the interior-point solves (setup and solve) and the active-set
+    /// attempts.
     pub subproblem: f64,
     /// The active-set attempts alone (accepted or not), part of `subproblem`.
     #[serde(default)]
@@ -60,7 +61,8 @@ pub struct PhaseTimes {
 pub struct SolveInfo {
     /// SQP iterations.
     pub iterations: usize,
-    /// Total Clarabel iterations.
+    /// Total interior-point iterations of the subproblems (of the solver that solved
+    /// each: the bound-eliminating interior point, or Clarabel where it gave up).
     pub qp_iterations: u64,
     /// Subproblems solved (elastic ones included).
     pub qp_solves: usize,
@@ -79,7 +81,8 @@ pub struct SolveInfo {
     #[serde(default)]
     pub kkt_factorizations: u64,
     /// The active-set solves were stopped for the rest of the solve after successive
-    /// tiny steps that did not converge (Clarabel solved the remaining subproblems).
+    /// tiny steps that did not converge (the interior point solved the remaining
+    /// subproblems).
     #[serde(default)]
     pub active_set_stopped: bool,
     /// Second-order corrections tried (one extra subproblem each).

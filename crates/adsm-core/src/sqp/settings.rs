@@ -33,12 +33,14 @@ pub struct Settings {
     /// double-support controls), where a larger δ caps each step at |∇L|/δ and the
     /// iterates creep (1e-6 took 150–180 iterations where 1e-8 takes ~55).
     pub hessian_reg: f64,
-    /// Clarabel tolerance for the subproblems. 1e-10.
+    /// Tolerance of the interior-point subproblem solves (the bound-eliminating one
+    /// and Clarabel behind it). 1e-10.
     pub qp_tol: f64,
-    /// Clarabel iteration limit per subproblem. 200.
+    /// Clarabel's iteration limit per subproblem (the bound-eliminating interior
+    /// point stops at 60 and hands over). 200.
     pub qp_max_iter: u32,
     /// Working sets the active-set solve of a subproblem tries (starting from the
-    /// previous subproblem's active set) before Clarabel solves it, where alpha > 0;
+    /// previous subproblem's active set) before the interior point solves it, where alpha > 0;
     /// 0 turns it off. 8: accepted attempts mostly take 1–5, and one round (an LDLᵀ
     /// factorization) costs about half an interior-point iteration.
     #[serde(default = "default_active_set_rounds")]

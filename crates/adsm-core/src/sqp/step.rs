@@ -16,7 +16,7 @@ const RADIUS_CUT: f64 = 0.5;
 /// Smallest step box (scaled units).
 const MIN_RADIUS: f64 = 1e-6;
 /// Successive tiny steps (< 1e-6) from active-set subproblems after which the rest of
-/// a solve uses Clarabel alone (see the SQP loop).
+/// a solve uses the interior-point solvers alone (see the SQP loop).
 const ACTIVE_SET_STALLS: usize = 3;
 
 impl Sqp<'_> {
@@ -195,7 +195,8 @@ impl Sqp<'_> {
         // variable whose ∇L is not zero: the steps shrink to ~1e-7 while the KKT
         // test stalls at 1e-4..1e-3 (seen at k = 2e4, alpha = 0, before the active
         // set was restricted to alpha > 0: 1000 iterations; 23 with this rule).
-        // After ACTIVE_SET_STALLS such steps in a row Clarabel solves the rest.
+        // After ACTIVE_SET_STALLS such steps in a row the interior point solves the
+        // rest.
         if qp.on_active_set && dx < 1e-6 {
             it.active_set_stalls += 1;
             if it.active_set_stalls == ACTIVE_SET_STALLS {
