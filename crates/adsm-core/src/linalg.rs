@@ -59,6 +59,60 @@ pub(crate) fn factor_cached(
     }
 }
 
+/// y = K x for a symmetric K stored as its upper triangle.
+pub(crate) fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..k.n {
+        for p in k.colptr[j]..k.colptr[j + 1] {
+            let (i, v) = (k.rowval[p], k.nzval[p]);
+            y[i] += v * x[j];
+            if i != j {
+                y[j] += v * x[i];
+            }
+        }
+    }
+}
+
+/// A factorization whose pivots can be divided by.
+pub(crate) fn usable_pivots(f: &QDLDLFactorisation<f64>) -> bool {
+    f.D.iter().all(|d| d.is_finite() && *d != 0.0)
+}
+
+/// (row, column) pairs of a pattern.
+pub(crate) type Pairs = Vec<(usize, usize)>;
+
+/// The first pairs of a KKT pattern `[P + diagonal, Aᵀ; A, ·]` in the upper
+/// triangle: P's entries (upper triangle, its first `n` columns), the diagonal of the
+/// first `n` columns, then each entry of A in a row that `row_at` places (its KKT
+/// column, beyond n). Returns the pairs, the number of P's, and for each pair of A
+/// (entry of A, row of A).
+pub(crate) fn kkt_pairs(
+    p: &CscMatrix<f64>,
+    a: &CscMatrix<f64>,
+    n: usize,
+    row_at: impl Fn(usize) -> Option<usize>,
+) -> (Pairs, usize, Pairs) {
+    let mut pairs: Pairs = Vec::new();
+    for j in 0..n {
+        for k in p.colptr[j]..p.colptr[j + 1] {
+            pairs.push((p.rowval[k], j));
+        }
+    }
+    let n_p = pairs.len();
+    pairs.extend((0..n).map(|j| (j, j)));
+    let mut a_src = Vec::new();
+    for j in 0..n {
+        for k in a.colptr[j]..a.colptr[j + 1] {
+            let r = a.rowval[k];
+            if let Some(col) = row_at(r) {
+                a_src.push((k, r));
+                pairs.push((j, col));
+            }
+        }
+    }
+    (pairs, n_p, a_src)
+}
+
 /// Build a CSC pattern from (row, col) pairs; returns the matrix (zeros) and, for each
 /// input pair, its position in `nzval`. Pairs are bucketed by column (a counting
 /// sort) and each column's rows sorted: O(nnz + n) plus the short per-column sorts,

@@ -20,7 +20,7 @@
 
 use super::solver::{QpProblem, QpSolution, QpSolver, QpStatus};
 use super::working_set::{ActiveSet, Layout};
-use crate::linalg::{factor_cached, pattern};
+use crate::linalg::{factor_cached, kkt_pairs, pattern, sym_mul, usable_pivots};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
@@ -63,25 +63,6 @@ pub(crate) struct ActiveSetSolver {
     pub factorizations: usize,
 }
 
-/// y = K x for a symmetric K stored as its upper triangle.
-fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().for_each(|v| *v = 0.0);
-    for j in 0..k.n {
-        for p in k.colptr[j]..k.colptr[j + 1] {
-            let (i, v) = (k.rowval[p], k.nzval[p]);
-            y[i] += v * x[j];
-            if i != j {
-                y[j] += v * x[i];
-            }
-        }
-    }
-}
-
-/// A factorization whose pivots can be divided by.
-fn usable(f: &QDLDLFactorisation<f64>) -> bool {
-    f.D.iter().all(|d| d.is_finite() && *d != 0.0)
-}
-
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
 }
@@ -95,24 +76,8 @@ impl ActiveSetSolver {
             "plain layout: P and A have n_x columns"
         );
         let n_c = lay.n_c();
-        let mut pairs: Vec<(usize, usize)> = Vec::new();
-        for j in 0..n_x {
-            for k in p.colptr[j]..p.colptr[j + 1] {
-                pairs.push((p.rowval[k], j));
-            }
-        }
-        let n_p = pairs.len();
-        pairs.extend((0..n_x).map(|i| (i, i)));
-        let mut a_src = Vec::new();
-        for j in 0..n_x {
-            for k in a.colptr[j]..a.colptr[j + 1] {
-                let r = a.rowval[k];
-                if r < lay.row_bound0 {
-                    a_src.push((k, r));
-                    pairs.push((j, n_x + r));
-                }
-            }
-        }
+        let (mut pairs, n_p, a_src) =
+            kkt_pairs(p, a, n_x, |r| (r < lay.row_bound0).then_some(n_x + r));
         let n_a_end = pairs.len();
         for (k, &i) in lay.free.iter().enumerate() {
             pairs.push((i, n_x + lay.row_bound0 + k));
@@ -176,7 +141,7 @@ impl ActiveSetSolver {
                 .build()
                 .expect("qdldl settings")
         };
-        factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable)
+        factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable_pivots)
     }
 
     /// Refine u towards K u = rhs for the unregularized K (active dual diagonal 0),

@@ -15,7 +15,8 @@
 //! on the second-order cone. The pattern is fixed per structure (QDLDL's ordering and
 //! symbolic analysis once); each solve is refined against the unregularized matrix.
 
-use crate::linalg::{factor_cached, pattern};
+pub(super) use crate::linalg::sym_mul;
+use crate::linalg::{factor_cached, kkt_pairs, pattern, usable_pivots};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
@@ -80,20 +81,6 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// y = K x for a symmetric K stored as its upper triangle.
-pub(super) fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().for_each(|v| *v = 0.0);
-    for j in 0..k.n {
-        for p in k.colptr[j]..k.colptr[j + 1] {
-            let (i, v) = (k.rowval[p], k.nzval[p]);
-            y[i] += v * x[j];
-            if i != j {
-                y[j] += v * x[i];
-            }
-        }
-    }
-}
-
 /// y = A x.
 pub(super) fn a_mul(a: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
     y.iter_mut().for_each(|v| *v = 0.0);
@@ -145,24 +132,9 @@ impl Reduced {
         for (i, &r) in kept.iter().enumerate() {
             kkt_row[r] = n + i;
         }
-        let mut pairs: Vec<(usize, usize)> = Vec::new();
-        for j in 0..n {
-            for k in p.colptr[j]..p.colptr[j + 1] {
-                pairs.push((p.rowval[k], j));
-            }
-        }
-        let n_p = pairs.len();
-        pairs.extend((0..n).map(|j| (j, j)));
-        let mut a_src = Vec::new();
-        for j in 0..n {
-            for k in a.colptr[j]..a.colptr[j + 1] {
-                let r = a.rowval[k];
-                if kkt_row[r] != usize::MAX {
-                    a_src.push(k);
-                    pairs.push((j, kkt_row[r]));
-                }
-            }
-        }
+        let (mut pairs, n_p, a_src) = kkt_pairs(p, a, n, |r| {
+            (kkt_row[r] != usize::MAX).then_some(kkt_row[r])
+        });
         let n_a_end = pairs.len();
         pairs.extend((0..kept.len()).map(|i| (n + i, n + i)));
         let n_diag_end = pairs.len();
@@ -178,7 +150,7 @@ impl Reduced {
         let map_a = a_src
             .iter()
             .zip(&pos[n + n_p..n_a_end])
-            .map(|(&k, &q)| (k, q))
+            .map(|(&(k, _), &q)| (k, q))
             .collect();
         let nnz = kkt.nzval.len();
         Reduced {
@@ -241,11 +213,10 @@ impl Reduced {
                 .build()
                 .expect("qdldl settings")
         };
-        let usable = |f: &QDLDLFactorisation<f64>| f.D.iter().all(|d| d.is_finite() && *d != 0.0);
         // factor_cached refills from the matrix it is given: hand it the regularized
         // values, then restore the unregularized ones kept for refinement.
         std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
-        let ok = factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable);
+        let ok = factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable_pivots);
         std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
         ok
     }
