@@ -756,15 +756,7 @@ mod tests {
             // Objective values agree to 2e-11 and τ to 2.2e-7 here; along the case's
             // flat directions (curvature 1e-6) the steps differ by up to 3.5e-6 and
             // the multipliers by 4e-6, both solvers within their tolerance.
-            assert!(max_diff(&ip.d, &cl.d) < 1e-5, "seed {seed}: step");
-            assert!(
-                max_diff(&ip.lam, &cl.lam) < IP_MULTIPLIER_TOL,
-                "seed {seed}: rows"
-            );
-            assert!(
-                max_diff(&ip.z_bound, &cl.z_bound) < IP_MULTIPLIER_TOL,
-                "seed {seed}: bounds"
-            );
+            assert_same_solution(seed, &ip, &cl, 1e-5);
         }
     }
 
@@ -786,6 +778,20 @@ mod tests {
     /// point's steps are within 4.3e-7 and Clarabel's within 5.3e-9.
     const IP_STEP_TOL: f64 = 1e-6;
     const IP_MULTIPLIER_TOL: f64 = 1e-4;
+
+    /// Two solutions agree: steps within `step_tol`, row and bound multipliers within
+    /// [`IP_MULTIPLIER_TOL`].
+    fn assert_same_solution(seed: u64, ip: &QpResult, cl: &QpResult, step_tol: f64) {
+        assert!(max_diff(&ip.d, &cl.d) < step_tol, "seed {seed}: step");
+        assert!(
+            max_diff(&ip.lam, &cl.lam) < IP_MULTIPLIER_TOL,
+            "seed {seed}: rows"
+        );
+        assert!(
+            max_diff(&ip.z_bound, &cl.z_bound) < IP_MULTIPLIER_TOL,
+            "seed {seed}: bounds"
+        );
+    }
 
     /// The residuals and duality gap of a solution of `cs`: stationarity of the
     /// step, the worst violated row or bound, and the complementarity.
@@ -850,15 +856,7 @@ mod tests {
                     e_ip < 1e-7 && e_cl < 1e-7,
                     "seed {seed}: KKT {e_ip:e} / {e_cl:e}"
                 );
-                assert!(max_diff(&ip.d, &cl.d) < IP_STEP_TOL, "seed {seed}: step");
-                assert!(
-                    max_diff(&ip.lam, &cl.lam) < IP_MULTIPLIER_TOL,
-                    "seed {seed}: rows"
-                );
-                assert!(
-                    max_diff(&ip.z_bound, &cl.z_bound) < IP_MULTIPLIER_TOL,
-                    "seed {seed}: bounds"
-                );
+                assert_same_solution(seed, &ip, &cl, IP_STEP_TOL);
             }
         }
     }
