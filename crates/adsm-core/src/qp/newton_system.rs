@@ -172,7 +172,8 @@ impl Reduced {
 
     /// Fill and factor the system for the row weights `w` (s/z on the nonnegative
     /// rows, 0 on the equalities and the cone) and the cone's `W²` (upper triangle,
-    /// see [`soc::NtScaling::squared_upper`]). False where the factorization fails.
+    /// see [`super::soc::NtScaling::squared_upper`]). False where the factorization
+    /// fails.
     pub(super) fn factor(
         &mut self,
         p: &CscMatrix<f64>,
