@@ -634,9 +634,32 @@ mod tests {
         guess: Option<&ActiveSet>,
         chain: SolverChain,
     ) -> QpResult {
+        solve_case(cs, None, rounds, guess, chain)
+    }
+
+    /// Build the subproblem structure of `cs` (with J_f's cone where given) and solve
+    /// it once.
+    fn solve_case(
+        cs: &Case,
+        cone: Option<ConeData>,
+        rounds: usize,
+        guess: Option<&ActiveSet>,
+        chain: SolverChain,
+    ) -> QpResult {
         let mut sub = Subproblem::new(
-            cs.n, cs.n_eq, cs.n_rows, &cs.fixed, &cs.hess, &cs.jac, None, None, false, 1e-10, 200,
-            rounds, chain,
+            cs.n,
+            cs.n_eq,
+            cs.n_rows,
+            &cs.fixed,
+            &cs.hess,
+            &cs.jac,
+            cone.as_ref().map(|c| (c.jac, c.r.len())),
+            None,
+            false,
+            1e-10,
+            200,
+            rounds,
+            chain,
         );
         let data = QpData {
             hess: &cs.hess,
@@ -644,7 +667,7 @@ mod tests {
             grad: &cs.grad,
             c: &cs.c,
             jac: &cs.jac,
-            cone: None,
+            cone,
             dlo: &cs.dlo,
             dhi: &cs.dhi,
             lift_row: None,
@@ -681,39 +704,13 @@ mod tests {
     /// Returns (result, the model's objective ½dᵀ(H + δI)d + gᵀd + τ).
     fn solve_cone(cs: &Case, seed: u64, chain: SolverChain) -> (QpResult, f64) {
         let (r, cj) = cone_data(cs, seed);
-        let n_r = r.len();
-        let mut sub = Subproblem::new(
-            cs.n,
-            cs.n_eq,
-            cs.n_rows,
-            &cs.fixed,
-            &cs.hess,
-            &cs.jac,
-            Some((&cj, n_r)),
-            None,
-            false,
-            1e-10,
-            200,
-            0,
-            chain,
-        );
-        let data = QpData {
-            hess: &cs.hess,
-            reg: 1e-8,
-            grad: &cs.grad,
-            c: &cs.c,
-            jac: &cs.jac,
-            cone: Some(ConeData {
-                r: &r,
-                jac: &cj,
-                sqrt_eps: 0.5,
-                weight: 1.0,
-            }),
-            dlo: &cs.dlo,
-            dhi: &cs.dhi,
-            lift_row: None,
+        let cone = ConeData {
+            r: &r,
+            jac: &cj,
+            sqrt_eps: 0.5,
+            weight: 1.0,
         };
-        let res = sub.solve(&data, 0.0, None);
+        let res = solve_case(cs, Some(cone), 0, None, chain);
         let d = &res.d;
         let mut f = res.tau;
         for ((&i, &j), &v) in cs.hess.rows.iter().zip(&cs.hess.cols).zip(&cs.hess.vals) {
