@@ -140,6 +140,44 @@ impl Cones {
     }
 }
 
+/// One solve of the Newton system for the target Wξ (`wxi`, per row): the rows'
+/// right-hand side is `−r_p − Wξ`, and the slack step `Δs = Wξ − W²Δz` (W² = w on the
+/// nonnegative rows, the NT scaling's on the cone, 0 on the equalities). Returns
+/// (Δx, Δz, Δs).
+#[allow(clippy::too_many_arguments)]
+fn newton_step(
+    sys: &mut Reduced,
+    a: &clarabel::algebra::CscMatrix<f64>,
+    w: &[f64],
+    nt: Option<&soc::NtScaling>,
+    cones: &Cones,
+    mrx: &[f64],
+    rp: &[f64],
+    wxi: &[f64],
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let m = rp.len();
+    let h: Vec<f64> = (0..m).map(|r| -rp[r] - wxi[r]).collect();
+    let (dx, dz) = sys.solve(a, w, mrx, &h);
+    let nn = cones.n_zero..cones.nn_end;
+    let mut ds: Vec<f64> = (0..m)
+        .map(|r| {
+            if nn.contains(&r) {
+                wxi[r] - w[r] * dz[r]
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    if let Some(nt) = nt {
+        let sr = cones.soc_range();
+        let w2dz = nt.apply(&nt.apply(&dz[sr.clone()]));
+        for (k, r) in sr.enumerate() {
+            ds[r] = wxi[r] - w2dz[k];
+        }
+    }
+    (dx, dz, ds)
+}
+
 impl QpSolver for InteriorPointQp {
     fn solve(&mut self, qp: &QpProblem, _guess: Option<&ActiveSet>) -> QpSolution {
         let (p, q, a, b) = (qp.p, qp.q.as_slice(), qp.a, qp.b.as_slice());
@@ -249,25 +287,10 @@ impl QpSolver for InteriorPointQp {
             // ξ = λ \ (−r_c): Δs = Wξ − W²Δz, so A Δx − W²Δz = −r_p − Wξ.
             //
             // Predictor (affine scaling, r_c = λ∘λ): ξ = −λ, Wξ = −s.
-            let h: Vec<f64> = (0..m)
-                .map(|r| if r < n_zero { -rp[r] } else { -rp[r] + s[r] })
+            let wxi_a: Vec<f64> = (0..m)
+                .map(|r| if r < n_zero { 0.0 } else { -s[r] })
                 .collect();
-            let (_, dz_a) = sys.solve(a, &w, &mrx, &h);
-            let mut ds_a: Vec<f64> = (0..m)
-                .map(|r| {
-                    if nn.contains(&r) {
-                        -s[r] - w[r] * dz_a[r]
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            if let Some(nt) = &nt {
-                let w2dz = nt.apply(&nt.apply(&dz_a[sr.clone()]));
-                for (k, r) in sr.clone().enumerate() {
-                    ds_a[r] = -s[r] - w2dz[k];
-                }
-            }
+            let (_, dz_a, ds_a) = newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi_a);
             let alpha_a = cones.max_step(&s, &ds_a, &z, &dz_a);
             let mu_a = if degree > 0 {
                 (n_zero..m)
@@ -304,23 +327,7 @@ impl QpSolver for InteriorPointQp {
                     wxi[r] = wx[k];
                 }
             }
-            let h: Vec<f64> = (0..m).map(|r| -rp[r] - wxi[r]).collect();
-            let (dx, dz) = sys.solve(a, &w, &mrx, &h);
-            let mut ds: Vec<f64> = (0..m)
-                .map(|r| {
-                    if nn.contains(&r) {
-                        wxi[r] - w[r] * dz[r]
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            if let Some(nt) = &nt {
-                let w2dz = nt.apply(&nt.apply(&dz[sr.clone()]));
-                for (k, r) in sr.clone().enumerate() {
-                    ds[r] = wxi[r] - w2dz[k];
-                }
-            }
+            let (dx, dz, ds) = newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi);
             let alpha = (STEP_FRACTION * cones.max_step(&s, &ds, &z, &dz)).min(1.0);
             if !(alpha.is_finite()) || alpha < 1e-10 {
                 return failed(iter + 1);
