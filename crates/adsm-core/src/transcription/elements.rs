@@ -97,29 +97,65 @@ impl<P: Param> Physics<P> {
     pub(crate) fn power_mid_ds<D: ScalarOver<P>>(&self, v: &[D; 17], leg: usize) -> D {
         let za: [D; 8] = std::array::from_fn(|i| v[i]);
         let zb: [D; 8] = std::array::from_fn(|i| v[8 + i]);
-        let h = self.h_of(Phase::Ds, v[16]);
-        let zero = D::from(0.0);
-        let fa = self.model.rhs_ds(&za, zero, zero);
-        let fb = self.model.rhs_ds(&zb, zero, zero);
-        let com: [D; 4] = std::array::from_fn(|k| hermite_mid(za[k], zb[k], fa[k], fb[k], h));
-        let (is, isd) = if leg == 1 { (4, 5) } else { (6, 7) };
-        let s = hermite_mid(za[is], zb[is], za[isd], zb[isd], h);
-        let sd = (za[isd] + zb[isd]) * 0.5;
-        self.model.leg_power(&com, s, sd, self.model.foot_x(leg))
+        let m = self.mid_ds(&za, &zb, v[16], leg);
+        self.mid_power(&m, self.model.foot_x(leg))
     }
 
     /// Power of leg 1 at the midpoint of an SS interval: v = (z_j(6), z_{j+1}(6), T_DS).
     pub(crate) fn power_mid_ss<D: ScalarOver<P>>(&self, v: &[D; 13]) -> D {
         let za: [D; 6] = std::array::from_fn(|i| v[i]);
         let zb: [D; 6] = std::array::from_fn(|i| v[6 + i]);
-        let h = self.h_of(Phase::Ss, v[12]);
+        let m = self.mid_ss(&za, &zb, v[12]);
+        self.mid_power(&m, self.model.foot_x(1))
+    }
+
+    /// What a leg's midpoint power sees in a DS interval: the interpolant's
+    /// (x, y, ẋ, ẏ, s, ṡ) of leg `leg` at the midpoint, from both nodes' states and T_DS.
+    pub(crate) fn mid_ds<D: ScalarOver<P>>(
+        &self,
+        za: &[D; 8],
+        zb: &[D; 8],
+        tds: D,
+        leg: usize,
+    ) -> [D; 6] {
+        let h = self.h_of(Phase::Ds, tds);
         let zero = D::from(0.0);
-        let fa = self.model.rhs_ss(&za, zero);
-        let fb = self.model.rhs_ss(&zb, zero);
+        let fa = self.model.rhs_ds(za, zero, zero);
+        let fb = self.model.rhs_ds(zb, zero, zero);
+        let (is, isd) = if leg == 1 { (4, 5) } else { (6, 7) };
+        Self::mid_values(za, zb, &fa, &fb, h, is, isd)
+    }
+
+    /// The same for leg 1 in an SS interval.
+    pub(crate) fn mid_ss<D: ScalarOver<P>>(&self, za: &[D; 6], zb: &[D; 6], tds: D) -> [D; 6] {
+        let h = self.h_of(Phase::Ss, tds);
+        let zero = D::from(0.0);
+        let fa = self.model.rhs_ss(za, zero);
+        let fb = self.model.rhs_ss(zb, zero);
+        Self::mid_values(za, zb, &fa, &fb, h, 4, 5)
+    }
+
+    /// Hermite midpoints of the CoM state and of the leg's s (whose rate is ṡ), and ṡ's
+    /// trapezoidal midpoint.
+    fn mid_values<D: ScalarOver<P>, const NS: usize>(
+        za: &[D; NS],
+        zb: &[D; NS],
+        fa: &[D; NS],
+        fb: &[D; NS],
+        h: D,
+        is: usize,
+        isd: usize,
+    ) -> [D; 6] {
         let com: [D; 4] = std::array::from_fn(|k| hermite_mid(za[k], zb[k], fa[k], fb[k], h));
-        let s = hermite_mid(za[4], zb[4], za[5], zb[5], h);
-        let sd = (za[5] + zb[5]) * 0.5;
-        self.model.leg_power(&com, s, sd, self.model.foot_x(1))
+        let s = hermite_mid(za[is], zb[is], za[isd], zb[isd], h);
+        let sd = (za[isd] + zb[isd]) * 0.5;
+        [com[0], com[1], com[2], com[3], s, sd]
+    }
+
+    /// A leg's power from its midpoint values m = (x, y, ẋ, ẏ, s, ṡ).
+    pub(crate) fn mid_power<D: ScalarOver<P>>(&self, m: &[D; 6], foot: P) -> D {
+        self.model
+            .leg_power(&[m[0], m[1], m[2], m[3]], m[4], m[5], foot)
     }
 
     /// J_f residual r_i = sqrt(w_i)·D2_i: v = (s, ṡ) of samples i−1, i, i+1, then T_DS.
