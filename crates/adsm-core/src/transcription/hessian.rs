@@ -100,12 +100,11 @@ impl Transcription {
                         let j = pt / 2;
                         if j < l.n_ds {
                             let idx = l.ds_mid_vars(j);
-                            let (idx, h) =
-                                element_hessian!(x, idx, |v| self.power_mid_ds(v, leg) * mu);
+                            let h = self.power_mid_ds_hessian(&gather(&x, &idx), leg) * mu;
                             self.push_psd(out, &idx, h);
                         } else {
                             let idx = l.ss_mid_vars(j);
-                            let (idx, h) = element_hessian!(x, idx, |v| self.power_mid_ss(v) * mu);
+                            let h = self.power_mid_ss_hessian(&gather(&x, &idx)) * mu;
                             self.push_psd(out, &idx, h);
                         }
                     }

@@ -73,6 +73,7 @@ mod constraints;
 mod elements;
 mod hessian;
 mod layout;
+mod mid_hessian;
 mod objective;
 mod parametric;
 mod problem;

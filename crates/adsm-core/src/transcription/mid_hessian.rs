@@ -1,0 +1,210 @@
+//! Exact Hessians of the midpoint power elements by the chain rule.
+//!
+//! A leg's power at an interval's midpoint sees both nodes' states and T_DS (17
+//! variables in double support, 13 in single support), but only through the six
+//! midpoint values m = (x, y, ẋ, ẏ, s, ṡ) of the interpolant: P(v) = P̂(m(v)). Dual
+//! numbers of second order over all of v cost O(17²) per operation, and these elements
+//! were 70 % of the Lagrangian Hessian's evaluation. Here
+//!
+//! ```text
+//! ∇²P = J_mᵀ ∇²P̂ J_m + Σ_k ∂P̂/∂m_k · ∇²m_k
+//! ```
+//!
+//! with ∇²P̂ from dual numbers over the six m, and m's first and second derivatives
+//! from two passes of dual numbers over one node's state and T_DS each. Two passes
+//! suffice because the interpolant is a sum of one part per node,
+//! `(a + b)/2 + h(T_DS)·(ḟ(z_a) − ḟ(z_b))/8`: no second derivative couples z_a and z_b.
+//! Both passes see the whole dependence on T_DS (the other node held fixed), so
+//! ∂m/∂T_DS and ∂²m/∂T_DS² are taken from the first one.
+
+use super::elements::Physics;
+use super::problem::Transcription;
+use crate::model::ScalarOver;
+use nalgebra::{Const, SMatrix};
+use num_dual::Dual2SVec64;
+
+/// The midpoint map of one interval kind (`NS` state variables per node) and the
+/// leg's power of it.
+trait MidMap<const NS: usize> {
+    fn mid<D: ScalarOver<f64>>(&self, za: &[D; NS], zb: &[D; NS], tds: D) -> [D; 6];
+    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D;
+}
+
+/// Leg `leg`'s midpoint in a double-support interval.
+struct DsMid<'a>(&'a Physics<f64>, usize);
+/// Leg 1's midpoint in a single-support interval.
+struct SsMid<'a>(&'a Physics<f64>);
+
+impl MidMap<8> for DsMid<'_> {
+    fn mid<D: ScalarOver<f64>>(&self, za: &[D; 8], zb: &[D; 8], tds: D) -> [D; 6] {
+        self.0.mid_ds(za, zb, tds, self.1)
+    }
+    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
+        self.0.mid_power(m, self.0.model.foot_x(self.1))
+    }
+}
+
+impl MidMap<6> for SsMid<'_> {
+    fn mid<D: ScalarOver<f64>>(&self, za: &[D; 6], zb: &[D; 6], tds: D) -> [D; 6] {
+        self.0.mid_ss(za, zb, tds)
+    }
+    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
+        self.0.mid_power(m, self.0.model.foot_x(1))
+    }
+}
+
+impl Transcription {
+    /// Exact Hessian of [`Physics::power_mid_ds`] at v = (z_j(8), z_{j+1}(8), T_DS).
+    pub(super) fn power_mid_ds_hessian(&self, v: &[f64; 17], leg: usize) -> SMatrix<f64, 17, 17> {
+        mid_power_hessian::<_, 8, 9, 17>(&DsMid(&self.physics(), leg), v)
+    }
+
+    /// Exact Hessian of [`Physics::power_mid_ss`] at v = (z_j(6), z_{j+1}(6), T_DS).
+    pub(super) fn power_mid_ss_hessian(&self, v: &[f64; 13]) -> SMatrix<f64, 13, 13> {
+        mid_power_hessian::<_, 6, 7, 13>(&SsMid(&self.physics()), v)
+    }
+}
+
+/// First and second derivatives of m over one node's state and T_DS (`NV` = NS + 1
+/// variables, T_DS last), the other node's state held at its value.
+fn mid_pass<M: MidMap<NS>, const NS: usize, const NV: usize>(
+    map: &M,
+    za: &[f64; NS],
+    zb: &[f64; NS],
+    tds: f64,
+    node_b: bool,
+) -> [(SMatrix<f64, 1, NV>, SMatrix<f64, NV, NV>); 6] {
+    let seeded = |z: &[f64; NS]| -> [Dual2SVec64<NV>; NS] {
+        std::array::from_fn(|i| Dual2SVec64::<NV>::from_re(z[i]).derivative(i))
+    };
+    let fixed = |z: &[f64; NS]| -> [Dual2SVec64<NV>; NS] {
+        std::array::from_fn(|i| Dual2SVec64::<NV>::from_re(z[i]))
+    };
+    let t = Dual2SVec64::<NV>::from_re(tds).derivative(NS);
+    let m = if node_b {
+        map.mid(&fixed(za), &seeded(zb), t)
+    } else {
+        map.mid(&seeded(za), &fixed(zb), t)
+    };
+    m.map(|mk| {
+        (
+            mk.v1.unwrap_generic(Const::<1>, Const::<NV>),
+            mk.v2.unwrap_generic(Const::<NV>, Const::<NV>),
+        )
+    })
+}
+
+/// The Hessian of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
+fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const NV: usize, const N: usize>(
+    map: &M,
+    v: &[f64; N],
+) -> SMatrix<f64, N, N> {
+    debug_assert!(NV == NS + 1 && N == 2 * NS + 1);
+    let za: [f64; NS] = std::array::from_fn(|i| v[i]);
+    let zb: [f64; NS] = std::array::from_fn(|i| v[NS + i]);
+    let tds = v[N - 1];
+    // P̂'s gradient and Hessian at m
+    let m = map.mid(&za, &zb, tds);
+    let md: [Dual2SVec64<6>; 6] =
+        std::array::from_fn(|k| Dual2SVec64::<6>::from_re(m[k]).derivative(k));
+    let p = map.power(&md);
+    let g = p.v1.unwrap_generic(Const::<1>, Const::<6>);
+    let hp = p.v2.unwrap_generic(Const::<6>, Const::<6>);
+    let pa = mid_pass::<M, NS, NV>(map, &za, &zb, tds, false);
+    let pb = mid_pass::<M, NS, NV>(map, &za, &zb, tds, true);
+    // J_m over v: node a's columns and T_DS's from pass a, node b's from pass b
+    let mut jm = SMatrix::<f64, 6, N>::zeros();
+    for k in 0..6 {
+        for i in 0..NS {
+            jm[(k, i)] = pa[k].0[i];
+            jm[(k, NS + i)] = pb[k].0[i];
+        }
+        jm[(k, N - 1)] = pa[k].0[NS];
+    }
+    let mut h = jm.transpose() * hp * jm;
+    // Σ_k g_k ∇²m_k: the (z_a, T_DS) block from pass a, the (z_b, T_DS) block from
+    // pass b without its (T_DS, T_DS) entry, which is pass a's again
+    let col = |i: usize, b: bool| {
+        if i == NS {
+            N - 1
+        } else if b {
+            NS + i
+        } else {
+            i
+        }
+    };
+    for k in 0..6 {
+        let gk = g[k];
+        if gk == 0.0 {
+            continue;
+        }
+        for (second, b) in [(&pa[k].1, false), (&pb[k].1, true)] {
+            for i in 0..NV {
+                for j in 0..NV {
+                    if !(b && i == NS && j == NS) {
+                        h[(col(i, b), col(j, b))] += gk * second[(i, j)];
+                    }
+                }
+            }
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+    use nalgebra::SVector;
+    use num_dual::hessian;
+
+    fn assert_same<const N: usize>(what: &str, a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>) {
+        let scale = b.amax().max(1.0);
+        let err = (a - b).amax();
+        assert!(err <= 1e-12 * scale, "{what}: |Δ| {err:e} against {scale:e}");
+    }
+
+    /// Both chain-rule Hessians equal num-dual's over all of the element's variables,
+    /// at states off the trajectory (both legs loaded and unloaded, either sign of ṡ).
+    #[test]
+    fn chain_rule_hessians_equal_the_full_dual_numbers() {
+        let p = Params::builder().k(5e4).c(2e4).build().expect("params");
+        let tr = Transcription::new(&p);
+        let ph = tr.physics();
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for _ in 0..20 {
+            let node = |r: &mut dyn FnMut() -> f64| -> [f64; 8] {
+                [
+                    0.1 * r(),
+                    0.95 + 0.05 * r(),
+                    1.2 + 0.5 * r(),
+                    0.3 * r(),
+                    -0.02 + 0.04 * r(),
+                    0.6 * r(),
+                    -0.02 + 0.04 * r(),
+                    0.6 * r(),
+                ]
+            };
+            let (a, b) = (node(&mut rnd), node(&mut rnd));
+            let tds = 0.1 + 0.05 * rnd();
+            let v: [f64; 17] = std::array::from_fn(|i| if i < 8 { a[i] } else if i < 16 { b[i - 8] } else { tds });
+            for leg in [1, 2] {
+                let (_, _, want) = hessian(
+                    |sv: SVector<_, 17>| ph.power_mid_ds(&std::array::from_fn(|i| sv[i]), leg),
+                    &SVector::from(v),
+                );
+                assert_same(&format!("DS leg {leg}"), &tr.power_mid_ds_hessian(&v, leg), &want);
+            }
+            let w: [f64; 13] = std::array::from_fn(|i| if i < 6 { a[i] } else if i < 12 { b[i - 6] } else { tds });
+            let (_, _, want) = hessian(
+                |sv: SVector<_, 13>| ph.power_mid_ss(&std::array::from_fn(|i| sv[i])),
+                &SVector::from(w),
+            );
+            assert_same("SS", &tr.power_mid_ss_hessian(&w), &want);
+        }
+    }
+}
