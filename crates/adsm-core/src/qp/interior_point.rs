@@ -7,7 +7,9 @@
 //! (the bounds) leave the Newton system as diagonal terms, as in an interior point
 //! with native bounds, so about 1547 unknowns are factored (`newton_system.rs`); J_f's
 //! second-order cone is scaled by Nesterov–Todd (`soc.rs`). Each iteration is
-//! Mehrotra's predictor–corrector: one factorization and two refined solves.
+//! Mehrotra's predictor–corrector: one factorization and two solves, the corrector's
+//! refined (the predictor's direction only sets the centring: refining it cost 14 %
+//! more per iteration for the same iterations, measured over the cost-model set).
 //!
 //! Termination follows Clarabel's criteria (relative primal and dual residuals and
 //! the duality gap, absolute or relative, below the subproblem tolerance). Where it
@@ -142,8 +144,8 @@ impl Cones {
 
 /// One solve of the Newton system for the target Wξ (`wxi`, per row): the rows'
 /// right-hand side is `−r_p − Wξ`, and the slack step `Δs = Wξ − W²Δz` (W² = w on the
-/// nonnegative rows, the NT scaling's on the cone, 0 on the equalities). Returns
-/// (Δx, Δz, Δs).
+/// nonnegative rows, the NT scaling's on the cone, 0 on the equalities), refined
+/// where `refine`. Returns (Δx, Δz, Δs).
 #[allow(clippy::too_many_arguments)]
 fn newton_step(
     sys: &mut Reduced,
@@ -154,10 +156,11 @@ fn newton_step(
     mrx: &[f64],
     rp: &[f64],
     wxi: &[f64],
+    refine: bool,
 ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let m = rp.len();
     let h: Vec<f64> = (0..m).map(|r| -rp[r] - wxi[r]).collect();
-    let (dx, dz) = sys.solve(a, w, mrx, &h);
+    let (dx, dz) = sys.solve(a, w, mrx, &h, refine);
     let nn = cones.n_zero..cones.nn_end;
     let mut ds: Vec<f64> = (0..m)
         .map(|r| {
@@ -214,7 +217,7 @@ impl QpSolver for InteriorPointQp {
             return failed(0);
         }
         let mq: Vec<f64> = q.iter().map(|v| -v).collect();
-        let (mut x, mut z) = sys.solve(a, &w, &mq, b);
+        let (mut x, mut z) = sys.solve(a, &w, &mq, b, true);
         let mut ax = vec![0.0; m];
         a_mul(a, &x, &mut ax);
         let mut s: Vec<f64> = vec![0.0; m];
@@ -290,7 +293,8 @@ impl QpSolver for InteriorPointQp {
             let wxi_a: Vec<f64> = (0..m)
                 .map(|r| if r < n_zero { 0.0 } else { -s[r] })
                 .collect();
-            let (_, dz_a, ds_a) = newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi_a);
+            let (_, dz_a, ds_a) =
+                newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi_a, false);
             let alpha_a = cones.max_step(&s, &ds_a, &z, &dz_a);
             let mu_a = if degree > 0 {
                 (n_zero..m)
@@ -327,7 +331,7 @@ impl QpSolver for InteriorPointQp {
                     wxi[r] = wx[k];
                 }
             }
-            let (dx, dz, ds) = newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi);
+            let (dx, dz, ds) = newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi, true);
             let alpha = (STEP_FRACTION * cones.max_step(&s, &ds, &z, &dz)).min(1.0);
             if !(alpha.is_finite()) || alpha < 1e-10 {
                 return failed(iter + 1);

@@ -224,13 +224,15 @@ impl Reduced {
 
     /// Solve the Newton system for the residual targets `rx` (stationarity
     /// right-hand side) and `h` (row right-hand sides, `a Δx − w Δz = h`), with the
-    /// weights `w` the system was factored for. Returns (Δx, Δz).
+    /// weights `w` the system was factored for, refined (at most [`REFINE_STEPS`])
+    /// where `refine`. Returns (Δx, Δz).
     pub(super) fn solve(
         &mut self,
         a: &CscMatrix<f64>,
         w: &[f64],
         rx: &[f64],
         h: &[f64],
+        refine: bool,
     ) -> (Vec<f64>, Vec<f64>) {
         let n = self.n;
         let dim = self.kkt.n;
@@ -248,7 +250,8 @@ impl Reduced {
         let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         let mut ku = vec![0.0; dim];
         let mut last = f64::INFINITY;
-        for _ in 0..REFINE_STEPS {
+        let steps = if refine { REFINE_STEPS } else { 0 };
+        for _ in 0..steps {
             sym_mul(&self.kkt, &u, &mut ku);
             let mut r: Vec<f64> = rhs.iter().zip(&ku).map(|(a, b)| a - b).collect();
             let res = r.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;

@@ -161,7 +161,10 @@ mod tests {
     fn assert_same<const N: usize>(what: &str, a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>) {
         let scale = b.amax().max(1.0);
         let err = (a - b).amax();
-        assert!(err <= 1e-12 * scale, "{what}: |Δ| {err:e} against {scale:e}");
+        assert!(
+            err <= 1e-12 * scale,
+            "{what}: |Δ| {err:e} against {scale:e}"
+        );
     }
 
     /// Both chain-rule Hessians equal num-dual's over all of the element's variables,
@@ -173,7 +176,9 @@ mod tests {
         let ph = tr.physics();
         let mut seed = 7u64;
         let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
         for _ in 0..20 {
@@ -191,15 +196,35 @@ mod tests {
             };
             let (a, b) = (node(&mut rnd), node(&mut rnd));
             let tds = 0.1 + 0.05 * rnd();
-            let v: [f64; 17] = std::array::from_fn(|i| if i < 8 { a[i] } else if i < 16 { b[i - 8] } else { tds });
+            let v: [f64; 17] = std::array::from_fn(|i| {
+                if i < 8 {
+                    a[i]
+                } else if i < 16 {
+                    b[i - 8]
+                } else {
+                    tds
+                }
+            });
             for leg in [1, 2] {
                 let (_, _, want) = hessian(
                     |sv: SVector<_, 17>| ph.power_mid_ds(&std::array::from_fn(|i| sv[i]), leg),
                     &SVector::from(v),
                 );
-                assert_same(&format!("DS leg {leg}"), &tr.power_mid_ds_hessian(&v, leg), &want);
+                assert_same(
+                    &format!("DS leg {leg}"),
+                    &tr.power_mid_ds_hessian(&v, leg),
+                    &want,
+                );
             }
-            let w: [f64; 13] = std::array::from_fn(|i| if i < 6 { a[i] } else if i < 12 { b[i - 6] } else { tds });
+            let w: [f64; 13] = std::array::from_fn(|i| {
+                if i < 6 {
+                    a[i]
+                } else if i < 12 {
+                    b[i - 6]
+                } else {
+                    tds
+                }
+            });
             let (_, _, want) = hessian(
                 |sv: SVector<_, 13>| ph.power_mid_ss(&std::array::from_fn(|i| sv[i])),
                 &SVector::from(w),
