@@ -25,7 +25,8 @@
 //! Files: `problem.rs` (the [`Transcription`] with its bounds and scales),
 //! `layout.rs` (variable index map, row kinds), `scaling.rs`, `elements.rs` (the
 //! element functions), `constraints.rs`, `objective.rs` (J_w, J_f and J_f's norm
-//! model), `hessian.rs` (the Lagrangian Hessian and its clipped variant), `parametric.rs` (derivatives
+//! model), `hessian.rs` (the Lagrangian Hessian and its clipped variant), `mid_hessian.rs`
+//! (the midpoint powers' Hessians by the chain rule), `parametric.rs` (derivatives
 //! with respect to the parameters k, c, T, L_step and alpha, for sensitivities).
 
 /// Evaluate an element's values and, in Jacobian mode, its dense local Jacobian,
