@@ -121,17 +121,25 @@ impl Cones {
         }
         alpha
     }
-    /// Shift v's cone part into the interior (the +1 shift of the smallest element,
-    /// v₀ − ‖v₁‖ for the second-order cone).
-    fn shift_inside(&self, v: &mut [f64]) {
-        let lo = v[self.n_zero..self.nn_end]
-            .iter()
-            .fold(f64::INFINITY, |a, &x| a.min(x));
-        if lo <= 0.0 {
-            v[self.n_zero..self.nn_end]
-                .iter_mut()
-                .for_each(|x| *x += 1.0 - lo);
+    /// The cone's unit element over all m rows: 1 on the nonnegative rows, e₁ on the
+    /// second-order cone, 0 on the equalities.
+    fn unit(&self, m: usize) -> Vec<f64> {
+        let mut v = vec![0.0; m];
+        v[self.n_zero..self.nn_end]
+            .iter_mut()
+            .for_each(|x| *x = 1.0);
+        if let Some(c) = self.soc {
+            v[c.start] = 1.0;
         }
+        v
+    }
+    /// Move v's cone part into the interior: each nonnegative entry to at least 1,
+    /// and where the second-order part is not inside, v₀ shifted to the margin
+    /// v₀ − ‖v₁‖ = 1.
+    fn floor_inside(&self, v: &mut [f64]) {
+        v[self.n_zero..self.nn_end]
+            .iter_mut()
+            .for_each(|x| *x = x.max(1.0));
         let r = self.soc_range();
         if !r.is_empty() {
             let mg = soc::margin(&v[r.clone()]);
@@ -207,25 +215,19 @@ impl QpSolver for InteriorPointQp {
         let norm_q = norm2(q);
         let norm_b = norm2(b);
 
-        // Starting point: the solve with unit weights on the cone rows,
-        // P x + Aᵀz = −q, A x − z = b there (A x = b on the equalities), s = b − A x,
-        // then s and z shifted into the cone's interior.
+        // Starting point: x = 0 (the SQP's own iterate, d = 0), s = b floored at the
+        // cone's unit element, z = that unit element. Over the cost-model set this
+        // took 3313 interior-point iterations, against 3499 with s = b shifted by a
+        // constant (as below for the cone) and 3897 with Clarabel's start (the solve
+        // with unit weights on the cone rows, which costs a factorization more).
         let mut w = vec![0.0; m];
-        w[nn.clone()].iter_mut().for_each(|v| *v = 1.0);
-        let mut w2 = soc::identity_upper(sr.len());
-        if !sys.factor(p, a, &w, &w2) {
-            return failed(0);
-        }
-        let mq: Vec<f64> = q.iter().map(|v| -v).collect();
-        let (mut x, mut z) = sys.solve(a, &w, &mq, b, true);
+        let mut w2 = Vec::new();
+        let mut x = vec![0.0; n];
+        let mut z = cones.unit(m);
         let mut ax = vec![0.0; m];
-        a_mul(a, &x, &mut ax);
         let mut s: Vec<f64> = vec![0.0; m];
-        for r in n_zero..m {
-            s[r] = b[r] - ax[r];
-        }
-        cones.shift_inside(&mut s);
-        cones.shift_inside(&mut z);
+        s[n_zero..].copy_from_slice(&b[n_zero..]);
+        cones.floor_inside(&mut s);
 
         let mut px = vec![0.0; n];
         let mut atz = vec![0.0; n];

@@ -101,17 +101,6 @@ impl NtScaling {
     }
 }
 
-/// The identity's upper triangle in the order of [`NtScaling::squared_upper`].
-pub(crate) fn identity_upper(q: usize) -> Vec<f64> {
-    let mut out = Vec::with_capacity(q * (q + 1) / 2);
-    for i in 0..q {
-        for j in i..q {
-            out.push((i == j) as u8 as f64);
-        }
-    }
-    out
-}
-
 /// The Jordan product `u ∘ v = (uᵀv, u₀v₁ + v₀u₁)`.
 pub(crate) fn jordan(u: &[f64], v: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; u.len()];
