@@ -33,6 +33,12 @@ const STEP_FRACTION: f64 = 0.99;
 /// Clarabel, whose sparse form of W² does not grow so.
 const MAX_SOC_DIM: usize = 200;
 
+/// Floor of the multipliers a start takes over from the last subproblem of its
+/// structure (the SQP's consecutive subproblems are close). Over the cost-model set:
+/// 3313 interior-point iterations from z = 1, 2943 with this floor, 2990 with 0.3,
+/// 2844 with 0.05; 0.01 (2731) took the alpha = 0, k = 5e4 point to another optimum.
+const WARM_Z_FLOOR: f64 = 0.1;
+
 /// Iteration limit of this method (Clarabel, after it, has the structure's own).
 const MAX_ITER: u32 = 60;
 
@@ -44,6 +50,8 @@ pub(crate) struct InteriorPointQp {
     tol: f64,
     max_iter: u32,
     sys: Option<Reduced>,
+    /// The multipliers of this structure's last solved subproblem.
+    last_z: Option<Vec<f64>>,
 }
 
 impl InteriorPointQp {
@@ -77,6 +85,7 @@ impl InteriorPointQp {
             tol: setup.tol,
             max_iter: setup.max_iter.min(MAX_ITER),
             sys: None,
+            last_z: None,
         })
     }
 }
@@ -216,14 +225,21 @@ impl QpSolver for InteriorPointQp {
         let norm_b = norm2(b);
 
         // Starting point: x = 0 (the SQP's own iterate, d = 0), s = b floored at the
-        // cone's unit element, z = that unit element. Over the cost-model set this
-        // took 3313 interior-point iterations, against 3499 with s = b shifted by a
-        // constant (as below for the cone) and 3897 with Clarabel's start (the solve
-        // with unit weights on the cone rows, which costs a factorization more).
+        // cone's unit element, z = that unit element, or on the nonnegative rows the
+        // last subproblem's z floored at WARM_Z_FLOOR. Over the cost-model set, from
+        // z = 1 everywhere, this took 3313 interior-point iterations, against 3499
+        // with s = b shifted by a constant (as below for the cone) and 3897 with
+        // Clarabel's start (the solve with unit weights on the cone rows, which costs
+        // a factorization more).
         let mut w = vec![0.0; m];
         let mut w2 = Vec::new();
         let mut x = vec![0.0; n];
         let mut z = cones.unit(m);
+        if let Some(last) = self.last_z.as_ref().filter(|v| v.len() == m) {
+            for r in nn.clone() {
+                z[r] = last[r].max(WARM_Z_FLOOR);
+            }
+        }
         let mut ax = vec![0.0; m];
         let mut s: Vec<f64> = vec![0.0; m];
         s[n_zero..].copy_from_slice(&b[n_zero..]);
@@ -250,6 +266,7 @@ impl QpSolver for InteriorPointQp {
                 return failed(iter);
             }
             if (gap_abs < self.tol || gap_rel < self.tol) && res_p < self.tol && res_d < self.tol {
+                self.last_z = Some(z.clone());
                 return QpSolution {
                     status: QpStatus::Solved,
                     x,
