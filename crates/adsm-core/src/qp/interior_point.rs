@@ -35,9 +35,10 @@ const MAX_SOC_DIM: usize = 200;
 
 /// Floor of the multipliers a start takes over from the last subproblem of its
 /// structure (the SQP's consecutive subproblems are close). Over the cost-model set:
-/// 3313 interior-point iterations from z = 1, 2943 with this floor, 2990 with 0.3,
-/// 2844 with 0.05; 0.01 (2731) took the alpha = 0, k = 5e4 point to another optimum.
-const WARM_Z_FLOOR: f64 = 0.1;
+/// 3313 interior-point iterations from z = 1, 2844 with this floor, 2943 with 0.1
+/// (whose path at the (80, 160) mesh took 38 SQP iterations against 34), 2990 with
+/// 0.3; 0.01 (2731) took the alpha = 0, k = 5e4 point to another optimum.
+const WARM_Z_FLOOR: f64 = 0.05;
 
 /// Iteration limit of this method (Clarabel, after it, has the structure's own).
 const MAX_ITER: u32 = 60;
