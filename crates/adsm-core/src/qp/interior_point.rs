@@ -227,11 +227,10 @@ impl QpSolver for InteriorPointQp {
 
         // Starting point: x = 0 (the SQP's own iterate, d = 0), s = b floored at the
         // cone's unit element, z = that unit element, or on the nonnegative rows the
-        // last subproblem's z floored at WARM_Z_FLOOR. Over the cost-model set, from
+        // last subproblem's z floored at WARM_Z_FLOOR. Over the cost-model set, with
         // z = 1 everywhere, this took 3313 interior-point iterations, against 3499
-        // with s = b shifted by a constant (as below for the cone) and 3897 with
-        // Clarabel's start (the solve with unit weights on the cone rows, which costs
-        // a factorization more).
+        // with s = b shifted by one constant and 3897 with Clarabel's start (the
+        // solve with unit weights on the cone rows, which costs a factorization more).
         let mut w = vec![0.0; m];
         let mut w2 = Vec::new();
         let mut x = vec![0.0; n];
