@@ -167,6 +167,16 @@ mod tests {
         );
     }
 
+    /// (z_a, z_b, T_DS) of one element, each node's state NS = (N − 1)/2 long.
+    fn element<const N: usize>(a: &[f64], b: &[f64], tds: f64) -> [f64; N] {
+        let ns = (N - 1) / 2;
+        std::array::from_fn(|i| match i {
+            _ if i < ns => a[i],
+            _ if i < 2 * ns => b[i - ns],
+            _ => tds,
+        })
+    }
+
     /// Both chain-rule Hessians equal num-dual's over all of the element's variables,
     /// at states off the trajectory (both legs loaded and unloaded, either sign of ṡ).
     #[test]
@@ -196,15 +206,7 @@ mod tests {
             };
             let (a, b) = (node(&mut rnd), node(&mut rnd));
             let tds = 0.1 + 0.05 * rnd();
-            let v: [f64; 17] = std::array::from_fn(|i| {
-                if i < 8 {
-                    a[i]
-                } else if i < 16 {
-                    b[i - 8]
-                } else {
-                    tds
-                }
-            });
+            let v: [f64; 17] = element(&a, &b, tds);
             for leg in [1, 2] {
                 let (_, _, want) = hessian(
                     |sv: SVector<_, 17>| ph.power_mid_ds(&std::array::from_fn(|i| sv[i]), leg),
@@ -216,15 +218,7 @@ mod tests {
                     &want,
                 );
             }
-            let w: [f64; 13] = std::array::from_fn(|i| {
-                if i < 6 {
-                    a[i]
-                } else if i < 12 {
-                    b[i - 6]
-                } else {
-                    tds
-                }
-            });
+            let w: [f64; 13] = element(&a[..6], &b[..6], tds);
             let (_, _, want) = hessian(
                 |sv: SVector<_, 13>| ph.power_mid_ss(&std::array::from_fn(|i| sv[i])),
                 &SVector::from(w),
