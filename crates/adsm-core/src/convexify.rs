@@ -59,19 +59,34 @@ pub enum Model {
     Clipped,
 }
 
-/// Builds the model's entries in a fixed pattern: Hessian entries, then the
-/// constraint outer products, then one diagonal entry per variable.
+/// Builds the model in a fixed pattern: the sum of the Hessian entries, the
+/// constraint outer products and one diagonal entry per variable, handed on
+/// compressed (one entry per position of the model's upper triangle).
 pub struct Convexifier {
-    n: usize,
     /// n, plus one for the lifted variable of J_f's norm.
     n_p: usize,
-    n_hess: usize,
-    n_norm: usize,
-    /// per outer-product entry: (row, jacobian entry a, jacobian entry b)
-    pairs: Vec<(usize, usize, usize)>,
-    /// the assembled entries handed to the subproblem
+    /// The pattern of the Hessian entries (the exact and the clipped one share it).
+    hess_rows: Vec<usize>,
+    hess_cols: Vec<usize>,
+    /// The last model's Hessian values (the clipped ones with T_DS decoupled).
+    hess_vals: Vec<f64>,
+    /// The pattern of J_f's norm curvature, and its last values (empty where unused).
+    norm_rows: Vec<usize>,
+    norm_cols: Vec<usize>,
+    norm_vals: Vec<f64>,
+    /// per outer-product entry: (row, jacobian entry a, jacobian entry b, column a,
+    /// column b)
+    pairs: Vec<(usize, usize, usize, usize, usize)>,
+    /// The last model's outer-product weight per row (ρ·w_r), its Jacobian values and
+    /// its diagonal (ρ·w_i; T_DS's own curvature in the fallback).
+    row_rho: Vec<f64>,
+    jac_vals: Vec<f64>,
+    diag: Vec<f64>,
+    /// The assembled model handed to the subproblem: one entry per position of its
+    /// upper triangle (CSC order), each the sum of the terms above in their order.
     pub entries: Entries,
     csc: CscMatrix<f64>,
+    /// Per term (Hessian, norm, outer products, diagonal): its position in `csc`.
     pos: Vec<usize>,
     rho: f64,
     tds: usize,
@@ -99,40 +114,42 @@ impl Convexifier {
             by_row[r].push(k);
         }
         let mut pairs = Vec::new();
-        let mut entries = Entries::default();
-        entries.rows.extend_from_slice(&hess.rows);
-        entries.cols.extend_from_slice(&hess.cols);
-        entries.rows.extend_from_slice(&norm.rows);
-        entries.cols.extend_from_slice(&norm.cols);
+        let mut pp: Vec<(usize, usize)> = Vec::new();
+        pp.extend(hess.rows.iter().zip(&hess.cols).map(|(&r, &c)| (r, c)));
+        pp.extend(norm.rows.iter().zip(&norm.cols).map(|(&r, &c)| (r, c)));
         for (r, ks) in by_row.iter().enumerate() {
             for (ia, &ka) in ks.iter().enumerate() {
                 for &kb in &ks[ia..] {
                     let (ca, cb) = (jac.cols[ka], jac.cols[kb]);
-                    entries.rows.push(ca.min(cb));
-                    entries.cols.push(ca.max(cb));
-                    pairs.push((r, ka, kb));
+                    pp.push((ca.min(cb), ca.max(cb)));
+                    pairs.push((r, ka, kb, ca, cb));
                 }
             }
         }
-        for i in 0..n {
-            entries.rows.push(i);
-            entries.cols.push(i);
-        }
-        let pp: Vec<(usize, usize)> = entries
-            .rows
-            .iter()
-            .zip(&entries.cols)
-            .map(|(&r, &c)| (r, c))
-            .collect();
+        pp.extend((0..n).map(|i| (i, i)));
         // (the lifted variable's diagonal (n, n) is among the norm entries)
         let (csc, pos) = pattern(n_p, n_p, &pp);
+        let mut entries = Entries::default();
+        for c in 0..n_p {
+            for p in csc.colptr[c]..csc.colptr[c + 1] {
+                entries.rows.push(csc.rowval[p]);
+                entries.cols.push(c);
+            }
+        }
+        entries.vals = vec![0.0; csc.nzval.len()];
         let all = (0..csc.nzval.len()).collect();
         Convexifier {
-            n,
             n_p,
-            n_hess: hess.rows.len(),
-            n_norm: norm.rows.len(),
+            hess_rows: hess.rows.clone(),
+            hess_cols: hess.cols.clone(),
+            hess_vals: vec![0.0; hess.rows.len()],
+            norm_rows: norm.rows.clone(),
+            norm_cols: norm.cols.clone(),
+            norm_vals: vec![0.0; norm.rows.len()],
             pairs,
+            row_rho: vec![0.0; n_rows],
+            jac_vals: vec![0.0; jac.vals.len()],
+            diag: vec![0.0; n],
             entries,
             csc,
             pos,
@@ -145,6 +162,59 @@ impl Convexifier {
         }
     }
 
+    /// Set the model's terms: the Hessian values, J_f's norm curvature (None: zero),
+    /// ρ·w_r on the outer product of each row and ρ·w_i on each diagonal entry.
+    #[allow(clippy::too_many_arguments)]
+    fn set_terms(
+        &mut self,
+        hess: &Entries,
+        norm: Option<&Entries>,
+        jac: &Entries,
+        row_w: &[f64],
+        var_w: &[f64],
+        rho: f64,
+    ) {
+        self.hess_vals.copy_from_slice(&hess.vals);
+        match norm {
+            Some(e) => self.norm_vals.copy_from_slice(&e.vals),
+            None => self.norm_vals.iter_mut().for_each(|v| *v = 0.0),
+        }
+        self.jac_vals.copy_from_slice(&jac.vals);
+        for (w, &rw) in self.row_rho.iter_mut().zip(row_w) {
+            *w = rho * rw;
+        }
+        for (d, &vw) in self.diag.iter_mut().zip(var_w) {
+            *d = rho * vw;
+        }
+    }
+
+    /// Sum the terms into the compressed entries, in the terms' order (Hessian, norm,
+    /// outer products, diagonal). An outer product of weight 0 adds only zeros and
+    /// is skipped.
+    fn assemble(&mut self) {
+        let v = &mut self.entries.vals;
+        v.iter_mut().for_each(|x| *x = 0.0);
+        let (n_h, n_n) = (self.hess_vals.len(), self.norm_vals.len());
+        for (k, &h) in self.hess_vals.iter().enumerate() {
+            v[self.pos[k]] += h;
+        }
+        for (k, &h) in self.norm_vals.iter().enumerate() {
+            v[self.pos[n_h + k]] += h;
+        }
+        let p0 = n_h + n_n;
+        for (k, &(r, ka, kb, _, _)) in self.pairs.iter().enumerate() {
+            let w = self.row_rho[r];
+            if w != 0.0 {
+                v[self.pos[p0 + k]] += w * self.jac_vals[ka] * self.jac_vals[kb];
+            }
+        }
+        let d0 = p0 + self.pairs.len();
+        for (i, &d) in self.diag.iter().enumerate() {
+            v[self.pos[d0 + i]] += d;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn fill(
         &mut self,
         hess: &Entries,
@@ -154,21 +224,40 @@ impl Convexifier {
         var_w: &[f64],
         rho: f64,
     ) {
-        let v = &mut self.entries.vals;
-        v.clear();
-        v.extend_from_slice(&hess.vals);
-        match norm {
-            Some(e) => v.extend_from_slice(&e.vals),
-            None => v.extend(std::iter::repeat_n(0.0, self.n_norm)),
+        self.set_terms(hess, norm, jac, row_w, var_w, rho);
+        self.assemble();
+    }
+
+    /// y = (model + `reg`·I)·x over the first x.len() variables (the lifted one
+    /// left out), the terms' products added one by one in their order.
+    pub fn mul(&self, x: &[f64], reg: f64) -> Vec<f64> {
+        let mut y: Vec<f64> = x.iter().map(|v| reg * v).collect();
+        let m = x.len();
+        let mut add = |r: usize, c: usize, v: f64| {
+            if r >= m || c >= m {
+                return;
+            }
+            y[r] += v * x[c];
+            if r != c {
+                y[c] += v * x[r];
+            }
+        };
+        for k in 0..self.hess_vals.len() {
+            add(self.hess_rows[k], self.hess_cols[k], self.hess_vals[k]);
         }
-        for &(r, ka, kb) in &self.pairs {
-            v.push(rho * row_w[r] * jac.vals[ka] * jac.vals[kb]);
+        for k in 0..self.norm_vals.len() {
+            add(self.norm_rows[k], self.norm_cols[k], self.norm_vals[k]);
         }
-        v.extend(var_w.iter().map(|w| rho * w));
-        debug_assert_eq!(
-            v.len(),
-            self.n_hess + self.n_norm + self.pairs.len() + self.n
-        );
+        for &(r, ka, kb, ca, cb) in &self.pairs {
+            let w = self.row_rho[r];
+            if w != 0.0 {
+                add(ca.min(cb), ca.max(cb), w * self.jac_vals[ka] * self.jac_vals[kb]);
+            }
+        }
+        for (i, &d) in self.diag.iter().enumerate() {
+            add(i, i, d);
+        }
+        y
     }
 
     /// Whether the next model will likely be the fallback: the last search found no ρ.
@@ -178,10 +267,7 @@ impl Convexifier {
 
     /// Whether the assembled matrix plus `reg`·I is positive definite.
     fn is_pd(&mut self, reg: f64) -> bool {
-        self.csc.nzval.iter_mut().for_each(|x| *x = 0.0);
-        for (k, &p) in self.pos.iter().enumerate() {
-            self.csc.nzval[p] += self.entries.vals[k];
-        }
+        self.csc.nzval.copy_from_slice(&self.entries.vals);
         for c in 0..self.n_p {
             // diagonal is the last entry of each column (upper triangle, sorted rows)
             let last = self.csc.colptr[c + 1] - 1;
@@ -205,19 +291,16 @@ impl Convexifier {
     fn repair_tds(&mut self, reg: f64) {
         let t = self.tds;
         let mut diag = 0.0;
-        let mut first_diag = None;
-        for k in 0..self.n_hess {
-            let (r, col) = (self.entries.rows[k], self.entries.cols[k]);
+        for k in 0..self.hess_vals.len() {
+            let (r, col) = (self.hess_rows[k], self.hess_cols[k]);
             if r == t && col == t {
-                diag += self.entries.vals[k];
-                self.entries.vals[k] = 0.0;
-                first_diag.get_or_insert(k);
+                diag += self.hess_vals[k];
+                self.hess_vals[k] = 0.0;
             } else if r == t || col == t {
-                self.entries.vals[k] = 0.0;
+                self.hess_vals[k] = 0.0;
             }
         }
-        let k = self.n_hess + self.n_norm + self.pairs.len() + t;
-        self.entries.vals[k] = diag.max(reg.max(1e-8));
+        self.diag[t] = diag.max(reg.max(1e-8));
     }
 
     /// The fallback model from element-clipped entries, T_DS decoupled (PSD).
@@ -229,8 +312,9 @@ impl Convexifier {
         var_w: &[f64],
         reg: f64,
     ) {
-        self.fill(h, None, jac, row_w, var_w, 0.0);
+        self.set_terms(h, None, jac, row_w, var_w, 0.0);
         self.repair_tds(reg);
+        self.assemble();
     }
 
     /// Assemble a PSD model from the exact Hessian; `clipped` is called for the fallback.

@@ -90,7 +90,7 @@ impl Sqp<'_> {
                     &e.grad_full,
                     &e.ev.jac,
                     lam,
-                    &conv.entries,
+                    conv,
                     st.hessian_reg,
                     &mut w.secant_entries,
                     &mut w.secant_row,
@@ -162,9 +162,10 @@ impl Sqp<'_> {
 
 /// The secant-corrected clipped model (see [`secant_downdate`]) along the step from
 /// `prev` = (point, objective gradient, Jacobian values there) to `xs`, the curvature
-/// measured at the current `lam`: `model` (+ `reg`·I) is written into `out` with the
-/// lifted variable as column n, and the lift row's coefficients into `lift_row`.
-/// False (and nothing written) where the model does not over-estimate that curvature.
+/// measured at the current `lam`: the convexifier's model (+ `reg`·I) is written into
+/// `out` with the lifted variable as column n, and the lift row's coefficients into
+/// `lift_row`. False (and nothing written) where the model does not over-estimate
+/// that curvature.
 #[allow(clippy::too_many_arguments)]
 fn secant_model(
     xs: &[f64],
@@ -172,7 +173,7 @@ fn secant_model(
     grad: &[f64],
     jac: &Entries,
     lam: &[f64],
-    model: &Entries,
+    conv: &Convexifier,
     reg: f64,
     out: &mut Entries,
     lift_row: &mut [f64],
@@ -187,19 +188,12 @@ fn secant_model(
     }
     let b: f64 = dx.iter().zip(&y).map(|(a, b)| a * b).sum();
     // PΔx and ΔxᵀPΔx with P = model + δ·I (the subproblem adds δ)
-    let mut pd: Vec<f64> = dx.iter().map(|v| reg * v).collect();
-    for ((&r, &c), &v) in model.rows.iter().zip(&model.cols).zip(&model.vals) {
-        if r < n && c < n {
-            pd[r] += v * dx[c];
-            if r != c {
-                pd[c] += v * dx[r];
-            }
-        }
-    }
+    let pd = conv.mul(&dx, reg);
     let a: f64 = dx.iter().zip(&pd).map(|(a, b)| a * b).sum();
     let Some((beta, u)) = secant_downdate(&pd, a, b) else {
         return false;
     };
+    let model = &conv.entries;
     out.rows.clone_from(&model.rows);
     out.cols.clone_from(&model.cols);
     out.vals.clone_from(&model.vals);
