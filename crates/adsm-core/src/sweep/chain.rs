@@ -14,6 +14,7 @@ use crate::solution::Optimum;
 use crate::solution::Solution;
 use crate::solve::solve;
 use crate::sqp::Settings;
+use rayon::prelude::*;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -217,6 +218,16 @@ fn chain(
         let mut rows = rows?;
         merge_single_start(&mut rows, plain?);
         rows
+    } else if spec.warm && spec.guard == Guard::Always && shared.is_none() {
+        // Every point's default-guess solve depends on nothing in the chain: they
+        // run as parallel tasks beside the forward pass, which takes each from its
+        // cell (rayon::join; the same results on one thread).
+        let defaults = DefaultSolves::new(range.len());
+        let (rows, ()) = rayon::join(
+            || forward_pass(ctx, range.clone(), Some(&defaults)),
+            || default_solves(ctx, range.clone(), &defaults),
+        );
+        rows?
     } else {
         forward_pass(ctx, range, shared)?
     };
@@ -234,6 +245,28 @@ fn chain(
         )?;
     }
     Ok(rows)
+}
+
+/// Fill `defaults` with the default-guess solves of the points of `range` that have
+/// no checkpointed row, in parallel. (A solve runs no rayon tasks, so a thread
+/// waiting on a cell never waits on its own work.)
+fn default_solves(ctx: Ctx, range: std::ops::Range<usize>, defaults: &DefaultSolves) {
+    let first = range.start;
+    range.into_par_iter().for_each(|i| {
+        let saved = ctx.checkpoint.is_some_and(|cp| {
+            cp.load::<SweepRow>(
+                &cp.point_path(ctx.spec.param, i),
+                ctx.settings,
+                (ctx.spec.warm, ctx.spec.guard, ctx.spec.starts),
+            )
+            .is_some_and(|r| matches(ctx.spec, &r, i))
+        });
+        if let (false, Ok(p)) = (saved, ctx.spec.point_params(i)) {
+            defaults
+                .cell(i - first)
+                .get_or_init(|| timed_solve(&p, ctx.settings, None).ok());
+        }
+    });
 }
 
 /// Whether checkpointed `row` belongs to point `i` of `spec`.
