@@ -77,11 +77,20 @@ pub struct Convexifier {
     /// per outer-product entry: (row, jacobian entry a, jacobian entry b, column a,
     /// column b)
     pairs: Vec<(usize, usize, usize, usize, usize)>,
-    /// The last model's outer-product weight per row (ρ·w_r), its Jacobian values and
-    /// its diagonal (ρ·w_i; T_DS's own curvature in the fallback).
-    row_rho: Vec<f64>,
+    /// The last model's row and bound weights w_r, w_i and Jacobian values.
+    row_w: Vec<f64>,
+    var_w: Vec<f64>,
     jac_vals: Vec<f64>,
+    /// The last model's outer-product weight per row (ρ·w_r) and its diagonal (ρ·w_i;
+    /// T_DS's own curvature in the fallback, `tds_diag`).
+    row_rho: Vec<f64>,
     diag: Vec<f64>,
+    tds_diag: Option<f64>,
+    /// The compressed Hessian and norm terms of the iteration, and its compressed
+    /// outer products Σ_r w_r ∇c_r∇c_rᵀ (built at the first ρ > 0 tested).
+    base: Vec<f64>,
+    outer: Vec<f64>,
+    outer_ready: bool,
     /// The assembled model handed to the subproblem: one entry per position of its
     /// upper triangle (CSC order), each the sum of the terms above in their order.
     pub entries: Entries,
@@ -147,9 +156,15 @@ impl Convexifier {
             norm_cols: norm.cols.clone(),
             norm_vals: vec![0.0; norm.rows.len()],
             pairs,
-            row_rho: vec![0.0; n_rows],
+            row_w: vec![0.0; n_rows],
+            var_w: vec![0.0; n],
             jac_vals: vec![0.0; jac.vals.len()],
+            row_rho: vec![0.0; n_rows],
             diag: vec![0.0; n],
+            tds_diag: None,
+            base: vec![0.0; csc.nzval.len()],
+            outer: vec![0.0; csc.nzval.len()],
+            outer_ready: false,
             entries,
             csc,
             pos,
@@ -162,17 +177,15 @@ impl Convexifier {
         }
     }
 
-    /// Set the model's terms: the Hessian values, J_f's norm curvature (None: zero),
-    /// ρ·w_r on the outer product of each row and ρ·w_i on each diagonal entry.
-    #[allow(clippy::too_many_arguments)]
-    fn set_terms(
+    /// Take an iteration's terms: the Hessian values, J_f's norm curvature (None:
+    /// zero), the row weights w_r and the bound weights w_i.
+    fn begin(
         &mut self,
         hess: &Entries,
         norm: Option<&Entries>,
         jac: &Entries,
         row_w: &[f64],
         var_w: &[f64],
-        rho: f64,
     ) {
         self.hess_vals.copy_from_slice(&hess.vals);
         match norm {
@@ -180,52 +193,66 @@ impl Convexifier {
             None => self.norm_vals.iter_mut().for_each(|v| *v = 0.0),
         }
         self.jac_vals.copy_from_slice(&jac.vals);
-        for (w, &rw) in self.row_rho.iter_mut().zip(row_w) {
-            *w = rho * rw;
+        self.row_w.copy_from_slice(row_w);
+        self.var_w.copy_from_slice(var_w);
+        self.tds_diag = None;
+        self.outer_ready = false;
+    }
+
+    /// Sum the Hessian and norm terms into `base`, in their order.
+    fn compress_base(&mut self) {
+        let b = &mut self.base;
+        b.iter_mut().for_each(|x| *x = 0.0);
+        let n_h = self.hess_vals.len();
+        for (k, &h) in self.hess_vals.iter().enumerate() {
+            b[self.pos[k]] += h;
         }
-        for (d, &vw) in self.diag.iter_mut().zip(var_w) {
-            *d = rho * vw;
+        for (k, &h) in self.norm_vals.iter().enumerate() {
+            b[self.pos[n_h + k]] += h;
         }
     }
 
-    /// Sum the terms into the compressed entries, in the terms' order (Hessian, norm,
-    /// outer products, diagonal). An outer product of weight 0 adds only zeros and
-    /// is skipped.
-    fn assemble(&mut self) {
-        let v = &mut self.entries.vals;
-        v.iter_mut().for_each(|x| *x = 0.0);
-        let (n_h, n_n) = (self.hess_vals.len(), self.norm_vals.len());
-        for (k, &h) in self.hess_vals.iter().enumerate() {
-            v[self.pos[k]] += h;
-        }
-        for (k, &h) in self.norm_vals.iter().enumerate() {
-            v[self.pos[n_h + k]] += h;
-        }
-        let p0 = n_h + n_n;
+    /// Sum the outer products w_r∇c_r∇c_rᵀ into `outer` (rows of weight 0 add only
+    /// zeros and are skipped).
+    fn compress_outer(&mut self) {
+        let o = &mut self.outer;
+        o.iter_mut().for_each(|x| *x = 0.0);
+        let p0 = self.hess_vals.len() + self.norm_vals.len();
         for (k, &(r, ka, kb, _, _)) in self.pairs.iter().enumerate() {
-            let w = self.row_rho[r];
+            let w = self.row_w[r];
             if w != 0.0 {
-                v[self.pos[p0 + k]] += w * self.jac_vals[ka] * self.jac_vals[kb];
+                o[self.pos[p0 + k]] += w * self.jac_vals[ka] * self.jac_vals[kb];
             }
         }
-        let d0 = p0 + self.pairs.len();
+        self.outer_ready = true;
+    }
+
+    /// The compressed entries of the model at weight ρ: base + ρ·outer, then the
+    /// diagonal ρ·w_i (T_DS's own curvature in the fallback).
+    fn set_rho(&mut self, rho: f64) {
+        for (w, &rw) in self.row_rho.iter_mut().zip(&self.row_w) {
+            *w = rho * rw;
+        }
+        for (d, &vw) in self.diag.iter_mut().zip(&self.var_w) {
+            *d = rho * vw;
+        }
+        if let Some(t) = self.tds_diag {
+            self.diag[self.tds] = t;
+        }
+        if rho != 0.0 && !self.outer_ready {
+            self.compress_outer();
+        }
+        let v = &mut self.entries.vals;
+        v.copy_from_slice(&self.base);
+        if rho != 0.0 {
+            for (x, &o) in v.iter_mut().zip(&self.outer) {
+                *x += rho * o;
+            }
+        }
+        let d0 = self.hess_vals.len() + self.norm_vals.len() + self.pairs.len();
         for (i, &d) in self.diag.iter().enumerate() {
             v[self.pos[d0 + i]] += d;
         }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn fill(
-        &mut self,
-        hess: &Entries,
-        norm: Option<&Entries>,
-        jac: &Entries,
-        row_w: &[f64],
-        var_w: &[f64],
-        rho: f64,
-    ) {
-        self.set_terms(hess, norm, jac, row_w, var_w, rho);
-        self.assemble();
     }
 
     /// y = (model + `reg`·I)·x over the first x.len() variables (the lifted one
@@ -300,7 +327,7 @@ impl Convexifier {
                 self.hess_vals[k] = 0.0;
             }
         }
-        self.diag[t] = diag.max(reg.max(1e-8));
+        self.tds_diag = Some(diag.max(reg.max(1e-8)));
     }
 
     /// The fallback model from element-clipped entries, T_DS decoupled (PSD).
@@ -312,9 +339,10 @@ impl Convexifier {
         var_w: &[f64],
         reg: f64,
     ) {
-        self.set_terms(h, None, jac, row_w, var_w, 0.0);
+        self.begin(h, None, jac, row_w, var_w);
         self.repair_tds(reg);
-        self.assemble();
+        self.compress_base();
+        self.set_rho(0.0);
     }
 
     /// Assemble a PSD model from the exact Hessian; `clipped` is called for the fallback.
@@ -338,12 +366,14 @@ impl Convexifier {
             self.use_clipped(&h, jac, row_w, var_w, reg);
             return Model::Clipped;
         }
+        self.begin(exact, Some(norm), jac, row_w, var_w);
+        self.compress_base();
         // Where the last search failed (the reduced Hessian was indefinite), one test
         // at ρ_max first: if it fails too, the ascending search (~8 factorizations)
         // is skipped. This never changes the outcome: H + ρ·ΣJᵀJ only gains in ρ, so
         // no ρ below ρ_max can pass where ρ_max fails.
         if self.last_failed {
-            self.fill(exact, Some(norm), jac, row_w, var_w, RHO_MAX);
+            self.set_rho(RHO_MAX);
             if !self.is_pd(reg) {
                 let h = clipped();
                 self.use_clipped(&h, jac, row_w, var_w, reg);
@@ -355,22 +385,22 @@ impl Convexifier {
         // (the usual case) so does ρ = 0, which is then not tested; where it passes,
         // ρ = 0 is tested too. Same model as testing ρ = 0 first, one test fewer per
         // iteration where ρ0 is too small.
-        self.fill(exact, Some(norm), jac, row_w, var_w, rho0);
+        self.set_rho(rho0);
         if self.is_pd(reg) {
             self.last_failed = false;
-            self.fill(exact, Some(norm), jac, row_w, var_w, 0.0);
+            self.set_rho(0.0);
             if self.is_pd(reg) {
                 self.rho = rho0;
                 return Model::Augmented(0.0);
             }
-            self.fill(exact, Some(norm), jac, row_w, var_w, rho0);
+            self.set_rho(rho0);
             self.rho = rho0;
             return Model::Augmented(rho0);
         }
         self.last_failed = false;
         rho *= 10.0;
         while rho <= RHO_MAX {
-            self.fill(exact, Some(norm), jac, row_w, var_w, rho);
+            self.set_rho(rho);
             if self.is_pd(reg) {
                 self.rho = rho;
                 return Model::Augmented(rho);
