@@ -20,7 +20,7 @@
 //! The measurements behind ρ, δ, the fallback and the secant correction:
 //! `docs/solver.md`, section Convexification.
 
-use crate::linalg::{factor_cached, pattern, Entries};
+use crate::linalg::{factor_cached, Entries};
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
@@ -59,24 +59,21 @@ pub enum Model {
     Clipped,
 }
 
+mod structure;
+
+use std::sync::Arc;
+use structure::Structure;
+
 /// Builds the model in a fixed pattern: the sum of the Hessian entries, the
 /// constraint outer products and one diagonal entry per variable, handed on
 /// compressed (one entry per position of the model's upper triangle).
 pub struct Convexifier {
-    /// n, plus one for the lifted variable of J_f's norm.
-    n_p: usize,
-    /// The pattern of the Hessian entries (the exact and the clipped one share it).
-    hess_rows: Vec<usize>,
-    hess_cols: Vec<usize>,
+    /// The pattern and the positions of the terms (shared by the solves on it).
+    st: Arc<Structure>,
     /// The last model's Hessian values (the clipped ones with T_DS decoupled).
     hess_vals: Vec<f64>,
-    /// The pattern of J_f's norm curvature, and its last values (empty where unused).
-    norm_rows: Vec<usize>,
-    norm_cols: Vec<usize>,
+    /// The last values of J_f's norm curvature (empty where unused).
     norm_vals: Vec<f64>,
-    /// per outer-product entry: (row, jacobian entry a, jacobian entry b, column a,
-    /// column b)
-    pairs: Vec<(usize, usize, usize, usize, usize)>,
     /// The last model's row and bound weights w_r, w_i and Jacobian values.
     row_w: Vec<f64>,
     var_w: Vec<f64>,
@@ -92,11 +89,9 @@ pub struct Convexifier {
     outer: Vec<f64>,
     outer_ready: bool,
     /// The assembled model handed to the subproblem: one entry per position of its
-    /// upper triangle (CSC order), each the sum of the terms above in their order.
+    /// upper triangle (CSC order): base + ρ·outer + the diagonal.
     pub entries: Entries,
     csc: CscMatrix<f64>,
-    /// Per term (Hessian, norm, outer products, diagonal): its position in `csc`.
-    pos: Vec<usize>,
     rho: f64,
     tds: usize,
     /// The LDLᵀ factorization of the inertia tests: ordering and symbolic analysis
@@ -116,64 +111,33 @@ impl Convexifier {
     /// used with the exact model only; the fallback keeps J_f as a cone and zeros these
     /// entries.
     pub fn new(n: usize, tds: usize, hess: &Entries, norm: &Entries, jac: &Entries) -> Convexifier {
-        let n_p = if norm.rows.is_empty() { n } else { n + 1 };
-        let n_rows = jac.rows.iter().copied().max().map(|r| r + 1).unwrap_or(0);
-        let mut by_row: Vec<Vec<usize>> = vec![Vec::new(); n_rows];
-        for (k, &r) in jac.rows.iter().enumerate() {
-            by_row[r].push(k);
-        }
-        let mut pairs = Vec::new();
-        let mut pp: Vec<(usize, usize)> = Vec::new();
-        pp.extend(hess.rows.iter().zip(&hess.cols).map(|(&r, &c)| (r, c)));
-        pp.extend(norm.rows.iter().zip(&norm.cols).map(|(&r, &c)| (r, c)));
-        for (r, ks) in by_row.iter().enumerate() {
-            for (ia, &ka) in ks.iter().enumerate() {
-                for &kb in &ks[ia..] {
-                    let (ca, cb) = (jac.cols[ka], jac.cols[kb]);
-                    pp.push((ca.min(cb), ca.max(cb)));
-                    pairs.push((r, ka, kb, ca, cb));
-                }
-            }
-        }
-        pp.extend((0..n).map(|i| (i, i)));
-        // (the lifted variable's diagonal (n, n) is among the norm entries)
-        let (csc, pos) = pattern(n_p, n_p, &pp);
+        let st = structure::structure(n, hess, norm, jac);
+        let nnz = st.csc.nzval.len();
         let mut entries = Entries::default();
-        for c in 0..n_p {
-            for p in csc.colptr[c]..csc.colptr[c + 1] {
-                entries.rows.push(csc.rowval[p]);
-                entries.cols.push(c);
-            }
-        }
-        entries.vals = vec![0.0; csc.nzval.len()];
-        let all = (0..csc.nzval.len()).collect();
+        entries.rows.clone_from(&st.rows);
+        entries.cols.clone_from(&st.cols);
+        entries.vals = vec![0.0; nnz];
         Convexifier {
-            n_p,
-            hess_rows: hess.rows.clone(),
-            hess_cols: hess.cols.clone(),
             hess_vals: vec![0.0; hess.rows.len()],
-            norm_rows: norm.rows.clone(),
-            norm_cols: norm.cols.clone(),
             norm_vals: vec![0.0; norm.rows.len()],
-            pairs,
-            row_w: vec![0.0; n_rows],
+            row_w: vec![0.0; st.n_rows],
             var_w: vec![0.0; n],
             jac_vals: vec![0.0; jac.vals.len()],
-            row_rho: vec![0.0; n_rows],
+            row_rho: vec![0.0; st.n_rows],
             diag: vec![0.0; n],
             tds_diag: None,
-            base: vec![0.0; csc.nzval.len()],
-            outer: vec![0.0; csc.nzval.len()],
+            base: vec![0.0; nnz],
+            outer: vec![0.0; nnz],
             outer_ready: false,
             entries,
-            csc,
-            pos,
+            csc: st.csc.clone(),
             rho: 1e-2,
             tds,
             fact: None,
-            all,
+            all: (0..nnz).collect(),
             factorizations: 0,
             last_failed: false,
+            st,
         }
     }
 
@@ -203,12 +167,12 @@ impl Convexifier {
     fn compress_base(&mut self) {
         let b = &mut self.base;
         b.iter_mut().for_each(|x| *x = 0.0);
-        let n_h = self.hess_vals.len();
+        let (n_h, pos) = (self.hess_vals.len(), &self.st.pos);
         for (k, &h) in self.hess_vals.iter().enumerate() {
-            b[self.pos[k]] += h;
+            b[pos[k]] += h;
         }
         for (k, &h) in self.norm_vals.iter().enumerate() {
-            b[self.pos[n_h + k]] += h;
+            b[pos[n_h + k]] += h;
         }
     }
 
@@ -218,10 +182,10 @@ impl Convexifier {
         let o = &mut self.outer;
         o.iter_mut().for_each(|x| *x = 0.0);
         let p0 = self.hess_vals.len() + self.norm_vals.len();
-        for (k, &(r, ka, kb, _, _)) in self.pairs.iter().enumerate() {
+        for (k, &(r, ka, kb, _, _)) in self.st.pairs.iter().enumerate() {
             let w = self.row_w[r];
             if w != 0.0 {
-                o[self.pos[p0 + k]] += w * self.jac_vals[ka] * self.jac_vals[kb];
+                o[self.st.pos[p0 + k]] += w * self.jac_vals[ka] * self.jac_vals[kb];
             }
         }
         self.outer_ready = true;
@@ -249,9 +213,9 @@ impl Convexifier {
                 *x += rho * o;
             }
         }
-        let d0 = self.hess_vals.len() + self.norm_vals.len() + self.pairs.len();
+        let d0 = self.hess_vals.len() + self.norm_vals.len() + self.st.pairs.len();
         for (i, &d) in self.diag.iter().enumerate() {
-            v[self.pos[d0 + i]] += d;
+            v[self.st.pos[d0 + i]] += d;
         }
     }
 
@@ -269,13 +233,14 @@ impl Convexifier {
                 y[c] += v * x[r];
             }
         };
+        let ((hr, hc), (nr, nc)) = (self.st.hess(), self.st.norm());
         for k in 0..self.hess_vals.len() {
-            add(self.hess_rows[k], self.hess_cols[k], self.hess_vals[k]);
+            add(hr[k], hc[k], self.hess_vals[k]);
         }
         for k in 0..self.norm_vals.len() {
-            add(self.norm_rows[k], self.norm_cols[k], self.norm_vals[k]);
+            add(nr[k], nc[k], self.norm_vals[k]);
         }
-        for &(r, ka, kb, ca, cb) in &self.pairs {
+        for &(r, ka, kb, ca, cb) in &self.st.pairs {
             let w = self.row_rho[r];
             if w != 0.0 {
                 add(ca.min(cb), ca.max(cb), w * self.jac_vals[ka] * self.jac_vals[kb]);
@@ -295,20 +260,28 @@ impl Convexifier {
     /// Whether the assembled matrix plus `reg`·I is positive definite.
     fn is_pd(&mut self, reg: f64) -> bool {
         self.csc.nzval.copy_from_slice(&self.entries.vals);
-        for c in 0..self.n_p {
+        for c in 0..self.st.n_p {
             // diagonal is the last entry of each column (upper triangle, sorted rows)
             let last = self.csc.colptr[c + 1] - 1;
             self.csc.nzval[last] += reg;
         }
         self.factorizations += 1;
         let pd = |f: &QDLDLFactorisation<f64>| f.D.iter().all(|&d| d > 0.0 && d.is_finite());
+        // the structure's ordering where an earlier solve found it (AMD's, the same)
+        let perm = self.st.perm.get().cloned();
         let opts = || {
-            QDLDLSettingsBuilder::default()
-                .regularize_enable(false)
-                .build()
-                .expect("qdldl settings")
+            let mut b = QDLDLSettingsBuilder::default();
+            b.regularize_enable(false);
+            if let Some(p) = perm {
+                b.perm(p);
+            }
+            b.build().expect("qdldl settings")
         };
-        factor_cached(&mut self.fact, &self.csc, &self.all, opts, pd)
+        let ok = factor_cached(&mut self.fact, &self.csc, &self.all, opts, pd);
+        if let Some(f) = &self.fact {
+            self.st.perm.get_or_init(|| f.perm.clone());
+        }
+        ok
     }
 
     /// The clipped model is PSD except through the T_DS row `[A b; bᵀ c]` (left exact).
@@ -318,8 +291,9 @@ impl Convexifier {
     fn repair_tds(&mut self, reg: f64) {
         let t = self.tds;
         let mut diag = 0.0;
+        let (hr, hc) = self.st.hess();
         for k in 0..self.hess_vals.len() {
-            let (r, col) = (self.hess_rows[k], self.hess_cols[k]);
+            let (r, col) = (hr[k], hc[k]);
             if r == t && col == t {
                 diag += self.hess_vals[k];
                 self.hess_vals[k] = 0.0;
