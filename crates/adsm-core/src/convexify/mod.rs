@@ -27,6 +27,10 @@ use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 /// Largest augmented-Lagrangian weight tried before falling back to clipping.
 pub const RHO_MAX: f64 = 1e6;
 
+/// Grid values of ρ tested in order above ρ0 before one test at `RHO_MAX` decides
+/// whether any passes (see [`Convexifier::build`]).
+const ASCENT_STEPS: usize = 2;
+
 /// Smallest curvature, relative to the model's own, that [`secant_downdate`] leaves
 /// along the step.
 pub const SECANT_FLOOR: f64 = 1e-2;
@@ -346,6 +350,7 @@ impl Convexifier {
         // at ρ_max first: if it fails too, the ascending search (~8 factorizations)
         // is skipped. This never changes the outcome: H + ρ·ΣJᵀJ only gains in ρ, so
         // no ρ below ρ_max can pass where ρ_max fails.
+        let mut top_passes = false;
         if self.last_failed {
             self.set_rho(RHO_MAX);
             if !self.is_pd(reg) {
@@ -353,12 +358,13 @@ impl Convexifier {
                 self.use_clipped(&h, jac, row_w, var_w, reg);
                 return Model::Clipped;
             }
+            top_passes = true;
         }
-        // The model is the first of ρ = 0, ρ0, 10ρ0, … that is positive definite.
-        // Positive definiteness only gains in ρ, so ρ0 is tested first: where it fails
-        // (the usual case) so does ρ = 0, which is then not tested; where it passes,
-        // ρ = 0 is tested too. Same model as testing ρ = 0 first, one test fewer per
-        // iteration where ρ0 is too small.
+        // The model is the first of ρ = 0, ρ0, 10ρ0, … ≤ ρ_max that is positive
+        // definite. Positive definiteness only gains in ρ, so ρ0 is tested first:
+        // where it fails (the usual case) so does ρ = 0, which is then not tested;
+        // where it passes, ρ = 0 is tested too. Same model as testing ρ = 0 first, one
+        // test fewer per iteration where ρ0 is too small.
         self.set_rho(rho0);
         if self.is_pd(reg) {
             self.last_failed = false;
@@ -372,14 +378,44 @@ impl Convexifier {
             return Model::Augmented(rho0);
         }
         self.last_failed = false;
+        let mut grid = Vec::new();
         rho *= 10.0;
         while rho <= RHO_MAX {
-            self.set_rho(rho);
-            if self.is_pd(reg) {
-                self.rho = rho;
-                return Model::Augmented(rho);
-            }
+            grid.push(rho);
             rho *= 10.0;
+        }
+        // The same first ρ as testing the grid in order (again by monotonicity), with
+        // fewer tests: after ASCENT_STEPS failures one test at ρ_max decides whether
+        // any ρ passes, and where ρ_max passes, bisection finds the first.
+        let mut lo = 0;
+        while lo < grid.len() && !top_passes && lo < ASCENT_STEPS {
+            self.set_rho(grid[lo]);
+            if self.is_pd(reg) {
+                self.rho = grid[lo];
+                return Model::Augmented(grid[lo]);
+            }
+            lo += 1;
+        }
+        if lo < grid.len() && !top_passes {
+            self.set_rho(RHO_MAX);
+            top_passes = self.is_pd(reg);
+        }
+        if top_passes {
+            let mut hi = grid.len();
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                self.set_rho(grid[mid]);
+                if self.is_pd(reg) {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            if lo < grid.len() {
+                self.set_rho(grid[lo]);
+                self.rho = grid[lo];
+                return Model::Augmented(grid[lo]);
+            }
         }
         self.last_failed = true;
         let h = clipped();
