@@ -78,6 +78,7 @@ fn run_from(
         st.max_time = (settings.max_time - t0.elapsed().as_secs_f64()).max(0.0);
         let out = Sqp::new(&tr, &st)
             .stop_for_rescale(info.rescales < MAX_RESCALES)
+            .seed_subproblems(info.rescales == 0)
             .run(xs, warm);
         info.extend(out.info);
         let x = tr.unscale(&out.xs);

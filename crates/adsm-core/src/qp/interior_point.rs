@@ -200,6 +200,12 @@ fn newton_step(
 }
 
 impl QpSolver for InteriorPointQp {
+    fn seed(&mut self, z: &[f64]) {
+        if self.last_z.is_none() {
+            self.last_z = Some(z.to_vec());
+        }
+    }
+
     fn solve(&mut self, qp: &QpProblem, _guess: Option<&ActiveSet>) -> QpSolution {
         let (p, q, a, b) = (qp.p, qp.q.as_slice(), qp.a, qp.b.as_slice());
         let (n, m, n_zero, soc) = (a.n, a.m, self.n_zero, self.soc);

@@ -86,6 +86,9 @@ pub(crate) trait QpSolver: Send {
     fn is_active_set(&self) -> bool {
         false
     }
+    /// Multipliers (standard-form layout) to start from where the structure has no
+    /// solved subproblem yet, e.g. a warm start's.
+    fn seed(&mut self, _z: &[f64]) {}
 }
 
 /// What a solver of one subproblem structure may depend on.

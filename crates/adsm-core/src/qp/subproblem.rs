@@ -467,6 +467,28 @@ impl Subproblem {
         (qv, b)
     }
 
+    /// Start the solvers' multipliers from the NLP's row multipliers `lam` and net
+    /// bound multipliers `zb` (the inverse of [`Subproblem::split`]; the step box's
+    /// rows take a bound's multiplier, the other rows zero), where they have solved
+    /// nothing yet.
+    pub fn seed_multipliers(&mut self, lam: &[f64], zb: &[f64]) {
+        let n_eq = self.n_eq;
+        let n_ineq = self.n_rows - n_eq;
+        let mut z = vec![0.0; self.a.m];
+        z[..n_eq].copy_from_slice(&lam[..n_eq]);
+        for (k, &i) in self.fixed.iter().enumerate() {
+            z[n_eq + k] = zb[i];
+        }
+        z[self.row_ineq0..self.row_ineq0 + n_ineq].copy_from_slice(&lam[n_eq..]);
+        for (k, &i) in self.free.iter().enumerate() {
+            z[self.row_bound0 + 2 * k] = zb[i].max(0.0);
+            z[self.row_bound0 + 2 * k + 1] = (-zb[i]).max(0.0);
+        }
+        for solver in self.solvers.iter_mut() {
+            solver.seed(&z);
+        }
+    }
+
     /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables;
     /// `guess`: an active set to try first (plain variant without cone).
     pub fn solve(&mut self, q: &QpData, penalty: f64, guess: Option<&ActiveSet>) -> QpResult {

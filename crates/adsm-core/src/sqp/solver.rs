@@ -21,6 +21,8 @@ pub(crate) struct Sqp<'a> {
     pub(super) sqrt_eps: f64,
     pub(super) info: SolveInfo,
     pub(super) stop_for_rescale: bool,
+    /// The warm multipliers also start the first subproblem of each structure.
+    pub(super) seed_subproblems: bool,
     /// Builds each subproblem structure's solvers.
     pub(super) qp_chain: SolverChain,
     /// The largest step box on this mesh (see [`mesh_box`]).
@@ -71,6 +73,7 @@ impl<'a> Sqp<'a> {
             sqrt_eps: JF_EPS.sqrt() / jf_ref,
             info: SolveInfo::default(),
             stop_for_rescale: false,
+            seed_subproblems: false,
             qp_chain: default_chain,
             trust_box: mesh_box(settings.trust_box, p.mesh.n_ss),
         }
@@ -81,6 +84,17 @@ impl<'a> Sqp<'a> {
     /// differs from the one in use by more than 2×, after at least 10 iterations.
     pub(crate) fn stop_for_rescale(mut self, yes: bool) -> Self {
         self.stop_for_rescale = yes;
+        self
+    }
+
+    /// Start the first subproblem of each structure from the warm multipliers, for a
+    /// warm start from another solution (not for the restarts after a rescale, whose
+    /// multipliers come from an unfinished run). Over the warm points of
+    /// `benches/compare_ipopt.py`, every J the same: interior-point iterations
+    /// 1512 → 1483 (damping), 1946 → 1893 (weight), 72 → 56 (Fig. 4), 1669 → 1703 at
+    /// k ≥ 4e4 (stiffness), the long alpha = 0 paths below it other paths.
+    pub(crate) fn seed_subproblems(mut self, yes: bool) -> Self {
+        self.seed_subproblems = yes;
         self
     }
 

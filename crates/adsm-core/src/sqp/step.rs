@@ -136,7 +136,12 @@ impl Sqp<'_> {
                 chain,
             )
         };
-        let sub = subs.slot(kind, false).get_or_insert_with(|| build(false));
+        let slot = subs.slot(kind, false);
+        let new_structure = slot.is_none();
+        let sub = slot.get_or_insert_with(|| build(false));
+        if new_structure && it.warm && self.seed_subproblems {
+            sub.seed_multipliers(&it.lam, &it.zb);
+        }
         let guess = it.active.as_ref().filter(|_| self.try_active(it));
         let mut qp = sub.solve(data, 0.0, guess);
         note_qp(&mut self.info, &qp);

@@ -8,9 +8,11 @@ use crate::solution::Solution;
 use std::sync::OnceLock;
 
 /// The default-guess solves of a chain's points, shared by a multi-start forward pass
-/// (start 0 of each family) and the single-start chain beside it: whichever needs a
-/// point's solve first computes it, and the other reuses it. (The solve itself runs
-/// no rayon tasks, so a thread waiting on a cell never waits on its own work.)
+/// (start 0 of each family) and the single-start chain beside it, or by a
+/// single-start forward pass with the default guard and the parallel tasks that solve
+/// them ahead of it: whichever needs a point's solve first computes it, and the other
+/// reuses it. (The solve itself runs no rayon tasks, so a thread waiting on a cell
+/// never waits on its own work.)
 pub(super) struct DefaultSolves(Vec<OnceLock<Option<(Solution, f64)>>>);
 
 impl DefaultSolves {
