@@ -247,7 +247,11 @@ impl Convexifier {
         for &(r, ka, kb, ca, cb) in &self.st.pairs {
             let w = self.row_rho[r];
             if w != 0.0 {
-                add(ca.min(cb), ca.max(cb), w * self.jac_vals[ka] * self.jac_vals[kb]);
+                add(
+                    ca.min(cb),
+                    ca.max(cb),
+                    w * self.jac_vals[ka] * self.jac_vals[kb],
+                );
             }
         }
         for (i, &d) in self.diag.iter().enumerate() {
@@ -428,6 +432,161 @@ impl Convexifier {
 mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
+
+    fn entries(rows: Vec<usize>, cols: Vec<usize>, vals: Vec<f64>) -> Entries {
+        let mut e = Entries::default();
+        e.rows = rows;
+        e.cols = cols;
+        e.vals = vals;
+        e
+    }
+
+    /// A Jacobian of 3 rows over 6 variables and a Hessian (upper triangle, one
+    /// duplicate entry) D + noise − γ·JᵀJ: indefinite, positive definite on null(J),
+    /// so the first ρ that makes H + ρ·JᵀJ positive definite is near γ (log-uniform
+    /// over 1e-3 … 1e5 by seed).
+    fn problem(seed: u64) -> (usize, Entries, Entries) {
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let n = 6;
+        let (mut jr, mut jc, mut jv) = (Vec::new(), Vec::new(), Vec::new());
+        let mut jd = DMatrix::<f64>::zeros(3, n);
+        for r in 0..3 {
+            for c in 0..n {
+                if (r + c) % 2 == 0 || c == r {
+                    let v = next() * 3.0;
+                    jr.push(r);
+                    jc.push(c);
+                    jv.push(v);
+                    jd[(r, c)] = v;
+                }
+            }
+        }
+        let gamma = 10f64.powf(-3.0 + 4.0 * (next() + 1.0));
+        let jtj = jd.transpose() * &jd;
+        let (mut hr, mut hc, mut hv) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            for k in i..n {
+                let d = if i == k { 0.3 + 0.2 * (i as f64) } else { 0.0 };
+                hr.push(i);
+                hc.push(k);
+                hv.push(d + 0.01 * next() - gamma * jtj[(i, k)]);
+            }
+        }
+        // a duplicate entry, as element Hessians overlap
+        hr.push(1);
+        hc.push(2);
+        hv.push(0.01 * next());
+        (n, entries(hr, hc, hv), entries(jr, jc, jv))
+    }
+
+    /// Dense H + ρ·JᵀJ + reg·I.
+    fn dense(n: usize, h: &Entries, j: &Entries, rho: f64, reg: f64) -> DMatrix<f64> {
+        let mut m = DMatrix::<f64>::identity(n, n) * reg;
+        for ((&r, &c), &v) in h.rows.iter().zip(&h.cols).zip(&h.vals) {
+            m[(r, c)] += v;
+            if r != c {
+                m[(c, r)] += v;
+            }
+        }
+        let mut jd = DMatrix::<f64>::zeros(3, n);
+        for ((&r, &c), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
+            jd[(r, c)] += v;
+        }
+        m + rho * jd.transpose() * jd
+    }
+
+    /// The bisected search gives the model of the search in order: the first of
+    /// ρ = 0, ρ0, 10ρ0, … ≤ ρ_max (ρ0 = ρ_last/4) that is positive definite, checked
+    /// against dense eigenvalues, over iterations that move ρ_last up and down.
+    #[test]
+    fn rho_search_finds_the_first_positive_definite_grid_value() {
+        let reg = 1e-8;
+        for seed in 0..40 {
+            let (n, h, j) = problem(seed);
+            let none = Entries::default();
+            let mut conv = Convexifier::new(n, n - 1, &h, &none, &j);
+            let (row_w, var_w) = (vec![1.0; 3], vec![0.0; n]);
+            for scale in [1.0, 30.0, 0.01, 3000.0, 1.0] {
+                let hs = entries(
+                    h.rows.clone(),
+                    h.cols.clone(),
+                    h.vals.iter().map(|v| v * scale).collect(),
+                );
+                let rho0 = (conv.rho / 4.0).max(1e-4);
+                let was_failed = conv.last_failed;
+                let pd = |rho: f64| dense(n, &hs, &j, rho, reg).symmetric_eigenvalues().min() > 0.0;
+                let mut want = None;
+                if !was_failed || pd(RHO_MAX) {
+                    let mut rho = rho0;
+                    if pd(rho0) {
+                        want = Some(if pd(0.0) { 0.0 } else { rho0 });
+                    } else {
+                        rho *= 10.0;
+                        while rho <= RHO_MAX {
+                            if pd(rho) {
+                                want = Some(rho);
+                                break;
+                            }
+                            rho *= 10.0;
+                        }
+                    }
+                }
+                let got = conv.build(true, &hs, &none, &j, &row_w, &var_w, reg, || hs.clone());
+                match want {
+                    Some(rho) => {
+                        assert_eq!(got, Model::Augmented(rho), "seed {seed} scale {scale}")
+                    }
+                    None => assert_eq!(got, Model::Clipped, "seed {seed} scale {scale}"),
+                }
+            }
+        }
+    }
+
+    /// The compressed entries sum to the dense model, and two convexifiers on one
+    /// pattern share its structure while another pattern gets its own.
+    #[test]
+    fn compressed_model_is_the_sum_and_structures_are_shared_by_pattern() {
+        let (n, h, j) = problem(7);
+        let none = Entries::default();
+        let mut a = Convexifier::new(n, n - 1, &h, &none, &j);
+        let b = Convexifier::new(n, n - 1, &h, &none, &j);
+        assert!(Arc::ptr_eq(&a.st, &b.st));
+        let (_, _, j2) = problem(8);
+        let mut j_other = j2.clone();
+        j_other.rows.pop();
+        j_other.cols.pop();
+        j_other.vals.pop();
+        let c = Convexifier::new(n, n - 1, &h, &none, &j_other);
+        assert!(!Arc::ptr_eq(&a.st, &c.st));
+        let (row_w, var_w) = (vec![1.0; 3], vec![0.0; n]);
+        a.begin(&h, None, &j, &row_w, &var_w);
+        a.compress_base();
+        a.set_rho(250.0);
+        let want = dense(n, &h, &j, 250.0, 0.0);
+        let mut got = DMatrix::<f64>::zeros(n, n);
+        let e = &a.entries;
+        assert_eq!(e.rows.len(), n * (n + 1) / 2);
+        for ((&r, &c), &v) in e.rows.iter().zip(&e.cols).zip(&e.vals) {
+            got[(r, c)] += v;
+            if r != c {
+                got[(c, r)] += v;
+            }
+        }
+        assert!((got - &want).amax() <= 1e-12 * want.amax());
+        // the product of the terms one by one is the same matrix
+        let x = DVector::from_fn(n, |i, _| (i as f64).cos());
+        let y = a.mul(x.as_slice(), 0.0);
+        let yw = &want * &x;
+        for i in 0..n {
+            assert!((y[i] - yw[i]).abs() <= 1e-12 * yw.amax());
+        }
+    }
 
     /// The lifted block is PSD, and on the row s = uᵀd it is P − β·uuᵀ, whose
     /// curvature along Δx is max(b, ε·a).

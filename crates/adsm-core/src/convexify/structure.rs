@@ -124,7 +124,9 @@ impl Structure {
 /// The structure of these patterns: a kept one, or a new one (then kept).
 pub(super) fn structure(n: usize, hess: &Entries, norm: &Entries, jac: &Entries) -> Arc<Structure> {
     let find = |kept: &mut Vec<Arc<Structure>>| {
-        let i = kept.iter().position(|s| s.key.matches(n, hess, norm, jac))?;
+        let i = kept
+            .iter()
+            .position(|s| s.key.matches(n, hess, norm, jac))?;
         let s = kept.remove(i);
         kept.insert(0, s.clone());
         Some(s)

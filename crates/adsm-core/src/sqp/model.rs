@@ -127,8 +127,8 @@ impl Sqp<'_> {
                 let (dl, du) = (xs[i] - self.lo_s[i], self.hi_s[i] - xs[i]);
                 let near = dl <= BOUND_ACTIVE || du <= BOUND_ACTIVE;
                 // a multiplier of the near bound's sign (upper: z > 0, lower: z < 0)
-                let signed = (du <= BOUND_ACTIVE && zb[i] > 1e-8)
-                    || (dl <= BOUND_ACTIVE && zb[i] < -1e-8);
+                let signed =
+                    (du <= BOUND_ACTIVE && zb[i] > 1e-8) || (dl <= BOUND_ACTIVE && zb[i] < -1e-8);
                 let held = signed || dl == 0.0 || du == 0.0;
                 let active = self.fixed[i] || (near && held);
                 active as u8 as f64
