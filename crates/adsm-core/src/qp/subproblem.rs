@@ -472,6 +472,15 @@ impl Subproblem {
     /// rows take a bound's multiplier, the other rows zero), where they have solved
     /// nothing yet.
     pub fn seed_multipliers(&mut self, lam: &[f64], zb: &[f64]) {
+        let z = self.seed_layout(lam, zb);
+        for solver in self.solvers.iter_mut() {
+            solver.seed(&z);
+        }
+    }
+
+    /// `lam` and `zb` in the standard form's row layout (see
+    /// [`Subproblem::seed_multipliers`]).
+    fn seed_layout(&self, lam: &[f64], zb: &[f64]) -> Vec<f64> {
         let n_eq = self.n_eq;
         let n_ineq = self.n_rows - n_eq;
         let mut z = vec![0.0; self.a.m];
@@ -484,9 +493,7 @@ impl Subproblem {
             z[self.row_bound0 + 2 * k] = zb[i].max(0.0);
             z[self.row_bound0 + 2 * k + 1] = (-zb[i]).max(0.0);
         }
-        for solver in self.solvers.iter_mut() {
-            solver.seed(&z);
-        }
+        z
     }
 
     /// Refill values and solve. `penalty`: ℓ1 weight ν of the elastic variables;
@@ -568,6 +575,60 @@ mod tests {
 
     /// A banded convex QP shaped like the SQP's: 60 variables (two fixed), 20
     /// equality and 30 inequality rows, a box; rows of the data are random.
+    /// Seeding lays a solution's multipliers out as the standard form's rows, so that
+    /// splitting them gives them back; a structure seeded with them solves the same
+    /// subproblem to the same step.
+    #[test]
+    fn seeded_multipliers_are_split_back_and_solve_the_same_step() {
+        for seed in [3, 11] {
+            let cs = case(seed);
+            let build = || {
+                Subproblem::new(
+                    cs.n,
+                    cs.n_eq,
+                    cs.n_rows,
+                    &cs.fixed,
+                    &cs.hess,
+                    &cs.jac,
+                    None,
+                    None,
+                    false,
+                    1e-10,
+                    200,
+                    0,
+                    default_chain,
+                )
+            };
+            let data = QpData {
+                hess: &cs.hess,
+                reg: 1e-8,
+                grad: &cs.grad,
+                c: &cs.c,
+                jac: &cs.jac,
+                cone: None,
+                dlo: &cs.dlo,
+                dhi: &cs.dhi,
+                lift_row: None,
+            };
+            let first = build().solve(&data, 0.0, None);
+            assert!(first.status.is_solved());
+            let mut seeded = build();
+            let z = seeded.seed_layout(&first.lam, &first.z_bound);
+            let (_, lam, zb) = seeded.split(&vec![0.0; seeded.n_cols], &z);
+            assert_eq!(lam, first.lam);
+            assert_eq!(zb, first.z_bound);
+            seeded.seed_multipliers(&first.lam, &first.z_bound);
+            let again = seeded.solve(&data, 0.0, None);
+            assert!(again.status.is_solved());
+            let dd = again
+                .d
+                .iter()
+                .zip(&first.d)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(dd < 1e-6, "seed {seed}: steps differ by {dd}");
+        }
+    }
+
     struct Case {
         n: usize,
         n_eq: usize,
