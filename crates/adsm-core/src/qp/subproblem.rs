@@ -575,60 +575,6 @@ mod tests {
 
     /// A banded convex QP shaped like the SQP's: 60 variables (two fixed), 20
     /// equality and 30 inequality rows, a box; rows of the data are random.
-    /// Seeding lays a solution's multipliers out as the standard form's rows, so that
-    /// splitting them gives them back; a structure seeded with them solves the same
-    /// subproblem to the same step.
-    #[test]
-    fn seeded_multipliers_are_split_back_and_solve_the_same_step() {
-        for seed in [3, 11] {
-            let cs = case(seed);
-            let build = || {
-                Subproblem::new(
-                    cs.n,
-                    cs.n_eq,
-                    cs.n_rows,
-                    &cs.fixed,
-                    &cs.hess,
-                    &cs.jac,
-                    None,
-                    None,
-                    false,
-                    1e-10,
-                    200,
-                    0,
-                    default_chain,
-                )
-            };
-            let data = QpData {
-                hess: &cs.hess,
-                reg: 1e-8,
-                grad: &cs.grad,
-                c: &cs.c,
-                jac: &cs.jac,
-                cone: None,
-                dlo: &cs.dlo,
-                dhi: &cs.dhi,
-                lift_row: None,
-            };
-            let first = build().solve(&data, 0.0, None);
-            assert!(first.status.is_solved());
-            let mut seeded = build();
-            let z = seeded.seed_layout(&first.lam, &first.z_bound);
-            let (_, lam, zb) = seeded.split(&vec![0.0; seeded.n_cols], &z);
-            assert_eq!(lam, first.lam);
-            assert_eq!(zb, first.z_bound);
-            seeded.seed_multipliers(&first.lam, &first.z_bound);
-            let again = seeded.solve(&data, 0.0, None);
-            assert!(again.status.is_solved());
-            let dd = again
-                .d
-                .iter()
-                .zip(&first.d)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            assert!(dd < 1e-6, "seed {seed}: steps differ by {dd}");
-        }
-    }
-
     struct Case {
         n: usize,
         n_eq: usize,
@@ -720,31 +666,33 @@ mod tests {
         solve_case(cs, None, rounds, guess, chain)
     }
 
-    /// Build the subproblem structure of `cs` (with J_f's cone where given) and solve
-    /// it once.
-    fn solve_case(
+    /// The subproblem structure of `cs` (with J_f's cone where given).
+    fn build_case(
         cs: &Case,
-        cone: Option<ConeData>,
+        cone: Option<&ConeData>,
         rounds: usize,
-        guess: Option<&ActiveSet>,
         chain: SolverChain,
-    ) -> QpResult {
-        let mut sub = Subproblem::new(
+    ) -> Subproblem {
+        Subproblem::new(
             cs.n,
             cs.n_eq,
             cs.n_rows,
             &cs.fixed,
             &cs.hess,
             &cs.jac,
-            cone.as_ref().map(|c| (c.jac, c.r.len())),
+            cone.map(|c| (c.jac, c.r.len())),
             None,
             false,
             1e-10,
             200,
             rounds,
             chain,
-        );
-        let data = QpData {
+        )
+    }
+
+    /// The data of `cs` (with J_f's cone where given).
+    fn case_data<'a>(cs: &'a Case, cone: Option<ConeData<'a>>) -> QpData<'a> {
+        QpData {
             hess: &cs.hess,
             reg: 1e-8,
             grad: &cs.grad,
@@ -754,8 +702,46 @@ mod tests {
             dlo: &cs.dlo,
             dhi: &cs.dhi,
             lift_row: None,
-        };
-        sub.solve(&data, 0.0, guess)
+        }
+    }
+
+    /// Build the subproblem structure of `cs` (with J_f's cone where given) and solve
+    /// it once.
+    fn solve_case(
+        cs: &Case,
+        cone: Option<ConeData>,
+        rounds: usize,
+        guess: Option<&ActiveSet>,
+        chain: SolverChain,
+    ) -> QpResult {
+        let mut sub = build_case(cs, cone.as_ref(), rounds, chain);
+        sub.solve(&case_data(cs, cone), 0.0, guess)
+    }
+
+    /// Seeding lays a solution's multipliers out as the standard form's rows, so that
+    /// splitting them gives them back; a structure seeded with them solves the same
+    /// subproblem to the same step.
+    #[test]
+    fn seeded_multipliers_are_split_back_and_solve_the_same_step() {
+        for seed in [3, 11] {
+            let cs = case(seed);
+            let first = solve(&cs, 0, None);
+            assert!(first.status.is_solved());
+            let mut seeded = build_case(&cs, None, 0, default_chain);
+            let z = seeded.seed_layout(&first.lam, &first.z_bound);
+            let (_, lam, zb) = seeded.split(&vec![0.0; seeded.n_cols], &z);
+            assert_eq!(lam, first.lam);
+            assert_eq!(zb, first.z_bound);
+            seeded.seed_multipliers(&first.lam, &first.z_bound);
+            let again = seeded.solve(&case_data(&cs, None), 0.0, None);
+            assert!(again.status.is_solved());
+            let dd = again
+                .d
+                .iter()
+                .zip(&first.d)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(dd < 1e-6, "seed {seed}: steps differ by {dd}");
+        }
     }
 
     /// J_f's cone data for `cs`: twelve residuals r̂ over a band of the columns, their
