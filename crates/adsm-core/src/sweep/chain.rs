@@ -253,20 +253,30 @@ fn chain(
 fn default_solves(ctx: Ctx, range: std::ops::Range<usize>, defaults: &DefaultSolves) {
     let first = range.start;
     range.into_par_iter().for_each(|i| {
-        let saved = ctx.checkpoint.is_some_and(|cp| {
-            cp.load::<SweepRow>(
-                &cp.point_path(ctx.spec.param, i),
-                ctx.settings,
-                (ctx.spec.warm, ctx.spec.guard, ctx.spec.starts),
-            )
-            .is_some_and(|r| matches(ctx.spec, &r, i))
-        });
-        if let (false, Ok(p)) = (saved, ctx.spec.point_params(i)) {
+        if let (None, Ok(p)) = (saved_point(ctx, i), ctx.spec.point_params(i)) {
             defaults
                 .cell(i - first)
                 .get_or_init(|| timed_solve(&p, ctx.settings, None).ok());
         }
     });
+}
+
+/// The checkpointed forward-pass row of point `i`, where one matches the run.
+fn saved_point(ctx: Ctx, i: usize) -> Option<SweepRow> {
+    let Ctx {
+        spec,
+        settings,
+        checkpoint,
+        ..
+    } = ctx;
+    checkpoint.and_then(|cp| {
+        cp.load::<SweepRow>(
+            &cp.point_path(spec.param, i),
+            settings,
+            (spec.warm, spec.guard, spec.starts),
+        )
+        .filter(|r| matches(spec, r, i))
+    })
 }
 
 /// Whether checkpointed `row` belongs to point `i` of `spec`.
@@ -290,19 +300,11 @@ fn forward_pass(
         progress,
         checkpoint,
     } = ctx;
-    let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
     let first = range.start;
     let mut rows: Vec<SweepRow> = Vec::with_capacity(range.len());
     let mut last_good: Option<Solution> = None;
     for i in range {
-        let saved = checkpoint.and_then(|cp| {
-            cp.load::<SweepRow>(
-                &cp.point_path(spec.param, i),
-                settings,
-                (spec.warm, spec.guard, spec.starts),
-            )
-            .filter(|r| matches(r, i))
-        });
+        let saved = saved_point(ctx, i);
         let resumed = saved.is_some();
         let p = spec.point_params(i)?;
         let neighbour = if spec.warm { last_good.as_ref() } else { None };
