@@ -82,10 +82,9 @@ pub struct Convexifier {
     row_w: Vec<f64>,
     var_w: Vec<f64>,
     jac_vals: Vec<f64>,
-    /// The last model's outer-product weight per row (ρ·w_r) and its diagonal (ρ·w_i;
-    /// T_DS's own curvature in the fallback, `tds_diag`).
-    row_rho: Vec<f64>,
-    diag: Vec<f64>,
+    /// The last model's ρ, and T_DS's own curvature in place of its diagonal ρ·w_i in
+    /// the fallback.
+    rho_now: f64,
     tds_diag: Option<f64>,
     /// The compressed Hessian and norm terms of the iteration, and its compressed
     /// outer products Σ_r w_r ∇c_r∇c_rᵀ (built at the first ρ > 0 tested).
@@ -127,8 +126,7 @@ impl Convexifier {
             row_w: vec![0.0; st.n_rows],
             var_w: vec![0.0; n],
             jac_vals: vec![0.0; jac.vals.len()],
-            row_rho: vec![0.0; st.n_rows],
-            diag: vec![0.0; n],
+            rho_now: 0.0,
             tds_diag: None,
             base: vec![0.0; nnz],
             outer: vec![0.0; nnz],
@@ -198,15 +196,7 @@ impl Convexifier {
     /// The compressed entries of the model at weight ρ: base + ρ·outer, then the
     /// diagonal ρ·w_i (T_DS's own curvature in the fallback).
     fn set_rho(&mut self, rho: f64) {
-        for (w, &rw) in self.row_rho.iter_mut().zip(&self.row_w) {
-            *w = rho * rw;
-        }
-        for (d, &vw) in self.diag.iter_mut().zip(&self.var_w) {
-            *d = rho * vw;
-        }
-        if let Some(t) = self.tds_diag {
-            self.diag[self.tds] = t;
-        }
+        self.rho_now = rho;
         if rho != 0.0 && !self.outer_ready {
             self.compress_outer();
         }
@@ -218,8 +208,18 @@ impl Convexifier {
             }
         }
         let d0 = self.hess_vals.len() + self.norm_vals.len() + self.st.pairs.len();
-        for (i, &d) in self.diag.iter().enumerate() {
-            v[self.st.pos[d0 + i]] += d;
+        for i in 0..self.var_w.len() {
+            let d = self.diag(i);
+            self.entries.vals[self.st.pos[d0 + i]] += d;
+        }
+    }
+
+    /// The last model's diagonal term of variable i: ρ·w_i, or T_DS's own curvature
+    /// in the fallback.
+    fn diag(&self, i: usize) -> f64 {
+        match self.tds_diag {
+            Some(t) if i == self.tds => t,
+            _ => self.rho_now * self.var_w[i],
         }
     }
 
@@ -245,7 +245,7 @@ impl Convexifier {
             add(nr[k], nc[k], self.norm_vals[k]);
         }
         for &(r, ka, kb, ca, cb) in &self.st.pairs {
-            let w = self.row_rho[r];
+            let w = self.rho_now * self.row_w[r];
             if w != 0.0 {
                 add(
                     ca.min(cb),
@@ -254,8 +254,8 @@ impl Convexifier {
                 );
             }
         }
-        for (i, &d) in self.diag.iter().enumerate() {
-            add(i, i, d);
+        for i in 0..self.var_w.len() {
+            add(i, i, self.diag(i));
         }
         y
     }
