@@ -160,10 +160,30 @@ impl Cones {
     }
 }
 
-/// One solve of the Newton system for the target Wξ (`wxi`, per row): the rows'
-/// right-hand side is `−r_p − Wξ`, and the slack step `Δs = Wξ − W²Δz` (W² = w on the
-/// nonnegative rows, the NT scaling's on the cone, 0 on the equalities), refined
-/// where `refine`. Returns (Δx, Δz, Δs).
+/// A direction of the interior point: (Δx, Δz, Δs), with the rows' right-hand side
+/// `h` of its Newton system as work space.
+struct Direction {
+    dx: Vec<f64>,
+    dz: Vec<f64>,
+    ds: Vec<f64>,
+    h: Vec<f64>,
+}
+
+impl Direction {
+    fn new(n: usize, m: usize) -> Direction {
+        Direction {
+            dx: vec![0.0; n],
+            dz: vec![0.0; m],
+            ds: vec![0.0; m],
+            h: vec![0.0; m],
+        }
+    }
+}
+
+/// One solve of the Newton system for the target Wξ (`wxi`, per row) into `out`: the
+/// rows' right-hand side is `−r_p − Wξ`, and the slack step `Δs = Wξ − W²Δz` (W² = w
+/// on the nonnegative rows, the NT scaling's on the cone, 0 on the equalities),
+/// refined where `refine`.
 #[allow(clippy::too_many_arguments)]
 fn newton_step(
     sys: &mut Reduced,
@@ -175,20 +195,22 @@ fn newton_step(
     rp: &[f64],
     wxi: &[f64],
     refine: bool,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    out: &mut Direction,
+) {
     let m = rp.len();
-    let h: Vec<f64> = (0..m).map(|r| -rp[r] - wxi[r]).collect();
-    let (dx, dz) = sys.solve(a, w, mrx, &h, refine);
+    let Direction { dx, dz, ds, h } = out;
+    for r in 0..m {
+        h[r] = -rp[r] - wxi[r];
+    }
+    sys.solve(a, w, mrx, h, refine, dx, dz);
     let nn = cones.n_zero..cones.nn_end;
-    let mut ds: Vec<f64> = (0..m)
-        .map(|r| {
-            if nn.contains(&r) {
-                wxi[r] - w[r] * dz[r]
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    for r in 0..m {
+        ds[r] = if nn.contains(&r) {
+            wxi[r] - w[r] * dz[r]
+        } else {
+            0.0
+        };
+    }
     if let Some(nt) = nt {
         let sr = cones.soc_range();
         let w2dz = nt.apply(&nt.apply(&dz[sr.clone()]));
@@ -196,7 +218,6 @@ fn newton_step(
             ds[r] = wxi[r] - w2dz[k];
         }
     }
-    (dx, dz, ds)
 }
 
 impl QpSolver for InteriorPointQp {
@@ -212,6 +233,7 @@ impl QpSolver for InteriorPointQp {
         let sys = self
             .sys
             .get_or_insert_with(|| Reduced::new(p, a, n_zero, soc));
+        sys.load(p, a);
         let failed = |iterations| QpSolution {
             status: QpStatus::Failed,
             x: vec![f64::NAN; n],
@@ -253,13 +275,20 @@ impl QpSolver for InteriorPointQp {
 
         let mut px = vec![0.0; n];
         let mut atz = vec![0.0; n];
+        let (mut rx, mut mrx, mut rp) = (vec![0.0; n], vec![0.0; n], vec![0.0; m]);
+        let (mut wxi_a, mut wxi) = (vec![0.0; m], vec![0.0; m]);
+        let (mut affine, mut step) = (Direction::new(n, m), Direction::new(n, m));
         for iter in 0..=self.max_iter {
             // residuals and termination (Clarabel's criteria)
             sym_mul(p, &x, &mut px);
             at_mul(a, &z, &mut atz);
             a_mul(a, &x, &mut ax);
-            let rx: Vec<f64> = (0..n).map(|j| px[j] + q[j] + atz[j]).collect();
-            let rp: Vec<f64> = (0..m).map(|r| ax[r] + s[r] - b[r]).collect();
+            for j in 0..n {
+                rx[j] = px[j] + q[j] + atz[j];
+            }
+            for r in 0..m {
+                rp[r] = ax[r] + s[r] - b[r];
+            }
             let xpx = dot(&x, &px);
             let cost_p = 0.5 * xpx + dot(q, &x);
             let cost_d = -0.5 * xpx - dot(b, &z);
@@ -305,22 +334,33 @@ impl QpSolver for InteriorPointQp {
             if let Some(nt) = &nt {
                 w2 = nt.squared_upper();
             }
-            if !sys.factor(p, a, &w, &w2) {
+            if !sys.factor(a, &w, &w2) {
                 return failed(iter);
             }
-            let mrx: Vec<f64> = rx.iter().map(|v| -v).collect();
+            mrx.iter_mut().zip(&rx).for_each(|(v, r)| *v = -r);
             // Newton system: P Δx + AᵀΔz = −r_x, A Δx + Δs = −r_p and the linearized
             // complementarity λ∘(W⁻¹Δs + WΔz) = −r_c, with W the scaling (√(s/z) on
             // the nonnegative rows, NT on the cone) and λ = W z. With
             // ξ = λ \ (−r_c): Δs = Wξ − W²Δz, so A Δx − W²Δz = −r_p − Wξ.
             //
             // Predictor (affine scaling, r_c = λ∘λ): ξ = −λ, Wξ = −s.
-            let wxi_a: Vec<f64> = (0..m)
-                .map(|r| if r < n_zero { 0.0 } else { -s[r] })
-                .collect();
-            let (_, dz_a, ds_a) =
-                newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi_a, false);
-            let alpha_a = cones.max_step(&s, &ds_a, &z, &dz_a);
+            for r in 0..m {
+                wxi_a[r] = if r < n_zero { 0.0 } else { -s[r] };
+            }
+            newton_step(
+                sys,
+                a,
+                &w,
+                nt.as_ref(),
+                &cones,
+                &mrx,
+                &rp,
+                &wxi_a,
+                false,
+                &mut affine,
+            );
+            let (dz_a, ds_a) = (&affine.dz, &affine.ds);
+            let alpha_a = cones.max_step(&s, ds_a, &z, dz_a);
             let mu_a = if degree > 0 {
                 (n_zero..m)
                     .map(|r| (s[r] + alpha_a * ds_a[r]) * (z[r] + alpha_a * dz_a[r]))
@@ -336,7 +376,7 @@ impl QpSolver for InteriorPointQp {
             };
             // Corrector (centring and second-order term):
             // r_c = λ∘λ + (W⁻¹Δs_a)∘(WΔz_a) − σμe.
-            let mut wxi = vec![0.0; m];
+            wxi.iter_mut().for_each(|v| *v = 0.0);
             for r in nn.clone() {
                 let rc = s[r] * z[r] + ds_a[r] * dz_a[r] - sigma * mu;
                 wxi[r] = -rc / z[r];
@@ -356,14 +396,26 @@ impl QpSolver for InteriorPointQp {
                     wxi[r] = wx[k];
                 }
             }
-            let (dx, dz, ds) = newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, &wxi, true);
-            let alpha = (STEP_FRACTION * cones.max_step(&s, &ds, &z, &dz)).min(1.0);
+            newton_step(
+                sys,
+                a,
+                &w,
+                nt.as_ref(),
+                &cones,
+                &mrx,
+                &rp,
+                &wxi,
+                true,
+                &mut step,
+            );
+            let (dx, dz, ds) = (&step.dx, &step.dz, &step.ds);
+            let alpha = (STEP_FRACTION * cones.max_step(&s, ds, &z, dz)).min(1.0);
             if !(alpha.is_finite()) || alpha < 1e-10 {
                 return failed(iter + 1);
             }
-            x.iter_mut().zip(&dx).for_each(|(v, d)| *v += alpha * d);
-            z.iter_mut().zip(&dz).for_each(|(v, d)| *v += alpha * d);
-            s.iter_mut().zip(&ds).for_each(|(v, d)| *v += alpha * d);
+            x.iter_mut().zip(dx).for_each(|(v, d)| *v += alpha * d);
+            z.iter_mut().zip(dz).for_each(|(v, d)| *v += alpha * d);
+            s.iter_mut().zip(ds).for_each(|(v, d)| *v += alpha * d);
         }
         failed(self.max_iter)
     }

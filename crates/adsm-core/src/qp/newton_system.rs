@@ -66,11 +66,27 @@ pub(super) struct Reduced {
     /// KKT positions of the second-order cone's dense block `−W²` (upper triangle,
     /// row by row), empty without a cone.
     soc_block: Vec<usize>,
+    /// The positions whose values change with the weights from one interior-point
+    /// iteration to the next (the diagonals and the cone's block), ascending; P's and
+    /// A's entries change only with the subproblem ([`Reduced::load`]).
+    varying: Vec<usize>,
+    /// Their regularized values, handed to the factorization.
+    varying_vals: Vec<f64>,
+    /// P's part of each column's diagonal entry.
+    p_diag: Vec<f64>,
+    /// Whether the factorization holds the loaded subproblem's P and A.
+    loaded_in_factor: bool,
     /// The unregularized matrix (upper triangle) and the regularized values factored.
     kkt: CscMatrix<f64>,
     reg_vals: Vec<f64>,
     all: Vec<usize>,
     fact: Option<QDLDLFactorisation<f64>>,
+    /// Work vectors of [`Reduced::solve`] (right-hand side, solution, product,
+    /// residual), KKT-sized.
+    rhs: Vec<f64>,
+    u: Vec<f64>,
+    ku: Vec<f64>,
+    res: Vec<f64>,
 }
 
 pub(super) fn norm2(v: &[f64]) -> f64 {
@@ -153,6 +169,17 @@ impl Reduced {
             .map(|(&(k, _), &q)| (k, q))
             .collect();
         let nnz = kkt.nzval.len();
+        let diag_x: Vec<usize> = pos[n_p..n + n_p].to_vec();
+        let diag_z: Vec<usize> = pos[n_a_end..n_diag_end].to_vec();
+        let soc_block: Vec<usize> = pos[n_diag_end..].to_vec();
+        let mut varying: Vec<usize> = diag_x
+            .iter()
+            .chain(&diag_z)
+            .chain(&soc_block)
+            .copied()
+            .collect();
+        varying.sort_unstable();
+        varying.dedup();
         Reduced {
             n,
             m,
@@ -160,38 +187,57 @@ impl Reduced {
             kept,
             map_p: pos[..n_p].to_vec(),
             map_a,
-            diag_x: pos[n_p..n + n_p].to_vec(),
-            diag_z: pos[n_a_end..n_diag_end].to_vec(),
-            soc_block: pos[n_diag_end..].to_vec(),
+            diag_x,
+            diag_z,
+            soc_block,
+            varying_vals: vec![0.0; varying.len()],
+            varying,
+            p_diag: vec![0.0; n],
+            loaded_in_factor: false,
             kkt,
             reg_vals: vec![0.0; nnz],
             all: (0..nnz).collect(),
             fact: None,
+            rhs: vec![0.0; dim],
+            u: vec![0.0; dim],
+            ku: vec![0.0; dim],
+            res: vec![0.0; dim],
         }
     }
 
-    /// Fill and factor the system for the row weights `w` (s/z on the nonnegative
-    /// rows, 0 on the equalities and the cone) and the cone's `W²` (upper triangle,
-    /// see [`super::soc::NtScaling::squared_upper`]). False where the factorization
-    /// fails.
-    pub(super) fn factor(
-        &mut self,
-        p: &CscMatrix<f64>,
-        a: &CscMatrix<f64>,
-        w: &[f64],
-        w2: &[f64],
-    ) -> bool {
+    /// Load one subproblem's P and A (their entries stay until the next load; the
+    /// weights' entries are filled by [`Reduced::factor`]).
+    pub(super) fn load(&mut self, p: &CscMatrix<f64>, a: &CscMatrix<f64>) {
         let v = &mut self.kkt.nzval;
         v.iter_mut().for_each(|x| *x = 0.0);
         for (k, &q) in self.map_p.iter().enumerate() {
             v[q] += p.nzval[k];
         }
-        for b in &self.bounds {
-            let c = a.nzval[b.nz];
-            v[self.diag_x[b.col]] += c * c / w[b.row];
+        for (d, &q) in self.p_diag.iter_mut().zip(&self.diag_x) {
+            *d = v[q];
         }
         for &(k, q) in &self.map_a {
             v[q] = a.nzval[k];
+        }
+        self.reg_vals.copy_from_slice(v);
+        self.loaded_in_factor = false;
+    }
+
+    /// Fill and factor the system of the loaded subproblem for the row weights `w`
+    /// (s/z on the nonnegative rows, 0 on the equalities and the cone) and the cone's
+    /// `W²` (upper triangle, see [`super::soc::NtScaling::squared_upper`]). False
+    /// where the factorization fails.
+    pub(super) fn factor(&mut self, a: &CscMatrix<f64>, w: &[f64], w2: &[f64]) -> bool {
+        let v = &mut self.kkt.nzval;
+        for &q in &self.soc_block {
+            v[q] = 0.0;
+        }
+        for (&q, &d) in self.diag_x.iter().zip(&self.p_diag) {
+            v[q] = d;
+        }
+        for b in &self.bounds {
+            let c = a.nzval[b.nz];
+            v[self.diag_x[b.col]] += c * c / w[b.row];
         }
         for (i, &r) in self.kept.iter().enumerate() {
             v[self.diag_z[i]] = -w[r];
@@ -199,11 +245,21 @@ impl Reduced {
         for (&q, &val) in self.soc_block.iter().zip(w2) {
             v[q] -= val;
         }
-        self.reg_vals.copy_from_slice(v);
+        for &q in &self.varying {
+            self.reg_vals[q] = v[q];
+        }
         for &q in &self.diag_z {
             self.reg_vals[q] -= STATIC_REG;
         }
         let (n, dim) = (self.n, self.kkt.n);
+        if let (Some(f), true) = (self.fact.as_mut(), self.loaded_in_factor) {
+            // only the weights' entries changed since the last factorization
+            for (val, &q) in self.varying_vals.iter_mut().zip(&self.varying) {
+                *val = self.reg_vals[q];
+            }
+            f.update_values(&self.varying, &self.varying_vals);
+            return f.refactor().is_ok() && usable_pivots(f);
+        }
         let opts = || {
             let signs: Vec<i8> = (0..dim).map(|i| if i < n { 1 } else { -1 }).collect();
             QDLDLSettingsBuilder::default()
@@ -219,13 +275,15 @@ impl Reduced {
         std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
         let ok = factor_cached(&mut self.fact, &self.kkt, &self.all, opts, usable_pivots);
         std::mem::swap(&mut self.kkt.nzval, &mut self.reg_vals);
+        self.loaded_in_factor = self.fact.is_some();
         ok
     }
 
     /// Solve the Newton system for the residual targets `rx` (stationarity
     /// right-hand side) and `h` (row right-hand sides, `a Δx − w Δz = h`), with the
     /// weights `w` the system was factored for, refined (at most [`REFINE_STEPS`])
-    /// where `refine`. Returns (Δx, Δz).
+    /// where `refine`, into (`dx`, `dz`).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn solve(
         &mut self,
         a: &CscMatrix<f64>,
@@ -233,10 +291,11 @@ impl Reduced {
         rx: &[f64],
         h: &[f64],
         refine: bool,
-    ) -> (Vec<f64>, Vec<f64>) {
+        dx: &mut [f64],
+        dz: &mut [f64],
+    ) {
         let n = self.n;
-        let dim = self.kkt.n;
-        let mut rhs = vec![0.0; dim];
+        let (rhs, u, ku, res) = (&mut self.rhs, &mut self.u, &mut self.ku, &mut self.res);
         rhs[..n].copy_from_slice(rx);
         for b in &self.bounds {
             rhs[b.col] += a.nzval[b.nz] * h[b.row] / w[b.row];
@@ -245,31 +304,31 @@ impl Reduced {
             rhs[n + i] = h[r];
         }
         let fact = self.fact.as_mut().expect("factored before solving");
-        let mut u = rhs.clone();
-        fact.solve(&mut u);
+        u.copy_from_slice(rhs);
+        fact.solve(u);
         let scale = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-        let mut ku = vec![0.0; dim];
         let mut last = f64::INFINITY;
         let steps = if refine { REFINE_STEPS } else { 0 };
         for _ in 0..steps {
-            sym_mul(&self.kkt, &u, &mut ku);
-            let mut r: Vec<f64> = rhs.iter().zip(&ku).map(|(a, b)| a - b).collect();
-            let res = r.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
-            if res <= REFINE_TOL || res > 0.5 * last {
+            sym_mul(&self.kkt, u, ku);
+            res.iter_mut()
+                .zip(rhs.iter().zip(ku.iter()))
+                .for_each(|(r, (a, b))| *r = a - b);
+            let rel = res.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
+            if rel <= REFINE_TOL || rel > 0.5 * last {
                 break;
             }
-            last = res;
-            fact.solve(&mut r);
-            u.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+            last = rel;
+            fact.solve(res);
+            u.iter_mut().zip(res.iter()).for_each(|(x, d)| *x += d);
         }
-        let mut dz = vec![0.0; self.m];
+        debug_assert_eq!(dz.len(), self.m);
         for (i, &r) in self.kept.iter().enumerate() {
             dz[r] = u[n + i];
         }
         for b in &self.bounds {
             dz[b.row] = (a.nzval[b.nz] * u[b.col] - h[b.row]) / w[b.row];
         }
-        u.truncate(n);
-        (u, dz)
+        dx.copy_from_slice(&u[..n]);
     }
 }
