@@ -57,7 +57,9 @@ impl<P: Param> Physics<P> {
         std::array::from_fn(|k| zb[k] - za[k] - h * 0.5 * (fa[k] + fb[k]))
     }
 
-    /// −(h/2)·λᵀ f(z, u) for one node of a DS interval: v = (z(8), u1, u2, T_DS).
+    /// −(h/2)·λᵀ f(z, u) for one node of a DS interval: v = (z(8), u1, u2, T_DS). Its
+    /// Hessian is taken by its structure (`node_hessian.rs`), tested against this.
+    #[cfg(test)]
     pub(crate) fn defect_ds_node_phi<D: ScalarOver<P>>(&self, v: &[D; 11], lam: &[f64; 8]) -> D {
         let z: [D; 8] = std::array::from_fn(|i| v[i]);
         let f = self.model.rhs_ds(&z, v[8], v[9]);
@@ -70,6 +72,7 @@ impl<P: Param> Physics<P> {
     }
 
     /// −(h/2)·λᵀ f(z, u) for one node of an SS interval: v = (z(6), u1, T_DS).
+    #[cfg(test)]
     pub(crate) fn defect_ss_node_phi<D: ScalarOver<P>>(&self, v: &[D; 8], lam: &[f64; 6]) -> D {
         let z: [D; 6] = std::array::from_fn(|i| v[i]);
         let f = self.model.rhs_ss(&z, v[6]);
@@ -187,14 +190,6 @@ impl Transcription {
 
     pub(super) fn defect_ss<D: Scalar>(&self, v: &[D; 14]) -> [D; 6] {
         self.physics().defect_ss(v)
-    }
-
-    pub(super) fn defect_ds_node_phi<D: Scalar>(&self, v: &[D; 11], lam: &[f64; 8]) -> D {
-        self.physics().defect_ds_node_phi(v, lam)
-    }
-
-    pub(super) fn defect_ss_node_phi<D: Scalar>(&self, v: &[D; 8], lam: &[f64; 6]) -> D {
-        self.physics().defect_ss_node_phi(v, lam)
     }
 
     pub(super) fn periodic<D: Scalar>(&self, v: &[D; 12]) -> [D; 6] {

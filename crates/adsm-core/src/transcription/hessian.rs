@@ -67,7 +67,7 @@ impl Transcription {
                     idx[8] = l.u1(j);
                     idx[9] = l.u2(j);
                     idx[10] = l.tds;
-                    let (idx, h) = element_hessian!(x, idx, |v| self.defect_ds_node_phi(v, &lam8));
+                    let h = self.defect_ds_node_hessian(&gather(&x, &idx), &lam8);
                     self.push_psd(out, &idx, h);
                 }
                 row += 8;
@@ -78,7 +78,7 @@ impl Transcription {
                     idx[..6].copy_from_slice(&l.ss_state(node));
                     idx[6] = l.u1(j);
                     idx[7] = l.tds;
-                    let (idx, h) = element_hessian!(x, idx, |v| self.defect_ss_node_phi(v, &lam6));
+                    let h = self.defect_ss_node_hessian(&gather(&x, &idx), &lam6);
                     self.push_psd(out, &idx, h);
                 }
                 row += 6;

@@ -75,6 +75,7 @@ mod elements;
 mod hessian;
 mod layout;
 mod mid_hessian;
+mod node_hessian;
 mod objective;
 mod parametric;
 mod problem;
