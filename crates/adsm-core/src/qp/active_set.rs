@@ -34,6 +34,14 @@ const DUAL_REG: f64 = 1e-10;
 /// Iterative refinement steps against the unregularized system.
 const REFINE_STEPS: usize = 6;
 
+/// An attempt gives up once an update changes this many times as many rows and
+/// bounds as the smallest update before it: the working set is moving away. Over
+/// the cost-model set, the updates of every attempt that succeeded changed at most
+/// 3.1 times the smallest one before them, while most that failed grew by 5–20
+/// times before their round limit; giving up at 4 times saved 75 of 322 active-set
+/// factorizations, every step the same.
+const DIVERGENCE: usize = 4;
+
 /// A solution found on an active set, in Clarabel's layout.
 pub(crate) struct Found {
     /// Primal x (step and lifted variable).
@@ -196,6 +204,7 @@ impl ActiveSetSolver {
         // (only the free variables' bound entries are read)
         let mut w = guess.clone();
         let mut seen: Vec<ActiveSet> = Vec::new();
+        let mut fewest = usize::MAX;
         let scale_q = inf_norm(q).max(1.0);
         let scale_b = inf_norm(b).max(1.0);
         let tol_p = ACCEPT_TOL * scale_b;
@@ -274,9 +283,11 @@ impl ActiveSetSolver {
                 let stat_ok = stat <= ACCEPT_TOL * scale_q.max(px).max(inf_norm(&atz));
                 return (stat_ok && eq <= tol_p).then_some(Found { x, z, active: w });
             }
-            if seen.contains(&next) {
+            let changes = next.changes(&w);
+            if seen.contains(&next) || changes >= DIVERGENCE.saturating_mul(fewest.max(1)) {
                 return None;
             }
+            fewest = fewest.min(changes);
             seen.push(std::mem::replace(&mut w, next));
         }
         None

@@ -13,6 +13,18 @@ pub struct ActiveSet {
 }
 
 impl ActiveSet {
+    /// Number of rows and bounds whose state differs between `self` and `other` (of
+    /// the same layout).
+    pub fn changes(&self, other: &ActiveSet) -> usize {
+        let rows = self.rows.iter().zip(&other.rows).filter(|(a, b)| a != b);
+        let bounds = self
+            .bounds
+            .iter()
+            .zip(&other.bounds)
+            .filter(|(a, b)| a != b);
+        rows.count() + bounds.count()
+    }
+
     /// Number of active rows and bounds.
     #[cfg(test)]
     pub fn size(&self) -> usize {
