@@ -20,9 +20,9 @@
 //! The measurements behind ρ, δ, the fallback and the secant correction:
 //! `docs/solver.md`, section Convexification.
 
-use crate::linalg::{factor_cached, Entries};
+use crate::linalg::{factor_cached, Entries, Ldl};
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+use clarabel::qdldl::QDLDLSettingsBuilder;
 
 /// Largest augmented-Lagrangian weight tried before falling back to clipping.
 pub const RHO_MAX: f64 = 1e6;
@@ -99,7 +99,7 @@ pub struct Convexifier {
     tds: usize,
     /// The LDLᵀ factorization of the inertia tests: ordering and symbolic analysis
     /// are done once, later tests only refactor the values.
-    fact: Option<QDLDLFactorisation<f64>>,
+    fact: Option<Ldl>,
     /// 0..nnz, the positions refilled on each refactorization.
     all: Vec<usize>,
     /// Factorizations made (diagnostics).
@@ -274,7 +274,7 @@ impl Convexifier {
             self.csc.nzval[last] += reg;
         }
         self.factorizations += 1;
-        let pd = |f: &QDLDLFactorisation<f64>| f.D.iter().all(|&d| d > 0.0 && d.is_finite());
+        let pd = |f: &Ldl| f.d().iter().all(|&d| d > 0.0 && d.is_finite());
         // the structure's ordering where an earlier solve found it (AMD's, the same)
         let perm = self.st.perm.get().cloned();
         let opts = || {
@@ -287,7 +287,7 @@ impl Convexifier {
         };
         let ok = factor_cached(&mut self.fact, &self.csc, &self.all, opts, pd);
         if let Some(f) = &self.fact {
-            self.st.perm.get_or_init(|| f.perm.clone());
+            self.st.perm.get_or_init(|| f.perm().to_vec());
         }
         ok
     }

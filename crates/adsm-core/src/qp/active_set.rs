@@ -20,9 +20,9 @@
 
 use super::solver::{QpProblem, QpSolution, QpSolver, QpStatus};
 use super::working_set::{ActiveSet, Layout};
-use crate::linalg::{factor_cached, kkt_pairs, pattern, sym_mul, usable_pivots};
+use crate::linalg::{factor_cached, kkt_pairs, pattern, sym_mul, usable_pivots, Ldl};
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+use clarabel::qdldl::QDLDLSettingsBuilder;
 
 /// Relative tolerance of the acceptance test (Clarabel solves to 1e-10; the SQP's
 /// KKT test is 1e-6).
@@ -66,7 +66,7 @@ pub(crate) struct ActiveSetSolver {
     /// KKT position of each free variable's bound-row entry.
     bound_entry: Vec<usize>,
     all: Vec<usize>,
-    fact: Option<QDLDLFactorisation<f64>>,
+    fact: Option<Ldl>,
     /// Factorizations done (one per round).
     pub factorizations: usize,
 }

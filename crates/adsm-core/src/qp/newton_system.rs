@@ -16,9 +16,9 @@
 //! symbolic analysis once); each solve is refined against the unregularized matrix.
 
 pub(super) use crate::linalg::sym_mul;
-use crate::linalg::{factor_cached, kkt_pairs, pattern, usable_pivots};
+use crate::linalg::{factor_cached, kkt_pairs, pattern, usable_pivots, Ldl};
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+use clarabel::qdldl::QDLDLSettingsBuilder;
 
 /// Static regularization of the dual block (removed again by iterative refinement);
 /// the primal block P + D is positive definite already (P carries the SQP's own
@@ -80,7 +80,7 @@ pub(super) struct Reduced {
     kkt: CscMatrix<f64>,
     reg_vals: Vec<f64>,
     all: Vec<usize>,
-    fact: Option<QDLDLFactorisation<f64>>,
+    fact: Option<Ldl>,
     /// Work vectors of [`Reduced::solve`] (right-hand side, solution, product,
     /// residual), KKT-sized.
     rhs: Vec<f64>,
@@ -258,7 +258,7 @@ impl Reduced {
                 *val = self.reg_vals[q];
             }
             f.update_values(&self.varying, &self.varying_vals);
-            return f.refactor().is_ok() && usable_pivots(f);
+            return f.refactor() && usable_pivots(f);
         }
         let opts = || {
             let signs: Vec<i8> = (0..dim).map(|i| if i < n { 1 } else { -1 }).collect();

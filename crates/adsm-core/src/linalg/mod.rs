@@ -1,9 +1,13 @@
 //! Sparse building blocks shared by the transcription, the convexification and the
 //! subproblem solvers: entries recorded in a fixed order, CSC patterns with the
-//! position of every entry, and the cached LDLᵀ factorization.
+//! position of every entry, and the cached LDLᵀ factorization (`ldl.rs`).
+
+mod ldl;
+
+pub(crate) use ldl::Ldl;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
+use clarabel::qdldl::QDLDLSettings;
 
 /// Accumulates sparse entries in a fixed traversal order: the first pass records the
 /// (row, col) pattern, every pass records values in the same order.
@@ -34,28 +38,28 @@ impl Entries {
     }
 }
 
-/// LDLᵀ of `m` (QDLDL) kept in `fact`: the first call orders and factors it with the
+/// LDLᵀ of `m` kept in `fact`: the first call orders and factors it (QDLDL) with the
 /// settings `opts` builds; later calls, on the same pattern, refill the values at the
-/// positions `all` and refactor. True when the factorization succeeded and `check`
-/// accepts it.
+/// positions `all` and refactor ([`Ldl`]). True when the factorization succeeded and
+/// `check` accepts it.
 pub(crate) fn factor_cached(
-    fact: &mut Option<QDLDLFactorisation<f64>>,
+    fact: &mut Option<Ldl>,
     m: &CscMatrix<f64>,
     all: &[usize],
     opts: impl FnOnce() -> QDLDLSettings<f64>,
-    check: impl Fn(&QDLDLFactorisation<f64>) -> bool,
+    check: impl Fn(&Ldl) -> bool,
 ) -> bool {
     if let Some(f) = fact.as_mut() {
         f.update_values(all, &m.nzval);
-        return f.refactor().is_ok() && check(f);
+        return f.refactor() && check(f);
     }
-    match QDLDLFactorisation::new(m, Some(opts())) {
-        Ok(f) => {
+    match Ldl::new(m, opts()) {
+        Some(f) => {
             let ok = check(&f);
             *fact = Some(f);
             ok
         }
-        Err(_) => false,
+        None => false,
     }
 }
 
@@ -74,8 +78,8 @@ pub(crate) fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
 }
 
 /// A factorization whose pivots can be divided by.
-pub(crate) fn usable_pivots(f: &QDLDLFactorisation<f64>) -> bool {
-    f.D.iter().all(|d| d.is_finite() && *d != 0.0)
+pub(crate) fn usable_pivots(f: &Ldl) -> bool {
+    f.d().iter().all(|d| d.is_finite() && *d != 0.0)
 }
 
 /// (row, column) pairs of a pattern.

@@ -1,0 +1,393 @@
+//! A sparse LDLᵀ whose symbolic work is done once: QDLDL's up-looking factorization,
+//! with its ordering, its pattern of L and each row's elimination order recorded at
+//! the first factorization, so that a refactorization with new values (every
+//! interior-point iteration, every inertia test, every active-set round) only does
+//! the arithmetic.
+//!
+//! QDLDL (Clarabel's) walks the elimination tree for every row of every
+//! factorization to find the row's pattern, and rewrites L's row indices each time;
+//! on the subproblems' KKT systems that bookkeeping was about a quarter of a
+//! factorization (1547 unknowns, 22k entries in L: 290 µs against 215 µs here,
+//! measured on a stored interior-point matrix). The first factorization is QDLDL's
+//! own (its AMD ordering or the given one, its checks); [`Ldl`] then repeats exactly
+//! its arithmetic, in its order: the same L and D to the bit, and the same solves
+//! (tested against QDLDL in this file).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
+
+/// An LDLᵀ factorization of a symmetric matrix given by its upper triangle, for one
+/// pattern: refactor after [`Ldl::update_values`], solve with the last factors.
+pub(crate) struct Ldl {
+    n: usize,
+    /// The ordering: row i of the permuted matrix is row `perm[i]` of the input.
+    perm: Vec<usize>,
+    /// The permuted upper triangle P·A·Pᵀ, its columns in QDLDL's entry order.
+    ap: Vec<usize>,
+    ai: Vec<usize>,
+    ax: Vec<f64>,
+    /// Position in `ax` of each input entry.
+    map: Vec<usize>,
+    /// L (unit lower triangular, diagonal not stored) by columns.
+    lp: Vec<usize>,
+    li: Vec<usize>,
+    lx: Vec<f64>,
+    d: Vec<f64>,
+    dinv: Vec<f64>,
+    /// Row k's eliminations, in QDLDL's order: `order[rp[k]..rp[k + 1]]`, each the
+    /// column c of L it subtracts and the position in L of the entry (k, c).
+    rp: Vec<usize>,
+    order: Vec<(usize, usize)>,
+    /// Expected pivot signs (permuted) and the dynamic regularization, where enabled.
+    regularize: Option<(Vec<i8>, f64, f64)>,
+    /// Work vector of length n.
+    y: Vec<f64>,
+}
+
+/// QDLDL's permutation of the upper triangle (`permute_symmetric`): the upper
+/// triangle of P·A·Pᵀ for the inverse permutation `iperm`, entries in each column in
+/// the order QDLDL stores them, and the position of each input entry.
+fn permute_upper(a: &CscMatrix<f64>, iperm: &[usize]) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let n = a.n;
+    let upper = |k: usize, col: usize| a.rowval[k] <= col;
+    let mut count = vec![0usize; n];
+    for col in 0..n {
+        for k in a.colptr[col]..a.colptr[col + 1] {
+            if upper(k, col) {
+                count[iperm[a.rowval[k]].max(iperm[col])] += 1;
+            }
+        }
+    }
+    let mut ap = vec![0usize; n + 1];
+    for j in 0..n {
+        ap[j + 1] = ap[j] + count[j];
+    }
+    let mut next = ap[..n].to_vec();
+    let mut ai = vec![0usize; ap[n]];
+    let mut map = vec![usize::MAX; a.nzval.len()];
+    for col in 0..n {
+        let cp = iperm[col];
+        for k in a.colptr[col]..a.colptr[col + 1] {
+            if upper(k, col) {
+                let rp = iperm[a.rowval[k]];
+                let c = cp.max(rp);
+                ai[next[c]] = cp.min(rp);
+                map[k] = next[c];
+                next[c] += 1;
+            }
+        }
+    }
+    (ap, ai, map)
+}
+
+/// Each row's eliminations in QDLDL's order (its `_factor_inner`, symbolic part),
+/// for the permuted pattern (`ap`, `ai`) and L's column starts `lp`: returns the row
+/// starts and the (column, position in L) pairs, and checks them against L's rows.
+fn elimination_order(
+    ap: &[usize],
+    ai: &[usize],
+    lp: &[usize],
+    li: &[usize],
+) -> (Vec<usize>, Vec<(usize, usize)>) {
+    let n = ap.len() - 1;
+    const NONE: usize = usize::MAX;
+    // the elimination tree (QDLDL's `_etree`)
+    let mut work = vec![0usize; n];
+    let mut etree = vec![NONE; n];
+    for j in 0..n {
+        work[j] = j;
+        for &r in &ai[ap[j]..ap[j + 1]] {
+            let mut i = r;
+            while work[i] != j {
+                if etree[i] == NONE {
+                    etree[i] = j;
+                }
+                work[i] = j;
+                i = etree[i];
+            }
+        }
+    }
+    let mut marked = vec![false; n];
+    let (mut y_idx, mut path) = (vec![0usize; n], vec![0usize; n]);
+    let mut next_in_col: Vec<usize> = lp[..n].to_vec();
+    let mut rp = vec![0usize; n + 1];
+    let mut order = Vec::with_capacity(li.len());
+    for k in 1..n {
+        let mut nnz_y = 0;
+        for &b in &ai[ap[k]..ap[k + 1]] {
+            if b == k || marked[b] {
+                continue;
+            }
+            marked[b] = true;
+            path[0] = b;
+            let mut len = 1;
+            let mut up = etree[b];
+            while up != NONE && up < k && !marked[up] {
+                marked[up] = true;
+                path[len] = up;
+                up = etree[up];
+                len += 1;
+            }
+            while len != 0 {
+                len -= 1;
+                y_idx[nnz_y] = path[len];
+                nnz_y += 1;
+            }
+        }
+        for &c in y_idx[..nnz_y].iter().rev() {
+            debug_assert_eq!(li[next_in_col[c]], k, "L's pattern");
+            order.push((c, next_in_col[c]));
+            next_in_col[c] += 1;
+            marked[c] = false;
+        }
+        rp[k + 1] = order.len();
+    }
+    (rp, order)
+}
+
+impl Ldl {
+    /// Order and factor `m` (upper triangle) by QDLDL with `opts`; `None` where QDLDL
+    /// fails (structure, zero pivot).
+    pub(crate) fn new(m: &CscMatrix<f64>, opts: QDLDLSettings<f64>) -> Option<Ldl> {
+        let regularize = opts.regularize_enable.then(|| {
+            let signs = opts.Dsigns.clone().unwrap_or_else(|| vec![1; m.n]);
+            (signs, opts.regularize_eps, opts.regularize_delta)
+        });
+        let f = QDLDLFactorisation::new(m, Some(opts)).ok()?;
+        let n = m.n;
+        let perm = f.perm.clone();
+        let mut iperm = vec![0usize; n];
+        for (i, &p) in perm.iter().enumerate() {
+            iperm[p] = i;
+        }
+        let (ap, ai, map) = permute_upper(m, &iperm);
+        let mut ax = vec![0.0; ai.len()];
+        for (k, &q) in map.iter().enumerate() {
+            if q != usize::MAX {
+                ax[q] = m.nzval[k];
+            }
+        }
+        let (rp, order) = elimination_order(&ap, &ai, &f.L.colptr, &f.L.rowval);
+        let regularize =
+            regularize.map(|(s, eps, delta)| (perm.iter().map(|&p| s[p]).collect(), eps, delta));
+        Some(Ldl {
+            n,
+            y: vec![0.0; n],
+            ap,
+            ai,
+            ax,
+            map,
+            rp,
+            order,
+            regularize,
+            lp: f.L.colptr,
+            li: f.L.rowval,
+            lx: f.L.nzval,
+            d: f.D,
+            dinv: f.Dinv,
+            perm,
+        })
+    }
+
+    /// The ordering (row i of the factored matrix is row `perm()[i]` of the input).
+    pub(crate) fn perm(&self) -> &[usize] {
+        &self.perm
+    }
+
+    /// The pivots D (in the factored order).
+    pub(crate) fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Set the input entries `indices` (positions in the matrix first factored) to
+    /// `values`.
+    pub(crate) fn update_values(&mut self, indices: &[usize], values: &[f64]) {
+        for (&k, &v) in indices.iter().zip(values) {
+            self.ax[self.map[k]] = v;
+        }
+    }
+
+    /// Factor the current values. False at a zero pivot (the factors are then not
+    /// usable).
+    pub(crate) fn refactor(&mut self) -> bool {
+        let y = &mut self.y;
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for k in 0..self.n {
+            let mut dk = 0.0;
+            for p in self.ap[k]..self.ap[k + 1] {
+                let b = self.ai[p];
+                if b == k {
+                    dk = self.ax[p];
+                } else {
+                    y[b] = self.ax[p];
+                }
+            }
+            for &(c, at) in &self.order[self.rp[k]..self.rp[k + 1]] {
+                let yc = y[c];
+                let first = self.lp[c];
+                for (lx, &r) in self.lx[first..at].iter().zip(&self.li[first..at]) {
+                    y[r] -= lx * yc;
+                }
+                let l = yc * self.dinv[c];
+                self.lx[at] = l;
+                dk -= yc * l;
+                y[c] = 0.0;
+            }
+            if let Some((signs, eps, delta)) = &self.regularize {
+                let sign = f64::from(signs[k]);
+                if dk * sign < *eps {
+                    dk = delta * sign;
+                }
+            }
+            if dk == 0.0 {
+                return false;
+            }
+            self.d[k] = dk;
+            self.dinv[k] = 1.0 / dk;
+        }
+        true
+    }
+
+    /// Solve with the last factors, in place (QDLDL's order of operations).
+    pub(crate) fn solve(&mut self, b: &mut [f64]) {
+        let x = &mut self.y;
+        for (xi, &p) in x.iter_mut().zip(&self.perm) {
+            *xi = b[p];
+        }
+        for i in 0..self.n {
+            let xi = x[i];
+            let (f, l) = (self.lp[i], self.lp[i + 1]);
+            for (lx, &r) in self.lx[f..l].iter().zip(&self.li[f..l]) {
+                x[r] -= lx * xi;
+            }
+        }
+        for i in (0..self.n).rev() {
+            let (f, l) = (self.lp[i], self.lp[i + 1]);
+            let mut s = 0.0;
+            for (lx, &r) in self.lx[f..l].iter().zip(&self.li[f..l]) {
+                s += lx * x[r];
+            }
+            x[i] *= self.dinv[i];
+            x[i] -= s;
+        }
+        for (xi, &p) in x.iter().zip(&self.perm) {
+            b[p] = *xi;
+        }
+        x.iter_mut().for_each(|v| *v = 0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::pattern;
+    use clarabel::qdldl::QDLDLSettingsBuilder;
+
+    /// A random quasi-definite KKT matrix `[H + I, Aᵀ; A, −δI]` (upper triangle) of
+    /// `n` + `m` unknowns, with a dense border column like T_DS's, values from `seed`.
+    fn kkt(n: usize, m: usize, seed: u64) -> CscMatrix<f64> {
+        let mut s = seed;
+        let mut rnd = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let mut pairs = Vec::new();
+        let mut vals = Vec::new();
+        for j in 0..n {
+            for i in j.saturating_sub(2)..j {
+                pairs.push((i, j));
+                vals.push(rnd());
+            }
+            pairs.push((j, j));
+            vals.push(3.0 + rnd());
+        }
+        for r in 0..m {
+            let row = n + r;
+            for j in [r % n, (r + 1) % n, (3 * r + 2) % n, n - 1] {
+                pairs.push((j.min(row), j.max(row)));
+                vals.push(rnd());
+            }
+            pairs.push((row, row));
+            vals.push(-1e-3 * (1.0 + rnd().abs()));
+        }
+        let (mut k, pos) = pattern(n + m, n + m, &pairs);
+        for (&q, &v) in pos.iter().zip(&vals) {
+            k.nzval[q] += v;
+        }
+        k
+    }
+
+    fn settings(n: usize, m: usize, perm: Option<Vec<usize>>) -> QDLDLSettings<f64> {
+        let signs: Vec<i8> = (0..n + m).map(|i| if i < n { 1 } else { -1 }).collect();
+        let mut b = QDLDLSettingsBuilder::default();
+        b.Dsigns(signs)
+            .regularize_enable(true)
+            .regularize_eps(1e-13)
+            .regularize_delta(2e-7);
+        if let Some(p) = perm {
+            b.perm(p);
+        }
+        b.build().expect("settings")
+    }
+
+    fn same(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    /// Refactorizations with new values give QDLDL's L, D and solves to the bit, with
+    /// AMD's ordering and with a given one, and a pivot regularized by the signs.
+    #[test]
+    fn refactorizations_equal_qdldl_to_the_bit() {
+        let (n, m) = (40, 25);
+        let first = kkt(n, m, 1);
+        let all: Vec<usize> = (0..first.nzval.len()).collect();
+        let reversed: Vec<usize> = (0..n + m).rev().collect();
+        for perm in [None, Some(reversed)] {
+            let mut q =
+                QDLDLFactorisation::new(&first, Some(settings(n, m, perm.clone()))).expect("qdldl");
+            let mut f = Ldl::new(&first, settings(n, m, perm)).expect("ldl");
+            assert_eq!(f.perm(), &q.perm[..]);
+            for seed in 2..6 {
+                let mut next = kkt(n, m, seed);
+                if seed == 3 {
+                    // a primal pivot of the wrong sign: regularized to 2e-7 by both
+                    next.nzval[0] = -100.0;
+                }
+                q.update_values(&all, &next.nzval);
+                q.refactor().expect("qdldl refactor");
+                f.update_values(&all, &next.nzval);
+                assert!(f.refactor());
+                assert!(same(&f.lx, &q.L.nzval), "L, seed {seed}");
+                assert!(same(f.d(), &q.D), "D, seed {seed}");
+                let b: Vec<f64> = (0..n + m).map(|i| (i as f64).sin()).collect();
+                let (mut xq, mut xf) = (b.clone(), b.clone());
+                q.solve(&mut xq);
+                f.solve(&mut xf);
+                assert!(same(&xf, &xq), "solve, seed {seed}");
+                assert_eq!(q.regularize_count() > 0, seed == 3, "seed {seed}");
+            }
+        }
+    }
+
+    /// A zero pivot is reported, and the next refactorization is sound again.
+    #[test]
+    fn a_zero_pivot_fails_and_the_next_values_factor() {
+        let (mut k, _) = pattern(2, 2, &[(0, 0), (0, 1), (1, 1)]);
+        k.nzval.copy_from_slice(&[1.0, 1.0, 2.0]);
+        let opts = QDLDLSettingsBuilder::default()
+            .regularize_enable(false)
+            .build()
+            .expect("settings");
+        let mut f = Ldl::new(&k, opts).expect("ldl");
+        let all = [0, 1, 2];
+        f.update_values(&all, &[1.0, 1.0, 1.0]);
+        assert!(!f.refactor(), "[1 1; 1 1] is singular");
+        f.update_values(&all, &[2.0, 1.0, 2.0]);
+        assert!(f.refactor());
+        let mut x = [3.0, 3.0];
+        f.solve(&mut x);
+        assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 1.0).abs() < 1e-15);
+    }
+}
