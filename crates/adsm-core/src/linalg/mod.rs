@@ -63,17 +63,24 @@ pub(crate) fn factor_cached(
     }
 }
 
-/// y = K x for a symmetric K stored as its upper triangle.
+/// y = K x for a symmetric K stored as its upper triangle. Row j of y collects its
+/// column's own entries in a register (no earlier column reaches it), in the same
+/// order as adding them to y[j] one by one.
 pub(crate) fn sym_mul(k: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
     y.iter_mut().for_each(|v| *v = 0.0);
     for j in 0..k.n {
-        for p in k.colptr[j]..k.colptr[j + 1] {
-            let (i, v) = (k.rowval[p], k.nzval[p]);
-            y[i] += v * x[j];
-            if i != j {
-                y[j] += v * x[i];
+        let xj = x[j];
+        let (f, l) = (k.colptr[j], k.colptr[j + 1]);
+        let mut acc = 0.0;
+        for (&i, &v) in k.rowval[f..l].iter().zip(&k.nzval[f..l]) {
+            if i == j {
+                acc += v * xj;
+            } else {
+                y[i] += v * xj;
+                acc += v * x[i];
             }
         }
+        y[j] = acc;
     }
 }
 

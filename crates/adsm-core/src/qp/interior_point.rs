@@ -16,7 +16,7 @@
 //! stops short (iteration limit, a stalled step, infeasible data) it reports
 //! `Failed` and the next solver of the chain, Clarabel, takes the subproblem.
 
-use super::newton_system::{a_mul, at_mul, dot, norm2, sym_mul, Reduced, Soc};
+use super::newton_system::{a_and_at_mul, dot, norm2, sym_mul, Reduced, Soc};
 use super::soc;
 use super::solver::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus};
 use super::working_set::ActiveSet;
@@ -281,8 +281,7 @@ impl QpSolver for InteriorPointQp {
         for iter in 0..=self.max_iter {
             // residuals and termination (Clarabel's criteria)
             sym_mul(p, &x, &mut px);
-            at_mul(a, &z, &mut atz);
-            a_mul(a, &x, &mut ax);
+            a_and_at_mul(a, &x, &z, &mut ax, &mut atz);
             for j in 0..n {
                 rx[j] = px[j] + q[j] + atz[j];
             }

@@ -97,22 +97,24 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// y = A x.
-pub(super) fn a_mul(a: &CscMatrix<f64>, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().for_each(|v| *v = 0.0);
-    for (j, &xj) in x.iter().enumerate().take(a.n) {
-        for p in a.colptr[j]..a.colptr[j + 1] {
-            y[a.rowval[p]] += a.nzval[p] * xj;
+/// `ax` = A x and `atz` = Aᵀ z in one pass over A (each sum in the order of a
+/// separate product).
+pub(super) fn a_and_at_mul(
+    a: &CscMatrix<f64>,
+    x: &[f64],
+    z: &[f64],
+    ax: &mut [f64],
+    atz: &mut [f64],
+) {
+    ax.iter_mut().for_each(|v| *v = 0.0);
+    for (j, (&xj, t)) in x.iter().zip(atz.iter_mut()).enumerate().take(a.n) {
+        let (f, l) = (a.colptr[j], a.colptr[j + 1]);
+        let mut acc = 0.0;
+        for (&r, &v) in a.rowval[f..l].iter().zip(&a.nzval[f..l]) {
+            ax[r] += v * xj;
+            acc += v * z[r];
         }
-    }
-}
-
-/// y = Aᵀ z.
-pub(super) fn at_mul(a: &CscMatrix<f64>, z: &[f64], y: &mut [f64]) {
-    for (j, v) in y.iter_mut().enumerate() {
-        *v = (a.colptr[j]..a.colptr[j + 1])
-            .map(|p| a.nzval[p] * z[a.rowval[p]])
-            .sum();
+        *t = acc;
     }
 }
 
