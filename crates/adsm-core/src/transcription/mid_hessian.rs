@@ -27,6 +27,17 @@ use num_dual::Dual2SVec64;
 /// leg's power of it.
 trait MidMap<const NS: usize> {
     fn mid<D: ScalarOver<f64>>(&self, za: &[D; NS], zb: &[D; NS], tds: D) -> [D; 6];
+    /// A node's state rate (what the interpolant reads of it besides the state).
+    fn rate<D: ScalarOver<f64>>(&self, z: &[D; NS]) -> [D; NS];
+    /// [`MidMap::mid`] from the nodes' rates.
+    fn mid_from<D: ScalarOver<f64>>(
+        &self,
+        za: &[D; NS],
+        zb: &[D; NS],
+        fa: &[D; NS],
+        fb: &[D; NS],
+        tds: D,
+    ) -> [D; 6];
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D;
 }
 
@@ -39,6 +50,19 @@ impl MidMap<8> for DsMid<'_> {
     fn mid<D: ScalarOver<f64>>(&self, za: &[D; 8], zb: &[D; 8], tds: D) -> [D; 6] {
         self.0.mid_ds(za, zb, tds, self.1)
     }
+    fn rate<D: ScalarOver<f64>>(&self, z: &[D; 8]) -> [D; 8] {
+        self.0.rate_ds(z)
+    }
+    fn mid_from<D: ScalarOver<f64>>(
+        &self,
+        za: &[D; 8],
+        zb: &[D; 8],
+        fa: &[D; 8],
+        fb: &[D; 8],
+        tds: D,
+    ) -> [D; 6] {
+        self.0.mid_ds_from(za, zb, fa, fb, tds, self.1)
+    }
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
         self.0.mid_power(m, self.0.model.foot_x(self.1))
     }
@@ -47,6 +71,19 @@ impl MidMap<8> for DsMid<'_> {
 impl MidMap<6> for SsMid<'_> {
     fn mid<D: ScalarOver<f64>>(&self, za: &[D; 6], zb: &[D; 6], tds: D) -> [D; 6] {
         self.0.mid_ss(za, zb, tds)
+    }
+    fn rate<D: ScalarOver<f64>>(&self, z: &[D; 6]) -> [D; 6] {
+        self.0.rate_ss(z)
+    }
+    fn mid_from<D: ScalarOver<f64>>(
+        &self,
+        za: &[D; 6],
+        zb: &[D; 6],
+        fa: &[D; 6],
+        fb: &[D; 6],
+        tds: D,
+    ) -> [D; 6] {
+        self.0.mid_ss_from(za, zb, fa, fb, tds)
     }
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
         self.0.mid_power(m, self.0.model.foot_x(1))
@@ -81,10 +118,15 @@ fn mid_pass<M: MidMap<NS>, const NS: usize, const NV: usize>(
         std::array::from_fn(|i| Dual2SVec64::<NV>::from_re(z[i]))
     };
     let t = Dual2SVec64::<NV>::from_re(tds).derivative(NS);
+    // the held node's rate in f64: the same values as in dual numbers, whose
+    // derivative parts would be zero
+    let held_rate = |z: &[f64; NS]| map.rate(z).map(Dual2SVec64::<NV>::from_re);
     let m = if node_b {
-        map.mid(&fixed(za), &seeded(zb), t)
+        let zb = seeded(zb);
+        map.mid_from(&fixed(za), &zb, &held_rate(za), &map.rate(&zb), t)
     } else {
-        map.mid(&seeded(za), &fixed(zb), t)
+        let za = seeded(za);
+        map.mid_from(&za, &fixed(zb), &map.rate(&za), &held_rate(zb), t)
     };
     m.map(|mk| {
         (
