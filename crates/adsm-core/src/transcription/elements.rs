@@ -121,8 +121,10 @@ impl<P: Param> Physics<P> {
         tds: D,
         leg: usize,
     ) -> [D; 6] {
+        let h = self.h_of(Phase::Ds, tds);
         let (fa, fb) = (self.rate_ds(za), self.rate_ds(zb));
-        self.mid_ds_from(za, zb, &fa, &fb, tds, leg)
+        let (is, isd) = if leg == 1 { (4, 5) } else { (6, 7) };
+        Self::mid_values(za, zb, &fa, &fb, h, is, isd)
     }
 
     /// The state's rate in a DS interval without the controls (they enter no
@@ -132,43 +134,16 @@ impl<P: Param> Physics<P> {
         self.model.rhs_ds(z, zero, zero)
     }
 
-    /// [`Self::mid_ds`] from the nodes' rates `fa`, `fb` ([`Self::rate_ds`]).
-    pub(crate) fn mid_ds_from<D: ScalarOver<P>>(
-        &self,
-        za: &[D; 8],
-        zb: &[D; 8],
-        fa: &[D; 8],
-        fb: &[D; 8],
-        tds: D,
-        leg: usize,
-    ) -> [D; 6] {
-        let h = self.h_of(Phase::Ds, tds);
-        let (is, isd) = if leg == 1 { (4, 5) } else { (6, 7) };
-        Self::mid_values(za, zb, fa, fb, h, is, isd)
-    }
-
     /// The same for leg 1 in an SS interval.
     pub(crate) fn mid_ss<D: ScalarOver<P>>(&self, za: &[D; 6], zb: &[D; 6], tds: D) -> [D; 6] {
+        let h = self.h_of(Phase::Ss, tds);
         let (fa, fb) = (self.rate_ss(za), self.rate_ss(zb));
-        self.mid_ss_from(za, zb, &fa, &fb, tds)
+        Self::mid_values(za, zb, &fa, &fb, h, 4, 5)
     }
 
     /// The state's rate in an SS interval without the control: `rhs_ss(z, 0)`.
     pub(crate) fn rate_ss<D: ScalarOver<P>>(&self, z: &[D; 6]) -> [D; 6] {
         self.model.rhs_ss(z, D::from(0.0))
-    }
-
-    /// [`Self::mid_ss`] from the nodes' rates ([`Self::rate_ss`]).
-    pub(crate) fn mid_ss_from<D: ScalarOver<P>>(
-        &self,
-        za: &[D; 6],
-        zb: &[D; 6],
-        fa: &[D; 6],
-        fb: &[D; 6],
-        tds: D,
-    ) -> [D; 6] {
-        let h = self.h_of(Phase::Ss, tds);
-        Self::mid_values(za, zb, fa, fb, h, 4, 5)
     }
 
     /// Hermite midpoints of the CoM state and of the leg's s (whose rate is ṡ), and ṡ's

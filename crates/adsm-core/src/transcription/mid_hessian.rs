@@ -11,13 +11,19 @@
 //! ```
 //!
 //! with ∇²P̂ from dual numbers over the six m, and m's first and second derivatives
-//! from two passes of dual numbers over one node's state and T_DS each. Two passes
-//! suffice because the interpolant is a sum of one part per node,
+//! from two passes, one per node (over its state and T_DS). Two passes suffice because
+//! the interpolant is a sum of one part per node,
 //! `(a + b)/2 + h(T_DS)·(ḟ(z_a) − ḟ(z_b))/8`: no second derivative couples z_a and z_b.
 //! Both passes see the whole dependence on T_DS (the other node held fixed), so
-//! ∂m/∂T_DS and ∂²m/∂T_DS² are taken from the first one.
+//! ∂m/∂T_DS and ∂²m/∂T_DS² are taken from the first one. Within a pass m is linear in
+//! the node's state and rate given h, which is linear in T_DS; only the CoM
+//! acceleration is nonlinear, and each leg's share of it sees only (x, y, s, ṡ), so a
+//! pass needs dual numbers over those four per leg (over all 9 (7) of the node's
+//! variables it took 8 % of a damping-sweep solve; the Hessian phase of the
+//! cost-model set fell 786 → 589 ms with this).
 
 use super::elements::Physics;
+use super::layout::Phase;
 use super::problem::Transcription;
 use crate::model::ScalarOver;
 use nalgebra::{Const, SMatrix};
@@ -26,18 +32,15 @@ use num_dual::Dual2SVec64;
 /// The midpoint map of one interval kind (`NS` state variables per node) and the
 /// leg's power of it.
 trait MidMap<const NS: usize> {
+    fn physics(&self) -> &Physics<f64>;
+    fn phase(&self) -> Phase;
     fn mid<D: ScalarOver<f64>>(&self, za: &[D; NS], zb: &[D; NS], tds: D) -> [D; 6];
-    /// A node's state rate (what the interpolant reads of it besides the state).
-    fn rate<D: ScalarOver<f64>>(&self, z: &[D; NS]) -> [D; NS];
-    /// [`MidMap::mid`] from the nodes' rates.
-    fn mid_from<D: ScalarOver<f64>>(
-        &self,
-        za: &[D; NS],
-        zb: &[D; NS],
-        fa: &[D; NS],
-        fb: &[D; NS],
-        tds: D,
-    ) -> [D; 6];
+    /// A node's state rate (without the controls, which enter no midpoint).
+    fn rate(&self, z: &[f64; NS]) -> [f64; NS];
+    /// The legs on the ground: (s, ṡ) state indices and the leg's number.
+    fn legs(&self) -> &'static [(usize, usize, usize)];
+    /// The (s, ṡ) state indices of the power's leg.
+    fn power_leg(&self) -> (usize, usize);
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D;
 }
 
@@ -47,21 +50,27 @@ struct DsMid<'a>(&'a Physics<f64>, usize);
 struct SsMid<'a>(&'a Physics<f64>);
 
 impl MidMap<8> for DsMid<'_> {
+    fn physics(&self) -> &Physics<f64> {
+        self.0
+    }
+    fn phase(&self) -> Phase {
+        Phase::Ds
+    }
     fn mid<D: ScalarOver<f64>>(&self, za: &[D; 8], zb: &[D; 8], tds: D) -> [D; 6] {
         self.0.mid_ds(za, zb, tds, self.1)
     }
-    fn rate<D: ScalarOver<f64>>(&self, z: &[D; 8]) -> [D; 8] {
+    fn rate(&self, z: &[f64; 8]) -> [f64; 8] {
         self.0.rate_ds(z)
     }
-    fn mid_from<D: ScalarOver<f64>>(
-        &self,
-        za: &[D; 8],
-        zb: &[D; 8],
-        fa: &[D; 8],
-        fb: &[D; 8],
-        tds: D,
-    ) -> [D; 6] {
-        self.0.mid_ds_from(za, zb, fa, fb, tds, self.1)
+    fn legs(&self) -> &'static [(usize, usize, usize)] {
+        &[(4, 5, 1), (6, 7, 2)]
+    }
+    fn power_leg(&self) -> (usize, usize) {
+        if self.1 == 1 {
+            (4, 5)
+        } else {
+            (6, 7)
+        }
     }
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
         self.0.mid_power(m, self.0.model.foot_x(self.1))
@@ -69,21 +78,23 @@ impl MidMap<8> for DsMid<'_> {
 }
 
 impl MidMap<6> for SsMid<'_> {
+    fn physics(&self) -> &Physics<f64> {
+        self.0
+    }
+    fn phase(&self) -> Phase {
+        Phase::Ss
+    }
     fn mid<D: ScalarOver<f64>>(&self, za: &[D; 6], zb: &[D; 6], tds: D) -> [D; 6] {
         self.0.mid_ss(za, zb, tds)
     }
-    fn rate<D: ScalarOver<f64>>(&self, z: &[D; 6]) -> [D; 6] {
+    fn rate(&self, z: &[f64; 6]) -> [f64; 6] {
         self.0.rate_ss(z)
     }
-    fn mid_from<D: ScalarOver<f64>>(
-        &self,
-        za: &[D; 6],
-        zb: &[D; 6],
-        fa: &[D; 6],
-        fb: &[D; 6],
-        tds: D,
-    ) -> [D; 6] {
-        self.0.mid_ss_from(za, zb, fa, fb, tds)
+    fn legs(&self) -> &'static [(usize, usize, usize)] {
+        &[(4, 5, 1)]
+    }
+    fn power_leg(&self) -> (usize, usize) {
+        (4, 5)
     }
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
         self.0.mid_power(m, self.0.model.foot_x(1))
@@ -104,6 +115,12 @@ impl Transcription {
 
 /// First and second derivatives of m over one node's state and T_DS (`NV` = NS + 1
 /// variables, T_DS last), the other node's state held at its value.
+///
+/// With h = h(T_DS) (linear, slope h′) and the node's rate f(z) = (ẋ, ẏ, ẍ, ÿ, …),
+/// m_k = (z_a,k + z_b,k)/2 + h·(f_k(z_a) − f_k(z_b))/8 for the CoM (k < 4), the
+/// leg's s the same with ṡ as its rate, and ṡ's midpoint the mean. Only ẍ and ÿ are
+/// nonlinear, and each leg's share of them sees only (x, y, s, ṡ): their derivatives
+/// come from dual numbers over those four per leg.
 fn mid_pass<M: MidMap<NS>, const NS: usize, const NV: usize>(
     map: &M,
     za: &[f64; NS],
@@ -111,29 +128,70 @@ fn mid_pass<M: MidMap<NS>, const NS: usize, const NV: usize>(
     tds: f64,
     node_b: bool,
 ) -> [(SMatrix<f64, 1, NV>, SMatrix<f64, NV, NV>); 6] {
-    let seeded = |z: &[f64; NS]| -> [Dual2SVec64<NV>; NS] {
-        std::array::from_fn(|i| Dual2SVec64::<NV>::from_re(z[i]).derivative(i))
+    let ph = map.physics();
+    let h = ph.h_of(map.phase(), tds);
+    let dh = match map.phase() {
+        Phase::Ds => 1.0 / ph.n_ds as f64,
+        Phase::Ss => -1.0 / ph.n_ss as f64,
     };
-    let fixed = |z: &[f64; NS]| -> [Dual2SVec64<NV>; NS] {
-        std::array::from_fn(|i| Dual2SVec64::<NV>::from_re(z[i]))
-    };
-    let t = Dual2SVec64::<NV>::from_re(tds).derivative(NS);
-    // the held node's rate in f64: the same values as in dual numbers, whose
-    // derivative parts would be zero
-    let held_rate = |z: &[f64; NS]| map.rate(z).map(Dual2SVec64::<NV>::from_re);
-    let m = if node_b {
-        let zb = seeded(zb);
-        map.mid_from(&fixed(za), &zb, &held_rate(za), &map.rate(&zb), t)
-    } else {
-        let za = seeded(za);
-        map.mid_from(&za, &fixed(zb), &map.rate(&za), &held_rate(zb), t)
-    };
-    m.map(|mk| {
-        (
-            mk.v1.unwrap_generic(Const::<1>, Const::<NV>),
-            mk.v2.unwrap_generic(Const::<NV>, Const::<NV>),
-        )
-    })
+    let (fa, fb) = (map.rate(za), map.rate(zb));
+    // the seeded node, and the sign of its rate in the interpolant
+    let (z, sign) = if node_b { (zb, -1.0) } else { (za, 1.0) };
+    // the CoM rates' Jacobian over the node's state, and ẍ's and ÿ's Hessians
+    let mut jf = [[0.0; NS]; 4];
+    jf[0][2] = 1.0;
+    jf[1][3] = 1.0;
+    let mut hf = [SMatrix::<f64, NS, NS>::zeros(); 2];
+    for &(is, isd, leg) in map.legs() {
+        let idx = [0, 1, is, isd];
+        let w: [Dual2SVec64<4>; 4] =
+            std::array::from_fn(|a| Dual2SVec64::<4>::from_re(z[idx[a]]).derivative(a));
+        let (fx, fy) = ph
+            .model
+            .leg_force_xy(w[0], w[1], w[2], w[3], ph.model.foot_x(leg));
+        for (r, f) in [fx, fy].into_iter().enumerate() {
+            let f = f / ph.model.mass;
+            let g = f.v1.unwrap_generic(Const::<1>, Const::<4>);
+            let hh = f.v2.unwrap_generic(Const::<4>, Const::<4>);
+            for a in 0..4 {
+                jf[2 + r][idx[a]] += g[a];
+                for b in 0..4 {
+                    hf[r][(idx[a], idx[b])] += hh[(a, b)];
+                }
+            }
+        }
+    }
+    let t = NS;
+    let mut out = [(
+        SMatrix::<f64, 1, NV>::zeros(),
+        SMatrix::<f64, NV, NV>::zeros(),
+    ); 6];
+    for (k, (g, hs)) in out.iter_mut().enumerate().take(4) {
+        g[k] += 0.5;
+        for i in 0..NS {
+            g[i] += sign * h * 0.125 * jf[k][i];
+            let cross = sign * dh * 0.125 * jf[k][i];
+            hs[(i, t)] = cross;
+            hs[(t, i)] = cross;
+        }
+        g[t] = dh * 0.125 * (fa[k] - fb[k]);
+        if k >= 2 {
+            for i in 0..NS {
+                for j in 0..NS {
+                    hs[(i, j)] = sign * h * 0.125 * hf[k - 2][(i, j)];
+                }
+            }
+        }
+    }
+    let (is, isd) = map.power_leg();
+    let (g, hs) = &mut out[4];
+    g[is] = 0.5;
+    g[isd] = sign * h * 0.125;
+    g[t] = dh * 0.125 * (za[isd] - zb[isd]);
+    hs[(isd, t)] = sign * dh * 0.125;
+    hs[(t, isd)] = sign * dh * 0.125;
+    out[5].0[isd] = 0.5;
+    out
 }
 
 /// The Hessian of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
