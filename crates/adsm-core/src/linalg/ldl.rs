@@ -12,34 +12,105 @@
 //! own (its AMD ordering or the given one, its checks); [`Ldl`] then repeats exactly
 //! its arithmetic, in its order: the same L and D to the bit, and the same solves
 //! (tested against QDLDL in this file).
+//!
+//! The symbolic part (ordering, permuted pattern, L's pattern, elimination orders)
+//! depends only on the matrix's pattern and the settings, so the most recent ones
+//! are kept ([`SYMBOLIC_CACHE`] of them) and shared by every factorization of the
+//! same pattern, in this solve and the next: a warm re-solve spent 12 % of its time
+//! in the first factorization of its structures (AMD, QDLDL's symbolic analysis,
+//! the elimination orders). A factorization from a kept analysis starts with
+//! [`Ldl::refactor`], the same arithmetic as QDLDL's first factorization.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
+use std::sync::{Arc, Mutex};
 
-/// An LDLᵀ factorization of a symmetric matrix given by its upper triangle, for one
-/// pattern: refactor after [`Ldl::update_values`], solve with the last factors.
-pub(crate) struct Ldl {
+/// How many symbolic analyses are kept (the most recently used): a solve's
+/// structures (interior-point systems plain and elastic, with and without J_f's cone,
+/// the active-set systems, the inertia tests' model) on a few meshes.
+const SYMBOLIC_CACHE: usize = 16;
+
+/// What one symbolic analysis depends on: the pattern (upper triangle) and the
+/// settings that change the factors.
+#[derive(PartialEq)]
+struct Key {
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+    perm: Option<Vec<usize>>,
+    signs: Option<Vec<i8>>,
+    /// regularize_enable, and the bits of eps, delta and the AMD dense scale.
+    settings: (bool, u64, u64, u64),
+}
+
+impl Key {
+    fn of(m: &CscMatrix<f64>, opts: &QDLDLSettings<f64>) -> Key {
+        Key {
+            colptr: m.colptr.clone(),
+            rowval: m.rowval.clone(),
+            perm: opts.perm.clone(),
+            signs: opts.Dsigns.clone(),
+            settings: (
+                opts.regularize_enable,
+                opts.regularize_eps.to_bits(),
+                opts.regularize_delta.to_bits(),
+                opts.amd_dense_scale.to_bits(),
+            ),
+        }
+    }
+}
+
+/// The symbolic analysis of one pattern: everything but the values.
+struct Symbolic {
+    key: Key,
     n: usize,
     /// The ordering: row i of the permuted matrix is row `perm[i]` of the input.
     perm: Vec<usize>,
     /// The permuted upper triangle P·A·Pᵀ, its columns in QDLDL's entry order.
     ap: Vec<usize>,
     ai: Vec<usize>,
-    ax: Vec<f64>,
-    /// Position in `ax` of each input entry.
+    /// Position in the permuted values of each input entry.
     map: Vec<usize>,
-    /// L (unit lower triangular, diagonal not stored) by columns.
+    /// L's pattern (unit lower triangular, diagonal not stored) by columns.
     lp: Vec<usize>,
     li: Vec<usize>,
-    lx: Vec<f64>,
-    d: Vec<f64>,
-    dinv: Vec<f64>,
     /// Row k's eliminations, in QDLDL's order: `order[rp[k]..rp[k + 1]]`, each the
     /// column c of L it subtracts and the position in L of the entry (k, c).
     rp: Vec<usize>,
     order: Vec<(usize, usize)>,
     /// Expected pivot signs (permuted) and the dynamic regularization, where enabled.
     regularize: Option<(Vec<i8>, f64, f64)>,
+}
+
+/// The kept analyses, most recently used last.
+static KEPT: Mutex<Vec<Arc<Symbolic>>> = Mutex::new(Vec::new());
+
+/// The kept analysis for `key`, moved to the most recent place.
+fn kept(key: &Key) -> Option<Arc<Symbolic>> {
+    let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
+    let at = kept.iter().position(|s| s.key == *key)?;
+    let sym = kept.remove(at);
+    kept.push(sym.clone());
+    Some(sym)
+}
+
+fn keep(sym: Arc<Symbolic>) {
+    let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
+    kept.retain(|s| s.key != sym.key);
+    kept.push(sym);
+    if kept.len() > SYMBOLIC_CACHE {
+        kept.remove(0);
+    }
+}
+
+/// An LDLᵀ factorization of a symmetric matrix given by its upper triangle, for one
+/// pattern: refactor after [`Ldl::update_values`], solve with the last factors.
+pub(crate) struct Ldl {
+    sym: Arc<Symbolic>,
+    /// The permuted values.
+    ax: Vec<f64>,
+    lx: Vec<f64>,
+    d: Vec<f64>,
+    dinv: Vec<f64>,
     /// Work vector of length n.
     y: Vec<f64>,
 }
@@ -146,57 +217,79 @@ fn elimination_order(
 }
 
 impl Ldl {
-    /// Order and factor `m` (upper triangle) by QDLDL with `opts`; `None` where QDLDL
-    /// fails (structure, zero pivot).
+    /// Order and factor `m` (upper triangle) with `opts`: from the kept analysis of
+    /// its pattern, or by QDLDL, whose analysis is then kept. `None` where the
+    /// factorization fails (structure, zero pivot).
     pub(crate) fn new(m: &CscMatrix<f64>, opts: QDLDLSettings<f64>) -> Option<Ldl> {
+        let key = Key::of(m, &opts);
+        if let Some(sym) = kept(&key) {
+            let mut f = Ldl::numeric(sym, m);
+            return f.refactor().then_some(f);
+        }
         let regularize = opts.regularize_enable.then(|| {
             let signs = opts.Dsigns.clone().unwrap_or_else(|| vec![1; m.n]);
             (signs, opts.regularize_eps, opts.regularize_delta)
         });
-        let f = QDLDLFactorisation::new(m, Some(opts)).ok()?;
+        let q = QDLDLFactorisation::new(m, Some(opts)).ok()?;
         let n = m.n;
-        let perm = f.perm.clone();
+        let perm = q.perm.clone();
         let mut iperm = vec![0usize; n];
         for (i, &p) in perm.iter().enumerate() {
             iperm[p] = i;
         }
         let (ap, ai, map) = permute_upper(m, &iperm);
-        let mut ax = vec![0.0; ai.len()];
-        for (k, &q) in map.iter().enumerate() {
-            if q != usize::MAX {
-                ax[q] = m.nzval[k];
-            }
-        }
-        let (rp, order) = elimination_order(&ap, &ai, &f.L.colptr, &f.L.rowval);
+        let (rp, order) = elimination_order(&ap, &ai, &q.L.colptr, &q.L.rowval);
         // the invariant the unchecked indexing below relies on
         assert!(
-            f.L.rowval.iter().all(|&r| r < n) && f.L.colptr[n] == f.L.rowval.len(),
+            q.L.rowval.iter().all(|&r| r < n) && q.L.colptr[n] == q.L.rowval.len(),
             "L's row indices within the matrix"
         );
         let regularize =
             regularize.map(|(s, eps, delta)| (perm.iter().map(|&p| s[p]).collect(), eps, delta));
-        Some(Ldl {
+        let sym = Arc::new(Symbolic {
+            key,
             n,
-            y: vec![0.0; n],
             ap,
             ai,
-            ax,
             map,
             rp,
             order,
             regularize,
-            lp: f.L.colptr,
-            li: f.L.rowval,
-            lx: f.L.nzval,
-            d: f.D,
-            dinv: f.Dinv,
+            lp: q.L.colptr,
+            li: q.L.rowval,
             perm,
-        })
+        });
+        keep(sym.clone());
+        let mut f = Ldl::numeric(sym, m);
+        f.lx = q.L.nzval;
+        f.d = q.D;
+        f.dinv = q.Dinv;
+        Some(f)
+    }
+
+    /// Zero factors on analysis `sym`, with `m`'s values (its upper triangle)
+    /// permuted in.
+    fn numeric(sym: Arc<Symbolic>, m: &CscMatrix<f64>) -> Ldl {
+        let (n, nl) = (sym.n, sym.li.len());
+        let mut ax = vec![0.0; sym.ai.len()];
+        for (&q, &v) in sym.map.iter().zip(&m.nzval) {
+            if q != usize::MAX {
+                ax[q] = v;
+            }
+        }
+        Ldl {
+            sym,
+            ax,
+            lx: vec![0.0; nl],
+            d: vec![0.0; n],
+            dinv: vec![0.0; n],
+            y: vec![0.0; n],
+        }
     }
 
     /// The ordering (row i of the factored matrix is row `perm()[i]` of the input).
     pub(crate) fn perm(&self) -> &[usize] {
-        &self.perm
+        &self.sym.perm
     }
 
     /// The pivots D (in the factored order).
@@ -208,29 +301,30 @@ impl Ldl {
     /// `values`.
     pub(crate) fn update_values(&mut self, indices: &[usize], values: &[f64]) {
         for (&k, &v) in indices.iter().zip(values) {
-            self.ax[self.map[k]] = v;
+            self.ax[self.sym.map[k]] = v;
         }
     }
 
     /// Factor the current values. False at a zero pivot (the factors are then not
     /// usable).
     pub(crate) fn refactor(&mut self) -> bool {
+        let sym = &*self.sym;
         let y = &mut self.y;
         y.iter_mut().for_each(|v| *v = 0.0);
-        for k in 0..self.n {
+        for k in 0..sym.n {
             let mut dk = 0.0;
-            for p in self.ap[k]..self.ap[k + 1] {
-                let b = self.ai[p];
+            for p in sym.ap[k]..sym.ap[k + 1] {
+                let b = sym.ai[p];
                 if b == k {
                     dk = self.ax[p];
                 } else {
                     y[b] = self.ax[p];
                 }
             }
-            for &(c, at) in &self.order[self.rp[k]..self.rp[k + 1]] {
+            for &(c, at) in &sym.order[sym.rp[k]..sym.rp[k + 1]] {
                 let yc = y[c];
-                let first = self.lp[c];
-                for (lx, &r) in self.lx[first..at].iter().zip(&self.li[first..at]) {
+                let first = sym.lp[c];
+                for (lx, &r) in self.lx[first..at].iter().zip(&sym.li[first..at]) {
                     // SAFETY: every row index of L is below n = y.len() (asserted in
                     // `new`; the pattern never changes). This loop is the
                     // factorization's arithmetic; checked indexing cost 7 % of it.
@@ -241,7 +335,7 @@ impl Ldl {
                 dk -= yc * l;
                 y[c] = 0.0;
             }
-            if let Some((signs, eps, delta)) = &self.regularize {
+            if let Some((signs, eps, delta)) = &sym.regularize {
                 let sign = f64::from(signs[k]);
                 if dk * sign < *eps {
                     dk = delta * sign;
@@ -258,30 +352,31 @@ impl Ldl {
 
     /// Solve with the last factors, in place (QDLDL's order of operations).
     pub(crate) fn solve(&mut self, b: &mut [f64]) {
+        let sym = &*self.sym;
         let x = &mut self.y;
-        for (xi, &p) in x.iter_mut().zip(&self.perm) {
+        for (xi, &p) in x.iter_mut().zip(&sym.perm) {
             *xi = b[p];
         }
-        for i in 0..self.n {
+        for i in 0..sym.n {
             let xi = x[i];
-            let (f, l) = (self.lp[i], self.lp[i + 1]);
-            for (lx, &r) in self.lx[f..l].iter().zip(&self.li[f..l]) {
+            let (f, l) = (sym.lp[i], sym.lp[i + 1]);
+            for (lx, &r) in self.lx[f..l].iter().zip(&sym.li[f..l]) {
                 // SAFETY: as in `refactor` (row indices of L below n = x.len());
                 // checked indexing cost 20 % of a solve.
                 unsafe { *x.get_unchecked_mut(r) -= lx * xi };
             }
         }
-        for i in (0..self.n).rev() {
-            let (f, l) = (self.lp[i], self.lp[i + 1]);
+        for i in (0..sym.n).rev() {
+            let (f, l) = (sym.lp[i], sym.lp[i + 1]);
             let mut s = 0.0;
-            for (lx, &r) in self.lx[f..l].iter().zip(&self.li[f..l]) {
+            for (lx, &r) in self.lx[f..l].iter().zip(&sym.li[f..l]) {
                 // SAFETY: as above.
                 s += lx * unsafe { *x.get_unchecked(r) };
             }
             x[i] *= self.dinv[i];
             x[i] -= s;
         }
-        for (xi, &p) in x.iter().zip(&self.perm) {
+        for (xi, &p) in x.iter().zip(&sym.perm) {
             b[p] = *xi;
         }
         x.iter_mut().for_each(|v| *v = 0.0);
@@ -380,6 +475,29 @@ mod tests {
                 assert_eq!(q.regularize_count() > 0, seed == 3, "seed {seed}");
             }
         }
+    }
+
+    /// A factorization from a kept analysis (the same pattern and settings again)
+    /// equals QDLDL's first factorization of the same values to the bit.
+    #[test]
+    fn a_kept_analysis_factors_as_qdldl_does() {
+        let (n, m) = (30, 20);
+        let first = kkt(n, m, 11);
+        Ldl::new(&first, settings(n, m, None)).expect("ldl");
+        let next = kkt(n, m, 12);
+        let key = Key::of(&next, &settings(n, m, None));
+        assert!(kept(&key).is_some(), "the analysis is kept");
+        let mut f = Ldl::new(&next, settings(n, m, None)).expect("ldl from the kept analysis");
+        let mut q = QDLDLFactorisation::new(&next, Some(settings(n, m, None))).expect("qdldl");
+        assert!(same(&f.lx, &q.L.nzval) && same(f.d(), &q.D));
+        let b: Vec<f64> = (0..n + m).map(|i| (i as f64).cos()).collect();
+        let (mut xq, mut xf) = (b.clone(), b.clone());
+        q.solve(&mut xq);
+        f.solve(&mut xf);
+        assert!(same(&xf, &xq));
+        // other settings are another analysis
+        let other = Key::of(&next, &settings(n, m, Some((0..n + m).collect())));
+        assert!(kept(&other).is_none());
     }
 
     /// A zero pivot is reported, and the next refactorization is sound again.
