@@ -183,11 +183,10 @@ impl Convexifier {
     fn compress_outer(&mut self) {
         let o = &mut self.outer;
         o.iter_mut().for_each(|x| *x = 0.0);
-        let p0 = self.hess_vals.len() + self.norm_vals.len();
-        for (k, &(r, ka, kb, _, _)) in self.st.pairs.iter().enumerate() {
-            let w = self.row_w[r];
+        for &[r, ka, kb, q] in &self.st.outer {
+            let w = self.row_w[r as usize];
             if w != 0.0 {
-                o[self.st.pos[p0 + k]] += w * self.jac_vals[ka] * self.jac_vals[kb];
+                o[q as usize] += w * self.jac_vals[ka as usize] * self.jac_vals[kb as usize];
             }
         }
         self.outer_ready = true;

@@ -46,6 +46,10 @@ pub(super) struct Structure {
     /// per outer-product entry: (row, jacobian entry a, jacobian entry b, column a,
     /// column b)
     pub pairs: Vec<(usize, usize, usize, usize, usize)>,
+    /// The same outer-product entries compactly, for summing them once per iteration:
+    /// (row, Jacobian entry a, Jacobian entry b, position in `csc`), 16 bytes each
+    /// where `pairs` and `pos` take 48 (72k entries at the default mesh).
+    pub outer: Vec<[u32; 4]>,
     /// Per term: its position in `csc`.
     pub pos: Vec<usize>,
     /// The model's upper triangle (values zero).
@@ -94,6 +98,13 @@ impl Structure {
         pp.extend((0..n).map(|i| (i, i)));
         // (the lifted variable's diagonal (n, n) is among the norm entries)
         let (csc, pos) = pattern(n_p, n_p, &pp);
+        let p0 = hess.rows.len() + norm.rows.len();
+        let small = |v: usize| u32::try_from(v).expect("outer-product indices fit in u32");
+        let outer = pairs
+            .iter()
+            .zip(&pos[p0..])
+            .map(|(&(r, ka, kb, _, _), &q)| [small(r), small(ka), small(kb), small(q)])
+            .collect();
         let nnz = csc.nzval.len();
         let (mut rows, mut cols) = (Vec::with_capacity(nnz), Vec::with_capacity(nnz));
         for c in 0..n_p {
@@ -112,6 +123,7 @@ impl Structure {
             n_p,
             n_rows,
             pairs,
+            outer,
             pos,
             csc,
             rows,
