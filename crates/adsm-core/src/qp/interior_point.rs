@@ -346,18 +346,11 @@ impl QpSolver for InteriorPointQp {
             for r in 0..m {
                 wxi_a[r] = if r < n_zero { 0.0 } else { -s[r] };
             }
-            newton_step(
-                sys,
-                a,
-                &w,
-                nt.as_ref(),
-                &cones,
-                &mrx,
-                &rp,
-                &wxi_a,
-                false,
-                &mut affine,
-            );
+            // the Newton system's solve for a target Wξ into a direction (refined or not)
+            let mut direction = |wxi: &[f64], refine: bool, out: &mut Direction| {
+                newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, wxi, refine, out)
+            };
+            direction(&wxi_a, false, &mut affine);
             let (dz_a, ds_a) = (&affine.dz, &affine.ds);
             let alpha_a = cones.max_step(&s, ds_a, &z, dz_a);
             let mu_a = if degree > 0 {
@@ -395,18 +388,7 @@ impl QpSolver for InteriorPointQp {
                     wxi[r] = wx[k];
                 }
             }
-            newton_step(
-                sys,
-                a,
-                &w,
-                nt.as_ref(),
-                &cones,
-                &mrx,
-                &rp,
-                &wxi,
-                true,
-                &mut step,
-            );
+            direction(&wxi, true, &mut step);
             let (dx, dz, ds) = (&step.dx, &step.dz, &step.ds);
             let alpha = (STEP_FRACTION * cones.max_step(&s, ds, &z, dz)).min(1.0);
             if !(alpha.is_finite()) || alpha < 1e-10 {

@@ -255,17 +255,9 @@ fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const NV: usize, const N: u
 mod tests {
     use super::*;
     use crate::params::Params;
+    use crate::transcription::testing::{assert_same, uniform};
     use nalgebra::SVector;
     use num_dual::hessian;
-
-    fn assert_same<const N: usize>(what: &str, a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>) {
-        let scale = b.amax().max(1.0);
-        let err = (a - b).amax();
-        assert!(
-            err <= 1e-12 * scale,
-            "{what}: |Δ| {err:e} against {scale:e}"
-        );
-    }
 
     /// (z_a, z_b, T_DS) of one element, each node's state NS = (N − 1)/2 long.
     fn element<const N: usize>(a: &[f64], b: &[f64], tds: f64) -> [f64; N] {
@@ -284,13 +276,7 @@ mod tests {
         let p = Params::builder().k(5e4).c(2e4).build().expect("params");
         let tr = Transcription::new(&p);
         let ph = tr.physics();
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(7);
         for _ in 0..20 {
             let node = |r: &mut dyn FnMut() -> f64| -> [f64; 8] {
                 [

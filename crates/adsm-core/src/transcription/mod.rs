@@ -80,6 +80,8 @@ mod objective;
 mod parametric;
 mod problem;
 mod scaling;
+#[cfg(test)]
+mod testing;
 
 pub use crate::linalg::Entries;
 pub use constraints::ConstraintEval;

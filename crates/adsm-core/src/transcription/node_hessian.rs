@@ -121,15 +121,7 @@ impl Transcription {
 mod tests {
     use super::*;
     use crate::params::Params;
-
-    fn assert_same<const N: usize>(what: &str, a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>) {
-        let scale = b.amax().max(1.0);
-        let err = (a - b).amax();
-        assert!(
-            err <= 1e-12 * scale,
-            "{what}: |Δ| {err:e} against {scale:e}"
-        );
-    }
+    use crate::transcription::testing::{assert_same, uniform};
 
     /// Both structured Hessians equal num-dual's over all of the element's variables,
     /// at states off the trajectory (legs compressed and extended, either sign of ṡ)
@@ -139,13 +131,7 @@ mod tests {
         let p = Params::builder().k(5e4).c(2e4).build().expect("params");
         let tr = Transcription::new(&p);
         let ph = tr.physics();
-        let mut seed = 11u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(11);
         for _ in 0..20 {
             let v: [f64; 11] = [
                 0.1 * rnd(),
