@@ -289,8 +289,9 @@ def test_exception_hierarchy() -> None:
 def test_gil_released_during_solve() -> None:
     """A Python thread counts while another thread is inside a solve.
 
-    With the GIL held for the whole solve (~0.5 s on the default mesh with
-    max_iter=5), the counting thread could not run at all meanwhile.
+    With the GIL held for the whole solve (~0.2 s on the (40, 80) mesh with
+    max_iter=5; on the default mesh it now takes less than the 0.1 s this test
+    needs to tell), the counting thread could not run at all meanwhile.
     """
     started = threading.Event()
     box: Dict[str, Any] = {}
@@ -298,7 +299,7 @@ def test_gil_released_during_solve() -> None:
     def work() -> None:
         started.set()
         t0 = time.perf_counter()
-        box["sol"] = adsm.solve(max_iter=5)
+        box["sol"] = adsm.solve(max_iter=5, n_ds=40, n_ss=80)
         box["elapsed"] = time.perf_counter() - t0
 
     worker = threading.Thread(target=work)
