@@ -274,21 +274,15 @@ impl Convexifier {
         }
         self.factorizations += 1;
         let pd = |f: &Ldl| f.d().iter().all(|&d| d > 0.0 && d.is_finite());
-        // the structure's ordering where an earlier solve found it (AMD's, the same)
-        let perm = self.st.perm.get().cloned();
+        // (the ordering and symbolic analysis of this pattern are kept by `Ldl`
+        // across solves)
         let opts = || {
-            let mut b = QDLDLSettingsBuilder::default();
-            b.regularize_enable(false);
-            if let Some(p) = perm {
-                b.perm(p);
-            }
-            b.build().expect("qdldl settings")
+            QDLDLSettingsBuilder::default()
+                .regularize_enable(false)
+                .build()
+                .expect("qdldl settings")
         };
-        let ok = factor_cached(&mut self.fact, &self.csc, &self.all, opts, pd);
-        if let Some(f) = &self.fact {
-            self.st.perm.get_or_init(|| f.perm().to_vec());
-        }
-        ok
+        factor_cached(&mut self.fact, &self.csc, &self.all, opts, pd)
     }
 
     /// The clipped model is PSD except through the T_DS row `[A b; bᵀ c]` (left exact).

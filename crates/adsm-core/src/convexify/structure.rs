@@ -1,5 +1,6 @@
-//! The fixed part of a [`super::Convexifier`]: the model's pattern, each term's
-//! position in it and the inertia tests' fill-reducing ordering. It depends only on
+//! The fixed part of a [`super::Convexifier`]: the model's pattern and each term's
+//! position in it (the inertia tests' ordering and symbolic analysis are kept by
+//! `linalg::Ldl`, per pattern). It depends only on
 //! the Hessian's, the norm curvature's and the Jacobian's patterns, so it is built
 //! once per pattern and shared by every solve on it (a sweep's, a grid's, a fit's):
 //! building it was ~9 % of a warm re-solve. The shared data are a function of the
@@ -7,7 +8,7 @@
 
 use crate::linalg::{pattern, Entries};
 use clarabel::algebra::CscMatrix;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 
 /// Structures kept (the most recently used ones; a sweep or a grid uses one or two).
 const KEPT: usize = 8;
@@ -57,9 +58,6 @@ pub(super) struct Structure {
     /// Row and column of each position of `csc` (CSC order).
     pub rows: Vec<usize>,
     pub cols: Vec<usize>,
-    /// The inertia tests' ordering, kept from the first factorization on this
-    /// structure (QDLDL's AMD ordering: the same for the same pattern).
-    pub perm: OnceLock<Vec<usize>>,
 }
 
 impl Structure {
@@ -128,7 +126,6 @@ impl Structure {
             csc,
             rows,
             cols,
-            perm: OnceLock::new(),
         }
     }
 }

@@ -287,11 +287,6 @@ impl Ldl {
         }
     }
 
-    /// The ordering (row i of the factored matrix is row `perm()[i]` of the input).
-    pub(crate) fn perm(&self) -> &[usize] {
-        &self.sym.perm
-    }
-
     /// The pivots D (in the factored order).
     pub(crate) fn d(&self) -> &[f64] {
         &self.d
@@ -454,7 +449,7 @@ mod tests {
             let mut q =
                 QDLDLFactorisation::new(&first, Some(settings(n, m, perm.clone()))).expect("qdldl");
             let mut f = Ldl::new(&first, settings(n, m, perm)).expect("ldl");
-            assert_eq!(f.perm(), &q.perm[..]);
+            assert_eq!(f.sym.perm, q.perm);
             for seed in 2..6 {
                 let mut next = kkt(n, m, seed);
                 if seed == 3 {
