@@ -351,7 +351,7 @@ fn midpoint_power(tr: &Transcription, x: &[f64], leg: usize, j: usize, tds: f64)
         }
     };
     let com: [f64; 4] = std::array::from_fn(|k| hermite_mid(za[k], zb[k], fa[k], fb[k], h));
-    let (is, isd) = if leg == 1 { (4, 5) } else { (6, 7) };
+    let (is, isd) = crate::model::leg_state(leg);
     let s = hermite_mid(za[is], zb[is], za[isd], zb[isd], h);
     let sd = 0.5 * (za[isd] + zb[isd]);
     m.leg_power(&com, s, sd, m.foot_x(leg))

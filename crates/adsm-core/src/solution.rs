@@ -281,7 +281,7 @@ fn work_from_trajectory(tr: &Transcription, x: &[f64]) -> f64 {
             }
             z
         };
-        let leg_idx = if leg == 1 { (4, 5) } else { (6, 7) };
+        let leg_idx = crate::model::leg_state(leg);
         let power_at =
             |z: &[f64; 8]| m.leg_power(&[z[0], z[1], z[2], z[3]], z[leg_idx.0], z[leg_idx.1], foot);
         for j in 0..n_int {
@@ -302,7 +302,7 @@ fn work_from_trajectory(tr: &Transcription, x: &[f64]) -> f64 {
             for c in 0..4 {
                 zm[c] = hermite_mid(za[c], zb[c], fa[c], fb[c], h);
             }
-            for (s, sd) in [(4, 5), (6, 7)] {
+            for (s, sd) in [1, 2].map(crate::model::leg_state) {
                 zm[s] = hermite_mid(za[s], zb[s], za[sd], zb[sd], h);
                 zm[sd] = 0.5 * (za[sd] + zb[sd]);
             }

@@ -110,6 +110,16 @@ impl<P: Param> Model<P> {
     }
 }
 
+/// Positions of leg `leg`'s (s, ṡ) (leg 1 or 2) in a node's state
+/// z = (x, y, ẋ, ẏ, s1, ṡ1, s2, ṡ2) (in single support, its first six).
+pub fn leg_state(leg: usize) -> (usize, usize) {
+    if leg == 1 {
+        (4, 5)
+    } else {
+        (6, 7)
+    }
+}
+
 /// Collocation-interpolant midpoint of an interval of length h (SPEC §4): for
 /// positions and velocities `(z_j + z_{j+1})/2 + h/8·(ż_j − ż_{j+1})`.
 pub fn hermite_mid<D: Scalar>(a: D, b: D, da: D, db: D, h: D) -> D {

@@ -3,7 +3,7 @@
 
 use super::layout::Phase;
 use super::problem::Transcription;
-use crate::model::{hermite_mid, Model, Param, Scalar, ScalarOver};
+use crate::model::{hermite_mid, leg_state, Model, Param, Scalar, ScalarOver};
 use nalgebra::SVector;
 
 pub(super) fn gather<const M: usize>(x: &[f64], idx: &[usize; M]) -> [f64; M] {
@@ -123,7 +123,7 @@ impl<P: Param> Physics<P> {
     ) -> [D; 6] {
         let h = self.h_of(Phase::Ds, tds);
         let (fa, fb) = (self.rate_ds(za), self.rate_ds(zb));
-        let (is, isd) = if leg == 1 { (4, 5) } else { (6, 7) };
+        let (is, isd) = leg_state(leg);
         Self::mid_values(za, zb, &fa, &fb, h, is, isd)
     }
 

@@ -25,7 +25,7 @@
 use super::elements::Physics;
 use super::layout::Phase;
 use super::problem::Transcription;
-use crate::model::ScalarOver;
+use crate::model::{leg_state, ScalarOver};
 use nalgebra::{Const, SMatrix};
 use num_dual::Dual2SVec64;
 
@@ -37,10 +37,10 @@ trait MidMap<const NS: usize> {
     fn mid<D: ScalarOver<f64>>(&self, za: &[D; NS], zb: &[D; NS], tds: D) -> [D; 6];
     /// A node's state rate (without the controls, which enter no midpoint).
     fn rate(&self, z: &[f64; NS]) -> [f64; NS];
-    /// The legs on the ground: (s, ṡ) state indices and the leg's number.
-    fn legs(&self) -> &'static [(usize, usize, usize)];
-    /// The (s, ṡ) state indices of the power's leg.
-    fn power_leg(&self) -> (usize, usize);
+    /// The legs on the ground.
+    fn legs(&self) -> &'static [usize];
+    /// The power's leg.
+    fn power_leg(&self) -> usize;
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D;
 }
 
@@ -62,15 +62,11 @@ impl MidMap<8> for DsMid<'_> {
     fn rate(&self, z: &[f64; 8]) -> [f64; 8] {
         self.0.rate_ds(z)
     }
-    fn legs(&self) -> &'static [(usize, usize, usize)] {
-        &[(4, 5, 1), (6, 7, 2)]
+    fn legs(&self) -> &'static [usize] {
+        &[1, 2]
     }
-    fn power_leg(&self) -> (usize, usize) {
-        if self.1 == 1 {
-            (4, 5)
-        } else {
-            (6, 7)
-        }
+    fn power_leg(&self) -> usize {
+        self.1
     }
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
         self.0.mid_power(m, self.0.model.foot_x(self.1))
@@ -90,11 +86,11 @@ impl MidMap<6> for SsMid<'_> {
     fn rate(&self, z: &[f64; 6]) -> [f64; 6] {
         self.0.rate_ss(z)
     }
-    fn legs(&self) -> &'static [(usize, usize, usize)] {
-        &[(4, 5, 1)]
+    fn legs(&self) -> &'static [usize] {
+        &[1]
     }
-    fn power_leg(&self) -> (usize, usize) {
-        (4, 5)
+    fn power_leg(&self) -> usize {
+        1
     }
     fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
         self.0.mid_power(m, self.0.model.foot_x(1))
@@ -142,7 +138,8 @@ fn mid_pass<M: MidMap<NS>, const NS: usize, const NV: usize>(
     jf[0][2] = 1.0;
     jf[1][3] = 1.0;
     let mut hf = [SMatrix::<f64, NS, NS>::zeros(); 2];
-    for &(is, isd, leg) in map.legs() {
+    for &leg in map.legs() {
+        let (is, isd) = leg_state(leg);
         let idx = [0, 1, is, isd];
         let w: [Dual2SVec64<4>; 4] =
             std::array::from_fn(|a| Dual2SVec64::<4>::from_re(z[idx[a]]).derivative(a));
@@ -183,7 +180,7 @@ fn mid_pass<M: MidMap<NS>, const NS: usize, const NV: usize>(
             }
         }
     }
-    let (is, isd) = map.power_leg();
+    let (is, isd) = leg_state(map.power_leg());
     let (g, hs) = &mut out[4];
     g[is] = 0.5;
     g[isd] = sign * h * 0.125;

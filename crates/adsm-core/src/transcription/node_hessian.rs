@@ -18,7 +18,7 @@
 use super::elements::Physics;
 use super::layout::Phase;
 use super::problem::Transcription;
-use crate::model::ScalarOver;
+use crate::model::{leg_state, ScalarOver};
 use nalgebra::{SMatrix, SVector};
 use num_dual::hessian;
 
@@ -36,7 +36,7 @@ fn node_hessian<const N: usize>(
     phase: Phase,
     v: &[f64; N],
     lin: &[(usize, f64)],
-    legs: &[(usize, usize, f64)],
+    legs: &[((usize, usize), f64)],
     lam_acc: (f64, f64),
 ) -> SMatrix<f64, N, N> {
     let t = N - 1;
@@ -45,7 +45,7 @@ fn node_hessian<const N: usize>(
     for &(i, l) in lin {
         grad[i] += l;
     }
-    for &(is, isd, foot) in legs {
+    for &((is, isd), foot) in legs {
         let idx = [0, 1, is, isd];
         let w = SVector::from(idx.map(|i| v[i]));
         let (_, g, h) = hessian(
@@ -99,7 +99,7 @@ impl Transcription {
             (7, lam[6]),
             (9, lam[7]),
         ];
-        let legs = [(4, 5, ph.model.foot_x(1)), (6, 7, ph.model.foot_x(2))];
+        let legs = [1, 2].map(|leg| (leg_state(leg), ph.model.foot_x(leg)));
         node_hessian(&ph, Phase::Ds, v, &lin, &legs, (lam[2], lam[3]))
     }
 
@@ -112,7 +112,7 @@ impl Transcription {
         let ph = self.physics();
         // f = (ẋ, ẏ, ẍ, ÿ, ṡ1, u1) over z = (x, y, ẋ, ẏ, s1, ṡ1)
         let lin = [(2, lam[0]), (3, lam[1]), (5, lam[4]), (6, lam[5])];
-        let legs = [(4, 5, ph.model.foot_x(1))];
+        let legs = [(leg_state(1), ph.model.foot_x(1))];
         node_hessian(&ph, Phase::Ss, v, &lin, &legs, (lam[2], lam[3]))
     }
 }
