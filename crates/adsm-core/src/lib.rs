@@ -41,6 +41,8 @@ pub mod solve;
 pub mod sqp;
 pub mod starts;
 pub mod sweep;
+#[cfg(test)]
+mod testing;
 pub mod transcription;
 
 pub use error::{AdsmError, Range};

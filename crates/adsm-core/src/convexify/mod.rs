@@ -439,13 +439,7 @@ mod tests {
     /// so the first ρ that makes H + ρ·JᵀJ positive definite is near γ (log-uniform
     /// over 1e-3 … 1e5 by seed).
     fn problem(seed: u64) -> (usize, Entries, Entries) {
-        let mut state = seed;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut next = crate::testing::uniform(seed);
         let n = 6;
         let (mut jr, mut jc, mut jv) = (Vec::new(), Vec::new(), Vec::new());
         let mut jd = DMatrix::<f64>::zeros(3, n);

@@ -387,13 +387,8 @@ mod tests {
     /// A random quasi-definite KKT matrix `[H + I, Aᵀ; A, −δI]` (upper triangle) of
     /// `n` + `m` unknowns, with a dense border column like T_DS's, values from `seed`.
     fn kkt(n: usize, m: usize, seed: u64) -> CscMatrix<f64> {
-        let mut s = seed;
-        let mut rnd = move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut u = crate::testing::uniform(seed);
+        let mut rnd = move || 0.5 * u();
         let mut pairs = Vec::new();
         let mut vals = Vec::new();
         for j in 0..n {

@@ -561,18 +561,6 @@ mod tests {
     use super::*;
     use crate::qp::chain::default_chain;
 
-    /// A deterministic pseudo-random sequence in [−1, 1).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        }
-    }
-
     /// A banded convex QP shaped like the SQP's: 60 variables (two fixed), 20
     /// equality and 30 inequality rows, a box; rows of the data are random.
     struct Case {
@@ -589,19 +577,19 @@ mod tests {
     }
 
     fn case(seed: u64) -> Case {
-        let mut r = Lcg(seed);
+        let mut r = crate::testing::uniform(seed);
         let (n, n_eq, n_ineq) = (60, 20, 30);
         let mut hess = Entries::default();
         for i in 0..n {
             // upper triangle of a diagonally dominant band (PD), some directions flat
-            let d = if i % 7 == 0 { 1e-6 } else { 2.0 + r.next() };
+            let d = if i % 7 == 0 { 1e-6 } else { 2.0 + r() };
             hess.rows.push(i);
             hess.cols.push(i);
             hess.vals.push(d);
             if i + 1 < n && i % 7 != 0 && (i + 1) % 7 != 0 {
                 hess.rows.push(i);
                 hess.cols.push(i + 1);
-                hess.vals.push(0.5 * r.next());
+                hess.vals.push(0.5 * r());
             }
         }
         let mut jac = Entries::default();
@@ -610,10 +598,10 @@ mod tests {
                 let col = (3 * row + 11 * k) % n;
                 jac.rows.push(row);
                 jac.cols.push(col);
-                jac.vals.push(r.next() + if k == 0 { 2.0 } else { 0.0 });
+                jac.vals.push(r() + if k == 0 { 2.0 } else { 0.0 });
             }
         }
-        let grad = (0..n).map(|_| 3.0 * r.next()).collect();
+        let grad = (0..n).map(|_| 3.0 * r()).collect();
         let mut fixed = vec![false; n];
         fixed[5] = true;
         fixed[40] = true;
@@ -624,7 +612,7 @@ mod tests {
                 if fixed[i] {
                     0.0
                 } else {
-                    0.4 * (r.next() + 1.0) * 0.5
+                    0.4 * (r() + 1.0) * 0.5
                 }
             })
             .collect();
@@ -633,7 +621,7 @@ mod tests {
             c[row] -= v * d0[col];
         }
         for ci in c[n_eq..].iter_mut() {
-            *ci -= 0.2 * (r.next() + 1.0);
+            *ci -= 0.2 * (r() + 1.0);
         }
         let dlo = (0..n)
             .map(|i| if i % 5 == 0 { 0.0 } else { -1.0 })
@@ -747,17 +735,17 @@ mod tests {
     /// J_f's cone data for `cs`: twelve residuals r̂ over a band of the columns, their
     /// Jacobian Ĵ.
     fn cone_data(cs: &Case, seed: u64) -> (Vec<f64>, Entries) {
-        let mut rng = Lcg(seed + 100);
+        let mut rng = crate::testing::uniform(seed + 100);
         let n_r = 12;
         let mut cj = Entries::default();
         for row in 0..n_r {
             for k in 0..5 {
                 cj.rows.push(row);
                 cj.cols.push((4 * row + k) % cs.n);
-                cj.vals.push(rng.next());
+                cj.vals.push(rng());
             }
         }
-        ((0..n_r).map(|_| 2.0 * rng.next()).collect(), cj)
+        ((0..n_r).map(|_| 2.0 * rng()).collect(), cj)
     }
 
     /// ‖(r̂ + Ĵd, √ε̂)‖ with √ε̂ = 0.5.

@@ -3,15 +3,11 @@
 
 use nalgebra::SMatrix;
 
-/// Uniform numbers in [−0.5, 0.5) from `seed` (a linear congruential generator).
+/// Uniform numbers in [−0.5, 0.5) from `seed` (half of [`crate::testing::uniform`]'s,
+/// the same values as before it was shared).
 pub(super) fn uniform(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-    }
+    let mut u = crate::testing::uniform(seed);
+    move || 0.5 * u()
 }
 
 /// `a` equals `b` to 1e-12 relative to b's largest entry (or absolute below 1).
