@@ -91,15 +91,15 @@ impl InteriorPointQp {
     }
 }
 
-/// The largest α ≤ 1 with v + α dv ≥ 0 on `range`.
+/// The largest α ≤ 1 with v + α dv ≥ 0 on `range`. Without a branch per row: the
+/// signs of dv are as good as random, and their mispredictions cost more than the
+/// divisions (the minimum of the same ratios, so the same α).
 fn max_step(v: &[f64], dv: &[f64], range: std::ops::Range<usize>) -> f64 {
-    let mut alpha = 1.0f64;
-    for i in range {
-        if dv[i] < 0.0 {
-            alpha = alpha.min(-v[i] / dv[i]);
-        }
-    }
-    alpha
+    v[range.clone()]
+        .iter()
+        .zip(&dv[range])
+        .map(|(&v, &d)| if d < 0.0 { -v / d } else { f64::INFINITY })
+        .fold(1.0f64, f64::min)
 }
 
 /// The rows of one structure by cone: the nonnegative rows and the cone's.
