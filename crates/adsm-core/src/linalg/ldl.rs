@@ -311,6 +311,33 @@ fn group_columns(lp: &[usize], li: &[usize]) -> Vec<(usize, usize)> {
     fwd
 }
 
+/// The first of `rows` where they are consecutive (ascending and distinct, so
+/// consecutive exactly when they span their count): half the shared updates of
+/// the interior point's systems at (40, 80), a third at the default mesh.
+#[inline(always)]
+fn contiguous(rows: &[usize]) -> Option<usize> {
+    match (rows.first(), rows.last()) {
+        (Some(&a), Some(&b)) if b - a + 1 == rows.len() => Some(a),
+        _ => None,
+    }
+}
+
+/// The shared rows' updates of a group where those rows are consecutive: `y[i] −=
+/// L[·, j]·v[j]` for j in order, on slices the compiler can vectorize (the same
+/// operations on every entry as the indexed loop).
+#[inline(always)]
+fn shared_contiguous<const G: usize>(lx: &[f64], start: &[usize; G], v: &[f64; G], y: &mut [f64]) {
+    let m = y.len();
+    let cols: [&[f64]; G] = std::array::from_fn(|j| &lx[start[j]..start[j] + m]);
+    for (i, yi) in y.iter_mut().enumerate() {
+        let mut t = *yi;
+        for j in 0..G {
+            t -= cols[j][i] * v[j];
+        }
+        *yi = t;
+    }
+}
+
 /// Eliminate one group of `G` columns (a [`Step`]) from row k's work vector `y`,
 /// writing the row's entries of L and updating its pivot `dk`.
 #[inline(always)]
@@ -343,6 +370,10 @@ fn eliminate<const G: usize>(
     }
     let start: [usize; G] = std::array::from_fn(|j| first[j] + (G - 1 - j));
     let rows = &li[first[G - 1]..step.at];
+    if let Some(r0) = contiguous(rows) {
+        shared_contiguous::<G>(lx, &start, &ys, &mut y[r0..r0 + rows.len()]);
+        return;
+    }
     for (i, &r) in rows.iter().enumerate() {
         // SAFETY: every row index of L is below n = y.len(), and column j's entries
         // start[j] + i < its position of row k (asserted in `new`; the pattern
@@ -372,6 +403,10 @@ fn forward<const G: usize>(lx: &[f64], li: &[usize], lp: &[usize], x: &mut [f64]
     }
     let start: [usize; G] = std::array::from_fn(|j| first[j] + (G - 1 - j));
     let rows = &li[first[G - 1]..lp[c0 + G]];
+    if let Some(r0) = contiguous(rows) {
+        shared_contiguous::<G>(lx, &start, &xs, &mut x[r0..r0 + rows.len()]);
+        return;
+    }
     for (i, &r) in rows.iter().enumerate() {
         // SAFETY: as in `eliminate` (row indices below n = x.len(); each column's
         // entries start[j] + i within it, by the nesting of the group's columns).
