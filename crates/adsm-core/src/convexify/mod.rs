@@ -106,6 +106,8 @@ pub struct Convexifier {
     pub factorizations: usize,
     /// The last exact model found no ρ ≤ `RHO_MAX`.
     last_failed: bool,
+    /// How many searches in a row found no ρ (the ones after a ρ_max test count).
+    failed_streak: usize,
 }
 
 impl Convexifier {
@@ -139,6 +141,7 @@ impl Convexifier {
             all: (0..nnz).collect(),
             factorizations: 0,
             last_failed: false,
+            failed_streak: 0,
             st,
         }
     }
@@ -259,9 +262,15 @@ impl Convexifier {
         y
     }
 
-    /// Whether the next model will likely be the fallback: the last search found no ρ.
+    /// Whether the next model will likely be the fallback (the SQP then builds both
+    /// Hessians in one pass): the last two searches found no ρ. After a single
+    /// failure the next search usually finds one (a warm re-solve's first model, or
+    /// one clipped iteration of a Fig. 4 solve), so the clipped pass would be wasted;
+    /// measured over the cost-model set, Hessian phase (minimum of 3 runs) 528 →
+    /// 514 ms, Fig. 4 cold 1.25 / 1.5 m/s 26.3 / 45.9 → 21.9 / 35.6 ms; with one
+    /// failure as the test, or never expecting the fallback, 528 / 526 ms.
     pub fn expects_fallback(&self) -> bool {
-        self.last_failed
+        self.failed_streak >= 2
     }
 
     /// Whether the assembled matrix plus `reg`·I is positive definite.
@@ -351,6 +360,7 @@ impl Convexifier {
         if self.last_failed {
             self.set_rho(RHO_MAX);
             if !self.is_pd(reg) {
+                self.failed_streak += 1;
                 let h = clipped();
                 self.use_clipped(&h, jac, row_w, var_w, reg);
                 return Model::Clipped;
@@ -368,10 +378,12 @@ impl Convexifier {
             self.set_rho(0.0);
             if self.is_pd(reg) {
                 self.rho = rho0;
+                self.failed_streak = 0;
                 return Model::Augmented(0.0);
             }
             self.set_rho(rho0);
             self.rho = rho0;
+            self.failed_streak = 0;
             return Model::Augmented(rho0);
         }
         self.last_failed = false;
@@ -389,6 +401,7 @@ impl Convexifier {
             self.set_rho(grid[lo]);
             if self.is_pd(reg) {
                 self.rho = grid[lo];
+                self.failed_streak = 0;
                 return Model::Augmented(grid[lo]);
             }
             lo += 1;
@@ -411,10 +424,12 @@ impl Convexifier {
             if lo < grid.len() {
                 self.set_rho(grid[lo]);
                 self.rho = grid[lo];
+                self.failed_streak = 0;
                 return Model::Augmented(grid[lo]);
             }
         }
         self.last_failed = true;
+        self.failed_streak += 1;
         let h = clipped();
         self.use_clipped(&h, jac, row_w, var_w, reg);
         Model::Clipped
