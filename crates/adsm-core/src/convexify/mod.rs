@@ -104,9 +104,8 @@ pub struct Convexifier {
     all: Vec<usize>,
     /// Factorizations made (diagnostics).
     pub factorizations: usize,
-    /// The last exact model found no ρ ≤ `RHO_MAX`.
-    last_failed: bool,
-    /// How many searches in a row found no ρ (the ones after a ρ_max test count).
+    /// How many searches in a row found no ρ ≤ `RHO_MAX` (0 after a search that
+    /// found one).
     failed_streak: usize,
 }
 
@@ -140,7 +139,6 @@ impl Convexifier {
             fact: None,
             all: (0..nnz).collect(),
             factorizations: 0,
-            last_failed: false,
             failed_streak: 0,
             st,
         }
@@ -273,6 +271,11 @@ impl Convexifier {
         self.failed_streak >= 2
     }
 
+    /// Whether the last search found no ρ.
+    fn last_failed(&self) -> bool {
+        self.failed_streak > 0
+    }
+
     /// Whether the assembled matrix plus `reg`·I is positive definite.
     fn is_pd(&mut self, reg: f64) -> bool {
         self.csc.nzval.copy_from_slice(&self.entries.vals);
@@ -357,7 +360,7 @@ impl Convexifier {
         // is skipped. This never changes the outcome: H + ρ·ΣJᵀJ only gains in ρ, so
         // no ρ below ρ_max can pass where ρ_max fails.
         let mut top_passes = false;
-        if self.last_failed {
+        if self.last_failed() {
             self.set_rho(RHO_MAX);
             if !self.is_pd(reg) {
                 self.failed_streak += 1;
@@ -374,7 +377,6 @@ impl Convexifier {
         // test fewer per iteration where ρ0 is too small.
         self.set_rho(rho0);
         if self.is_pd(reg) {
-            self.last_failed = false;
             self.set_rho(0.0);
             if self.is_pd(reg) {
                 self.rho = rho0;
@@ -386,7 +388,6 @@ impl Convexifier {
             self.failed_streak = 0;
             return Model::Augmented(rho0);
         }
-        self.last_failed = false;
         let mut grid = Vec::new();
         rho *= 10.0;
         while rho <= RHO_MAX {
@@ -428,7 +429,6 @@ impl Convexifier {
                 return Model::Augmented(grid[lo]);
             }
         }
-        self.last_failed = true;
         self.failed_streak += 1;
         let h = clipped();
         self.use_clipped(&h, jac, row_w, var_w, reg);
@@ -521,7 +521,7 @@ mod tests {
                     h.vals.iter().map(|v| v * scale).collect(),
                 );
                 let rho0 = (conv.rho / 4.0).max(1e-4);
-                let was_failed = conv.last_failed;
+                let was_failed = conv.last_failed();
                 let pd = |rho: f64| dense(n, &hs, &j, rho, reg).symmetric_eigenvalues().min() > 0.0;
                 let mut want = None;
                 if !was_failed || pd(RHO_MAX) {
