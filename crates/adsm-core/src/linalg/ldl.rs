@@ -229,6 +229,30 @@ fn elimination_order(
 /// The largest group of columns eliminated in one pass over their shared rows.
 const MAX_GROUP: usize = 12;
 
+// `by_group!`'s arms cover exactly 1 ..= MAX_GROUP.
+const _: () = assert!(MAX_GROUP == 12);
+
+/// Call the group kernel `$f::<G>` for the group size `$g` (1 ..= [`MAX_GROUP`]),
+/// which the kernels take as a constant so that their loops over the group unroll.
+macro_rules! by_group {
+    ($g:expr, $f:ident($($arg:expr),*)) => {
+        match $g {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            9 => $f::<9>($($arg),*),
+            10 => $f::<10>($($arg),*),
+            11 => $f::<11>($($arg),*),
+            _ => $f::<12>($($arg),*),
+        }
+    };
+}
+
 /// G consecutive eliminations of one row k from columns c0, c0 + 1, …, c0 + G − 1
 /// of L, where each column's rows above k are the next column followed by the next
 /// column's rows above k (within a supernode, or where the pattern nests so in
@@ -534,20 +558,7 @@ impl Ldl {
             let (lx, li, lp, dinv) = (&mut self.lx[..], &sym.li[..], &sym.lp[..], &self.dinv[..]);
             for &step in &sym.steps[sym.sp[k]..sym.sp[k + 1]] {
                 let d = &mut dk;
-                match step.g {
-                    1 => eliminate::<1>(lx, li, lp, dinv, y, d, step),
-                    2 => eliminate::<2>(lx, li, lp, dinv, y, d, step),
-                    3 => eliminate::<3>(lx, li, lp, dinv, y, d, step),
-                    4 => eliminate::<4>(lx, li, lp, dinv, y, d, step),
-                    5 => eliminate::<5>(lx, li, lp, dinv, y, d, step),
-                    6 => eliminate::<6>(lx, li, lp, dinv, y, d, step),
-                    7 => eliminate::<7>(lx, li, lp, dinv, y, d, step),
-                    8 => eliminate::<8>(lx, li, lp, dinv, y, d, step),
-                    9 => eliminate::<9>(lx, li, lp, dinv, y, d, step),
-                    10 => eliminate::<10>(lx, li, lp, dinv, y, d, step),
-                    11 => eliminate::<11>(lx, li, lp, dinv, y, d, step),
-                    _ => eliminate::<12>(lx, li, lp, dinv, y, d, step),
-                }
+                by_group!(step.g, eliminate(lx, li, lp, dinv, y, d, step));
             }
             if let Some((signs, eps, delta)) = &sym.regularize {
                 let sign = f64::from(signs[k]);
@@ -573,20 +584,7 @@ impl Ldl {
         }
         let (lx, li, lp) = (&self.lx[..], &sym.li[..], &sym.lp[..]);
         for &(c0, g) in &sym.fwd {
-            match g {
-                1 => forward::<1>(lx, li, lp, x, c0),
-                2 => forward::<2>(lx, li, lp, x, c0),
-                3 => forward::<3>(lx, li, lp, x, c0),
-                4 => forward::<4>(lx, li, lp, x, c0),
-                5 => forward::<5>(lx, li, lp, x, c0),
-                6 => forward::<6>(lx, li, lp, x, c0),
-                7 => forward::<7>(lx, li, lp, x, c0),
-                8 => forward::<8>(lx, li, lp, x, c0),
-                9 => forward::<9>(lx, li, lp, x, c0),
-                10 => forward::<10>(lx, li, lp, x, c0),
-                11 => forward::<11>(lx, li, lp, x, c0),
-                _ => forward::<12>(lx, li, lp, x, c0),
-            }
+            by_group!(g, forward(lx, li, lp, x, c0));
         }
         for i in (0..sym.n).rev() {
             let (f, l) = (sym.lp[i], sym.lp[i + 1]);
@@ -614,53 +612,47 @@ mod tests {
     /// A random quasi-definite KKT matrix `[H + I, Aᵀ; A, −δI]` (upper triangle) of
     /// `n` + `m` unknowns, with a dense border column like T_DS's, values from `seed`.
     fn kkt(n: usize, m: usize, seed: u64) -> CscMatrix<f64> {
-        let mut u = crate::testing::uniform(seed);
-        let mut rnd = move || 0.5 * u();
-        let mut pairs = Vec::new();
-        let mut vals = Vec::new();
-        for j in 0..n {
-            for i in j.saturating_sub(2)..j {
-                pairs.push((i, j));
-                vals.push(rnd());
-            }
-            pairs.push((j, j));
-            vals.push(3.0 + rnd());
-        }
-        for r in 0..m {
-            let row = n + r;
-            for j in [r % n, (r + 1) % n, (3 * r + 2) % n, n - 1] {
-                pairs.push((j.min(row), j.max(row)));
-                vals.push(rnd());
-            }
-            pairs.push((row, row));
-            vals.push(-1e-3 * (1.0 + rnd().abs()));
-        }
-        let (mut k, pos) = pattern(n + m, n + m, &pairs);
-        for (&q, &v) in pos.iter().zip(&vals) {
-            k.nzval[q] += v;
-        }
-        k
+        quasi_definite(n, m, seed, (|j| j.saturating_sub(2)..j, 3.0), |r| {
+            vec![r % n, (r + 1) % n, (3 * r + 2) % n, n - 1]
+        })
     }
 
     /// A quasi-definite KKT matrix of dense 5 × 5 blocks along the diagonal, each
     /// coupled to the next, and `m` rows each on one whole block: its L has
     /// supernodes, so that the grouped eliminations and forward solves are used.
     fn blocked_kkt(n: usize, m: usize, seed: u64) -> CscMatrix<f64> {
+        quasi_definite(
+            n,
+            m,
+            seed,
+            (|j| (j - j % 5).saturating_sub(1)..j, 6.0),
+            |r| (5 * (r % (n / 5))..5 * (r % (n / 5)) + 5).collect(),
+        )
+    }
+
+    /// `[H, Aᵀ; A, −D]` (upper triangle) of `n` + `m` unknowns, values from `seed`:
+    /// column j of H has rows `h.0(j)` and the diagonal `h.1` plus noise, row r of A
+    /// the columns `a(r)`, and D is 1e-3 plus noise.
+    fn quasi_definite(
+        n: usize,
+        m: usize,
+        seed: u64,
+        h: (impl Fn(usize) -> std::ops::Range<usize>, f64),
+        a: impl Fn(usize) -> Vec<usize>,
+    ) -> CscMatrix<f64> {
         let mut u = crate::testing::uniform(seed);
         let mut rnd = move || 0.5 * u();
         let (mut pairs, mut vals) = (Vec::new(), Vec::new());
         for j in 0..n {
-            let b = j - j % 5;
-            for i in b.saturating_sub(1)..j {
+            for i in h.0(j) {
                 pairs.push((i, j));
                 vals.push(rnd());
             }
             pairs.push((j, j));
-            vals.push(6.0 + rnd());
+            vals.push(h.1 + rnd());
         }
         for r in 0..m {
-            let b = 5 * (r % (n / 5));
-            for j in b..b + 5 {
+            for j in a(r) {
                 pairs.push((j, n + r));
                 vals.push(rnd());
             }
