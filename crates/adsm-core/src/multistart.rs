@@ -135,19 +135,22 @@ pub fn solve_family_with(
     default: &DefaultSolve,
 ) -> Result<FamilySolves, AdsmError> {
     let family = StartFamily::new(p, n)?;
-    let solves: Vec<Result<(StartKind, Solution, f64), AdsmError>> = family
-        .kinds
-        .par_iter()
-        .map(|&k| {
-            if k == StartKind::Default {
-                let (s, t) = default()?;
-                return Ok((k, s, t));
-            }
-            let t0 = std::time::Instant::now();
-            let s = StartFamily::solve(p, settings, k)?;
-            Ok((k, s, t0.elapsed().as_secs_f64()))
-        })
-        .collect();
+    let one = |&k: &StartKind| {
+        if k == StartKind::Default {
+            let (s, t) = default()?;
+            return Ok((k, s, t));
+        }
+        let t0 = std::time::Instant::now();
+        let s = StartFamily::solve(p, settings, k)?;
+        Ok((k, s, t0.elapsed().as_secs_f64()))
+    };
+    // a single start runs here, with no rayon task (a scheduled sweep's chains run on
+    // threads of their own, outside the pool)
+    let solves: Vec<Result<(StartKind, Solution, f64), AdsmError>> = if family.kinds.len() == 1 {
+        family.kinds.iter().map(one).collect()
+    } else {
+        family.kinds.par_iter().map(one).collect()
+    };
     Ok(FamilySolves {
         solves: solves.into_iter().collect::<Result<_, _>>()?,
     })

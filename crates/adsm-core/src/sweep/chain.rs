@@ -2,6 +2,7 @@
 //! retries, and the backward pass.
 
 use super::checkpoint::Checkpoint;
+use super::gate::{Gate, Kind, Priority};
 use super::rows::{Attempt, PointEvent, Progress, Retry, Start, SweepRow};
 use super::single_start::{merge_single_start, DefaultSolves};
 use super::smooth::smooth_pass;
@@ -15,7 +16,6 @@ use crate::solution::Solution;
 use crate::solve::solve;
 use crate::sqp::Settings;
 use rayon::prelude::*;
-use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Relative change of J against the previous converged point that counts as a jump.
@@ -104,23 +104,22 @@ pub(super) fn make_row(
 }
 
 /// A point's cold solve: the best of its `starts` start family (start 0, the default
-/// guess, alone when `starts` = 1; from `shared` where given), every start's attempt,
-/// and the optima found.
+/// guess, alone when `starts` = 1; from cell `shared` where given), every start's
+/// attempt, and the optima found.
 pub(super) fn cold_solve(
+    ctx: Ctx,
     p: &Params,
-    settings: &Settings,
-    starts: usize,
-    shared: Option<&OnceLock<Option<(Solution, f64)>>>,
+    shared: Option<(&DefaultSolves, usize)>,
 ) -> Result<(Solution, Start, Vec<Attempt>, Vec<Optimum>), AdsmError> {
     let default = || -> Result<(Solution, f64), AdsmError> {
         // an error (invalid input) is not kept: it is computed again, and returned
-        let cell = shared.map(|c| c.get_or_init(|| timed_solve(p, settings, None).ok()));
+        let cell = shared.map(|(d, k)| d.get(k, || ctx.solve(p, None).ok()));
         match cell {
-            Some(Some(v)) => Ok(v.clone()),
-            _ => timed_solve(p, settings, None),
+            Some(Some(v)) => Ok(v),
+            _ => ctx.solve(p, None),
         }
     };
-    let fam = solve_family_with(p, settings, starts, &default)?;
+    let fam = solve_family_with(p, ctx.settings, ctx.spec.starts, &default)?;
     let optima = fam.optima();
     let attempts = fam
         .solves
@@ -135,7 +134,9 @@ pub(super) fn cold_solve(
 
 /// Run one chain (points `range` of `spec`): the forward pass, then the backward
 /// pass, or, where `starts` > 1, the single-start chain beside the forward pass, its
-/// rows merged in ([`merge_single_start`]), and the smoothing pass.
+/// rows merged in ([`merge_single_start`]), and the smoothing pass. With `gated`, as
+/// one chain of a scheduled run (its solves through the gate, its default-guess
+/// solves in the cells the run's helpers fill).
 pub(super) fn run_chain(
     spec: &SweepSpec,
     range: std::ops::Range<usize>,
@@ -143,6 +144,7 @@ pub(super) fn run_chain(
     reference: Option<&Reference>,
     progress: Progress,
     checkpoint: Option<&Checkpoint>,
+    gated: Option<Gated>,
 ) -> Result<Vec<SweepRow>, AdsmError> {
     let ctx = Ctx {
         spec,
@@ -150,19 +152,50 @@ pub(super) fn run_chain(
         reference,
         progress,
         checkpoint,
+        gate: gated.map(|g| (g.gate, g.chain)),
     };
-    chain(ctx, range, None)
+    chain(ctx, range, gated.and_then(|g| g.defaults))
+}
+
+/// A chain of a scheduled run: the run's gate, the chain's index in the run (its
+/// priority) and, under the default guard, the cells of its default-guess solves.
+#[derive(Clone, Copy)]
+pub(super) struct Gated<'a> {
+    pub gate: &'a Gate,
+    pub chain: usize,
+    pub defaults: Option<&'a DefaultSolves>,
 }
 
 /// What every pass of one chain reads: the sweep, the solver settings, the
-/// reference, where progress goes and where checkpoints are kept.
+/// reference, where progress goes, where checkpoints are kept and, in a scheduled
+/// run, the gate with the chain's index.
 #[derive(Clone, Copy)]
-struct Ctx<'a> {
+pub(super) struct Ctx<'a> {
     spec: &'a SweepSpec,
     settings: &'a Settings,
     reference: Option<&'a Reference>,
     progress: Progress<'a>,
     checkpoint: Option<&'a Checkpoint>,
+    gate: Option<(&'a Gate, usize)>,
+}
+
+impl Ctx<'_> {
+    /// One of the chain's own solves of point `p` (from `init`, or the default guess),
+    /// with its wall time; through the gate in a scheduled run.
+    fn solve(&self, p: &Params, init: Option<&Solution>) -> Result<(Solution, f64), AdsmError> {
+        match self.gate {
+            None => timed_solve(p, self.settings, init),
+            Some((gate, chain)) => {
+                // a gated chain runs one solve at a time: its point does not matter
+                let priority = Priority {
+                    chain,
+                    kind: Kind::Chain,
+                    point: 0,
+                };
+                gate.run(priority, || timed_solve(p, self.settings, init))
+            }
+        }
+    }
 }
 
 /// [`run_chain`], its default-guess solves from `shared` where given.
@@ -177,6 +210,7 @@ fn chain(
         reference,
         progress,
         checkpoint,
+        ..
     } = ctx;
     let matches = |row: &SweepRow, i: usize| matches(spec, row, i);
     if let Some(cp) = checkpoint {
@@ -218,7 +252,7 @@ fn chain(
         let mut rows = rows?;
         merge_single_start(&mut rows, plain?);
         rows
-    } else if spec.warm && spec.guard == Guard::Always && shared.is_none() {
+    } else if spec.warm && spec.guard == Guard::Always && shared.is_none() && ctx.gate.is_none() {
         // Every point's default-guess solve depends on nothing in the chain: they
         // run as parallel tasks beside the forward pass, which takes each from its
         // cell (rayon::join; the same results on one thread).
@@ -234,7 +268,7 @@ fn chain(
     if spec.warm && spec.starts > 1 {
         smooth_pass(spec, &mut rows, settings, reference)?;
     } else if spec.warm {
-        backward_pass(spec, &mut rows, settings, reference)?;
+        backward_pass(ctx, &mut rows)?;
     }
     if let Some(cp) = checkpoint {
         cp.save(
@@ -248,17 +282,59 @@ fn chain(
 }
 
 /// Fill `defaults` with the default-guess solves of the points of `range` that have
-/// no checkpointed row, in parallel. (A solve runs no rayon tasks, so a thread
-/// waiting on a cell never waits on its own work.)
+/// no checkpointed row, in parallel, skipping those another thread has taken on.
 fn default_solves(ctx: Ctx, range: std::ops::Range<usize>, defaults: &DefaultSolves) {
     let first = range.start;
     range.into_par_iter().for_each(|i| {
         if let (None, Ok(p)) = (saved_point(ctx, i), ctx.spec.point_params(i)) {
-            defaults
-                .cell(i - first)
-                .get_or_init(|| timed_solve(&p, ctx.settings, None).ok());
+            defaults.solve_ahead(i - first, || timed_solve(&p, ctx.settings, None).ok());
         }
     });
+}
+
+/// In a scheduled run (gate `gate`, this chain's index `chain`): the first of
+/// `range`'s default-guess solves that no thread has taken on yet and whose point has
+/// no checkpointed row (marked taken on as it is skipped), if any.
+pub(super) fn next_ahead(
+    spec: &SweepSpec,
+    range: std::ops::Range<usize>,
+    settings: &Settings,
+    checkpoint: Option<&Checkpoint>,
+    defaults: &DefaultSolves,
+) -> Option<usize> {
+    let first = range.start;
+    while let Some(k) = defaults.first_unclaimed(0..range.len()) {
+        let i = first + k;
+        let saved = checkpoint.is_some_and(|cp| {
+            cp.load::<SweepRow>(
+                &cp.point_path(spec.param, i),
+                settings,
+                (spec.warm, spec.guard, spec.starts),
+            )
+            .is_some_and(|r| matches(spec, &r, i))
+        });
+        if !saved && spec.point_params(i).is_ok() {
+            return Some(i);
+        }
+        // nothing to solve ahead here: the chain reads its row, or reports the error
+        defaults.solve_ahead(k, || None);
+    }
+    None
+}
+
+/// Solve point `i`'s default guess ahead of its chain into `defaults` (false where
+/// another thread has taken it on meanwhile).
+pub(super) fn solve_ahead(
+    spec: &SweepSpec,
+    first: usize,
+    i: usize,
+    settings: &Settings,
+    defaults: &DefaultSolves,
+) -> bool {
+    let Ok(p) = spec.point_params(i) else {
+        return false;
+    };
+    defaults.solve_ahead(i - first, || timed_solve(&p, settings, None).ok())
 }
 
 /// The checkpointed forward-pass row of point `i`, where one matches the run.
@@ -299,6 +375,7 @@ fn forward_pass(
         reference,
         progress,
         checkpoint,
+        ..
     } = ctx;
     let first = range.start;
     let mut rows: Vec<SweepRow> = Vec::with_capacity(range.len());
@@ -307,14 +384,14 @@ fn forward_pass(
         let saved = saved_point(ctx, i);
         let resumed = saved.is_some();
         let p = spec.point_params(i)?;
+        let cell = shared.map(|d| (d, i - first));
         let neighbour = if spec.warm { last_good.as_ref() } else { None };
         let row = if let Some(row) = saved {
             row
         } else {
             match neighbour {
                 None => {
-                    let (s, start, a, optima) =
-                        cold_solve(&p, settings, spec.starts, shared.map(|d| d.cell(i - first)))?;
+                    let (s, start, a, optima) = cold_solve(ctx, &p, cell)?;
                     let mut row = make_row(
                         spec.param,
                         spec.values[i],
@@ -329,22 +406,17 @@ fn forward_pass(
                 }
                 Some(prev) => {
                     // Guard::Always needs the cold solve at every point: run it beside
-                    // the warm one (rayon::join; the same results on one thread).
-                    let (warm, cold) = if spec.guard == Guard::Always {
-                        let (w, c) = rayon::join(
-                            || timed_solve(&p, settings, Some(prev)),
-                            || {
-                                cold_solve(
-                                    &p,
-                                    settings,
-                                    spec.starts,
-                                    shared.map(|d| d.cell(i - first)),
-                                )
-                            },
-                        );
-                        (w, Some(c))
+                    // the warm one (rayon::join; the same results on one thread), or
+                    // after it in a scheduled run (whose helpers solve it ahead).
+                    let (warm, cold) = if spec.guard != Guard::Always {
+                        (ctx.solve(&p, Some(prev)), None)
+                    } else if ctx.gate.is_some() {
+                        let w = ctx.solve(&p, Some(prev));
+                        (w, Some(cold_solve(ctx, &p, cell)))
                     } else {
-                        (timed_solve(&p, settings, Some(prev)), None)
+                        let (w, c) =
+                            rayon::join(|| ctx.solve(&p, Some(prev)), || cold_solve(ctx, &p, cell));
+                        (w, Some(c))
                     };
                     let (w, tw) = warm?;
                     let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
@@ -372,12 +444,7 @@ fn forward_pass(
                     } else {
                         let (c, cold_start, cold_attempts, cold_optima) = match cold {
                             Some(c) => c?,
-                            None => cold_solve(
-                                &p,
-                                settings,
-                                spec.starts,
-                                shared.map(|d| d.cell(i - first)),
-                            )?,
+                            None => cold_solve(ctx, &p, cell)?,
                         };
                         attempts.extend(cold_attempts);
                         crate::multistart::merge(&mut optima, &cold_optima);
@@ -426,12 +493,8 @@ pub(super) fn replaces(b: &Solution, cur: &SweepRow) -> bool {
 }
 
 /// The backward (next-neighbour) pass of the continuation policy, in place.
-pub(super) fn backward_pass(
-    spec: &SweepSpec,
-    rows: &mut [SweepRow],
-    settings: &Settings,
-    reference: Option<&Reference>,
-) -> Result<(), AdsmError> {
+fn backward_pass(ctx: Ctx, rows: &mut [SweepRow]) -> Result<(), AdsmError> {
+    let (spec, reference) = (ctx.spec, ctx.reference);
     let n = rows.len();
     let mut improved_next = false;
     for i in (0..n.saturating_sub(1)).rev() {
@@ -442,7 +505,7 @@ pub(super) fn backward_pass(
             continue;
         }
         let p = rows[i].solution.params.clone();
-        let (b, tb) = timed_solve(&p, settings, Some(&next.solution))?;
+        let (b, tb) = ctx.solve(&p, Some(&next.solution))?;
         let cur = &rows[i];
         let wins = replaces(&b, cur);
         let mut attempts = cur.attempts.clone();

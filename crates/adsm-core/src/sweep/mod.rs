@@ -59,6 +59,7 @@
 
 mod chain;
 mod checkpoint;
+mod gate;
 mod output;
 mod rows;
 mod run;

@@ -1,8 +1,11 @@
 //! Running sweeps: chains in parallel on a rayon pool, with or without checkpoints.
 
-use super::chain::run_chain;
+use super::chain::{next_ahead, run_chain, solve_ahead, Gated};
 use super::checkpoint::Checkpoint;
+use super::gate::{Gate, Kind, Priority};
 use super::rows::{Progress, SweepResult, SweepRow};
+use super::single_start::DefaultSolves;
+use super::spec::Guard;
 use super::spec::SweepSpec;
 use crate::error::{AdsmError, Range};
 use crate::reference::Reference;
@@ -50,20 +53,25 @@ pub fn run_sweeps_checkpointed(
         .enumerate()
         .flat_map(|(j, (spec, _))| spec.chains().into_iter().map(move |r| (j, r)))
         .collect();
-    let chains: Vec<Result<Vec<SweepRow>, AdsmError>> = tasks
-        .par_iter()
-        .map(|(j, r)| {
-            let (spec, reference) = &jobs[*j];
-            run_chain(
-                spec,
-                r.clone(),
-                settings,
-                reference.as_ref(),
-                progress,
-                checkpoint,
-            )
-        })
-        .collect();
+    let chains = if jobs.iter().all(|(spec, _)| scheduled(spec)) {
+        run_scheduled(jobs, &tasks, settings, progress, checkpoint)
+    } else {
+        tasks
+            .par_iter()
+            .map(|(j, r)| {
+                let (spec, reference) = &jobs[*j];
+                run_chain(
+                    spec,
+                    r.clone(),
+                    settings,
+                    reference.as_ref(),
+                    progress,
+                    checkpoint,
+                    None,
+                )
+            })
+            .collect()
+    };
     let mut results: Vec<SweepResult> = jobs
         .iter()
         .map(|(spec, reference)| SweepResult {
@@ -76,6 +84,94 @@ pub fn run_sweeps_checkpointed(
         results[*j].rows.extend(rows?);
     }
     Ok(results)
+}
+
+/// Whether a sweep's chains run scheduled ([`run_scheduled`]): single-start
+/// continuation chains, whose every solve but the default-guess ones waits on the one
+/// before.
+fn scheduled(spec: &SweepSpec) -> bool {
+    spec.warm && spec.starts == 1
+}
+
+/// Run continuation chains `tasks` each on a thread of its own, with as many helper
+/// threads computing the default guard's default-guess solves ahead of them; every
+/// solve passes one [`Gate`] of as many slots as the current rayon pool has threads,
+/// so no more solves run at once than on the pool, and a free core goes to the
+/// first chain's solves before the next chain's ([`super::gate`]). Results in task
+/// order, the same as on the pool.
+fn run_scheduled(
+    jobs: &[(SweepSpec, Option<Reference>)],
+    tasks: &[(usize, std::ops::Range<usize>)],
+    settings: &Settings,
+    progress: Progress,
+    checkpoint: Option<&Checkpoint>,
+) -> Vec<Result<Vec<SweepRow>, AdsmError>> {
+    let n = rayon::current_num_threads();
+    let gate = Gate::new(n);
+    let defaults: Vec<Option<DefaultSolves>> = tasks
+        .iter()
+        .map(|(j, r)| (jobs[*j].0.guard == Guard::Always).then(|| DefaultSolves::new(r.len())))
+        .collect();
+    // the first chain's next default-guess solve that no thread has taken on
+    let next = || {
+        tasks
+            .iter()
+            .zip(&defaults)
+            .enumerate()
+            .find_map(|(c, ((j, r), d))| {
+                let d = d.as_ref()?;
+                next_ahead(&jobs[*j].0, r.clone(), settings, checkpoint, d).map(|i| (c, i))
+            })
+    };
+    let helper = || {
+        while let Some((c, i)) = next() {
+            let priority = Priority {
+                kind: Kind::Ahead,
+                chain: c,
+                point: i,
+            };
+            let _slot = gate.acquire(priority);
+            // what is first may have changed while waiting for the slot
+            if let Some((c, i)) = next() {
+                let ((j, r), d) = (&tasks[c], &defaults[c]);
+                let d = d.as_ref().expect("a chain with default-guess cells");
+                solve_ahead(&jobs[*j].0, r.start, i, settings, d);
+            }
+        }
+    };
+    std::thread::scope(|sc| {
+        for _ in 0..n {
+            sc.spawn(helper);
+        }
+        let handles: Vec<_> = tasks
+            .iter()
+            .zip(&defaults)
+            .enumerate()
+            .map(|(c, ((j, r), d))| {
+                let (gate, (spec, reference)) = (&gate, &jobs[*j]);
+                sc.spawn(move || {
+                    let gated = Gated {
+                        gate,
+                        chain: c,
+                        defaults: d.as_ref(),
+                    };
+                    run_chain(
+                        spec,
+                        r.clone(),
+                        settings,
+                        reference.as_ref(),
+                        progress,
+                        checkpoint,
+                        Some(gated),
+                    )
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    })
 }
 
 /// Run `f` on a rayon pool of `threads` threads (None: rayon's default, all cores).
