@@ -97,8 +97,8 @@ fn scheduled(spec: &SweepSpec) -> bool {
 /// threads computing the default guard's default-guess solves ahead of them; every
 /// solve passes one [`Gate`] of as many slots as the current rayon pool has threads,
 /// so no more solves run at once than on the pool, and a free core goes to the
-/// first chain's solves before the next chain's ([`super::gate`]). Results in task
-/// order, the same as on the pool.
+/// chain with the most work left ([`super::gate`]). Results in task order, the same
+/// as on the pool.
 fn run_scheduled(
     jobs: &[(SweepSpec, Option<Reference>)],
     tasks: &[(usize, std::ops::Range<usize>)],
@@ -107,10 +107,24 @@ fn run_scheduled(
     checkpoint: Option<&Checkpoint>,
 ) -> Vec<Result<Vec<SweepRow>, AdsmError>> {
     let n = rayon::current_num_threads();
-    let gate = Gate::new(n);
+    let always = |j: usize| jobs[j].0.guard == Guard::Always;
+    // the solves a chain of m points is expected to run: its warm solves and, under
+    // the default guard, its cold ones and a backward pass over every point
+    let solves: Vec<usize> = tasks
+        .iter()
+        .map(|(j, r)| {
+            let m = r.len();
+            if always(*j) {
+                3 * m.max(1) - 2
+            } else {
+                m
+            }
+        })
+        .collect();
+    let gate = Gate::new(n, &solves);
     let defaults: Vec<Option<DefaultSolves>> = tasks
         .iter()
-        .map(|(j, r)| (jobs[*j].0.guard == Guard::Always).then(|| DefaultSolves::new(r.len())))
+        .map(|(j, r)| always(*j).then(|| DefaultSolves::new(r.len())))
         .collect();
     // the first chain's next default-guess solve that no thread has taken on
     let next = || {
@@ -130,12 +144,12 @@ fn run_scheduled(
                 chain: c,
                 point: i,
             };
-            let _slot = gate.acquire(priority);
+            let slot = gate.acquire(priority);
             // what is first may have changed while waiting for the slot
             if let Some((c, i)) = next() {
                 let ((j, r), d) = (&tasks[c], &defaults[c]);
                 let d = d.as_ref().expect("a chain with default-guess cells");
-                solve_ahead(&jobs[*j].0, r.start, i, settings, d);
+                slot.run(c, || solve_ahead(&jobs[*j].0, r.start, i, settings, d));
             }
         }
     };
