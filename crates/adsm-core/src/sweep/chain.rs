@@ -292,9 +292,9 @@ fn default_solves(ctx: Ctx, range: std::ops::Range<usize>, defaults: &DefaultSol
     });
 }
 
-/// In a scheduled run (gate `gate`, this chain's index `chain`): the first of
-/// `range`'s default-guess solves that no thread has taken on yet and whose point has
-/// no checkpointed row (marked taken on as it is skipped), if any.
+/// In a scheduled run: the first of `range`'s default-guess solves that no thread
+/// has taken on yet and whose point has no checkpointed row (a point skipped is
+/// marked taken on, with nothing to read), if any.
 pub(super) fn next_ahead(
     spec: &SweepSpec,
     range: std::ops::Range<usize>,
