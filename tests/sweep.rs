@@ -154,6 +154,36 @@ fn results_do_not_depend_on_thread_count() {
     ));
 }
 
+/// Single-start continuation sweeps run scheduled (a thread per chain, the solves
+/// through a priority gate); with a `--cold` sweep among the jobs, every chain runs
+/// on the rayon pool instead. The schedule must not change a row.
+#[test]
+fn the_schedule_does_not_change_the_rows() {
+    let settings = Settings::default();
+    let mut jumps = SweepSpec::new(SweepParam::C, vec![0.0, 1e3, 2e3], tiny_base());
+    jumps.guard = Guard::Jumps;
+    let warm = vec![(k_spec(true), None), (jumps, None)];
+    let mut on_pool = warm.clone();
+    on_pool.push((k_spec(false), None));
+    for threads in [1, 2] {
+        let scheduled = with_threads(Some(threads), || run_sweeps(&warm, &settings, &no_progress))
+            .unwrap()
+            .unwrap();
+        let pooled = with_threads(Some(threads), || {
+            run_sweeps(&on_pool, &settings, &no_progress)
+        })
+        .unwrap()
+        .unwrap();
+        for (a, b) in scheduled.iter().zip(&pooled) {
+            same_numbers(a, b);
+        }
+        assert!(scheduled
+            .iter()
+            .flat_map(|r| &r.rows)
+            .all(|r| r.is_success()));
+    }
+}
+
 #[test]
 fn invalid_specs_are_refused_before_solving() {
     let settings = Settings::default();
