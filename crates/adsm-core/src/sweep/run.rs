@@ -58,18 +58,7 @@ pub fn run_sweeps_checkpointed(
     } else {
         tasks
             .par_iter()
-            .map(|(j, r)| {
-                let (spec, reference) = &jobs[*j];
-                run_chain(
-                    spec,
-                    r.clone(),
-                    settings,
-                    reference.as_ref(),
-                    progress,
-                    checkpoint,
-                    None,
-                )
-            })
+            .map(|t| run_task(jobs, t, settings, progress, checkpoint, None))
             .collect()
     };
     let mut results: Vec<SweepResult> = jobs
@@ -84,6 +73,27 @@ pub fn run_sweeps_checkpointed(
         results[*j].rows.extend(rows?);
     }
     Ok(results)
+}
+
+/// Run chain `task` (job index, point range) of `jobs`, gated or not.
+fn run_task(
+    jobs: &[(SweepSpec, Option<Reference>)],
+    task: &(usize, std::ops::Range<usize>),
+    settings: &Settings,
+    progress: Progress,
+    checkpoint: Option<&Checkpoint>,
+    gated: Option<Gated>,
+) -> Result<Vec<SweepRow>, AdsmError> {
+    let (spec, reference) = &jobs[task.0];
+    run_chain(
+        spec,
+        task.1.clone(),
+        settings,
+        reference.as_ref(),
+        progress,
+        checkpoint,
+        gated,
+    )
 }
 
 /// Whether a sweep's chains run scheduled ([`run_scheduled`]): single-start
@@ -161,24 +171,13 @@ fn run_scheduled(
             .iter()
             .zip(&defaults)
             .enumerate()
-            .map(|(c, ((j, r), d))| {
-                let (gate, (spec, reference)) = (&gate, &jobs[*j]);
-                sc.spawn(move || {
-                    let gated = Gated {
-                        gate,
-                        chain: c,
-                        defaults: d.as_ref(),
-                    };
-                    run_chain(
-                        spec,
-                        r.clone(),
-                        settings,
-                        reference.as_ref(),
-                        progress,
-                        checkpoint,
-                        Some(gated),
-                    )
-                })
+            .map(|(c, (t, d))| {
+                let gated = Gated {
+                    gate: &gate,
+                    chain: c,
+                    defaults: d.as_ref(),
+                };
+                sc.spawn(move || run_task(jobs, t, settings, progress, checkpoint, Some(gated)))
             })
             .collect();
         handles
