@@ -135,6 +135,14 @@ impl Gate {
         Slot(self)
     }
 
+    /// The chains, the one with the most work left first (ties: the earlier chain).
+    pub(super) fn by_work_left(&self) -> Vec<usize> {
+        let s = self.lock();
+        let mut order: Vec<usize> = (0..s.chains.len()).collect();
+        order.sort_by(|&a, &b| s.work_left(b).total_cmp(&s.work_left(a)).then(a.cmp(&b)));
+        order
+    }
+
     /// Run the solve `f` holding a slot of `priority` (see [`Slot::run`]).
     pub(super) fn run<T>(&self, priority: Priority, f: impl FnOnce() -> T) -> T {
         self.acquire(priority).run(priority.chain, f)
@@ -266,5 +274,21 @@ mod tests {
             ],
         );
         assert_eq!(order, vec![2, 1, 0]);
+    }
+
+    #[test]
+    fn chains_are_listed_by_work_left() {
+        let gate = Gate::new(1, &[4, 2, 10, 0]);
+        for (l, (done, seconds)) in
+            gate.lock()
+                .chains
+                .iter_mut()
+                .zip([(2, 0.2), (2, 1.0), (0, 0.0), (1, 9.0)])
+        {
+            l.done = done;
+            l.seconds = seconds;
+        }
+        // 0.4, 1.0, 10 × (10.2 / 5) and nothing left
+        assert_eq!(gate.by_work_left(), vec![2, 1, 0, 3]);
     }
 }

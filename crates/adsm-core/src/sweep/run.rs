@@ -136,16 +136,13 @@ fn run_scheduled(
         .iter()
         .map(|(j, r)| always(*j).then(|| DefaultSolves::new(r.len())))
         .collect();
-    // the first chain's next default-guess solve that no thread has taken on
+    // the next default-guess solve that no thread has taken on, of the chain with the
+    // most work left that has one
     let next = || {
-        tasks
-            .iter()
-            .zip(&defaults)
-            .enumerate()
-            .find_map(|(c, ((j, r), d))| {
-                let d = d.as_ref()?;
-                next_ahead(&jobs[*j].0, r.clone(), settings, checkpoint, d).map(|i| (c, i))
-            })
+        gate.by_work_left().into_iter().find_map(|c| {
+            let ((j, r), d) = (&tasks[c], defaults[c].as_ref()?);
+            next_ahead(&jobs[*j].0, r.clone(), settings, checkpoint, d).map(|i| (c, i))
+        })
     };
     let helper = || {
         while let Some((c, i)) = next() {
