@@ -286,8 +286,8 @@ fn chain(
 fn default_solves(ctx: Ctx, range: std::ops::Range<usize>, defaults: &DefaultSolves) {
     let first = range.start;
     range.into_par_iter().for_each(|i| {
-        if let (None, Ok(p)) = (saved_point(ctx, i), ctx.spec.point_params(i)) {
-            defaults.solve_ahead(i - first, || timed_solve(&p, ctx.settings, None).ok());
+        if saved_point(ctx, i).is_none() {
+            solve_ahead(ctx.spec, first, i, ctx.settings, defaults);
         }
     });
 }
@@ -305,14 +305,7 @@ pub(super) fn next_ahead(
     let first = range.start;
     while let Some(k) = defaults.first_unclaimed(0..range.len()) {
         let i = first + k;
-        let saved = checkpoint.is_some_and(|cp| {
-            cp.load::<SweepRow>(
-                &cp.point_path(spec.param, i),
-                settings,
-                (spec.warm, spec.guard, spec.starts),
-            )
-            .is_some_and(|r| matches(spec, &r, i))
-        });
+        let saved = saved_row(spec, settings, checkpoint, i).is_some();
         if !saved && spec.point_params(i).is_ok() {
             return Some(i);
         }
@@ -339,12 +332,16 @@ pub(super) fn solve_ahead(
 
 /// The checkpointed forward-pass row of point `i`, where one matches the run.
 fn saved_point(ctx: Ctx, i: usize) -> Option<SweepRow> {
-    let Ctx {
-        spec,
-        settings,
-        checkpoint,
-        ..
-    } = ctx;
+    saved_row(ctx.spec, ctx.settings, ctx.checkpoint, i)
+}
+
+/// [`saved_point`] from its parts.
+fn saved_row(
+    spec: &SweepSpec,
+    settings: &Settings,
+    checkpoint: Option<&Checkpoint>,
+    i: usize,
+) -> Option<SweepRow> {
     checkpoint.and_then(|cp| {
         cp.load::<SweepRow>(
             &cp.point_path(spec.param, i),

@@ -41,11 +41,8 @@ impl DefaultSolves {
     /// (holding no gate slot; and a solve runs no rayon tasks, so a thread waiting on
     /// a cell never waits on its own work).
     pub(super) fn get(&self, k: usize, solve: impl FnOnce() -> Solved) -> Solved {
-        let c = &self.0[k];
-        if !c.claimed.swap(true, Ordering::AcqRel) {
-            c.fill(solve);
-        }
-        c.value.wait().clone()
+        self.solve_ahead(k, solve);
+        self.0[k].value.wait().clone()
     }
 
     /// Compute point `k`'s solve ahead of the chain, unless another thread has taken
