@@ -347,7 +347,6 @@ impl Convexifier {
         clipped: impl FnOnce() -> Entries,
     ) -> Model {
         let rho0 = (self.rho / 4.0).max(1e-4);
-        let mut rho = rho0;
         if !allow_exact {
             let h = clipped();
             self.use_clipped(&h, jac, row_w, var_w, reg);
@@ -355,6 +354,26 @@ impl Convexifier {
         }
         self.begin(exact, Some(norm), jac, row_w, var_w);
         self.compress_base();
+        let model = self.search(rho0, jac, row_w, var_w, reg, clipped);
+        self.failed_streak = match model {
+            Model::Clipped => self.failed_streak + 1,
+            Model::Augmented(_) => 0,
+        };
+        model
+    }
+
+    /// [`Convexifier::build`]'s search for ρ from `rho0` over the loaded exact model,
+    /// or the fallback.
+    fn search(
+        &mut self,
+        rho0: f64,
+        jac: &Entries,
+        row_w: &[f64],
+        var_w: &[f64],
+        reg: f64,
+        clipped: impl FnOnce() -> Entries,
+    ) -> Model {
+        let mut rho = rho0;
         // Where the last search failed (the reduced Hessian was indefinite), one test
         // at ρ_max first: if it fails too, the ascending search (~8 factorizations)
         // is skipped. This never changes the outcome: H + ρ·ΣJᵀJ only gains in ρ, so
@@ -363,7 +382,6 @@ impl Convexifier {
         if self.last_failed() {
             self.set_rho(RHO_MAX);
             if !self.is_pd(reg) {
-                self.failed_streak += 1;
                 let h = clipped();
                 self.use_clipped(&h, jac, row_w, var_w, reg);
                 return Model::Clipped;
@@ -380,12 +398,10 @@ impl Convexifier {
             self.set_rho(0.0);
             if self.is_pd(reg) {
                 self.rho = rho0;
-                self.failed_streak = 0;
                 return Model::Augmented(0.0);
             }
             self.set_rho(rho0);
             self.rho = rho0;
-            self.failed_streak = 0;
             return Model::Augmented(rho0);
         }
         let mut grid = Vec::new();
@@ -402,7 +418,6 @@ impl Convexifier {
             self.set_rho(grid[lo]);
             if self.is_pd(reg) {
                 self.rho = grid[lo];
-                self.failed_streak = 0;
                 return Model::Augmented(grid[lo]);
             }
             lo += 1;
@@ -425,11 +440,9 @@ impl Convexifier {
             if lo < grid.len() {
                 self.set_rho(grid[lo]);
                 self.rho = grid[lo];
-                self.failed_streak = 0;
                 return Model::Augmented(grid[lo]);
             }
         }
-        self.failed_streak += 1;
         let h = clipped();
         self.use_clipped(&h, jac, row_w, var_w, reg);
         Model::Clipped
