@@ -515,6 +515,8 @@ def main() -> int:
     ap.add_argument("--n-ds", type=int, default=N_DS)
     ap.add_argument("--n-ss", type=int, default=N_SS)
     ap.add_argument("--max-wall", type=float, default=300.0, help="per-solve limit (s), both solvers")
+    ap.add_argument("--method", choices=["sqp", "interior-point"], default="sqp",
+                    help="adsm's NLP solver (adsm.solve's method)")
     args = ap.parse_args()
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     if any(m not in ("cold", "warm") for m in modes):
@@ -526,7 +528,7 @@ def main() -> int:
 
     ip = Ipopt(args.n_ds, args.n_ss, args.max_wall)
     print(f"# adsm {adsm.__version__}, casadi {ca.__version__}; mesh ({args.n_ds}, {args.n_ss}); "
-          f"{len(cases)} cases, modes {modes}", flush=True)
+          f"{len(cases)} cases, modes {modes}, adsm method {args.method}", flush=True)
     rows: List[dict] = []
     hdr = (f"{'mode':4} {'case':20} {'start':5} {'J_adsm':>12} {'J_ipopt':>12} {'rel_gap':>9} "
            f"{'it_a':>5} {'it_i':>5} {'t_adsm':>7} {'t_ipopt':>7} {'t_ip+bld':>8} {'ratio':>6} "
@@ -545,7 +547,7 @@ def main() -> int:
                     st0 = ip.get(case.alpha)
                     s0 = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
                                     alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss,
-                                    max_time=args.max_wall)
+                                    max_time=args.max_wall, method=args.method)
                     cold_sols[case.name] = (s0, st0.solve(st0.default_guess(case), case)["x"])
                 ad_init, ip_init = cold_sols[case.name]
                 case = Case(case.name + " k+1%", case.chain, case.speed, case.step,
@@ -562,7 +564,7 @@ def main() -> int:
             t0 = time.perf_counter()
             sol = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
                              alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss, init=ad_init,
-                             max_time=args.max_wall)
+                             max_time=args.max_wall, method=args.method)
             t_ad = time.perf_counter() - t0
             # IPOPT
             x0 = st.default_guess(case) if ip_init is None else st.warm_guess(ip_init, case)

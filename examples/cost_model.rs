@@ -4,11 +4,13 @@
 //! iterations, active-set factorizations, inertia tests and phase times.
 //!
 //! Run: `cargo run --release --example cost_model [-- --fine] [--active-set-rounds N]
-//! [--qp-tol T] [--trust-box R]`
-//! (`--fine` adds the (80, 160) mesh). Counters and J are exact; times depend on the
+//! [--qp-tol T] [--trust-box R] [--interior-point] [--verbose]`
+//! (`--fine` adds the (80, 160) mesh; `--interior-point` solves by the NLP interior
+//! point instead of the SQP, its iterations counted as both SQP and interior-point
+//! iterations, its factorizations as inertia tests). Counters and J are exact; times depend on the
 //! machine's load.
 
-use adsm::{solve, Params, Settings, Solution};
+use adsm::{solve, Method, Params, Settings, Solution};
 
 const FIG4: [(f64, f64, f64, f64); 3] = [
     (1.0, 4e4, 1e4, 2.2e-4),
@@ -67,6 +69,7 @@ fn line(name: &str, s: &Solution, sum: &mut Sum) {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let fine = args.iter().any(|a| a == "--fine");
+
     let mut st = Settings::default();
     let arg = |name: &str| {
         args.iter()
@@ -78,6 +81,10 @@ fn main() {
     }
     if let Some(v) = arg("--qp-tol") {
         st.qp_tol = v;
+    }
+    st.verbose = args.iter().any(|a| a == "--verbose");
+    if args.iter().any(|a| a == "--interior-point") {
+        st.method = Method::InteriorPoint;
     }
     if let Some(v) = arg("--trust-box") {
         st.trust_box = v;

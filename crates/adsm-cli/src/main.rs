@@ -12,7 +12,7 @@ mod plot_cmd;
 mod sweep_cmd;
 
 use adsm_core::io::write_atomic;
-use adsm_core::{AdsmError, Globalization, Params, Settings, Solution};
+use adsm_core::{AdsmError, Globalization, Method, Params, Settings, Solution};
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -100,6 +100,10 @@ struct SolveArgs {
     /// this off.
     #[arg(long)]
     active_set_rounds: Option<usize>,
+    /// The NLP solver: the SQP, or the primal–dual interior point on the NLP itself
+    /// (one Newton step per iteration; docs/solver.md).
+    #[arg(long, value_enum, default_value_t = sweep_cmd::MethodArg::Sqp)]
+    method: sweep_cmd::MethodArg,
     /// Starting points (the default guess, an alpha homotopy, shaped guesses; see
     /// docs/multistart.md), solved in parallel, the best kept and every distinct
     /// optimum listed; with --init the warm start is tried too.
@@ -203,6 +207,7 @@ fn build_settings(a: &SolveArgs) -> Result<Settings, AdsmError> {
             GlobalizationArg::Filter => Globalization::Filter,
             GlobalizationArg::Merit => Globalization::Merit,
         })
+        .method(a.method.method())
         .verbose(a.verbose)
         .build()
 }
@@ -304,6 +309,13 @@ fn summary(s: &Solution) -> String {
         " (not converged)"
     };
     line("status", format!("{}{verdict}", s.status));
+    line(
+        "solved by",
+        match i.solved_by {
+            Method::Sqp => "SQP".into(),
+            Method::InteriorPoint => "interior point on the NLP".into(),
+        },
+    );
     line("iterations", format!("{}", i.iterations));
     line("QP iters", format!("{}", i.qp_iterations));
     line("J", format!("{:.6}", s.j));

@@ -8,7 +8,7 @@ use adsm_core::sweep::{
     Guard, PointEvent, SweepParam, SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED,
     TABLE1_STEP_LENGTH,
 };
-use adsm_core::{Mesh, Params, Settings};
+use adsm_core::{Mesh, Method, Params, Settings};
 
 /// `--guard` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -66,6 +66,28 @@ pub struct SolverOpts {
     /// this off.
     #[arg(long)]
     pub(crate) active_set_rounds: Option<usize>,
+    /// The NLP solver: the SQP, or the primal–dual interior point on the NLP itself
+    /// (one Newton step per iteration; docs/solver.md).
+    #[arg(long, value_enum, default_value_t = MethodArg::Sqp)]
+    pub(crate) method: MethodArg,
+}
+
+/// `--method` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum MethodArg {
+    /// SQP with convexified models and interior-point subproblems.
+    Sqp,
+    /// Primal–dual interior point on the NLP (IPOPT's algorithm, basic form).
+    InteriorPoint,
+}
+
+impl MethodArg {
+    pub(crate) fn method(self) -> Method {
+        match self {
+            MethodArg::Sqp => Method::Sqp,
+            MethodArg::InteriorPoint => Method::InteriorPoint,
+        }
+    }
 }
 
 /// Options shared by `sweep` and `bestfit`.
@@ -225,6 +247,7 @@ pub(crate) fn settings(o: &SolverOpts) -> Result<Settings, Failure> {
         .max_iter(o.max_iter.unwrap_or(d.max_iter))
         .tol(o.tol.unwrap_or(d.tol))
         .active_set_rounds(o.active_set_rounds.unwrap_or(d.active_set_rounds))
+        .method(o.method.method())
         .build()?)
 }
 

@@ -186,3 +186,24 @@ fn written_solution_is_a_valid_warm_start() {
     assert!(code == Some(0) || code == Some(3), "{}", text(&out.stderr));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn the_interior_point_method_solves_and_says_so() {
+    let out = adsm(&["solve", "--method", "interior-point"]);
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", text(&out.stderr));
+    assert!(stdout.contains("Converged"), "{stdout}");
+    assert!(
+        stdout.contains("solved by    interior point on the NLP"),
+        "{stdout}"
+    );
+    let sqp = text(&adsm(&["solve"]).stdout);
+    assert!(sqp.contains("solved by    SQP"), "{sqp}");
+    let bad = adsm(&["solve", "--method", "newton"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = text(&bad.stderr);
+    assert!(
+        err.contains("newton") && err.contains("interior-point"),
+        "{err}"
+    );
+}

@@ -1,15 +1,16 @@
 //! The `solve` entry point: validation, the initial point (default guess or warm
 //! start, its multipliers moved into the new scaling), and the SQP runs with their
-//! rescaling restarts.
+//! rescaling restarts (or one run of the NLP interior point, `Method::InteriorPoint`).
 //!
 //! Why the restarts exist and their thresholds: `docs/solver.md`, sections Scaling and
 //! Rescaling restarts.
 
 use crate::error::AdsmError;
 use crate::guess::{default_guess, warm_start};
+use crate::ipm::Ipm;
 use crate::params::Params;
 use crate::solution::{build_solution, Solution};
-use crate::sqp::{Settings, SolveInfo, Sqp, Stop};
+use crate::sqp::{Method, Settings, SolveInfo, Sqp, Stop};
 use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX};
 
 /// Solve the problem `p` from the default guess, or warm-started from `init`.
@@ -31,6 +32,20 @@ pub fn solve(
     run_from(tr, settings, &x0, init)
 }
 
+/// The multipliers of `s` in the scaling of `tr`, where its mesh matches.
+fn warm_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Vec<f64>)> {
+    let p = &tr.params;
+    let same = s.trajectory.n_ds == p.mesh.n_ds
+        && s.trajectory.n_ss == p.mesh.n_ss
+        && s.multipliers.len() == tr.n_rows()
+        && s.bound_multipliers.len() == tr.layout.n_var
+        && s.multipliers
+            .iter()
+            .chain(&s.bound_multipliers)
+            .all(|v| v.is_finite());
+    same.then(|| rescale_multipliers(tr, s)).flatten()
+}
+
 /// Solve `p` from the physical point `x0` (a start of a
 /// [`StartFamily`](crate::starts::StartFamily)): no multipliers are handed over.
 pub(crate) fn solve_from_point(
@@ -50,20 +65,29 @@ fn run_from(
     x0: &[f64],
     init: Option<&Solution>,
 ) -> Result<Solution, AdsmError> {
-    let p = &tr.params.clone();
     // (1 from the default guess)
     tr.set_ds_control_factor(tr.ds_control_factor_for(x0[tr.layout.tds]));
-    let lam0 = init.and_then(|s| {
-        let same = s.trajectory.n_ds == p.mesh.n_ds
-            && s.trajectory.n_ss == p.mesh.n_ss
-            && s.multipliers.len() == tr.n_rows()
-            && s.bound_multipliers.len() == tr.layout.n_var
-            && s.multipliers
-                .iter()
-                .chain(&s.bound_multipliers)
-                .all(|v| v.is_finite());
-        same.then(|| rescale_multipliers(&tr, s)).flatten()
-    });
+    let lam0 = init.and_then(|s| warm_multipliers(&tr, s));
+    // The NLP interior point where asked for; where it fails, the SQP from the same
+    // start (its counters then add to the interior point's).
+    let mut before: Option<SolveInfo> = None;
+    if settings.method == Method::InteriorPoint {
+        let out = Ipm::new(&tr, settings).run(tr.scale(x0), lam0.clone());
+        if out.stop.status().is_success() {
+            let x = tr.unscale(&out.xs);
+            let status = out.stop.status();
+            return Ok(build_solution(
+                &tr, settings, &x, status, out.info, out.lam, out.zb,
+            ));
+        }
+        if settings.verbose {
+            eprintln!(
+                "interior point: {:?}; the SQP from the same start",
+                out.stop.status()
+            );
+        }
+        before = Some(out.info);
+    }
     // Runs of the SQP: a run stops early where T_DS has moved far from the one the
     // DS controls' scale was set for, and the next run resumes from its point and
     // multipliers in the new scaling (cold k = 1e5 at alpha = 0: T_DS falls from 0.1 to
@@ -83,6 +107,10 @@ fn run_from(
         info.extend(out.info);
         let x = tr.unscale(&out.xs);
         if out.stop != Stop::Rescale {
+            if let Some(mut first) = before {
+                first.extend(info);
+                info = first;
+            }
             return Ok(build_solution(
                 &tr,
                 settings,

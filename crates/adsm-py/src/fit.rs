@@ -310,7 +310,7 @@ pub fn fit(
             ">= 1",
         ));
     }
-    spec.settings = run_settings(max_iter, tol, None)?;
+    spec.settings = run_settings(max_iter, tol, None, "sqp")?;
     spec.validate().map_err(|e| match e {
         // a reference that parses but cannot be fitted is a bad argument
         adsm_core::AdsmError::Reference { message, .. } => error::invalid_parameter(

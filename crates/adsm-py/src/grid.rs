@@ -196,7 +196,8 @@ impl GridPlan {
 #[pyfunction]
 #[pyo3(signature = (
     k, c, alpha, speed, step_length = None, reference = None, n_ds = 20, n_ss = 40,
-    max_iter = None, tol = None, active_set_rounds = None, warm = true, guard = "always"
+    max_iter = None, tol = None, active_set_rounds = None, warm = true, guard = "always",
+    method = "sqp"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn grid_plan(
@@ -214,6 +215,7 @@ pub fn grid_plan(
     active_set_rounds: Option<i64>,
     warm: bool,
     guard: &str,
+    method: &str,
 ) -> PyResult<GridPlan> {
     let guard = match guard {
         "jumps" => Guard::Jumps,
@@ -233,7 +235,7 @@ pub fn grid_plan(
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
     spec.warm = warm;
     spec.guard = guard;
-    let settings = run_settings(max_iter, tol, active_set_rounds)?;
+    let settings = run_settings(max_iter, tol, active_set_rounds, method)?;
     let reference = match &reference {
         Some(r) if !r.is_none() => Some(reference_arg(py, Some(r), spec.speed[0])?),
         _ => None,

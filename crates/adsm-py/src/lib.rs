@@ -507,6 +507,10 @@ impl Count {
 ///     Starting points (the default guess, an alpha homotopy, shaped guesses),
 ///     solved in parallel, the best kept; every distinct optimum is listed in
 ///     ``solution.optima``. With ``init`` the warm start is tried too. In [1, 256].
+/// method : {"sqp", "interior-point"}, default "sqp"
+///     The NLP solver: the SQP, or the primal–dual interior point on the NLP (one
+///     Newton step per iteration; where it fails, the SQP from the same start).
+///     ``solution.info["solved_by"]`` says which solver's result it is.
 ///
 /// Returns
 /// -------
@@ -528,12 +532,24 @@ impl Count {
 /// >>> sol = adsm.solve(k=5e4, c=2e4, n_ds=3, n_ss=4, max_iter=20)
 /// >>> sol.states.shape
 /// (8, 6)
+/// The `method` keyword: "sqp" or "interior-point".
+pub(crate) fn method_arg(method: &str) -> PyResult<adsm_core::Method> {
+    match method {
+        "sqp" => Ok(adsm_core::Method::Sqp),
+        "interior-point" => Ok(adsm_core::Method::InteriorPoint),
+        other => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "invalid method = {other:?}: must be \"sqp\" or \"interior-point\""
+        ))),
+    }
+}
+
 #[pyfunction]
 #[pyo3(signature = (
     speed = 1.25, k = 5e4, c = 2e4, alpha = 2.2e-4, step_length = None,
     n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
     acceptable_tol = None, max_time = None, globalization = "filter", verbose = false,
-    raise_on_failure = false, active_set_rounds = None, starts = 1, sensitivities = false
+    raise_on_failure = false, active_set_rounds = None, starts = 1, sensitivities = false,
+    method = "sqp"
 ))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
@@ -556,7 +572,9 @@ fn solve(
     active_set_rounds: Option<i64>,
     starts: i64,
     sensitivities: bool,
+    method: &str,
 ) -> PyResult<Py<Solution>> {
+    let method = method_arg(method)?;
     let globalization = match globalization {
         "filter" => adsm_core::Globalization::Filter,
         "merit" => adsm_core::Globalization::Merit,
@@ -590,6 +608,7 @@ fn solve(
         .globalization(globalization)
         .verbose(verbose)
         .active_set_rounds(rounds.get_or_invalid())
+        .method(method)
         .build()
         .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))?;
     let guess = init.as_ref().map(|s| &s.get().inner);

@@ -307,7 +307,9 @@ pub(crate) fn run_settings(
     max_iter: Option<i64>,
     tol: Option<f64>,
     active_set_rounds: Option<i64>,
+    method: &str,
 ) -> PyResult<Settings> {
+    let method = crate::method_arg(method)?;
     let defaults = Settings::default();
     let max_iter = Count::new("max_iter", max_iter.unwrap_or(defaults.max_iter as i64));
     let rounds = Count::new(
@@ -320,6 +322,7 @@ pub(crate) fn run_settings(
         .acceptable_tol(defaults.acceptable_tol)
         .max_time(defaults.max_time)
         .active_set_rounds(rounds.get_or_invalid())
+        .method(method)
         .build()
         .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))
 }
@@ -370,6 +373,9 @@ pub(crate) fn run_settings(
 ///     Working sets each subproblem tries on the previous one's active set (one
 ///     LDLᵀ solve each) before the interior-point solver takes it; 0 turns it off
 ///     (default 8, at most 1000). Used where alpha > 0.
+/// method : {"sqp", "interior-point"}, default "sqp"
+///     The NLP solver: the SQP, or the primal–dual interior point on the NLP (one
+///     Newton step per iteration; where it fails, the SQP from the same start).
 /// guard : {"always", "jumps"}, default "always"
 ///     When a warm point is also solved from the default guess: at every point (the
 ///     row keeps the lower J, so no point ends above its own cold solve; about twice
@@ -407,7 +413,7 @@ pub(crate) fn run_settings(
     param = "k", values = None, reference = None, warm = true, threads = None,
     progress = false, speed = 1.25, step_length = None, k = None, c = None,
     alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None,
-    guard = "always", active_set_rounds = None, starts = 1
+    guard = "always", active_set_rounds = None, starts = 1, method = "sqp"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
@@ -431,6 +437,7 @@ pub fn sweep(
     guard: &str,
     active_set_rounds: Option<i64>,
     starts: i64,
+    method: &str,
 ) -> PyResult<SweepResult> {
     let guard = match guard {
         "jumps" => adsm_core::sweep::Guard::Jumps,
@@ -473,7 +480,7 @@ pub fn sweep(
         .mesh(n_ds.get(), n_ss.get())
         .build()
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
-    let settings = run_settings(max_iter, tol, active_set_rounds)?;
+    let settings = run_settings(max_iter, tol, active_set_rounds, method)?;
     let values = values.unwrap_or_else(|| table1_values(p));
     let mut spec = SweepSpec::new(p, values, base);
     spec.warm = warm;

@@ -238,6 +238,24 @@ def test_globalization_choice() -> None:
         adsm.solve(globalization="trust", **TINY)  # type: ignore[arg-type]
 
 
+def test_method_choice() -> None:
+    # The NLP interior point reaches the SQP's optimum on a Fig. 4 case, and says so.
+    kw: Dict[str, Any] = dict(speed=1.25, k=5e4, c=2e4, alpha=2.2e-4)
+    sqp = adsm.solve(**kw)
+    ip = adsm.solve(method="interior-point", **kw)
+    assert sqp.converged and ip.converged
+    assert abs(ip.J - sqp.J) <= 1e-6 * sqp.J
+    assert ip.info["solved_by"] == "InteriorPoint"
+    assert sqp.info["solved_by"] == "Sqp"
+    assert ip.settings["method"] == "InteriorPoint"
+    res = adsm.sweep("k", values=[5e4, 5.5e4], c=2e4, alpha=2.2e-4, method="interior-point")
+    assert all(r["status"] == "Converged" for r in res.rows)
+    with pytest.raises(ValueError, match="method"):
+        adsm.solve(method="newton", **TINY)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="method"):
+        adsm.sweep("k", values=[5e4], method="newton")  # type: ignore[arg-type]
+
+
 def test_active_set_rounds_choice() -> None:
     # The active-set solve of the subproblems changes the cost, not the answer.
     kw: Dict[str, Any] = dict(speed=1.0, k=4e4, c=1e4, n_ds=10, n_ss=20)

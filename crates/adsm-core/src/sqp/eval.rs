@@ -38,7 +38,7 @@ impl Sqp<'_> {
             + c[ne..].iter().map(|v| v.max(0.0)).sum::<f64>()
     }
 
-    pub(super) fn viol_inf(&self, c: &[f64]) -> (f64, usize) {
+    pub(crate) fn viol_inf(&self, c: &[f64]) -> (f64, usize) {
         let ne = self.tr.n_eq;
         let mut worst = (0.0, 0);
         for (i, &v) in c.iter().enumerate() {
@@ -64,7 +64,7 @@ impl Sqp<'_> {
         self.tr.constraints(xs, jac, out);
     }
 
-    pub(super) fn kkt(
+    pub(crate) fn kkt(
         &self,
         xs: &[f64],
         grad: &[f64],

@@ -1,6 +1,7 @@
 //! What a run reports: the public status and diagnostics, the per-iteration trace,
 //! and the internal stop reason of one run.
 
+use super::settings::Method;
 use crate::qp::QpResult;
 use serde::{Deserialize, Serialize};
 
@@ -122,6 +123,11 @@ pub struct SolveInfo {
     /// [`crate::solve::solve`]).
     #[serde(default)]
     pub rescales: usize,
+    /// The solver whose result this is: the SQP, or the NLP interior point (where
+    /// `Method::InteriorPoint` was asked for and it converged; where it did not, the
+    /// SQP's result, with both solvers' counters).
+    #[serde(default)]
+    pub solved_by: Method,
     /// Per-iteration record of the accepted steps (not written to files; the golden
     /// traces of `tests/golden.rs` compare it bit for bit).
     #[serde(skip)]

@@ -27,10 +27,12 @@ mod state;
 mod step;
 mod termination;
 
+pub(crate) use filter::{Filter, Verdict};
 pub use info::{IterTrace, PhaseTimes, SolveInfo, Status, Trace};
 pub(crate) use info::{SqpOutput, Stop};
-pub use settings::{Globalization, Settings, SettingsBuilder};
+pub use settings::{Globalization, Method, Settings, SettingsBuilder};
 pub(crate) use solver::Sqp;
+pub(crate) use state::Kkt;
 
 use crate::convexify::Model as HessModel;
 use crate::transcription::ConstraintEval;

@@ -13,6 +13,17 @@ pub enum Globalization {
     Merit,
 }
 
+/// The NLP solver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Method {
+    /// The SQP with convexified models and interior-point subproblems (`crate::sqp`).
+    #[default]
+    Sqp,
+    /// A primal–dual interior point on the NLP itself, one Newton step per iteration
+    /// (`crate::ipm`; no rescaling restarts, no active-set or trust-box settings).
+    InteriorPoint,
+}
+
 /// SQP settings; build with [`Settings::builder`] (validated) or use the default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -50,6 +61,9 @@ pub struct Settings {
     /// Step acceptance: filter (default) or ℓ1 merit only.
     #[serde(default)]
     pub globalization: Globalization,
+    /// The NLP solver: the SQP (default) or the interior point on the NLP.
+    #[serde(default)]
+    pub method: Method,
     /// Print one line per iteration to stderr.
     pub verbose: bool,
 }
@@ -68,6 +82,7 @@ impl Default for Settings {
             active_set_rounds: default_active_set_rounds(),
             armijo: 1e-4,
             globalization: Globalization::Filter,
+            method: Method::Sqp,
             verbose: false,
         }
     }
@@ -174,6 +189,8 @@ impl SettingsBuilder {
         armijo: f64;
         /// Step acceptance rule.
         globalization: Globalization;
+        /// NLP solver.
+        method: Method;
         /// Per-iteration log on stderr.
         verbose: bool;
     }

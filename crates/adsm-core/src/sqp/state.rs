@@ -10,7 +10,7 @@ use crate::transcription::{ConstraintEval, NormModel};
 
 /// KKT measures at a point.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Kkt {
+pub(crate) struct Kkt {
     /// Max scaled constraint violation.
     pub feas: f64,
     /// Scaled stationarity (wrong-signed inequality multipliers included).

@@ -169,6 +169,7 @@ def solve(
     active_set_rounds: Optional[int] = None,
     starts: int = 1,
     sensitivities: bool = False,
+    method: Literal["sqp", "interior-point"] = "sqp",
 ) -> Solution:
     """Solve one ADSM walking problem; releases the GIL while solving."""
 
@@ -355,6 +356,7 @@ def sweep(
     guard: Literal["always", "jumps"] = "always",
     active_set_rounds: Optional[int] = None,
     starts: int = 1,
+    method: Literal["sqp", "interior-point"] = "sqp",
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""
 
@@ -390,5 +392,6 @@ def grid_plan(
     active_set_rounds: Optional[int] = None,
     warm: bool = True,
     guard: str = "always",
+    method: str = "sqp",
 ) -> GridPlan:
     """Validate a grid; InvalidParameterError naming the bad value."""

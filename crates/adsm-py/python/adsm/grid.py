@@ -191,6 +191,7 @@ def grid(
     active_set_rounds: Optional[int] = None,
     warm: bool = True,
     guard: str = "always",
+    method: str = "sqp",
     threads: Optional[int] = None,
     client: Any = None,
     progress: bool = False,
@@ -209,7 +210,7 @@ def grid(
         other than 1.0, 1.25, 1.5.
     reference : Reference or path, optional
         Measured vGRF for the ``r`` and ``rmse`` columns (None: they are None).
-    n_ds, n_ss, max_iter, tol, active_set_rounds
+    n_ds, n_ss, max_iter, tol, active_set_rounds, method
         Mesh and solver settings, as in :func:`adsm.solve`.
     warm, guard
         The continuation policy along a chain, as in :func:`adsm.sweep`.
@@ -248,6 +249,7 @@ def grid(
         active_set_rounds,
         warm,
         guard,
+        method,
     )
     if client is None:
         return GridResult(plan.manifest_json(), plan.run(threads, progress))
