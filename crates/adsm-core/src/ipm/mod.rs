@@ -26,6 +26,10 @@ const KAPPA_EPS: f64 = 10.0;
 /// μ ← min(κ_μ·μ, μ^θ_μ).
 const KAPPA_MU: f64 = 0.2;
 const THETA_MU: f64 = 1.5;
+/// The last barrier parameter, relative to the KKT tolerance; a run converges only
+/// there. The barrier biases J by about μ per active bound: with μ = tol/10 the
+/// weight sweep's J came out 4e-8 to 7e-8 relative above the SQP's at the same optima.
+const MU_MIN_REL: f64 = 1e-3;
 /// μ is also lowered after this many iterations at one μ, where the constraints hold
 /// to [`MU_STALL_FEAS`]: along J_f's flat direction (its norm is linear along the
 /// residual) the barrier problem's Newton steps grow like 1/δ_w and it is solved
@@ -143,7 +147,8 @@ impl<'a> Ipm<'a> {
                     p.lam[ne..].iter().fold(0.0f64, |a, &v| a.min(v)),
                 );
             }
-            if kkt.feas <= st.tol && kkt.stat <= st.tol && kkt.compl <= st.tol {
+            let mu_min = MU_MIN_REL * st.tol;
+            if kkt.feas <= st.tol && kkt.stat <= st.tol && kkt.compl <= st.tol && mu <= mu_min {
                 break Status::Converged;
             }
             let error = kkt.feas.max(kkt.stat).max(kkt.compl);
@@ -159,11 +164,11 @@ impl<'a> Ipm<'a> {
                 break Status::MaxTime;
             }
             // --- lower μ while the barrier problem is solved
-            while mu > st.tol / 10.0
+            while mu > mu_min
                 && (self.barrier_error(&p, &grad, &ev, mu) <= KAPPA_EPS * mu
                     || (iter - mu_since >= MU_STALL_ITER && kkt.feas < MU_STALL_FEAS))
             {
-                mu = (st.tol / 10.0).max((KAPPA_MU * mu).min(mu.powf(THETA_MU)));
+                mu = mu_min.max((KAPPA_MU * mu).min(mu.powf(THETA_MU)));
                 filter = Filter::new(self.theta(&ev.c, &p.s));
                 mu_since = iter;
             }
