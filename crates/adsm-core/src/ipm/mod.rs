@@ -11,11 +11,14 @@
 //! test ([`Sqp::kkt`]), so both report the same measures. No restoration phase: where
 //! the line search fails the run stops with `LineSearchFailed`.
 
+mod iterate;
+mod line_search;
 mod newton;
 
 use crate::linalg::Entries;
-use crate::sqp::{Filter, Kkt, Method, Settings, SolveInfo, Sqp, SqpOutput, Status, Stop, Verdict};
+use crate::sqp::{Filter, Kkt, Method, Settings, SolveInfo, Sqp, SqpOutput, Status, Stop};
 use crate::transcription::{ConstraintEval, NormModel, Transcription};
+use iterate::{Point, Step};
 use newton::{Diagonals, Newton};
 use std::time::Instant;
 
@@ -44,26 +47,6 @@ const MU_STALL_FEAS: f64 = 1e-3;
 /// stationarity stays at ~330 for 980 iterations.
 const STALL_ITER: usize = 100;
 const PROGRESS: f64 = 0.99;
-/// Bound push of the start (relative, and of the bounds' gap).
-const BOUND_PUSH: f64 = 1e-2;
-/// Bound multipliers kept within [μ/(κ_Σ·gap), κ_Σ·μ/gap].
-const KAPPA_SIGMA: f64 = 1e10;
-/// Halvings of the line search before it gives up.
-const MAX_BACKTRACKS: usize = 40;
-
-/// The primal–dual iterate.
-struct Point {
-    x: Vec<f64>,
-    /// Slacks of the inequality rows.
-    s: Vec<f64>,
-    /// Row multipliers.
-    lam: Vec<f64>,
-    /// Lower and upper bound multipliers (0 where the bound is infinite or fixed).
-    zl: Vec<f64>,
-    zu: Vec<f64>,
-    /// Multipliers of s ≥ 0.
-    v: Vec<f64>,
-}
 
 /// The interior point bound to one transcription.
 pub(crate) struct Ipm<'a> {
@@ -191,57 +174,23 @@ impl<'a> Ipm<'a> {
             };
             self.info.qp_iterations += 1;
             self.info.times.subproblem += ts.elapsed().as_secs_f64();
-            // --- the line search
+            // --- the line search on the barrier problem, then the step
             let tl = Instant::now();
-            let tau = (1.0 - mu).max(0.99);
-            let a_max = self.max_step_primal(&p, &d, tau);
-            let a_z = self.max_step_dual(&p, &d, tau);
-            let theta0 = self.theta(&ev.c, &p.s);
-            let phi0 = self.barrier(&p.x, &p.s, mu);
-            let gd = self.barrier_slope(&p, &grad, &d, mu);
-            let mut a = a_max;
-            let mut accepted = None;
-            for _ in 0..MAX_BACKTRACKS {
-                let xt: Vec<f64> = p.x.iter().zip(&d.x).map(|(x, dx)| x + a * dx).collect();
-                let s_t: Vec<f64> = p.s.iter().zip(&d.s).map(|(s, ds)| s + a * ds).collect();
-                self.constraints(&xt, &mut trial, false);
-                let tt = self.theta(&trial.c, &s_t);
-                let pt = self.barrier(&xt, &s_t, mu);
-                let verdict = filter.judge((theta0, phi0), gd, a, (tt, pt));
-                if verdict != Verdict::Rejected {
-                    accepted = Some((xt, s_t, verdict));
-                    break;
-                }
-                a *= 0.5;
-            }
+            let searched = self.line_search(&p, &d, &grad, &ev, &mut filter, mu, &mut trial);
             self.info.times.line_search += tl.elapsed().as_secs_f64();
-            let Some((xt, s_t, verdict)) = accepted else {
+            let Some(accepted) = searched else {
                 break self.failure(&last_kkt);
             };
-            if verdict == Verdict::HType {
-                filter.add((theta0, phi0));
-            }
             if st.verbose {
                 eprintln!(
-                    "    step {a:.2e} of {a_max:.2e}, dual {a_z:.2e}, {verdict:?}, delta_w {:.1e}",
+                    "    step {:.2e}, dual {:.2e}, {:?}, delta_w {:.1e}",
+                    accepted.a,
+                    accepted.a_z,
+                    accepted.verdict,
                     newton.as_ref().map_or(0.0, |n| n.delta_w_last)
                 );
             }
-            // --- take the step
-            p.x = xt;
-            p.s = s_t;
-            p.lam
-                .iter_mut()
-                .zip(&d.lam)
-                .for_each(|(l, dl)| *l += a * dl);
-            p.zl.iter_mut()
-                .zip(&d.zl)
-                .for_each(|(z, dz)| *z += a_z * dz);
-            p.zu.iter_mut()
-                .zip(&d.zu)
-                .for_each(|(z, dz)| *z += a_z * dz);
-            p.v.iter_mut().zip(&d.v).for_each(|(z, dz)| *z += a_z * dz);
-            self.safeguard(&mut p, mu);
+            self.take_step(&mut p, &d, accepted, mu);
             self.constraints(&p.x, &mut ev, true);
             iter += 1;
         };
@@ -276,192 +225,6 @@ impl<'a> Ipm<'a> {
         self.info.constraint_evals += 1;
         self.info.jacobian_evals += jac as usize;
         self.info.times.evaluation += te.elapsed().as_secs_f64();
-    }
-
-    fn finite_lo(&self, i: usize) -> bool {
-        !self.fixed[i] && self.lo[i].is_finite()
-    }
-
-    fn finite_hi(&self, i: usize) -> bool {
-        !self.fixed[i] && self.hi[i].is_finite()
-    }
-
-    /// The start: x pushed inside its bounds, slacks inside theirs, multipliers 1 on
-    /// the bounds and from `warm` (or 0) on the rows.
-    fn start(
-        &mut self,
-        mut x: Vec<f64>,
-        warm: Option<&(Vec<f64>, Vec<f64>)>,
-        ev: &mut ConstraintEval,
-    ) -> Point {
-        let n = x.len();
-        for i in 0..n {
-            if self.fixed[i] {
-                x[i] = self.lo[i];
-                continue;
-            }
-            let (l, u) = (self.lo[i], self.hi[i]);
-            let gap = u - l;
-            if l.is_finite() {
-                let push = (BOUND_PUSH * l.abs().max(1.0)).min(BOUND_PUSH * gap);
-                x[i] = x[i].max(l + push);
-            }
-            if u.is_finite() {
-                let push = (BOUND_PUSH * u.abs().max(1.0)).min(BOUND_PUSH * gap);
-                x[i] = x[i].min(u - push);
-            }
-        }
-        self.constraints(&x, ev, false);
-        let ne = self.ne;
-        let s: Vec<f64> = ev.c[ne..].iter().map(|c| (-c).max(BOUND_PUSH)).collect();
-        let (lam, zl, zu) = match warm {
-            Some((lam, zb)) => {
-                let zl = (0..n)
-                    .map(|i| {
-                        if self.finite_lo(i) {
-                            (-zb[i]).max(1e-2)
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
-                let zu = (0..n)
-                    .map(|i| {
-                        if self.finite_hi(i) {
-                            zb[i].max(1e-2)
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
-                (lam.clone(), zl, zu)
-            }
-            None => (
-                vec![0.0; ev.c.len()],
-                (0..n).map(|i| self.finite_lo(i) as u8 as f64).collect(),
-                (0..n).map(|i| self.finite_hi(i) as u8 as f64).collect(),
-            ),
-        };
-        let v = match warm {
-            Some((lam, _)) => lam[ne..].iter().map(|l| l.max(1e-2)).collect(),
-            None => vec![1.0; s.len()],
-        };
-        Point {
-            x,
-            s,
-            lam,
-            zl,
-            zu,
-            v,
-        }
-    }
-
-    /// ℓ1 violation of c_E = 0 and c_I + s = 0.
-    fn theta(&self, c: &[f64], s: &[f64]) -> f64 {
-        let ne = self.ne;
-        c[..ne].iter().map(|v| v.abs()).sum::<f64>()
-            + c[ne..]
-                .iter()
-                .zip(s)
-                .map(|(c, s)| (c + s).abs())
-                .sum::<f64>()
-    }
-
-    /// The barrier objective φ_μ.
-    fn barrier(&mut self, x: &[f64], s: &[f64], mu: f64) -> f64 {
-        self.info.objective_evals += 1;
-        let mut phi = self.tr.objective(x).0;
-        for (i, &xi) in x.iter().enumerate() {
-            if self.finite_lo(i) {
-                phi -= mu * (xi - self.lo[i]).ln();
-            }
-            if self.finite_hi(i) {
-                phi -= mu * (self.hi[i] - xi).ln();
-            }
-        }
-        phi - mu * s.iter().map(|v| v.ln()).sum::<f64>()
-    }
-
-    /// ∇φ_μ along the step.
-    fn barrier_slope(&self, p: &Point, grad: &[f64], d: &Step, mu: f64) -> f64 {
-        let mut g = 0.0;
-        for i in 0..p.x.len() {
-            if self.fixed[i] {
-                continue;
-            }
-            let mut gi = grad[i];
-            if self.finite_lo(i) {
-                gi -= mu / (p.x[i] - self.lo[i]);
-            }
-            if self.finite_hi(i) {
-                gi += mu / (self.hi[i] - p.x[i]);
-            }
-            g += gi * d.x[i];
-        }
-        g - p.s.iter().zip(&d.s).map(|(s, ds)| mu / s * ds).sum::<f64>()
-    }
-
-    /// The net bound multipliers z_U − z_L; for a fixed variable, whatever makes its
-    /// stationarity hold.
-    fn net_bounds(&self, p: &Point, grad: &[f64], ev: &ConstraintEval) -> Vec<f64> {
-        let mut zb: Vec<f64> = p.zu.iter().zip(&p.zl).map(|(u, l)| u - l).collect();
-        if self.fixed.iter().any(|&f| f) {
-            let mut r = grad.to_vec();
-            let j = &ev.jac;
-            for ((&row, &col), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
-                r[col] += p.lam[row] * v;
-            }
-            for (i, z) in zb.iter_mut().enumerate() {
-                if self.fixed[i] {
-                    *z = -r[i];
-                }
-            }
-        }
-        zb
-    }
-
-    /// The barrier problem's optimality error (scaled as the SQP's KKT test).
-    fn barrier_error(&self, p: &Point, grad: &[f64], ev: &ConstraintEval, mu: f64) -> f64 {
-        let ne = self.ne;
-        let mut r = grad.to_vec();
-        let j = &ev.jac;
-        for ((&row, &col), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
-            r[col] += p.lam[row] * v;
-        }
-        let mut stat: f64 = 0.0;
-        let mut compl: f64 = 0.0;
-        for i in 0..p.x.len() {
-            if self.fixed[i] {
-                continue;
-            }
-            stat = stat.max((r[i] - p.zl[i] + p.zu[i]).abs());
-            if self.finite_lo(i) {
-                compl = compl.max((p.zl[i] * (p.x[i] - self.lo[i]) - mu).abs());
-            }
-            if self.finite_hi(i) {
-                compl = compl.max((p.zu[i] * (self.hi[i] - p.x[i]) - mu).abs());
-            }
-        }
-        for (k, (&s, &v)) in p.s.iter().zip(&p.v).enumerate() {
-            stat = stat.max((p.lam[ne + k] - v).abs());
-            compl = compl.max((s * v - mu).abs());
-        }
-        let feas = ev.c[..ne]
-            .iter()
-            .map(|c| c.abs())
-            .chain(ev.c[ne..].iter().zip(&p.s).map(|(c, s)| (c + s).abs()))
-            .fold(0.0f64, f64::max);
-        let z_norm: f64 = p
-            .lam
-            .iter()
-            .chain(&p.zl)
-            .chain(&p.zu)
-            .chain(&p.v)
-            .map(|v| v.abs())
-            .sum();
-        let count = p.lam.len() + p.zl.len() + p.zu.len() + p.v.len();
-        let sd = (z_norm / count as f64 / 100.0).max(1.0);
-        (stat / sd).max(feas).max(compl / sd)
     }
 
     /// The Newton step at `p` for barrier parameter `mu`.
@@ -564,57 +327,6 @@ impl<'a> Ipm<'a> {
         })
     }
 
-    /// The largest step ≤ 1 keeping x and s a fraction τ inside their bounds.
-    fn max_step_primal(&self, p: &Point, d: &Step, tau: f64) -> f64 {
-        let mut a: f64 = 1.0;
-        for i in 0..p.x.len() {
-            if self.finite_lo(i) && d.x[i] < 0.0 {
-                a = a.min(-tau * (p.x[i] - self.lo[i]) / d.x[i]);
-            }
-            if self.finite_hi(i) && d.x[i] > 0.0 {
-                a = a.min(tau * (self.hi[i] - p.x[i]) / d.x[i]);
-            }
-        }
-        for (s, ds) in p.s.iter().zip(&d.s) {
-            if *ds < 0.0 {
-                a = a.min(-tau * s / ds);
-            }
-        }
-        a
-    }
-
-    /// The largest step ≤ 1 keeping the bound multipliers a fraction τ inside 0.
-    fn max_step_dual(&self, p: &Point, d: &Step, tau: f64) -> f64 {
-        let mut a: f64 = 1.0;
-        let pairs =
-            p.zl.iter()
-                .zip(&d.zl)
-                .chain(p.zu.iter().zip(&d.zu))
-                .chain(p.v.iter().zip(&d.v));
-        for (z, dz) in pairs {
-            if *dz < 0.0 && *z > 0.0 {
-                a = a.min(-tau * z / dz);
-            }
-        }
-        a
-    }
-
-    /// Keep each bound multiplier within a factor κ_Σ of μ over its gap.
-    fn safeguard(&self, p: &mut Point, mu: f64) {
-        let clamp = |z: f64, gap: f64| z.clamp(mu / (KAPPA_SIGMA * gap), KAPPA_SIGMA * mu / gap);
-        for i in 0..p.x.len() {
-            if self.finite_lo(i) {
-                p.zl[i] = clamp(p.zl[i], p.x[i] - self.lo[i]);
-            }
-            if self.finite_hi(i) {
-                p.zu[i] = clamp(p.zu[i], self.hi[i] - p.x[i]);
-            }
-        }
-        for (v, s) in p.v.iter_mut().zip(&p.s) {
-            *v = clamp(*v, *s);
-        }
-    }
-
     fn failure(&self, kkt: &Kkt) -> Status {
         let tol = self.settings.acceptable_tol;
         if kkt.feas <= tol && kkt.stat <= tol && kkt.compl <= tol {
@@ -623,14 +335,4 @@ impl<'a> Ipm<'a> {
             Status::LineSearchFailed
         }
     }
-}
-
-/// A Newton step of the whole primal–dual iterate.
-struct Step {
-    x: Vec<f64>,
-    s: Vec<f64>,
-    lam: Vec<f64>,
-    zl: Vec<f64>,
-    zu: Vec<f64>,
-    v: Vec<f64>,
 }

@@ -1,0 +1,88 @@
+//! The interior point's line search: backtracking by halves from the largest step
+//! that keeps x and s a fraction τ = max(0.99, 1 − μ) inside their bounds, each trial
+//! judged by the SQP's filter on (θ, φ_μ); then the step, the bound multipliers with
+//! their own largest step.
+
+use super::iterate::{Point, Step};
+use super::Ipm;
+use crate::sqp::{Filter, Verdict};
+use crate::transcription::ConstraintEval;
+
+/// Halvings of the line search before it gives up.
+const MAX_BACKTRACKS: usize = 40;
+
+/// An accepted trial point.
+pub(super) struct Accepted {
+    x: Vec<f64>,
+    s: Vec<f64>,
+    /// The primal step length.
+    pub a: f64,
+    /// The bound multipliers' step length.
+    pub a_z: f64,
+    pub verdict: Verdict,
+}
+
+impl Ipm<'_> {
+    /// The first trial along `d` the filter accepts (an h-type one adds the current
+    /// point to the filter); `None` after [`MAX_BACKTRACKS`] halvings.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn line_search(
+        &mut self,
+        p: &Point,
+        d: &Step,
+        grad: &[f64],
+        ev: &ConstraintEval,
+        filter: &mut Filter,
+        mu: f64,
+        trial: &mut ConstraintEval,
+    ) -> Option<Accepted> {
+        let tau = (1.0 - mu).max(0.99);
+        let a_z = self.max_step_dual(p, d, tau);
+        let theta0 = self.theta(&ev.c, &p.s);
+        let phi0 = self.barrier(&p.x, &p.s, mu);
+        let gd = self.barrier_slope(p, grad, d, mu);
+        let mut a = self.max_step_primal(p, d, tau);
+        for _ in 0..MAX_BACKTRACKS {
+            let x: Vec<f64> = p.x.iter().zip(&d.x).map(|(x, dx)| x + a * dx).collect();
+            let s: Vec<f64> = p.s.iter().zip(&d.s).map(|(s, ds)| s + a * ds).collect();
+            self.constraints(&x, trial, false);
+            let theta = self.theta(&trial.c, &s);
+            let phi = self.barrier(&x, &s, mu);
+            let verdict = filter.judge((theta0, phi0), gd, a, (theta, phi));
+            if verdict != Verdict::Rejected {
+                if verdict == Verdict::HType {
+                    filter.add((theta0, phi0));
+                }
+                return Some(Accepted {
+                    x,
+                    s,
+                    a,
+                    a_z,
+                    verdict,
+                });
+            }
+            a *= 0.5;
+        }
+        None
+    }
+
+    /// Move `p` to the accepted point: the row multipliers by the primal step, the
+    /// bound multipliers by their own, then kept near μ/gap.
+    pub(super) fn take_step(&self, p: &mut Point, d: &Step, t: Accepted, mu: f64) {
+        p.x = t.x;
+        p.s = t.s;
+        let (a, a_z) = (t.a, t.a_z);
+        p.lam
+            .iter_mut()
+            .zip(&d.lam)
+            .for_each(|(l, dl)| *l += a * dl);
+        p.zl.iter_mut()
+            .zip(&d.zl)
+            .for_each(|(z, dz)| *z += a_z * dz);
+        p.zu.iter_mut()
+            .zip(&d.zu)
+            .for_each(|(z, dz)| *z += a_z * dz);
+        p.v.iter_mut().zip(&d.v).for_each(|(z, dz)| *z += a_z * dz);
+        self.safeguard(p, mu);
+    }
+}
