@@ -106,7 +106,8 @@ fn where_the_interior_point_stalls_the_sqp_solves() {
     );
 }
 
-/// An iteration limit ends the run with its status and a finite result.
+/// An iteration limit ends the run with its status and a finite result, and the
+/// SQP does not run past it.
 #[test]
 fn an_iteration_limit_is_a_status() {
     let st = Settings::builder()
@@ -116,7 +117,18 @@ fn an_iteration_limit_is_a_status() {
         .unwrap();
     let sol = solve(&params(1.25, 5e4, 2e4, 2.2e-4), &st, None).unwrap();
     assert_eq!(sol.status, Status::MaxIterations);
+    assert_eq!(sol.info.solved_by, Method::InteriorPoint);
+    assert_eq!(sol.info.iterations, 3);
     assert!(sol.j.is_finite());
+    // where it stalls first (alpha = 1), the SQP gets what is left of the limit
+    let st = Settings::builder()
+        .method(Method::InteriorPoint)
+        .max_iter(110)
+        .build()
+        .unwrap();
+    let sol = solve(&params(1.25, 5e4, 100.0, 1.0), &st, None).unwrap();
+    assert_eq!(sol.info.solved_by, Method::Sqp);
+    assert!(sol.info.iterations <= 110, "{}", sol.info.iterations);
 }
 
 /// Settings written before the method existed read as the SQP.

@@ -10,7 +10,7 @@ use crate::guess::{default_guess, warm_start};
 use crate::ipm::Ipm;
 use crate::params::Params;
 use crate::solution::{build_solution, Solution};
-use crate::sqp::{Method, Settings, SolveInfo, Sqp, Stop};
+use crate::sqp::{Method, Settings, SolveInfo, Sqp, Status, Stop};
 use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX};
 
 /// Solve the problem `p` from the default guess, or warm-started from `init`.
@@ -68,12 +68,15 @@ fn run_from(
     // (1 from the default guess)
     tr.set_ds_control_factor(tr.ds_control_factor_for(x0[tr.layout.tds]));
     let lam0 = init.and_then(|s| warm_multipliers(&tr, s));
-    // The NLP interior point where asked for; where it fails, the SQP from the same
-    // start (its counters then add to the interior point's).
+    let t0 = std::time::Instant::now();
+    // The NLP interior point where asked for; where it stalls or fails (not at a
+    // limit), the SQP from the same start, with what is left of the iteration and time
+    // limits (its counters then add to the interior point's).
     let mut before: Option<SolveInfo> = None;
     if settings.method == Method::InteriorPoint {
         let out = Ipm::new(&tr, settings).run(tr.scale(x0), lam0.clone());
-        if out.stop.status().is_success() {
+        let limit = matches!(out.stop.status(), Status::MaxIterations | Status::MaxTime);
+        if out.stop.status().is_success() || limit {
             let x = tr.unscale(&out.xs);
             let status = out.stop.status();
             return Ok(build_solution(
@@ -95,10 +98,10 @@ fn run_from(
     let mut xs = tr.scale(x0);
     let mut warm = lam0;
     let mut info = SolveInfo::default();
-    let t0 = std::time::Instant::now();
+    let used = before.as_ref().map_or(0, |i| i.iterations);
     loop {
         let mut st = settings.clone();
-        st.max_iter = settings.max_iter.saturating_sub(info.iterations);
+        st.max_iter = settings.max_iter.saturating_sub(info.iterations + used);
         st.max_time = (settings.max_time - t0.elapsed().as_secs_f64()).max(0.0);
         let out = Sqp::new(&tr, &st)
             .stop_for_rescale(info.rescales < MAX_RESCALES)
