@@ -55,7 +55,7 @@ pub(super) struct Newton {
 
 /// What the matrix holds besides its derivatives.
 pub(super) struct Diagonals<'a> {
-    /// Σ_x per variable (1 for a fixed one).
+    /// Σ_x per variable (unused for a fixed one, whose diagonal is 1).
     pub sigma_x: &'a [f64],
     /// D per row (0 on equalities, s/v on inequalities).
     pub d_rows: &'a [f64],
