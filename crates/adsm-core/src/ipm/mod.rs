@@ -62,23 +62,13 @@ pub(crate) struct Ipm<'a> {
 
 impl<'a> Ipm<'a> {
     pub(crate) fn new(tr: &'a Transcription, settings: &'a Settings) -> Ipm<'a> {
-        let lo: Vec<f64> = tr
-            .lo
-            .iter()
-            .zip(&tr.var_scale)
-            .map(|(l, s)| l / s)
-            .collect();
-        let hi: Vec<f64> = tr
-            .hi
-            .iter()
-            .zip(&tr.var_scale)
-            .map(|(h, s)| h / s)
-            .collect();
-        let fixed = lo.iter().zip(&hi).map(|(l, h)| l == h).collect();
+        // the scaled bounds and fixed variables the SQP's KKT test uses
+        let sqp = Sqp::new(tr, settings);
+        let (lo, hi, fixed) = (sqp.lo_s.clone(), sqp.hi_s.clone(), sqp.fixed.clone());
         Ipm {
             tr,
             settings,
-            sqp: Sqp::new(tr, settings),
+            sqp,
             lo,
             hi,
             fixed,

@@ -10,9 +10,10 @@ use crate::transcription::{Transcription, JF_EPS};
 pub(crate) struct Sqp<'a> {
     pub(super) tr: &'a Transcription,
     pub(super) settings: &'a Settings,
-    pub(super) fixed: Vec<bool>,
-    pub(super) lo_s: Vec<f64>,
-    pub(super) hi_s: Vec<f64>,
+    /// Fixed variables (equal bounds), and the scaled bounds.
+    pub(crate) fixed: Vec<bool>,
+    pub(crate) lo_s: Vec<f64>,
+    pub(crate) hi_s: Vec<f64>,
     /// J_f residual scale (N/s^1.5): r̂ = r / jf_ref.
     pub(super) jf_ref: f64,
     /// Objective weight of the cone's τ (scaled).
