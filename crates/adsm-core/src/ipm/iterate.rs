@@ -159,20 +159,28 @@ impl Ipm<'_> {
         g - p.s.iter().zip(&d.s).map(|(s, ds)| mu / s * ds).sum::<f64>()
     }
 
+    /// ∇f + Jᵀλ at `p` (`grad` is ∇f, `ev` holds J).
+    pub(super) fn lagrangian_gradient(
+        &self,
+        p: &Point,
+        grad: &[f64],
+        ev: &ConstraintEval,
+    ) -> Vec<f64> {
+        let mut r = grad.to_vec();
+        let j = &ev.jac;
+        for ((&row, &col), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
+            r[col] += p.lam[row] * v;
+        }
+        r
+    }
+
     /// The net bound multipliers z_U − z_L; for a fixed variable, whatever makes its
     /// stationarity hold.
-    pub(super) fn net_bounds(&self, p: &Point, grad: &[f64], ev: &ConstraintEval) -> Vec<f64> {
+    pub(super) fn net_bounds(&self, p: &Point, grad_l: &[f64]) -> Vec<f64> {
         let mut zb: Vec<f64> = p.zu.iter().zip(&p.zl).map(|(u, l)| u - l).collect();
-        if self.fixed.iter().any(|&f| f) {
-            let mut r = grad.to_vec();
-            let j = &ev.jac;
-            for ((&row, &col), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
-                r[col] += p.lam[row] * v;
-            }
-            for (i, z) in zb.iter_mut().enumerate() {
-                if self.fixed[i] {
-                    *z = -r[i];
-                }
+        for (i, z) in zb.iter_mut().enumerate() {
+            if self.fixed[i] {
+                *z = -grad_l[i];
             }
         }
         zb
@@ -182,16 +190,12 @@ impl Ipm<'_> {
     pub(super) fn barrier_error(
         &self,
         p: &Point,
-        grad: &[f64],
+        grad_l: &[f64],
         ev: &ConstraintEval,
         mu: f64,
     ) -> f64 {
         let ne = self.ne;
-        let mut r = grad.to_vec();
-        let j = &ev.jac;
-        for ((&row, &col), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
-            r[col] += p.lam[row] * v;
-        }
+        let r = grad_l;
         let mut stat: f64 = 0.0;
         let mut compl: f64 = 0.0;
         for i in 0..p.x.len() {

@@ -105,7 +105,8 @@ impl<'a> Ipm<'a> {
             // --- evaluate and test for convergence
             grad = tr.objective_gradient(&p.x);
             self.info.objective_evals += 1;
-            let zb = self.net_bounds(&p, &grad, &ev);
+            let grad_l = self.lagrangian_gradient(&p, &grad, &ev);
+            let zb = self.net_bounds(&p, &grad_l);
             let kkt = self.sqp.kkt(&p.x, &grad, &ev, &p.lam, &zb);
             last_kkt = kkt;
             if st.verbose {
@@ -116,7 +117,7 @@ impl<'a> Ipm<'a> {
                     kkt.stat,
                     kkt.compl,
                     mu,
-                    self.barrier_error(&p, &grad, &ev, mu),
+                    self.barrier_error(&p, &grad_l, &ev, mu),
                     p.lam[ne..].iter().fold(0.0f64, |a, &v| a.min(v)),
                 );
             }
@@ -138,7 +139,7 @@ impl<'a> Ipm<'a> {
             }
             // --- lower μ while the barrier problem is solved
             while mu > mu_min
-                && (self.barrier_error(&p, &grad, &ev, mu) <= KAPPA_EPS * mu
+                && (self.barrier_error(&p, &grad_l, &ev, mu) <= KAPPA_EPS * mu
                     || (iter - mu_since >= MU_STALL_ITER && kkt.feas < MU_STALL_FEAS))
             {
                 mu = mu_min.max((KAPPA_MU * mu).min(mu.powf(THETA_MU)));
@@ -157,7 +158,7 @@ impl<'a> Ipm<'a> {
             let ts = Instant::now();
             let nw = newton
                 .get_or_insert_with(|| Newton::new(n, m, &h, lifted.then_some(&norm), &ev.jac));
-            let Some(d) = self.newton_step(nw, &p, &grad, &ev, &h, lifted.then_some(&norm), mu)
+            let Some(d) = self.newton_step(nw, &p, &grad_l, &ev, &h, lifted.then_some(&norm), mu)
             else {
                 self.info.times.subproblem += ts.elapsed().as_secs_f64();
                 break Status::NumericalError;
@@ -185,7 +186,7 @@ impl<'a> Ipm<'a> {
             iter += 1;
         };
         let grad = tr.objective_gradient(&p.x);
-        let zb = self.net_bounds(&p, &grad, &ev);
+        let zb = self.net_bounds(&p, &self.lagrangian_gradient(&p, &grad, &ev));
         self.info.iterations = iter;
         self.info.constraint_violation = last_kkt.feas;
         self.info.stationarity = last_kkt.stat;
@@ -217,13 +218,13 @@ impl<'a> Ipm<'a> {
         self.info.times.evaluation += te.elapsed().as_secs_f64();
     }
 
-    /// The Newton step at `p` for barrier parameter `mu`.
+    /// The Newton step at `p` for barrier parameter `mu` (`grad_l`: ∇f + Jᵀλ at `p`).
     #[allow(clippy::too_many_arguments)]
     fn newton_step(
         &self,
         nw: &mut Newton,
         p: &Point,
-        grad: &[f64],
+        grad_l: &[f64],
         ev: &ConstraintEval,
         h: &Entries,
         norm: Option<&NormModel>,
@@ -254,11 +255,7 @@ impl<'a> Ipm<'a> {
         }
         // right-hand side
         let mut rhs = vec![0.0; nw.dim()];
-        let mut r = grad.to_vec();
-        let j = &ev.jac;
-        for ((&row, &col), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
-            r[col] += p.lam[row] * v;
-        }
+        let r = grad_l;
         for i in 0..n {
             if self.fixed[i] {
                 continue;
