@@ -140,6 +140,19 @@ impl Ipm<'_> {
         phi - mu * s.iter().map(|v| v.ln()).sum::<f64>()
     }
 
+    /// `g` (a gradient's entry i) plus the bounds' barrier terms −μ/(x − lo) + μ/(hi − x)
+    /// of variable i, added in that order.
+    pub(super) fn with_barrier(&self, x: &[f64], i: usize, g: f64, mu: f64) -> f64 {
+        let mut gi = g;
+        if self.finite_lo(i) {
+            gi -= mu / (x[i] - self.lo[i]);
+        }
+        if self.finite_hi(i) {
+            gi += mu / (self.hi[i] - x[i]);
+        }
+        gi
+    }
+
     /// ∇φ_μ along the step.
     pub(super) fn barrier_slope(&self, p: &Point, grad: &[f64], d: &Step, mu: f64) -> f64 {
         let mut g = 0.0;
@@ -147,14 +160,7 @@ impl Ipm<'_> {
             if self.fixed[i] {
                 continue;
             }
-            let mut gi = grad[i];
-            if self.finite_lo(i) {
-                gi -= mu / (p.x[i] - self.lo[i]);
-            }
-            if self.finite_hi(i) {
-                gi += mu / (self.hi[i] - p.x[i]);
-            }
-            g += gi * d.x[i];
+            g += self.with_barrier(&p.x, i, grad[i], mu) * d.x[i];
         }
         g - p.s.iter().zip(&d.s).map(|(s, ds)| mu / s * ds).sum::<f64>()
     }

@@ -260,14 +260,7 @@ impl<'a> Ipm<'a> {
             if self.fixed[i] {
                 continue;
             }
-            let mut ri = r[i];
-            if self.finite_lo(i) {
-                ri -= mu / (p.x[i] - self.lo[i]);
-            }
-            if self.finite_hi(i) {
-                ri += mu / (self.hi[i] - p.x[i]);
-            }
-            rhs[i] = -ri;
+            rhs[i] = -self.with_barrier(&p.x, i, r[i], mu);
         }
         for row in 0..m {
             rhs[nw.row_index(row)] = if row < ne {
