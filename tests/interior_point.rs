@@ -42,7 +42,8 @@ fn trusted(sol: &Solution, case: &str) {
 }
 
 /// The 1.25 m/s best fit (Fig. 4), cold and warm after k × 1.01: the SQP's optima
-/// (J to 1e-6), and the warm re-solve in a fraction of the cold solve's iterations.
+/// (J to 1e-6), and the warm re-solve in at most 10 iterations and half the cold
+/// solve's.
 #[test]
 fn fig4_1_25_reaches_the_sqp_optimum_cold_and_warm() {
     let p = params(1.25, 5e4, 2e4, 2.2e-4);
@@ -63,7 +64,7 @@ fn fig4_1_25_reaches_the_sqp_optimum_cold_and_warm() {
     let sqp_warm = solve(&pw, &Settings::default(), Some(&sqp)).unwrap();
     assert!(((warm.j - sqp_warm.j) / sqp_warm.j).abs() <= 1e-6);
     assert!(
-        3 * warm.info.iterations <= ip.info.iterations,
+        warm.info.iterations <= 10 && 2 * warm.info.iterations <= ip.info.iterations,
         "warm {} vs cold {} iterations",
         warm.info.iterations,
         ip.info.iterations

@@ -35,6 +35,21 @@ pub(super) struct Step {
     pub v: Vec<f64>,
 }
 
+impl Step {
+    /// self + t·other.
+    pub(super) fn plus(&self, t: f64, other: &Step) -> Step {
+        let f = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a + t * b).collect();
+        Step {
+            x: f(&self.x, &other.x),
+            s: f(&self.s, &other.s),
+            lam: f(&self.lam, &other.lam),
+            zl: f(&self.zl, &other.zl),
+            zu: f(&self.zu, &other.zu),
+            v: f(&self.v, &other.v),
+        }
+    }
+}
+
 impl Ipm<'_> {
     pub(super) fn finite_lo(&self, i: usize) -> bool {
         !self.fixed[i] && self.lo[i].is_finite()
@@ -236,6 +251,24 @@ impl Ipm<'_> {
         let count = p.lam.len() + p.zl.len() + p.zu.len() + p.v.len();
         let sd = (z_norm / count as f64 / 100.0).max(1.0);
         (stat / sd).max(feas).max(compl / sd)
+    }
+
+    /// The mean complementarity product over the finite bounds and the slacks.
+    pub(super) fn avg_compl(&self, p: &Point) -> f64 {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for i in 0..p.x.len() {
+            if self.finite_lo(i) {
+                sum += p.zl[i] * (p.x[i] - self.lo[i]);
+                count += 1;
+            }
+            if self.finite_hi(i) {
+                sum += p.zu[i] * (self.hi[i] - p.x[i]);
+                count += 1;
+            }
+        }
+        sum += p.s.iter().zip(&p.v).map(|(s, v)| s * v).sum::<f64>();
+        count += p.s.len();
+        sum / count.max(1) as f64
     }
 
     /// The largest step ≤ 1 keeping x and s a fraction τ inside their bounds.

@@ -1,5 +1,5 @@
 //! The interior point's line search: backtracking by halves from the largest step
-//! that keeps x and s a fraction τ = max(0.99, 1 − μ) inside their bounds, each trial
+//! that keeps x and s a fraction τ inside their bounds (`crate::ipm`'s rule), each trial
 //! judged by the SQP's filter on (θ, φ_μ); then the step, the bound multipliers with
 //! their own largest step.
 
@@ -19,6 +19,8 @@ pub(super) struct Accepted {
     pub a: f64,
     /// The bound multipliers' step length.
     pub a_z: f64,
+    /// The largest primal step the fraction to the boundary allows.
+    pub a_max: f64,
     pub verdict: Verdict,
 }
 
@@ -34,14 +36,15 @@ impl Ipm<'_> {
         ev: &ConstraintEval,
         filter: &mut Filter,
         mu: f64,
+        tau: f64,
         trial: &mut ConstraintEval,
     ) -> Option<Accepted> {
-        let tau = (1.0 - mu).max(0.99);
         let a_z = self.max_step_dual(p, d, tau);
         let theta0 = self.theta(&ev.c, &p.s);
         let phi0 = self.barrier(&p.x, &p.s, mu);
         let gd = self.barrier_slope(p, grad, d, mu);
-        let mut a = self.max_step_primal(p, d, tau);
+        let a_max = self.max_step_primal(p, d, tau);
+        let mut a = a_max;
         for _ in 0..MAX_BACKTRACKS {
             let x: Vec<f64> = p.x.iter().zip(&d.x).map(|(x, dx)| x + a * dx).collect();
             let s: Vec<f64> = p.s.iter().zip(&d.s).map(|(s, ds)| s + a * ds).collect();
@@ -58,6 +61,7 @@ impl Ipm<'_> {
                     s,
                     a,
                     a_z,
+                    a_max,
                     verdict,
                 });
             }

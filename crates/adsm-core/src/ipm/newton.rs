@@ -248,6 +248,35 @@ impl Newton {
         }
     }
 
+    /// Factor the matrix as it is filled, without an inertia test (for the
+    /// least-squares multipliers of the start). False where a pivot is zero or not finite.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn factor_as_is(
+        &mut self,
+        h: &Entries,
+        norm: Option<&NormModel>,
+        jac: &Entries,
+        fixed: &[bool],
+        diag: &Diagonals,
+        delta_w: f64,
+        delta_c: f64,
+    ) -> bool {
+        self.fill(h, norm, jac, fixed, diag, delta_w, delta_c);
+        self.factorizations += 1;
+        factor_cached(
+            &mut self.fact,
+            &self.mat,
+            &self.all,
+            || {
+                QDLDLSettingsBuilder::default()
+                    .regularize_enable(false)
+                    .build()
+                    .expect("valid QDLDL settings")
+            },
+            |f| f.d().iter().all(|d| d.is_finite()),
+        )
+    }
+
     /// Solve with the last factors, with one step of iterative refinement on the
     /// matrix factored.
     pub(super) fn solve(&mut self, rhs: &[f64]) -> Vec<f64> {
