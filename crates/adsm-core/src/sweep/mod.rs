@@ -44,6 +44,10 @@
 //!
 //! A point never aborts the sweep: a failed solve is a row with its status.
 //!
+//! Sweeps run together (`adsm sweep --table1`) that hold the same problem (Table 1's
+//! k = 5e4, c = 100, alpha = 0 is in the stiffness and the weight sweep) give it the
+//! best solution any of them reached (`shared.rs`).
+//!
 //! # Determinism
 //!
 //! Each chain is sequential and depends only on its spec and settings, so results
@@ -52,8 +56,8 @@
 //!
 //! Files: `spec.rs` (what to sweep), `rows.rs` (what a sweep returns), `chain.rs` (the
 //! continuation of one chain), `smooth.rs` (the smoothing pass of a multi-start
-//! sweep), `checkpoint.rs`, `run.rs` (chains in parallel),
-//! `output.rs` (the files of a run).
+//! sweep), `checkpoint.rs`, `run.rs` (chains in parallel), `shared.rs` (points
+//! several sweeps of a run share), `output.rs` (the files of a run).
 //!
 //! The policies measured against each other: `docs/solver.md`, section Sweeps.
 
@@ -63,6 +67,7 @@ mod gate;
 mod output;
 mod rows;
 mod run;
+mod shared;
 mod single_start;
 mod smooth;
 mod spec;

@@ -19,6 +19,9 @@ pub enum Start {
     /// Start `i` ≥ 1 of the point's start family ([`crate::starts::StartFamily`];
     /// start 0 is [`Start::Cold`]).
     Family(usize),
+    /// The same problem in another sweep of the run, whose solution was better
+    /// (`shared.rs`).
+    SharedPoint(SweepParam),
 }
 
 impl Start {
@@ -39,6 +42,7 @@ impl std::fmt::Display for Start {
             Start::Neighbour => "neighbour",
             Start::NextNeighbour => "next_neighbour",
             Start::Family(i) => return write!(f, "family_{i}"),
+            Start::SharedPoint(p) => return write!(f, "shared_{p}"),
         })
     }
 }

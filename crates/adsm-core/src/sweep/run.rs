@@ -4,6 +4,7 @@ use super::chain::{next_ahead, run_chain, solve_ahead, Gated};
 use super::checkpoint::Checkpoint;
 use super::gate::{Gate, Kind, Priority};
 use super::rows::{Progress, SweepResult, SweepRow};
+use super::shared::share_identical_points;
 use super::single_start::DefaultSolves;
 use super::spec::Guard;
 use super::spec::SweepSpec;
@@ -72,6 +73,8 @@ pub fn run_sweeps_checkpointed(
     for ((j, _), rows) in tasks.iter().zip(chains) {
         results[*j].rows.extend(rows?);
     }
+    let refs: Vec<Option<&Reference>> = jobs.iter().map(|(_, r)| r.as_ref()).collect();
+    share_identical_points(&mut results, &refs);
     Ok(results)
 }
 
