@@ -1,5 +1,6 @@
 //! `adsm fit`: identify k, c and alpha from a measured vGRF curve.
 
+use crate::sweep_cmd::MethodArg;
 use crate::{Failure, EXIT_NOT_CONVERGED};
 use adsm_core::datasets;
 use adsm_core::fit::{
@@ -66,6 +67,10 @@ pub struct FitArgs {
     /// Directory for fit.json and history.csv (written atomically).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// The inner solves' NLP solver: the SQP, or the primal–dual interior point on
+    /// the NLP itself (docs/solver.md).
+    #[arg(long, value_enum, default_value_t = MethodArg::Sqp)]
+    method: MethodArg,
 }
 
 fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
@@ -96,7 +101,10 @@ fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
     };
     spec.starts = a.starts;
     spec.iters_per_start = a.iters_per_start;
-    spec.settings = Settings::default();
+    spec.settings = Settings {
+        method: a.method.method(),
+        ..Settings::default()
+    };
     spec.validate()?;
     Ok(spec)
 }

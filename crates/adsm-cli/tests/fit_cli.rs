@@ -28,6 +28,7 @@ fn bad_fit_input_exits_2_naming_it() {
     refused(&with(&["--bounds", "c=5:5"]), "upper bound of c");
     refused(&with(&["--bounds", "beta=0:1"]), "`beta`");
     refused(&with(&["--starts", "0"]), "starts");
+    refused(&with(&["--method", "newton"]), "interior-point");
     let dir = std::env::temp_dir().join(format!("adsm-fit-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let short = dir.join("short.csv");

@@ -223,6 +223,8 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
 ///     Mesh of every inner solve.
 /// max_iter, tol : optional
 ///     Inner solver settings.
+/// method : {"sqp", "interior-point"}
+///     The inner solves' NLP solver (as in :func:`adsm.solve`).
 ///
 /// Returns
 /// -------
@@ -237,7 +239,7 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
 #[pyo3(signature = (
     reference = None, *, speed = 1.25, fit = None, bounds = None, metric = "r",
     starts = 3, iters_per_start = 40, k = 5e4, c = 2e4, alpha = 2.2e-4,
-    step_length = None, n_ds = 20, n_ss = 40, max_iter = None, tol = None
+    step_length = None, n_ds = 20, n_ss = 40, max_iter = None, tol = None, method = "sqp"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
@@ -257,6 +259,7 @@ pub fn fit(
     n_ss: i64,
     max_iter: Option<i64>,
     tol: Option<f64>,
+    method: &str,
 ) -> PyResult<FitResult> {
     let (n_ds, n_ss) = (Count::new("n_ds", n_ds), Count::new("n_ss", n_ss));
     let base = Params::builder()
@@ -310,7 +313,7 @@ pub fn fit(
             ">= 1",
         ));
     }
-    spec.settings = run_settings(max_iter, tol, None, "sqp")?;
+    spec.settings = run_settings(max_iter, tol, None, method)?;
     spec.validate().map_err(|e| match e {
         // a reference that parses but cannot be fitted is a bad argument
         adsm_core::AdsmError::Reference { message, .. } => error::invalid_parameter(

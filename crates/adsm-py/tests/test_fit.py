@@ -75,6 +75,19 @@ def test_fit_recovers_a_generated_curve() -> None:
     assert back.r == res.r
 
 
+def test_fit_method_choice() -> None:
+    """The inner solves by the NLP interior point recover the same generated curve."""
+    ref = generated(4.5e4, 2e3, 4e-4)
+    kw: Dict[str, Any] = dict(speed=1.25, fit=("k",), c=2e3, alpha=4e-4, starts=1, iters_per_start=12, **SMALL)
+    ip = adsm.fit(ref, method="interior-point", **kw)
+    sol = ip.solution
+    assert sol is not None and sol.settings["method"] == "InteriorPoint"
+    assert ip.r > 0.9999
+    assert abs(ip.params["k"] / 4.5e4 - 1) < 0.05
+    with pytest.raises(ValueError, match="method"):
+        adsm.fit(ref, method="newton", **kw)  # type: ignore[arg-type]
+
+
 def test_fit_reads_the_reference_stance_time(tmp_path: Path) -> None:
     """The reference's header stance time, read by the same core function as the CLI."""
     quick: Dict[str, Any] = dict(fit=("k",), starts=1, iters_per_start=2, **SMALL)

@@ -230,6 +230,7 @@ def fit(
     n_ss: int = 40,
     max_iter: Optional[int] = None,
     tol: Optional[float] = None,
+    method: Literal["sqp", "interior-point"] = "sqp",
 ) -> FitResult:
     """Fit k, c, alpha to a vGRF curve; releases the GIL while fitting."""
 
