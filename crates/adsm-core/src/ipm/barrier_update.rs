@@ -7,10 +7,12 @@
 //! dual and primal infeasibility left after the fraction-to-the-boundary step
 //! lengths (linearized: scaled by (1 − α)²) plus the complementarity products at the
 //! step, each over its count. d_aff and d_cen are two solves with one factorization
-//! (the Newton step is affine in μ). A point stays free while it is acceptable to a
-//! filter of the free iterates' (objective, violation) pairs; where it is not, the
-//! *fixed* mode starts at μ = 0.8·(mean complementarity) and lowers μ by
-//! Fiacco–McCormick's rule until a point is acceptable again.
+//! (the Newton step is affine in μ). A point stays free while it makes progress by
+//! either of IPOPT's tests: acceptable to a filter of the free iterates' (objective,
+//! violation) pairs, or a primal–dual error below one of the last four free
+//! iterates'. Where it makes none, the *fixed* mode starts at
+//! μ = min(0.8·(mean complementarity), 1e-3) and lowers μ by Fiacco–McCormick's rule
+//! until a point makes progress again.
 
 use super::iterate::{Point, Step};
 use super::Ipm;
@@ -27,6 +29,12 @@ const MAX_SECTIONS: usize = 8;
 /// The fixed mode starts at this times the mean complementarity
 /// (`adaptive_mu_monotone_init_factor`).
 const FIXED_INIT: f64 = 0.8;
+/// ... and at most this (not in IPOPT): from a fixed-mode μ of 0.04 the (80, 160) mesh
+/// wandered far into the interior and stalled (the SQP then solved it); capped at
+/// 1e-3 the interior point solves it in 37 iterations, 1e-2 in 44. Table 1 with the
+/// interior point: 5107 → 4991 iterations, weight sum 10196.6619 → 10196.6495, the
+/// other sums and the cost-model set unchanged.
+const FIXED_MAX: f64 = 1e-3;
 /// Margin of the progress filter, relative to the NLP error and at most this
 /// (`filter_margin_fact`, `filter_max_margin`).
 const MARGIN_FACT: f64 = 1e-5;
@@ -122,7 +130,7 @@ impl BarrierUpdate {
             }
             (Mode::Free, false) => {
                 self.mode = Mode::Fixed;
-                Some(self.clamp(FIXED_INIT * avg_compl))
+                Some(self.clamp((FIXED_INIT * avg_compl).min(FIXED_MAX)))
             }
             (Mode::Fixed, false) => None,
         }
@@ -323,11 +331,14 @@ mod tests {
         assert_eq!(bu.mode, Mode::Free);
         // worse in both, and no KKT-error progress once its references are full
         bu.refs = vec![1.0; KKT_REFS];
-        let fixed = bu.update_mode(11.0, 2.0, 1.0, 0.1, 2.0);
-        assert_eq!(fixed, Some(FIXED_INIT * 0.1));
+        let fixed = bu.update_mode(11.0, 2.0, 1.0, 1e-4, 2.0);
+        assert_eq!(fixed, Some(FIXED_INIT * 1e-4));
         assert_eq!(bu.mode, Mode::Fixed);
         // better in the objective: free again
         assert_eq!(bu.update_mode(9.0, 2.0, 1.0, 0.1, 2.0), None);
         assert_eq!(bu.mode, Mode::Free);
+        // a large mean complementarity: the fixed mode's μ is capped
+        bu.refs = vec![1.0; KKT_REFS];
+        assert_eq!(bu.update_mode(12.0, 3.0, 1.0, 0.1, 2.0), Some(FIXED_MAX));
     }
 }
