@@ -204,20 +204,7 @@ impl Newton {
         };
         let (mut delta_w, mut delta_c) = (0.0, 0.0);
         loop {
-            self.fill(h, norm, jac, fixed, diag, delta_w, delta_c);
-            self.factorizations += 1;
-            let ok = factor_cached(
-                &mut self.fact,
-                &self.mat,
-                &self.all,
-                || {
-                    QDLDLSettingsBuilder::default()
-                        .regularize_enable(false)
-                        .build()
-                        .expect("valid QDLDL settings")
-                },
-                |f| f.d().iter().all(|d| d.is_finite()),
-            );
+            let ok = self.factor_as_is(h, norm, jac, fixed, diag, delta_w, delta_c);
             let count = match (&self.fact, ok) {
                 (Some(f), true) => f.d().iter().filter(|&&d| d < 0.0).count(),
                 _ => usize::MAX,
@@ -248,8 +235,9 @@ impl Newton {
         }
     }
 
-    /// Factor the matrix as it is filled, without an inertia test (for the
-    /// least-squares multipliers of the start). False where a pivot is zero or not finite.
+    /// Fill the matrix with these shifts and factor it, without an inertia test
+    /// ([`Newton::factor`]'s trials, and the start's least-squares multipliers). False
+    /// where a pivot is zero or not finite.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn factor_as_is(
         &mut self,
