@@ -65,14 +65,14 @@ pub(super) struct BarrierUpdate {
     refs: Vec<f64>,
 }
 
-/// The quality function's fixed ingredients at the current point.
-struct Quality {
+/// The quality function's fixed ingredients at the current point (built once per
+/// iteration: the progress test's primal–dual error and the oracle both use them).
+pub(super) struct Quality {
     dual_sq: f64,
     primal_sq: f64,
     n_dual: f64,
     n_primal: f64,
     n_compl: f64,
-    tau: f64,
 }
 
 impl BarrierUpdate {
@@ -148,15 +148,13 @@ impl BarrierUpdate {
         &self,
         ipm: &Ipm,
         p: &Point,
-        grad_l: &[f64],
-        ev: &ConstraintEval,
+        q: &Quality,
         aff: &Step,
         cen: &Step,
         avg_compl: f64,
         tau: f64,
     ) -> (f64, f64) {
-        let q = Quality::new(ipm, p, grad_l, ev, tau);
-        let qf = |sigma: f64| q.eval(ipm, p, &aff.plus(sigma, cen));
+        let qf = |sigma: f64| q.eval(ipm, p, &aff.plus(sigma, cen), tau);
         let q1 = qf(1.0);
         let sigma_1minus = 1.0 - SIGMA_TOL.max(1e-4);
         let q1m = qf(sigma_1minus);
@@ -180,29 +178,39 @@ impl BarrierUpdate {
     }
 }
 
-/// The primal–dual system's error at `p`: squared infeasibilities and
-/// complementarity products, each over its count (IPOPT's `quality_function_pd_system`).
-pub(super) fn pd_error(ipm: &Ipm, p: &Point, grad_l: &[f64], ev: &ConstraintEval) -> f64 {
-    let q = Quality::new(ipm, p, grad_l, ev, 1.0);
+/// The squared complementarity products at `p`, or at `p` moved by `d` with the step
+/// lengths (α_p, α_d).
+fn compl_sq(ipm: &Ipm, p: &Point, d: Option<(&Step, f64, f64)>) -> f64 {
     let mut compl = 0.0;
     for i in 0..p.x.len() {
+        let (gl, gu, zl, zu) = match d {
+            None => (p.x[i] - ipm.lo[i], ipm.hi[i] - p.x[i], p.zl[i], p.zu[i]),
+            Some((d, a_p, a_d)) => (
+                p.x[i] + a_p * d.x[i] - ipm.lo[i],
+                ipm.hi[i] - p.x[i] - a_p * d.x[i],
+                p.zl[i] + a_d * d.zl[i],
+                p.zu[i] + a_d * d.zu[i],
+            ),
+        };
         if ipm.finite_lo(i) {
-            compl += ((p.x[i] - ipm.lo[i]) * p.zl[i]).powi(2);
+            compl += (gl * zl).powi(2);
         }
         if ipm.finite_hi(i) {
-            compl += ((ipm.hi[i] - p.x[i]) * p.zu[i]).powi(2);
+            compl += (gu * zu).powi(2);
         }
     }
-    compl +=
-        p.s.iter()
-            .zip(&p.v)
-            .map(|(s, v)| (s * v).powi(2))
-            .sum::<f64>();
-    q.dual_sq / q.n_dual + q.primal_sq / q.n_primal + compl / q.n_compl
+    for k in 0..p.s.len() {
+        let (s, v) = match d {
+            None => (p.s[k], p.v[k]),
+            Some((d, a_p, a_d)) => (p.s[k] + a_p * d.s[k], p.v[k] + a_d * d.v[k]),
+        };
+        compl += (s * v).powi(2);
+    }
+    compl
 }
 
 impl Quality {
-    fn new(ipm: &Ipm, p: &Point, grad_l: &[f64], ev: &ConstraintEval, tau: f64) -> Quality {
+    pub(super) fn new(ipm: &Ipm, p: &Point, grad_l: &[f64], ev: &ConstraintEval) -> Quality {
         let ne = ipm.ne;
         let (mut dual_sq, mut n_dual, mut n_compl) = (0.0, 0.0, 0.0);
         for i in 0..p.x.len() {
@@ -232,29 +240,23 @@ impl Quality {
             n_dual: n_dual.max(1.0),
             n_primal: (ev.c.len() as f64).max(1.0),
             n_compl: n_compl.max(1.0),
-            tau,
         }
     }
 
-    /// The quality of step `d` from `p`.
-    fn eval(&self, ipm: &Ipm, p: &Point, d: &Step) -> f64 {
-        let a_p = ipm.max_step_primal(p, d, self.tau);
-        let a_d = ipm.max_step_dual(p, d, self.tau);
-        let mut compl = 0.0;
-        for i in 0..p.x.len() {
-            if ipm.finite_lo(i) {
-                let c = (p.x[i] + a_p * d.x[i] - ipm.lo[i]) * (p.zl[i] + a_d * d.zl[i]);
-                compl += c * c;
-            }
-            if ipm.finite_hi(i) {
-                let c = (ipm.hi[i] - p.x[i] - a_p * d.x[i]) * (p.zu[i] + a_d * d.zu[i]);
-                compl += c * c;
-            }
-        }
-        for k in 0..p.s.len() {
-            let c = (p.s[k] + a_p * d.s[k]) * (p.v[k] + a_d * d.v[k]);
-            compl += c * c;
-        }
+    /// The primal–dual system's error at `p`: squared infeasibilities and
+    /// complementarity products, each over its count (IPOPT's
+    /// `quality_function_pd_system`).
+    pub(super) fn pd_error(&self, ipm: &Ipm, p: &Point) -> f64 {
+        self.dual_sq / self.n_dual
+            + self.primal_sq / self.n_primal
+            + compl_sq(ipm, p, None) / self.n_compl
+    }
+
+    /// The quality of step `d` from `p` with the fraction to the boundary `tau`.
+    fn eval(&self, ipm: &Ipm, p: &Point, d: &Step, tau: f64) -> f64 {
+        let a_p = ipm.max_step_primal(p, d, tau);
+        let a_d = ipm.max_step_dual(p, d, tau);
+        let compl = compl_sq(ipm, p, Some((d, a_p, a_d)));
         (1.0 - a_d).powi(2) * self.dual_sq / self.n_dual
             + (1.0 - a_p).powi(2) * self.primal_sq / self.n_primal
             + compl / self.n_compl

@@ -21,7 +21,7 @@ mod newton;
 use crate::linalg::Entries;
 use crate::sqp::{Filter, Kkt, Method, Settings, SolveInfo, Sqp, SqpOutput, Status, Stop};
 use crate::transcription::{ConstraintEval, NormModel, Transcription};
-use barrier_update::{BarrierUpdate, Mode};
+use barrier_update::{BarrierUpdate, Mode, Quality};
 use iterate::{Point, Step};
 use newton::{Diagonals, Newton};
 use std::time::Instant;
@@ -169,7 +169,8 @@ impl<'a> Ipm<'a> {
             let f = tr.objective(&p.x).0;
             let error = self.barrier_error(&p, &grad_l, &ev, 0.0);
             let avg = self.avg_compl(&p);
-            let pd = barrier_update::pd_error(&self, &p, &grad_l, &ev);
+            let quality = Quality::new(&self, &p, &grad_l, &ev);
+            let pd = quality.pd_error(&self, &p);
             if let Some(m) = bu.update_mode(f, self.theta(&ev.c, &p.s), error, avg, pd) {
                 (mu, mu_since) = (m, iter);
                 filter = Filter::new(self.theta(&ev.c, &p.s));
@@ -209,7 +210,7 @@ impl<'a> Ipm<'a> {
                 (d, (1.0 - mu).max(TAU_MIN))
             } else {
                 let tau = (1.0 - error).max(TAU_MIN);
-                let free = self.free_step(nw, &bu, &p, &grad_l, &ev, avg, tau);
+                let free = self.free_step(nw, &bu, &p, &grad_l, &ev, &quality, avg, tau);
                 let d = free.map(|(d, mu_free)| {
                     mu = mu_free;
                     filter = Filter::new(self.theta(&ev.c, &p.s));
@@ -342,6 +343,7 @@ impl<'a> Ipm<'a> {
         p: &Point,
         grad_l: &[f64],
         ev: &ConstraintEval,
+        quality: &Quality,
         avg: f64,
         tau: f64,
     ) -> Option<(Step, f64)> {
@@ -349,7 +351,7 @@ impl<'a> Ipm<'a> {
         let at_avg = self.newton_solve(nw, p, grad_l, ev, avg)?;
         // the step's change per unit σ (μ = σ·avg)
         let cen = at_avg.plus(-1.0, &aff);
-        let (sigma, mu) = bu.oracle(self, p, grad_l, ev, &aff, &cen, avg, tau);
+        let (sigma, mu) = bu.oracle(self, p, quality, &aff, &cen, avg, tau);
         Some((aff.plus(sigma, &cen), mu))
     }
 
