@@ -515,7 +515,7 @@ def main() -> int:
     ap.add_argument("--n-ds", type=int, default=N_DS)
     ap.add_argument("--n-ss", type=int, default=N_SS)
     ap.add_argument("--max-wall", type=float, default=300.0, help="per-solve limit (s), both solvers")
-    ap.add_argument("--method", choices=["sqp", "interior-point"], default="sqp",
+    ap.add_argument("--method", choices=["sqp", "interior-point"], default="interior-point",
                     help="adsm's NLP solver (adsm.solve's method)")
     args = ap.parse_args()
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]

@@ -77,7 +77,13 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20)
         .measurement_time(Duration::from_secs(5))
         .warm_up_time(Duration::from_millis(1));
-    let one = Settings::builder().tol(1e-300).max_iter(1).build().unwrap();
+    // the SQP's subproblem (the interior point, the default method, has none)
+    let one = Settings::builder()
+        .method(adsm::Method::Sqp)
+        .tol(1e-300)
+        .max_iter(1)
+        .build()
+        .unwrap();
     for (v, k, cc, a) in FIG4 {
         let p = Params::builder()
             .speed(v)

@@ -5,8 +5,8 @@
 //!
 //! Run: `cargo run --release --example cost_model [-- --fine] [--active-set-rounds N]
 //! [--qp-tol T] [--trust-box R] [--interior-point] [--verbose]`
-//! (`--fine` adds the (80, 160) mesh; `--interior-point` solves by the NLP interior
-//! point instead of the SQP, its iterations counted as both SQP and interior-point
+//! (`--fine` adds the (80, 160) mesh; the SQP unless `--interior-point`, which solves
+//! by the NLP interior point (the library's default method), its iterations counted as both SQP and interior-point
 //! iterations, its factorizations as inertia tests). Counters and J are exact; times depend on the
 //! machine's load.
 
@@ -83,9 +83,12 @@ fn main() {
         st.qp_tol = v;
     }
     st.verbose = args.iter().any(|a| a == "--verbose");
-    if args.iter().any(|a| a == "--interior-point") {
-        st.method = Method::InteriorPoint;
-    }
+    // the SQP unless asked (the cost model's SQP figures keep their command)
+    st.method = if args.iter().any(|a| a == "--interior-point") {
+        Method::InteriorPoint
+    } else {
+        Method::Sqp
+    };
     if let Some(v) = arg("--trust-box") {
         st.trust_box = v;
     }

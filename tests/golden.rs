@@ -1,8 +1,10 @@
-//! Golden per-iteration traces: the bits of every accepted SQP iteration (f̃,
-//! feasibility, stationarity, penalty ν, step length, subproblem iterations) and of
-//! the final J, T_DS and iteration count, for the three Fig. 4 best fits and three
-//! alpha = 0 stiffness points (c = 100, 1.25 m/s, k = 1e4, 5e4, 1e5), each cold from
-//! the default guess and warm (k × 1.01 from the cold solution).
+//! Golden per-iteration traces of both methods: the bits of every accepted iteration
+//! (f̃, feasibility, stationarity, the SQP's penalty ν or the interior point's μ, step
+//! length, subproblem iterations) and of the final J, T_DS and iteration count, for
+//! the three Fig. 4 best fits and three alpha = 0 stiffness points (c = 100, 1.25 m/s,
+//! k = 1e4, 5e4, 1e5), each cold from the default guess and warm (k × 1.01 from the
+//! cold solution). The SQP's files are `tests/golden/<case>.json`, the interior
+//! point's (the default method) `tests/golden/ipm_<case>.json`.
 //!
 //! Code that moves or restructures the solver must reproduce these bit for bit. A
 //! deliberate numerical change re-records them with
@@ -10,7 +12,7 @@
 //! The time limit is set far beyond the runs so wall time never enters a trace.
 
 use adsm::sweep::FIG4_CASES;
-use adsm::{solve, Params, Settings, Solution};
+use adsm::{solve, Method, Params, Settings, Solution};
 use serde_json::{json, Value};
 use std::path::PathBuf;
 
@@ -46,9 +48,13 @@ fn record(sol: &Solution) -> Value {
     })
 }
 
-/// Cold and warm (k × 1.01) traces of `p`.
-fn cold_and_warm(p: &Params) -> Value {
-    let st = Settings::builder().max_time(1e6).build().unwrap();
+/// Cold and warm (k × 1.01) traces of `p` by `method`.
+fn cold_and_warm(p: &Params, method: Method) -> Value {
+    let st = Settings::builder()
+        .max_time(1e6)
+        .method(method)
+        .build()
+        .unwrap();
     let cold = solve(p, &st, None).unwrap();
     let mut p2 = p.clone();
     p2.k *= 1.01;
@@ -104,7 +110,11 @@ fn fig4_best_fits_reproduce_their_traces() {
             .alpha(alpha)
             .build()
             .unwrap();
-        check(&format!("fig4_v{v:.2}"), cold_and_warm(&p));
+        check(&format!("fig4_v{v:.2}"), cold_and_warm(&p, Method::Sqp));
+        check(
+            &format!("ipm_fig4_v{v:.2}"),
+            cold_and_warm(&p, Method::InteriorPoint),
+        );
     }
 }
 
@@ -118,6 +128,10 @@ fn alpha0_stiffness_points_reproduce_their_traces() {
             .alpha(0.0)
             .build()
             .unwrap();
-        check(&format!("alpha0_k{k:.0e}"), cold_and_warm(&p));
+        check(&format!("alpha0_k{k:.0e}"), cold_and_warm(&p, Method::Sqp));
+        check(
+            &format!("ipm_alpha0_k{k:.0e}"),
+            cold_and_warm(&p, Method::InteriorPoint),
+        );
     }
 }

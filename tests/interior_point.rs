@@ -12,6 +12,10 @@ fn interior_point() -> Settings {
         .unwrap()
 }
 
+fn sqp_settings() -> Settings {
+    Settings::builder().method(Method::Sqp).build().unwrap()
+}
+
 fn params(speed: f64, k: f64, c: f64, alpha: f64) -> Params {
     Params::builder()
         .speed(speed)
@@ -50,7 +54,7 @@ fn fig4_1_25_reaches_the_sqp_optimum_cold_and_warm() {
     let ip = solve(&p, &interior_point(), None).unwrap();
     trusted(&ip, "cold");
     assert_eq!(ip.info.solved_by, Method::InteriorPoint);
-    let sqp = solve(&p, &Settings::default(), None).unwrap();
+    let sqp = solve(&p, &sqp_settings(), None).unwrap();
     assert!(
         ((ip.j - sqp.j) / sqp.j).abs() <= 1e-6,
         "J {} vs the SQP's {}",
@@ -61,7 +65,7 @@ fn fig4_1_25_reaches_the_sqp_optimum_cold_and_warm() {
     let warm = solve(&pw, &interior_point(), Some(&ip)).unwrap();
     trusted(&warm, "warm");
     assert_eq!(warm.info.solved_by, Method::InteriorPoint);
-    let sqp_warm = solve(&pw, &Settings::default(), Some(&sqp)).unwrap();
+    let sqp_warm = solve(&pw, &sqp_settings(), Some(&sqp)).unwrap();
     assert!(((warm.j - sqp_warm.j) / sqp_warm.j).abs() <= 1e-6);
     assert!(
         warm.info.iterations <= 10 && 2 * warm.info.iterations <= ip.info.iterations,
@@ -99,7 +103,7 @@ fn where_the_interior_point_stalls_the_sqp_solves() {
         rep.max_scaled,
         rep.worst
     );
-    let sqp = solve(&p, &Settings::default(), None).unwrap();
+    let sqp = solve(&p, &sqp_settings(), None).unwrap();
     assert_eq!(sol.j, sqp.j);
     assert!(
         sol.info.iterations > sqp.info.iterations,
@@ -132,11 +136,19 @@ fn an_iteration_limit_is_a_status() {
     assert!(sol.info.iterations <= 110, "{}", sol.info.iterations);
 }
 
-/// Settings written before the method existed read as the SQP.
+/// The interior point is the default; settings written before the method existed
+/// read as the SQP, and so does a solution written before `solved_by` existed.
 #[test]
 fn settings_without_a_method_read_as_the_sqp() {
+    assert_eq!(Settings::default().method, Method::InteriorPoint);
     let mut v = serde_json::to_value(Settings::default()).unwrap();
     v.as_object_mut().unwrap().remove("method");
     let back: Settings = serde_json::from_value(v).unwrap();
     assert_eq!(back.method, Method::Sqp);
+    let p = Params::builder().mesh(4, 6).build().unwrap();
+    let sol = solve(&p, &Settings::default(), None).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&sol.to_json()).unwrap();
+    v["info"].as_object_mut().unwrap().remove("solved_by");
+    let old = Solution::from_json(&v.to_string()).unwrap();
+    assert_eq!(old.info.solved_by, Method::Sqp);
 }

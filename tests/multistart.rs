@@ -6,6 +6,7 @@ use adsm::check::recheck;
 use adsm::multistart::{solve_starts, DISTINCT_REL, RECHECK_TOL};
 use adsm::sweep::{
     no_progress, run_sweep, summary_csv, with_threads, SweepParam, SweepResult, SweepSpec,
+    BACKWARD_GAIN,
 };
 use adsm::{AdsmError, Params, Settings, Solution};
 
@@ -164,9 +165,13 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
     for row in &a.rows {
         assert!(row.is_success());
         assert!(!row.optima.is_empty());
-        assert_eq!(
-            row.optima[0].j, row.j,
-            "the kept solution is the lowest optimum"
+        // the kept solution is the lowest optimum: no recorded solve is lower by more
+        // than the gain that replaces a kept solution
+        let lowest = row.optima[0].j;
+        assert!(
+            lowest <= row.j && row.j - lowest <= BACKWARD_GAIN * row.j.abs(),
+            "kept {} against the lowest solve {lowest}",
+            row.j
         );
         assert!(recheck(&row.solution).max_scaled <= RECHECK_TOL);
     }

@@ -1,11 +1,17 @@
 //! End-to-end solves checked by code separate from the transcription.
 
 use adsm::check::{energy_balance, recheck};
-use adsm::{solve, Params, Settings, Status};
+use adsm::{solve, Method, Params, Settings, Status};
+
+/// The SQP's settings (the tests of its own machinery: rescaling, the active-set
+/// subproblems, the secant correction, the globalizations).
+fn sqp() -> Settings {
+    Settings::builder().method(Method::Sqp).build().unwrap()
+}
 
 /// The damping sweep's reference point at c = 2e4 (alpha = 0): converges from the
 /// default guess at the default mesh.
-fn damped_case() -> adsm::Solution {
+fn damped_case(st: &Settings) -> adsm::Solution {
     let p = Params::builder()
         .speed(1.25)
         .k(2e4)
@@ -13,12 +19,20 @@ fn damped_case() -> adsm::Solution {
         .alpha(0.0)
         .build()
         .unwrap();
-    solve(&p, &Settings::default(), None).unwrap()
+    solve(&p, st, None).unwrap()
 }
 
+/// With either method (the interior point, the default, and the SQP).
 #[test]
 fn damped_case_converges_feasible_periodic_and_balances_energy() {
-    let sol = damped_case();
+    for st in [Settings::default(), sqp()] {
+        damped_case_with(&st);
+    }
+}
+
+fn damped_case_with(st: &Settings) {
+    let sol = damped_case(st);
+    assert_eq!(sol.info.solved_by, st.method);
     assert_eq!(sol.status, Status::Converged, "{:?}", sol.info);
     assert!(sol.info.constraint_violation <= 1e-6);
     let rep = recheck(&sol);
@@ -43,7 +57,7 @@ fn damped_case_converges_feasible_periodic_and_balances_energy() {
     // JSON round trip and warm start from itself converges at once
     let back = adsm::Solution::from_json(&sol.to_json()).unwrap();
     assert_eq!(back.j, sol.j);
-    let warm = solve(&sol.params, &Settings::default(), Some(&back)).unwrap();
+    let warm = solve(&sol.params, st, Some(&back)).unwrap();
     assert_eq!(warm.status, Status::Converged);
     assert!(
         warm.info.iterations <= 3,
@@ -108,7 +122,13 @@ fn invalid_settings_are_rejected_by_name() {
 /// Solve (speed, k, c, alpha) from the default guess at the default mesh and require
 /// Converged with every constraint re-checked independently to 1e-6 (periodicity
 /// included).
-fn converged_and_rechecked(speed: f64, k: f64, c: f64, alpha: f64) -> adsm::Solution {
+fn converged_and_rechecked(
+    st: &Settings,
+    speed: f64,
+    k: f64,
+    c: f64,
+    alpha: f64,
+) -> adsm::Solution {
     let p = Params::builder()
         .speed(speed)
         .k(k)
@@ -116,7 +136,7 @@ fn converged_and_rechecked(speed: f64, k: f64, c: f64, alpha: f64) -> adsm::Solu
         .alpha(alpha)
         .build()
         .unwrap();
-    let sol = solve(&p, &Settings::default(), None).unwrap();
+    let sol = solve(&p, st, None).unwrap();
     let case = format!("{speed} m/s, k {k}, c {c}, alpha {alpha}");
     assert_eq!(sol.status, Status::Converged, "{case}: {:?}", sol.info);
     let rep = recheck(&sol);
@@ -132,7 +152,7 @@ fn converged_and_rechecked(speed: f64, k: f64, c: f64, alpha: f64) -> adsm::Solu
 /// The paper's three best fits (Fig. 4): converged and re-checked, the energy balance
 /// closed, and a Newton end game.
 fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
-    let sol = converged_and_rechecked(speed, k, c, alpha);
+    let sol = converged_and_rechecked(&Settings::default(), speed, k, c, alpha);
     let (w, d) = energy_balance(&sol, 64);
     assert!(
         (w - d).abs() / d < 0.03,
@@ -142,7 +162,7 @@ fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
     // 11 / 15 / 20 iterations; without that term the rate was linear (35 / 50 / 61).
     assert!(
         sol.info.iterations <= 30,
-        "{speed} m/s: {} SQP iterations: the quadratic model is no longer exact?",
+        "{speed} m/s: {} iterations: the quadratic model is no longer exact?",
         sol.info.iterations
     );
     eprintln!(
@@ -158,7 +178,7 @@ fn fig4(speed: f64, k: f64, c: f64, alpha: f64) {
 /// a point that passes the independent re-check.
 #[test]
 fn alpha0_clipped_drift_is_cut_by_the_secant_correction() {
-    let sol = converged_and_rechecked(1.25, 4e4, 100.0, 0.0);
+    let sol = converged_and_rechecked(&sqp(), 1.25, 4e4, 100.0, 0.0);
     assert!(sol.info.secant_models > 0, "{:?}", sol.info);
     assert!(
         sol.info.iterations <= 150,
@@ -181,8 +201,12 @@ fn active_set_subproblems_agree_with_interior_point_ones() {
         .alpha(2.2e-4)
         .build()
         .unwrap();
-    let off = Settings::builder().active_set_rounds(0).build().unwrap();
-    let a = solve(&p, &Settings::default(), None).unwrap();
+    let off = Settings::builder()
+        .method(Method::Sqp)
+        .active_set_rounds(0)
+        .build()
+        .unwrap();
+    let a = solve(&p, &sqp(), None).unwrap();
     let b = solve(&p, &off, None).unwrap();
     assert_eq!(a.status, Status::Converged);
     assert_eq!(b.status, Status::Converged);
@@ -218,7 +242,7 @@ fn active_set_subproblems_agree_with_interior_point_ones() {
 /// iterations either way.)
 #[test]
 fn a_bound_left_by_the_last_step_does_not_pin_its_variable() {
-    let sol = converged_and_rechecked(1.25, 5e3, 100.0, 0.0);
+    let sol = converged_and_rechecked(&sqp(), 1.25, 5e3, 100.0, 0.0);
     assert!(
         sol.info.iterations <= 100,
         "{} SQP iterations",
@@ -234,7 +258,7 @@ fn a_bound_left_by_the_last_step_does_not_pin_its_variable() {
 /// re-solve from its own solution converges at once.
 #[test]
 fn a_short_double_support_rescales_its_controls() {
-    let sol = converged_and_rechecked(1.25, 1e5, 100.0, 0.0);
+    let sol = converged_and_rechecked(&sqp(), 1.25, 1e5, 100.0, 0.0);
     assert!(sol.info.rescales >= 1, "{:?}", sol.info);
     assert!(sol.ds_control_factor > 4.0, "{}", sol.ds_control_factor);
     assert!(
@@ -242,7 +266,7 @@ fn a_short_double_support_rescales_its_controls() {
         "{} SQP iterations",
         sol.info.iterations
     );
-    let again = solve(&sol.params, &Settings::default(), Some(&sol)).unwrap();
+    let again = solve(&sol.params, &sqp(), Some(&sol)).unwrap();
     assert_eq!(again.status, Status::Converged);
     assert!(
         again.info.iterations <= 2,
@@ -264,7 +288,11 @@ fn a_short_double_support_rescales_its_controls() {
     let old = adsm::Solution::from_json(&v.to_string()).unwrap();
     assert_eq!(old.ds_control_factor, 1.0);
     // an iteration limit counts every run of the solve
-    let capped = Settings::builder().max_iter(20).build().unwrap();
+    let capped = Settings::builder()
+        .method(Method::Sqp)
+        .max_iter(20)
+        .build()
+        .unwrap();
     let short = solve(&sol.params, &capped, None).unwrap();
     assert_eq!(short.status, Status::MaxIterations);
     assert_eq!(short.info.iterations, 20);
@@ -325,11 +353,18 @@ fn reintegration_error_shrinks_as_the_mesh_is_refined() {
 /// Mesh convergence on the 1.25 m/s Fig. 4 case: every mesh converges cold, passes
 /// the independent re-check, and J changes monotonically and by less than 1.5 % from
 /// (20, 40) to (80, 160).
-/// J converges monotonically over three meshes, and the SQP iterations grow less
-/// than the mesh (the step box scales with it: `Settings::trust_box`): (40, 80) takes
-/// at most 1.5×, (80, 160) at most 2.5× the iterations of (20, 40).
+/// J converges monotonically over three meshes, and the iterations grow less than the
+/// mesh, with either method (the SQP's step box scales with the mesh:
+/// `Settings::trust_box`): (40, 80) takes at most 1.5×, (80, 160) at most 2.5× the
+/// iterations of (20, 40).
 #[test]
 fn mesh_convergence_1_25() {
+    for st in [Settings::default(), sqp()] {
+        mesh_convergence_with(&st);
+    }
+}
+
+fn mesh_convergence_with(st: &Settings) {
     let mut js = Vec::new();
     let mut its = Vec::new();
     for (a, b) in [(20, 40), (40, 80), (80, 160)] {
@@ -341,13 +376,14 @@ fn mesh_convergence_1_25() {
             .mesh(a, b)
             .build()
             .unwrap();
-        let sol = solve(&p, &Settings::default(), None).unwrap();
+        let sol = solve(&p, st, None).unwrap();
         assert_eq!(
             sol.status,
             Status::Converged,
             "mesh ({a}, {b}): {:?}",
             sol.info
         );
+        assert_eq!(sol.info.solved_by, st.method, "mesh ({a}, {b})");
         let rep = recheck(&sol);
         assert!(
             rep.max_scaled <= 1e-6,
@@ -364,11 +400,13 @@ fn mesh_convergence_1_25() {
     }
     assert!(
         its[1] <= 1.5 * its[0],
-        "SQP iterations over the meshes: {its:?}"
+        "{:?} iterations over the meshes: {its:?}",
+        st.method
     );
     assert!(
         its[2] <= 2.5 * its[0],
-        "SQP iterations over the meshes: {its:?}"
+        "{:?} iterations over the meshes: {its:?}",
+        st.method
     );
     let (d1, d2) = (js[1] - js[0], js[2] - js[1]);
     assert!(d1 * d2 > 0.0, "J not monotone over the meshes: {js:?}");
@@ -393,8 +431,9 @@ fn merit_and_filter_globalization_agree() {
         .mesh(10, 20)
         .build()
         .unwrap();
-    let filter = solve(&p, &Settings::default(), None).unwrap();
+    let filter = solve(&p, &sqp(), None).unwrap();
     let st = Settings::builder()
+        .method(Method::Sqp)
         .globalization(adsm::Globalization::Merit)
         .build()
         .unwrap();

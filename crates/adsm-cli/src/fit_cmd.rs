@@ -67,9 +67,9 @@ pub struct FitArgs {
     /// Directory for fit.json and history.csv (written atomically).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// The inner solves' NLP solver: the SQP, or the primal–dual interior point on
-    /// the NLP itself (docs/solver.md).
-    #[arg(long, value_enum, default_value_t = MethodArg::Sqp)]
+    /// The inner solves' NLP solver: the primal–dual interior point on the NLP itself
+    /// (where it stalls the SQP takes over), or the SQP (docs/solver.md).
+    #[arg(long, value_enum, default_value_t = MethodArg::InteriorPoint)]
     method: MethodArg,
 }
 

@@ -86,7 +86,7 @@ struct SolveArgs {
     /// What `--out` holds: the full solution (json) or the stance GRF curves (csv).
     #[arg(long, value_enum, default_value_t = Format::Json)]
     format: Format,
-    /// Maximal SQP iterations.
+    /// Maximal iterations.
     #[arg(long)]
     max_iter: Option<usize>,
     /// Scaled KKT tolerance.
@@ -100,12 +100,13 @@ struct SolveArgs {
     /// this off.
     #[arg(long)]
     active_set_rounds: Option<usize>,
-    /// The NLP solver: the SQP, or the primal–dual interior point on the NLP itself
-    /// (one Newton step per iteration; docs/solver.md).
-    #[arg(long, value_enum, default_value_t = sweep_cmd::MethodArg::Sqp)]
+    /// The NLP solver: the primal–dual interior point on the NLP itself (one Newton
+    /// step per iteration; where it stalls the SQP takes over), or the SQP
+    /// (docs/solver.md).
+    #[arg(long, value_enum, default_value_t = sweep_cmd::MethodArg::InteriorPoint)]
     method: sweep_cmd::MethodArg,
-    /// Starting points (the default guess, an alpha homotopy, shaped guesses; see
-    /// docs/multistart.md), solved in parallel, the best kept and every distinct
+    /// Starting points (the default guess, alpha and damping homotopies, the other
+    /// method's solve, shaped guesses; see docs/multistart.md), solved in parallel, the best kept and every distinct
     /// optimum listed; with --init the warm start is tried too.
     #[arg(long, default_value_t = 1)]
     starts: usize,
@@ -114,7 +115,7 @@ struct SolveArgs {
     /// and a summary on stdout.
     #[arg(long)]
     sensitivities: bool,
-    /// Print one line per SQP iteration to stderr.
+    /// Print one line per iteration to stderr.
     #[arg(long)]
     verbose: bool,
 }

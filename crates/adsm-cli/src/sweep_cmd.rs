@@ -55,7 +55,7 @@ pub struct SolverOpts {
     /// Worker threads for the independent chains (default: all cores).
     #[arg(long)]
     pub(crate) threads: Option<usize>,
-    /// Maximal SQP iterations per solve.
+    /// Maximal iterations per solve.
     #[arg(long)]
     pub(crate) max_iter: Option<usize>,
     /// Scaled KKT tolerance.
@@ -66,9 +66,10 @@ pub struct SolverOpts {
     /// this off.
     #[arg(long)]
     pub(crate) active_set_rounds: Option<usize>,
-    /// The NLP solver: the SQP, or the primal–dual interior point on the NLP itself
-    /// (one Newton step per iteration; docs/solver.md).
-    #[arg(long, value_enum, default_value_t = MethodArg::Sqp)]
+    /// The NLP solver: the primal–dual interior point on the NLP itself (one Newton
+    /// step per iteration; where it stalls the SQP takes over), or the SQP
+    /// (docs/solver.md).
+    #[arg(long, value_enum, default_value_t = MethodArg::InteriorPoint)]
     pub(crate) method: MethodArg,
 }
 
@@ -104,7 +105,7 @@ pub struct RunOpts {
     #[arg(long, requires = "out")]
     resume: bool,
     /// Starting points per cold solve (the default guess, alpha and damping
-    /// homotopies, shaped guesses; see docs/multistart.md), solved in parallel, the
+    /// homotopies, the other method's solve, shaped guesses; see docs/multistart.md), solved in parallel, the
     /// best kept; above 1 the single-start chain runs too and the backward pass
     /// becomes the smoothing pass (each point re-solved from its neighbours' three
     /// best solutions), so no point ends above --starts 1. 1: the default guess only.

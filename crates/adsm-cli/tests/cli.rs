@@ -197,8 +197,13 @@ fn the_interior_point_method_solves_and_says_so() {
         stdout.contains("solved by    interior point on the NLP"),
         "{stdout}"
     );
-    let sqp = text(&adsm(&["solve"]).stdout);
+    let sqp = text(&adsm(&["solve", "--method", "sqp"]).stdout);
     assert!(sqp.contains("solved by    SQP"), "{sqp}");
+    let default = text(&adsm(&["solve"]).stdout);
+    assert!(
+        default.contains("solved by    interior point on the NLP"),
+        "the default: {default}"
+    );
     let bad = adsm(&["solve", "--method", "newton"]);
     assert_eq!(bad.status.code(), Some(2));
     let err = text(&bad.stderr);

@@ -35,38 +35,37 @@ pub fn same_optimum(a: f64, b: f64) -> bool {
 pub const RECHECK_TOL: f64 = 1e-6;
 
 /// Record `sol` (found from `start`) in `optima` if it is an optimum: a new entry
-/// when its J is distinct from every recorded one, else one more `found`. The list
-/// stays sorted by J.
+/// when its J is distinct from every recorded one, else one more `found`. An entry
+/// describes the lowest-J solve of its optimum (and the start of that solve), so no
+/// kept solution is above its optimum's entry. The list stays sorted by J.
 pub fn record(optima: &mut Vec<Optimum>, sol: &Solution, start: &str) {
     if !sol.status.is_success() || !sol.j.is_finite() || !(recheck(sol).max_scaled <= RECHECK_TOL) {
         return;
     }
-    if let Some(o) = optima.iter_mut().find(|o| same_optimum(o.j, sol.j)) {
-        o.found += 1;
-        return;
-    }
-    let at = optima.partition_point(|o| o.j < sol.j);
-    optima.insert(
-        at,
-        Optimum {
-            j: sol.j,
-            j_w: sol.j_w,
-            j_f: sol.j_f,
-            t_ds: sol.t_ds,
-            t_stance: sol.t_stance,
-            peak_vgrf: sol.peak_vgrf,
-            n_peaks: sol.n_peaks,
-            start: start.to_string(),
-            found: 1,
-        },
-    );
+    let new = Optimum {
+        j: sol.j,
+        j_w: sol.j_w,
+        j_f: sol.j_f,
+        t_ds: sol.t_ds,
+        t_stance: sol.t_stance,
+        peak_vgrf: sol.peak_vgrf,
+        n_peaks: sol.n_peaks,
+        start: start.to_string(),
+        found: 1,
+    };
+    merge(optima, std::slice::from_ref(&new));
 }
 
-/// Merge `other` into `optima` (entries of `optima` first).
+/// Merge `other` into `optima` (entries of `optima` first): an optimum in both is one
+/// entry, with both counts, described by the lower-J one (the earlier on a tie).
 pub fn merge(optima: &mut Vec<Optimum>, other: &[Optimum]) {
     for o in other {
         if let Some(p) = optima.iter_mut().find(|p| same_optimum(p.j, o.j)) {
-            p.found += o.found;
+            let found = p.found + o.found;
+            if o.j < p.j {
+                *p = o.clone();
+            }
+            p.found = found;
         } else {
             let at = optima.partition_point(|p| p.j < o.j);
             optima.insert(at, o.clone());
@@ -189,4 +188,43 @@ pub fn solve_starts(
     };
     best.optima = optima;
     Ok(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn optimum(j: f64, start: &str, found: usize) -> Optimum {
+        Optimum {
+            j,
+            j_w: j,
+            j_f: 0.0,
+            t_ds: 0.1,
+            t_stance: 0.6,
+            peak_vgrf: 1.0,
+            n_peaks: 2,
+            start: start.into(),
+            found,
+        }
+    }
+
+    /// One optimum found twice is one entry with both counts, described by its lower
+    /// solve (the earlier on a tie); distinct ones stay sorted.
+    #[test]
+    fn an_entry_describes_the_lowest_solve_of_its_optimum() {
+        let mut optima = vec![optimum(1.0, "default", 1), optimum(2.0, "shaped", 1)];
+        merge(&mut optima, &[optimum(1.0 - 1e-10, "neighbour", 2)]);
+        assert_eq!(optima.len(), 2);
+        assert_eq!(optima[0].j, 1.0 - 1e-10);
+        assert_eq!(optima[0].start, "neighbour");
+        assert_eq!(optima[0].found, 3);
+        merge(
+            &mut optima,
+            &[optimum(2.0, "init", 1), optimum(1.5, "init", 1)],
+        );
+        assert_eq!(optima[2].start, "shaped", "a tie keeps the earlier");
+        assert_eq!(optima[2].found, 2);
+        let js: Vec<f64> = optima.iter().map(|o| o.j).collect();
+        assert_eq!(js, vec![1.0 - 1e-10, 1.5, 2.0]);
+    }
 }

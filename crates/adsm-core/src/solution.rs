@@ -116,7 +116,8 @@ pub struct Optimum {
     pub peak_vgrf: f64,
     /// Number of vGRF peaks.
     pub n_peaks: usize,
-    /// The first start that found it (e.g. `default`, `shaped(…)`, `neighbour`).
+    /// The start of its lowest-J solve (the first of equals; e.g. `default`,
+    /// `shaped(…)`, `neighbour`).
     pub start: String,
     /// How many of the tried starts reached it.
     pub found: usize,

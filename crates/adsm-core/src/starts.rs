@@ -8,20 +8,23 @@
 //! - **damping homotopy** (where c < [`HOMOTOPY_C`]/3): solve at c = [`HOMOTOPY_C`]
 //!   from the default guess, then warm down the decades above the target
 //!   ([`damping_chain`]) to the target c;
+//! - **the other method**: the default guess solved by the SQP where the settings ask
+//!   for the interior point (and the other way round): at alpha = 0 the two reach
+//!   different optima from the same start;
 //! - **shaped guesses**: the default guess with another T_DS fraction and a CoM
 //!   bounce ([`crate::guess::shaped_guess`]), first from the fixed table
 //!   [`SHAPES`], then drawn from a seeded generator (SplitMix64 of the start's index),
 //!   T_DS fraction in [0.03, 0.4] and bounce in [−0.03, 0.03] m.
 //!
-//! A start depends only on its index and the problem, never on the thread that solves
-//! it or on the other starts.
+//! A start depends only on its index, the problem and the settings, never on the
+//! thread that solves it or on the other starts.
 
 use crate::error::{AdsmError, Range};
 use crate::guess::{shaped_guess, DEFAULT_TDS_FRACTION};
 use crate::params::Params;
 use crate::solution::Solution;
 use crate::solve::{solve, solve_from_point};
-use crate::sqp::Settings;
+use crate::sqp::{Method, Settings};
 use crate::transcription::Transcription;
 
 /// Largest accepted number of starts per problem.
@@ -68,6 +71,10 @@ pub enum StartKind {
     /// Solve at c = [`HOMOTOPY_C`] from the default guess, then warm down
     /// [`damping_chain`] to the target.
     DampingHomotopy,
+    /// The default guess solved by the other method (the SQP where the settings ask for
+    /// the interior point, and the other way round): at alpha = 0 the two reach
+    /// different optima from the same start.
+    OtherMethod,
     /// [`shaped_guess`] with this T_DS fraction and bounce (m).
     Shaped {
         /// T_DS / T of the guess.
@@ -83,6 +90,7 @@ impl std::fmt::Display for StartKind {
             StartKind::Default => f.write_str("default"),
             StartKind::AlphaHomotopy => write!(f, "alpha-homotopy({HOMOTOPY_ALPHA:e})"),
             StartKind::DampingHomotopy => write!(f, "damping-homotopy({HOMOTOPY_C:e})"),
+            StartKind::OtherMethod => f.write_str("other-method"),
             StartKind::Shaped {
                 tds_fraction,
                 bounce,
@@ -134,6 +142,7 @@ impl StartFamily {
         if !damping_chain(p.c).is_empty() {
             kinds.push(StartKind::DampingHomotopy);
         }
+        kinds.push(StartKind::OtherMethod);
         kinds.extend(
             SHAPES
                 .iter()
@@ -160,6 +169,14 @@ impl StartFamily {
     pub fn solve(p: &Params, settings: &Settings, kind: StartKind) -> Result<Solution, AdsmError> {
         match kind {
             StartKind::Default => solve(p, settings, None),
+            StartKind::OtherMethod => {
+                let mut other = settings.clone();
+                other.method = match settings.method {
+                    Method::InteriorPoint => Method::Sqp,
+                    Method::Sqp => Method::InteriorPoint,
+                };
+                solve(p, &other, None)
+            }
             StartKind::AlphaHomotopy => {
                 let mut ph = p.clone();
                 ph.alpha = HOMOTOPY_ALPHA;
@@ -223,6 +240,13 @@ mod tests {
             StartFamily::new(&low_c, 3).unwrap().kinds[2],
             StartKind::DampingHomotopy
         );
+        // then the other method's solve of the default guess, then the shapes
+        assert_eq!(a.kinds[2], StartKind::OtherMethod);
+        assert_eq!(
+            StartFamily::new(&low_c, 4).unwrap().kinds[3],
+            StartKind::OtherMethod
+        );
+        assert!(matches!(a.kinds[3], StartKind::Shaped { .. }));
         // a prefix of a larger family is the smaller family
         assert_eq!(StartFamily::new(&p, 5).unwrap().kinds, a.kinds[..5]);
         let q = Params::builder().alpha(0.5).build().unwrap();

@@ -223,7 +223,7 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
 ///     Mesh of every inner solve.
 /// max_iter, tol : optional
 ///     Inner solver settings.
-/// method : {"sqp", "interior-point"}
+/// method : {"sqp", "interior-point"}, default "interior-point"
 ///     The inner solves' NLP solver (as in :func:`adsm.solve`).
 ///
 /// Returns
@@ -239,7 +239,7 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
 #[pyo3(signature = (
     reference = None, *, speed = 1.25, fit = None, bounds = None, metric = "r",
     starts = 3, iters_per_start = 40, k = 5e4, c = 2e4, alpha = 2.2e-4,
-    step_length = None, n_ds = 20, n_ss = 40, max_iter = None, tol = None, method = "sqp"
+    step_length = None, n_ds = 20, n_ss = 40, max_iter = None, tol = None, method = "interior-point"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit(

@@ -197,7 +197,7 @@ impl GridPlan {
 #[pyo3(signature = (
     k, c, alpha, speed, step_length = None, reference = None, n_ds = 20, n_ss = 40,
     max_iter = None, tol = None, active_set_rounds = None, warm = true, guard = "always",
-    method = "sqp"
+    method = "interior-point"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn grid_plan(

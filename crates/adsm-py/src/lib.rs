@@ -93,7 +93,7 @@ impl Solution {
         to_python(py, &self.inner.optima)
     }
 
-    /// SQP iterations taken.
+    /// Iterations taken (SQP or interior-point).
     #[getter]
     fn iterations(&self) -> usize {
         self.inner.info.iterations
@@ -460,7 +460,8 @@ impl Count {
     }
 }
 
-/// Solve one ADSM walking problem (trajectory optimization by SQP).
+/// Solve one ADSM walking problem by trajectory optimization (by default a primal–dual
+/// interior point on the NLP).
 ///
 /// The GIL is released while the core solves: solves in a thread pool run in
 /// parallel.
@@ -484,7 +485,7 @@ impl Count {
 ///     Earlier solution to warm-start from (any mesh; on the same mesh its
 ///     multipliers are reused too).
 /// max_iter : int, optional
-///     Maximal SQP iterations (default 1000).
+///     Maximal iterations (default 1000).
 /// tol : float, optional
 ///     Scaled KKT tolerance (default 1e-6).
 /// acceptable_tol : float, optional
@@ -499,17 +500,18 @@ impl Count {
 ///     LDLᵀ solve each) before the interior-point solver takes it; 0 turns it off
 ///     (default 8, at most 1000). Used where alpha > 0.
 /// verbose : bool, default False
-///     Print one line per SQP iteration to stderr.
+///     Print one line per iteration to stderr.
 /// raise_on_failure : bool, default False
 ///     Raise :class:`SolveError` instead of returning a solution that did not
 ///     converge.
 /// starts : int, default 1
-///     Starting points (the default guess, an alpha homotopy, shaped guesses),
+///     Starting points (the default guess, alpha and damping homotopies, the other
+///     method's solve, shaped guesses),
 ///     solved in parallel, the best kept; every distinct optimum is listed in
 ///     ``solution.optima``. With ``init`` the warm start is tried too. In [1, 256].
-/// method : {"sqp", "interior-point"}, default "sqp"
-///     The NLP solver: the SQP, or the primal–dual interior point on the NLP (one
-///     Newton step per iteration; where it fails, the SQP from the same start).
+/// method : {"sqp", "interior-point"}, default "interior-point"
+///     The NLP solver: the primal–dual interior point on the NLP (one Newton step
+///     per iteration; where it fails, the SQP from the same start), or the SQP.
 ///     ``solution.info["solved_by"]`` says which solver's result it is.
 ///
 /// Returns
@@ -549,7 +551,7 @@ pub(crate) fn method_arg(method: &str) -> PyResult<adsm_core::Method> {
     n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
     acceptable_tol = None, max_time = None, globalization = "filter", verbose = false,
     raise_on_failure = false, active_set_rounds = None, starts = 1, sensitivities = false,
-    method = "sqp"
+    method = "interior-point"
 ))]
 #[allow(clippy::too_many_arguments)]
 fn solve(

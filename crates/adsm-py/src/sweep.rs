@@ -363,7 +363,7 @@ pub(crate) fn run_settings(
 /// n_ds, n_ss : int, default 20, 40
 ///     Collocation intervals in double and single support, each in [2, 2000].
 /// max_iter : int, optional
-///     Maximal SQP iterations per solve (default 1000).
+///     Maximal iterations per solve (default 1000).
 /// segments : int, default 1
 ///     Split the values into this many independent contiguous chains (each starts
 ///     cold), run in parallel. Results depend on ``segments``, never on ``threads``.
@@ -373,9 +373,9 @@ pub(crate) fn run_settings(
 ///     Working sets each subproblem tries on the previous one's active set (one
 ///     LDLᵀ solve each) before the interior-point solver takes it; 0 turns it off
 ///     (default 8, at most 1000). Used where alpha > 0.
-/// method : {"sqp", "interior-point"}, default "sqp"
-///     The NLP solver: the SQP, or the primal–dual interior point on the NLP (one
-///     Newton step per iteration; where it fails, the SQP from the same start).
+/// method : {"sqp", "interior-point"}, default "interior-point"
+///     The NLP solver: the primal–dual interior point on the NLP (one Newton step
+///     per iteration; where it fails, the SQP from the same start), or the SQP.
 /// guard : {"always", "jumps"}, default "always"
 ///     When a warm point is also solved from the default guess: at every point (the
 ///     row keeps the lower J, so no point ends above its own cold solve; about twice
@@ -383,7 +383,7 @@ pub(crate) fn run_settings(
 ///     T_stance jumped (faster; a chain can then follow a worse branch of optima).
 /// starts : int, default 1
 ///     Starting points per cold solve (the default guess, alpha and damping
-///     homotopies, shaped guesses), solved in parallel, the best kept; above 1 the
+///     homotopies, the other method's solve, shaped guesses), solved in parallel, the best kept; above 1 the
 ///     single-start chain runs too and the backward pass becomes the smoothing pass
 ///     (every point re-solved from its neighbours' three best solutions until nothing
 ///     new is found), so no point ends above ``starts=1``. In [1, 256]. Results do
@@ -413,7 +413,7 @@ pub(crate) fn run_settings(
     param = "k", values = None, reference = None, warm = true, threads = None,
     progress = false, speed = 1.25, step_length = None, k = None, c = None,
     alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None,
-    guard = "always", active_set_rounds = None, starts = 1, method = "sqp"
+    guard = "always", active_set_rounds = None, starts = 1, method = "interior-point"
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(

@@ -239,17 +239,19 @@ def test_globalization_choice() -> None:
 
 
 def test_method_choice() -> None:
-    # The NLP interior point reaches the SQP's optimum on a Fig. 4 case, and says so.
+    # The NLP interior point (the default) reaches the SQP's optimum on a Fig. 4
+    # case, and says so.
     kw: Dict[str, Any] = dict(speed=1.25, k=5e4, c=2e4, alpha=2.2e-4)
-    sqp = adsm.solve(**kw)
-    ip = adsm.solve(method="interior-point", **kw)
+    sqp = adsm.solve(method="sqp", **kw)
+    ip = adsm.solve(**kw)
     assert sqp.converged and ip.converged
     assert abs(ip.J - sqp.J) <= 1e-6 * sqp.J
     assert ip.info["solved_by"] == "InteriorPoint"
     assert sqp.info["solved_by"] == "Sqp"
     assert ip.settings["method"] == "InteriorPoint"
-    res = adsm.sweep("k", values=[5e4, 5.5e4], c=2e4, alpha=2.2e-4, method="interior-point")
+    res = adsm.sweep("k", values=[5e4, 5.5e4], c=2e4, alpha=2.2e-4, method="sqp")
     assert all(r["status"] == "Converged" for r in res.rows)
+    assert all(s.info["solved_by"] == "Sqp" for s in res.solutions)
     with pytest.raises(ValueError, match="method"):
         adsm.solve(method="newton", **TINY)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="method"):
@@ -257,8 +259,8 @@ def test_method_choice() -> None:
 
 
 def test_active_set_rounds_choice() -> None:
-    # The active-set solve of the subproblems changes the cost, not the answer.
-    kw: Dict[str, Any] = dict(speed=1.0, k=4e4, c=1e4, n_ds=10, n_ss=20)
+    # The active-set solve of the SQP's subproblems changes the cost, not the answer.
+    kw: Dict[str, Any] = dict(speed=1.0, k=4e4, c=1e4, n_ds=10, n_ss=20, method="sqp")
     on = adsm.solve(**kw)
     off = adsm.solve(active_set_rounds=0, **kw)
     assert on.converged and off.converged
@@ -307,9 +309,10 @@ def test_exception_hierarchy() -> None:
 def test_gil_released_during_solve() -> None:
     """A Python thread counts while another thread is inside a solve.
 
-    With the GIL held for the whole solve (~0.2 s on the (40, 80) mesh with
-    max_iter=5; on the default mesh it now takes less than the 0.1 s this test
-    needs to tell), the counting thread could not run at all meanwhile.
+    With the GIL held for the whole solve (~0.2 s on the (80, 160) mesh with
+    max_iter=30, short of the 37 iterations it needs; coarser meshes take less than
+    the 0.1 s this test needs to tell), the counting thread could not run at all
+    meanwhile.
     """
     started = threading.Event()
     box: Dict[str, Any] = {}
@@ -317,7 +320,7 @@ def test_gil_released_during_solve() -> None:
     def work() -> None:
         started.set()
         t0 = time.perf_counter()
-        box["sol"] = adsm.solve(max_iter=5, n_ds=40, n_ss=80)
+        box["sol"] = adsm.solve(max_iter=30, n_ds=80, n_ss=160)
         box["elapsed"] = time.perf_counter() - t0
 
     worker = threading.Thread(target=work)
@@ -328,7 +331,7 @@ def test_gil_released_during_solve() -> None:
     while worker.is_alive():
         count += 1
     worker.join()
-    assert box["sol"].iterations == 5
+    assert box["sol"].iterations == 30
     assert box["elapsed"] > 0.1, "solve too fast to tell"
     # Counting runs at millions per second when free; with the GIL held it stops.
     assert count > 10_000, f"only {count} increments in {box['elapsed']:.2f} s"

@@ -76,14 +76,17 @@ def test_fit_recovers_a_generated_curve() -> None:
 
 
 def test_fit_method_choice() -> None:
-    """The inner solves by the NLP interior point recover the same generated curve."""
+    """The inner solves by the NLP interior point (the default) or the SQP recover
+    the same generated curve."""
     ref = generated(4.5e4, 2e3, 4e-4)
     kw: Dict[str, Any] = dict(speed=1.25, fit=("k",), c=2e3, alpha=4e-4, starts=1, iters_per_start=12, **SMALL)
-    ip = adsm.fit(ref, method="interior-point", **kw)
-    sol = ip.solution
-    assert sol is not None and sol.settings["method"] == "InteriorPoint"
-    assert ip.r > 0.9999
-    assert abs(ip.params["k"] / 4.5e4 - 1) < 0.05
+    for method, name in [(None, "InteriorPoint"), ("sqp", "Sqp")]:
+        extra: Dict[str, Any] = {} if method is None else dict(method=method)
+        res = adsm.fit(ref, **extra, **kw)
+        sol = res.solution
+        assert sol is not None and sol.settings["method"] == name
+        assert res.r > 0.9999
+        assert abs(res.params["k"] / 4.5e4 - 1) < 0.05
     with pytest.raises(ValueError, match="method"):
         adsm.fit(ref, method="newton", **kw)  # type: ignore[arg-type]
 

@@ -299,7 +299,9 @@ def test_gil_released_during_sweep() -> None:
     def work() -> None:
         started.set()
         t0 = time.perf_counter()
-        box["res"] = adsm.sweep("k", [4e4, 5e4], max_iter=5, threads=1)
+        # (80, 160) and 30 iterations: each solve ~0.2 s, so the sweep is long
+        # enough to tell
+        box["res"] = adsm.sweep("k", [4e4, 5e4], max_iter=30, n_ds=80, n_ss=160, threads=1)
         box["elapsed"] = time.perf_counter() - t0
 
     worker = threading.Thread(target=work)

@@ -6,8 +6,16 @@
 use super::Ipm;
 use crate::transcription::ConstraintEval;
 
-/// Bound push of the start (relative, and of the bounds' gap).
+/// Bound push of a cold start (relative, and of the bounds' gap; IPOPT's
+/// `bound_push`, `bound_frac`, `slack_bound_push`).
 const BOUND_PUSH: f64 = 1e-2;
+/// Bound push of a warm start (IPOPT's `warm_start_bound_push`, `warm_start_bound_frac`,
+/// `warm_start_slack_bound_push`): a warm start is a neighbour's solution, and the less
+/// it is moved off its active bounds the closer the run stays to that optimum's branch.
+const WARM_BOUND_PUSH: f64 = 1e-3;
+/// Smallest bound and slack multiplier of a warm start (IPOPT's
+/// `warm_start_mult_bound_push`).
+const WARM_MULT_PUSH: f64 = 1e-3;
 /// Bound multipliers kept within [μ/(κ_Σ·gap), κ_Σ·μ/gap].
 const KAPPA_SIGMA: f64 = 1e10;
 
@@ -68,6 +76,11 @@ impl Ipm<'_> {
         ev: &mut ConstraintEval,
     ) -> Point {
         let n = x.len();
+        let push_rel = if warm.is_some() {
+            WARM_BOUND_PUSH
+        } else {
+            BOUND_PUSH
+        };
         for i in 0..n {
             if self.fixed[i] {
                 x[i] = self.lo[i];
@@ -76,23 +89,23 @@ impl Ipm<'_> {
             let (l, u) = (self.lo[i], self.hi[i]);
             let gap = u - l;
             if l.is_finite() {
-                let push = (BOUND_PUSH * l.abs().max(1.0)).min(BOUND_PUSH * gap);
+                let push = (push_rel * l.abs().max(1.0)).min(push_rel * gap);
                 x[i] = x[i].max(l + push);
             }
             if u.is_finite() {
-                let push = (BOUND_PUSH * u.abs().max(1.0)).min(BOUND_PUSH * gap);
+                let push = (push_rel * u.abs().max(1.0)).min(push_rel * gap);
                 x[i] = x[i].min(u - push);
             }
         }
         self.constraints(&x, ev, false);
         let ne = self.ne;
-        let s: Vec<f64> = ev.c[ne..].iter().map(|c| (-c).max(BOUND_PUSH)).collect();
+        let s: Vec<f64> = ev.c[ne..].iter().map(|c| (-c).max(push_rel)).collect();
         let (lam, zl, zu) = match warm {
             Some((lam, zb)) => {
                 let zl = (0..n)
                     .map(|i| {
                         if self.finite_lo(i) {
-                            (-zb[i]).max(1e-2)
+                            (-zb[i]).max(WARM_MULT_PUSH)
                         } else {
                             0.0
                         }
@@ -101,7 +114,7 @@ impl Ipm<'_> {
                 let zu = (0..n)
                     .map(|i| {
                         if self.finite_hi(i) {
-                            zb[i].max(1e-2)
+                            zb[i].max(WARM_MULT_PUSH)
                         } else {
                             0.0
                         }
@@ -116,7 +129,7 @@ impl Ipm<'_> {
             ),
         };
         let v = match warm {
-            Some((lam, _)) => lam[ne..].iter().map(|l| l.max(1e-2)).collect(),
+            Some((lam, _)) => lam[ne..].iter().map(|l| l.max(WARM_MULT_PUSH)).collect(),
             None => vec![1.0; s.len()],
         };
         Point {

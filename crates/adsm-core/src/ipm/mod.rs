@@ -19,7 +19,9 @@ mod line_search;
 mod newton;
 
 use crate::linalg::Entries;
-use crate::sqp::{Filter, Kkt, Method, Settings, SolveInfo, Sqp, SqpOutput, Status, Stop};
+use crate::sqp::{
+    Filter, IterTrace, Kkt, Method, Settings, SolveInfo, Sqp, SqpOutput, Status, Stop,
+};
 use crate::transcription::{ConstraintEval, NormModel, Transcription};
 use barrier_update::{BarrierUpdate, Mode, Quality};
 use iterate::{Point, Step};
@@ -99,6 +101,18 @@ impl<'a> Ipm<'a> {
         let st = self.settings;
         let (n, m, ne) = (xs.len(), tr.n_rows(), self.ne);
         let mut ev = ConstraintEval::default();
+        if let Some((lam, zb)) = &warm {
+            // a warm start that passes the KKT test already is the answer, as in the
+            // SQP (the barrier's push off the bounds would only move it away)
+            self.constraints(&xs, &mut ev, true);
+            let grad = tr.objective_gradient(&xs);
+            self.info.objective_evals += 1;
+            let kkt = self.sqp.kkt(&xs, &grad, &ev, lam, zb);
+            if kkt.feas <= st.tol && kkt.stat <= st.tol && kkt.compl <= st.tol {
+                let (lam, zb) = (lam.clone(), zb.clone());
+                return self.finish(Status::Converged, xs, lam, zb, &kkt, &ev, 0, 0, t0);
+            }
+        }
         let mut p = self.start(xs, warm.as_ref(), &mut ev);
         let mut mu = MU_INIT;
         let mu_min = MU_MIN_REL * st.tol;
@@ -242,30 +256,68 @@ impl<'a> Ipm<'a> {
                     if fixed_mode { "fixed" } else { "free" }
                 );
             }
+            self.info.trace.push(IterTrace {
+                f,
+                feasibility: kkt.feas,
+                stationarity: kkt.stat,
+                penalty: mu,
+                step: accepted.a,
+                qp_iterations: 1,
+            });
             self.take_step(&mut p, &d, accepted, mu);
             self.constraints(&p.x, &mut ev, true);
             iter += 1;
         };
         let grad = tr.objective_gradient(&p.x);
         let zb = self.net_bounds(&p, &self.lagrangian_gradient(&p, &grad, &ev));
-        self.info.iterations = iter;
-        self.info.constraint_violation = last_kkt.feas;
-        self.info.stationarity = last_kkt.stat;
-        self.info.complementarity = last_kkt.compl;
+        let factorizations = newton.as_ref().map_or(0, |nw| nw.factorizations);
+        self.finish(
+            status,
+            p.x,
+            p.lam,
+            zb,
+            &last_kkt,
+            &ev,
+            iter,
+            factorizations,
+            t0,
+        )
+    }
+
+    /// The run's output at `xs` with multipliers `lam` and `zb` (net bounds): its
+    /// measures from `kkt` and the constraints `ev` there.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        mut self,
+        status: Status,
+        xs: Vec<f64>,
+        lam: Vec<f64>,
+        zb: Vec<f64>,
+        kkt: &Kkt,
+        ev: &ConstraintEval,
+        iterations: usize,
+        factorizations: usize,
+        t0: Instant,
+    ) -> SqpOutput {
+        let tr = self.tr;
+        self.info.iterations = iterations;
+        self.info.constraint_violation = kkt.feas;
+        self.info.stationarity = kkt.stat;
+        self.info.complementarity = kkt.compl;
         let (_, worst) = self.sqp.viol_inf(&ev.c);
         if !ev.c.is_empty() {
             self.info.worst_constraint = tr.rows[worst].describe();
             self.info.worst_violation_unit = tr.rows[worst].unit().into();
             let c = ev.c[worst];
-            let v = if worst < ne { c.abs() } else { c.max(0.0) };
+            let v = if worst < self.ne { c.abs() } else { c.max(0.0) };
             self.info.worst_violation_physical = v * tr.row_scale[worst];
         }
-        self.info.inertia_tests = newton.as_ref().map_or(0, |nw| nw.factorizations);
+        self.info.inertia_tests = factorizations;
         self.info.times.total = t0.elapsed().as_secs_f64();
         SqpOutput {
             stop: Stop::Done(status),
-            xs: p.x,
-            lam: p.lam,
+            xs,
+            lam,
             zb,
             info: self.info,
         }

@@ -125,8 +125,9 @@ pub struct SolveInfo {
     pub rescales: usize,
     /// The solver whose result this is: the SQP, or the NLP interior point (where
     /// `Method::InteriorPoint` was asked for and it converged; where it did not, the
-    /// SQP's result, with both solvers' counters).
-    #[serde(default)]
+    /// SQP's result, with both solvers' counters). Files written before the field
+    /// read as the SQP's.
+    #[serde(default = "Method::before_field")]
     pub solved_by: Method,
     /// Per-iteration record of the accepted steps (not written to files; the golden
     /// traces of `tests/golden.rs` compare it bit for bit).
@@ -159,7 +160,9 @@ impl std::ops::DerefMut for Trace {
     }
 }
 
-/// One accepted SQP iteration: the values at its start point and the step it took.
+/// One accepted iteration: the values at its start point and the step it took (of
+/// the SQP; of the NLP interior point with its barrier parameter μ as `penalty` and
+/// one Newton step as `qp_iterations`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct IterTrace {
     /// Scaled objective f̃ at the iteration's start point.
@@ -168,7 +171,7 @@ pub struct IterTrace {
     pub feasibility: f64,
     /// Scaled stationarity there.
     pub stationarity: f64,
-    /// Merit penalty ν of the line search.
+    /// Merit penalty ν of the line search (the interior point: μ of the step).
     pub penalty: f64,
     /// Accepted step length t.
     pub step: f64,

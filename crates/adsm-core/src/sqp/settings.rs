@@ -17,11 +17,21 @@ pub enum Globalization {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Method {
     /// The SQP with convexified models and interior-point subproblems (`crate::sqp`).
-    #[default]
     Sqp,
     /// A primal–dual interior point on the NLP itself, one Newton step per iteration
-    /// (`crate::ipm`; no rescaling restarts, no active-set or trust-box settings).
+    /// (`crate::ipm`; no rescaling restarts, no active-set or trust-box settings). The
+    /// default: where it stalls, the SQP solves the problem ([`crate::solve`](fn@crate::solve)).
+    #[default]
     InteriorPoint,
+}
+
+impl Method {
+    /// The method of settings written before the field existed (the SQP was the only
+    /// one), so that an old checkpoint is not taken for an interior-point run, nor an
+    /// old solution for the interior point's.
+    pub(crate) fn before_field() -> Method {
+        Method::Sqp
+    }
 }
 
 /// SQP settings; build with [`Settings::builder`] (validated) or use the default.
@@ -61,8 +71,8 @@ pub struct Settings {
     /// Step acceptance: filter (default) or ℓ1 merit only.
     #[serde(default)]
     pub globalization: Globalization,
-    /// The NLP solver: the SQP (default) or the interior point on the NLP.
-    #[serde(default)]
+    /// The NLP solver: the interior point on the NLP (default) or the SQP.
+    #[serde(default = "Method::before_field")]
     pub method: Method,
     /// Print one line per iteration to stderr.
     pub verbose: bool,
@@ -82,7 +92,7 @@ impl Default for Settings {
             active_set_rounds: default_active_set_rounds(),
             armijo: 1e-4,
             globalization: Globalization::Filter,
-            method: Method::Sqp,
+            method: Method::InteriorPoint,
             verbose: false,
         }
     }

@@ -2,7 +2,7 @@
 //! counters of the run, and the subproblem solvers it uses.
 
 use super::info::SolveInfo;
-use super::settings::Settings;
+use super::settings::{Method, Settings};
 use crate::qp::{default_chain, SolverChain};
 use crate::transcription::{Transcription, JF_EPS};
 
@@ -72,7 +72,10 @@ impl<'a> Sqp<'a> {
             jf_ref,
             cone_w: p.alpha * jf_ref / tr.scales.obj,
             sqrt_eps: JF_EPS.sqrt() / jf_ref,
-            info: SolveInfo::default(),
+            info: SolveInfo {
+                solved_by: Method::Sqp,
+                ..SolveInfo::default()
+            },
             stop_for_rescale: false,
             seed_subproblems: false,
             qp_chain: default_chain,

@@ -266,7 +266,7 @@ fn chain(
         forward_pass(ctx, range, shared)?
     };
     if spec.warm && spec.starts > 1 {
-        smooth_pass(spec, &mut rows, settings, reference)?;
+        smooth_pass(&mut rows, settings, reference)?;
     } else if spec.warm {
         backward_pass(ctx, &mut rows)?;
     }
@@ -489,9 +489,35 @@ pub(super) fn replaces(b: &Solution, cur: &SweepRow) -> bool {
     b.status.is_success() && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs())
 }
 
+/// Take the re-solve `b` of `row` (from `start`, `tb` s) into it: one more attempt,
+/// its optimum recorded, and its solution where it [`replaces`] the row's (the row's
+/// retry, attempts and optima kept); whether it did. The backward pass, the
+/// smoothing pass and the spread of shared points all take their re-solves so.
+pub(super) fn take_resolve(
+    row: &mut SweepRow,
+    b: Solution,
+    tb: f64,
+    start: Start,
+    reference: Option<&Reference>,
+) -> bool {
+    record(&mut row.optima, &b, &start.to_string());
+    row.attempts.push(attempt(start, &b, tb));
+    if !replaces(&b, row) {
+        row.total_iterations += b.info.iterations;
+        row.time += tb;
+        return false;
+    }
+    let optima = std::mem::take(&mut row.optima);
+    let attempts = std::mem::take(&mut row.attempts);
+    let retry = row.retry.clone();
+    *row = make_row(row.param, row.value, b, start, retry, attempts, reference);
+    row.optima = optima;
+    true
+}
+
 /// The backward (next-neighbour) pass of the continuation policy, in place.
 fn backward_pass(ctx: Ctx, rows: &mut [SweepRow]) -> Result<(), AdsmError> {
-    let (spec, reference) = (ctx.spec, ctx.reference);
+    let reference = ctx.reference;
     let n = rows.len();
     let mut improved_next = false;
     for i in (0..n.saturating_sub(1)).rev() {
@@ -503,32 +529,7 @@ fn backward_pass(ctx: Ctx, rows: &mut [SweepRow]) -> Result<(), AdsmError> {
         }
         let p = rows[i].solution.params.clone();
         let (b, tb) = ctx.solve(&p, Some(&next.solution))?;
-        let cur = &rows[i];
-        let wins = replaces(&b, cur);
-        let mut attempts = cur.attempts.clone();
-        attempts.push(attempt(Start::NextNeighbour, &b, tb));
-        let mut optima = cur.optima.clone();
-        record(&mut optima, &b, &Start::NextNeighbour.to_string());
-        if wins {
-            let retry = cur.retry.clone();
-            rows[i] = make_row(
-                spec.param,
-                cur.value,
-                b,
-                Start::NextNeighbour,
-                retry,
-                attempts,
-                reference,
-            );
-            rows[i].optima = optima;
-            improved_next = true;
-        } else {
-            let row = &mut rows[i];
-            row.optima = optima;
-            row.total_iterations += b.info.iterations;
-            row.time += tb;
-            row.attempts = attempts;
-        }
+        improved_next = take_resolve(&mut rows[i], b, tb, Start::NextNeighbour, reference);
     }
     Ok(())
 }

@@ -46,7 +46,9 @@
 //!
 //! Sweeps run together (`adsm sweep --table1`) that hold the same problem (Table 1's
 //! k = 5e4, c = 100, alpha = 0 is in the stiffness and the weight sweep) give it the
-//! best solution any of them reached (`shared.rs`).
+//! best solution any of them reached (`shared.rs`); in a continuation sweep its
+//! neighbours are then re-solved from it, outwards, while that lowers their J
+//! (`spread.rs`).
 //!
 //! # Determinism
 //!
@@ -57,7 +59,8 @@
 //! Files: `spec.rs` (what to sweep), `rows.rs` (what a sweep returns), `chain.rs` (the
 //! continuation of one chain), `smooth.rs` (the smoothing pass of a multi-start
 //! sweep), `checkpoint.rs`, `run.rs` (chains in parallel), `shared.rs` (points
-//! several sweeps of a run share), `output.rs` (the files of a run).
+//! several sweeps of a run share), `spread.rs` (a shared solution re-solved along its
+//! sweep), `output.rs` (the files of a run).
 //!
 //! The policies measured against each other: `docs/solver.md`, section Sweeps.
 
@@ -71,6 +74,7 @@ mod shared;
 mod single_start;
 mod smooth;
 mod spec;
+mod spread;
 
 pub use chain::{jump, BACKWARD_GAIN, J_JUMP_REL, TIME_JUMP_S};
 pub use checkpoint::Checkpoint;

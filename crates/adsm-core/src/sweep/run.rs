@@ -8,6 +8,7 @@ use super::shared::share_identical_points;
 use super::single_start::DefaultSolves;
 use super::spec::Guard;
 use super::spec::SweepSpec;
+use super::spread::spread_shared;
 use crate::error::{AdsmError, Range};
 use crate::reference::Reference;
 use crate::sqp::Settings;
@@ -74,7 +75,8 @@ pub fn run_sweeps_checkpointed(
         results[*j].rows.extend(rows?);
     }
     let refs: Vec<Option<&Reference>> = jobs.iter().map(|(_, r)| r.as_ref()).collect();
-    share_identical_points(&mut results, &refs);
+    let changed = share_identical_points(&mut results, &refs);
+    spread_shared(&mut results, &changed, settings, &refs)?;
     Ok(results)
 }
 

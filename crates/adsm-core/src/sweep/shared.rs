@@ -14,8 +14,13 @@ use crate::multistart::merge;
 use crate::reference::Reference;
 
 /// Share the best solution among the rows of `results` (one per job of `jobs`'
-/// references) whose problems are the same.
-pub(super) fn share_identical_points(results: &mut [SweepResult], refs: &[Option<&Reference>]) {
+/// references) whose problems are the same: the (sweep, row) indices of the rows
+/// that took another sweep's solution, in order.
+pub(super) fn share_identical_points(
+    results: &mut [SweepResult],
+    refs: &[Option<&Reference>],
+) -> Vec<(usize, usize)> {
+    let mut changed = Vec::new();
     let at: Vec<(usize, usize)> = results
         .iter()
         .enumerate()
@@ -66,10 +71,13 @@ pub(super) fn share_identical_points(results: &mut [SweepResult], refs: &[Option
                 shared.time = row.time;
                 shared.total_iterations = row.total_iterations;
                 results[j].rows[i] = shared;
+                changed.push((j, i));
             }
             results[j].rows[i].optima = optima.clone();
         }
     }
+    changed.sort_unstable();
+    changed
 }
 
 #[cfg(test)]
@@ -153,7 +161,8 @@ mod tests {
                 ],
             ),
         ];
-        share_identical_points(&mut results, &[None, None]);
+        let changed = share_identical_points(&mut results, &[None, None]);
+        assert_eq!(changed, vec![(1, 0), (1, 1)]);
         let (k, a) = (&results[0].rows, &results[1].rows);
         assert_eq!(k[0].j, good.j);
         assert_eq!(k[0].start, Start::Neighbour);

@@ -23,13 +23,12 @@
 
 #[cfg(doc)]
 use super::chain::BACKWARD_GAIN;
-use super::chain::{attempt, make_row, replaces, timed_solve};
+use super::chain::{take_resolve, timed_solve};
 use super::rows::{Start, SweepRow};
-use super::spec::SweepSpec;
 use crate::error::AdsmError;
+use crate::multistart::same_optimum;
 #[cfg(doc)]
 use crate::multistart::DISTINCT_REL;
-use crate::multistart::{record, same_optimum};
 use crate::reference::Reference;
 use crate::solution::Solution;
 use crate::sqp::Settings;
@@ -76,7 +75,6 @@ fn enter(beam: &mut Vec<Member>, b: &Solution, next_id: &mut usize) -> bool {
 
 /// The smoothing pass over one chain's rows, in place.
 pub(super) fn smooth_pass(
-    spec: &SweepSpec,
     rows: &mut [SweepRow],
     settings: &Settings,
     reference: Option<&Reference>,
@@ -126,19 +124,8 @@ pub(super) fn smooth_pass(
             for (id, r) in ids.into_iter().zip(solved) {
                 tried.insert((i, id));
                 let (b, tb) = r?;
-                let cur = &mut rows[i];
-                record(&mut cur.optima, &b, &start.to_string());
-                cur.attempts.push(attempt(start, &b, tb));
                 changed |= enter(&mut beams[i], &b, &mut next_id);
-                if replaces(&b, cur) {
-                    let (retry, attempts) = (cur.retry.clone(), cur.attempts.clone());
-                    let optima = std::mem::take(&mut cur.optima);
-                    *cur = make_row(spec.param, cur.value, b, start, retry, attempts, reference);
-                    cur.optima = optima;
-                } else {
-                    cur.total_iterations += b.info.iterations;
-                    cur.time += tb;
-                }
+                take_resolve(&mut rows[i], b, tb, start, reference);
             }
         }
         if !changed {

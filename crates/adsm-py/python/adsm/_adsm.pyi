@@ -49,7 +49,7 @@ class Solution:
         plain solve)."""
     @property
     def iterations(self) -> int:
-        """SQP iterations taken."""
+        """Iterations taken (SQP or interior-point)."""
     @property
     def J(self) -> float:
         """Objective J = (1 - alpha)·J_w + alpha·J_f."""
@@ -169,7 +169,7 @@ def solve(
     active_set_rounds: Optional[int] = None,
     starts: int = 1,
     sensitivities: bool = False,
-    method: Literal["sqp", "interior-point"] = "sqp",
+    method: Literal["sqp", "interior-point"] = "interior-point",
 ) -> Solution:
     """Solve one ADSM walking problem; releases the GIL while solving."""
 
@@ -230,7 +230,7 @@ def fit(
     n_ss: int = 40,
     max_iter: Optional[int] = None,
     tol: Optional[float] = None,
-    method: Literal["sqp", "interior-point"] = "sqp",
+    method: Literal["sqp", "interior-point"] = "interior-point",
 ) -> FitResult:
     """Fit k, c, alpha to a vGRF curve; releases the GIL while fitting."""
 
@@ -357,7 +357,7 @@ def sweep(
     guard: Literal["always", "jumps"] = "always",
     active_set_rounds: Optional[int] = None,
     starts: int = 1,
-    method: Literal["sqp", "interior-point"] = "sqp",
+    method: Literal["sqp", "interior-point"] = "interior-point",
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""
 
@@ -393,6 +393,6 @@ def grid_plan(
     active_set_rounds: Optional[int] = None,
     warm: bool = True,
     guard: str = "always",
-    method: str = "sqp",
+    method: str = "interior-point",
 ) -> GridPlan:
     """Validate a grid; InvalidParameterError naming the bad value."""

@@ -191,7 +191,7 @@ def grid(
     active_set_rounds: Optional[int] = None,
     warm: bool = True,
     guard: str = "always",
-    method: str = "sqp",
+    method: str = "interior-point",
     threads: Optional[int] = None,
     client: Any = None,
     progress: bool = False,
