@@ -5,8 +5,8 @@
 use adsm::check::recheck;
 use adsm::multistart::{solve_starts, DISTINCT_REL, RECHECK_TOL};
 use adsm::sweep::{
-    no_progress, run_sweep, summary_csv, with_threads, SweepParam, SweepResult, SweepSpec,
-    BACKWARD_GAIN,
+    no_progress, run_sweep, summary_csv, with_threads, Start, SweepParam, SweepResult, SweepSpec,
+    BACKWARD_GAIN, PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
 };
 use adsm::{AdsmError, Params, Settings, Solution};
 
@@ -175,6 +175,24 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
         );
         assert!(recheck(&row.solution).max_scaled <= RECHECK_TOL);
     }
+    // the smoothing pass's perturbation stage: each point with enough optima found is
+    // re-solved from PERTURBATIONS perturbations by both methods, per stage
+    let perturbed: Vec<usize> = a
+        .rows
+        .iter()
+        .map(|r| {
+            r.attempts
+                .iter()
+                .filter(|t| t.start == Start::Perturbed)
+                .count()
+        })
+        .collect();
+    for (row, &n) in a.rows.iter().zip(&perturbed) {
+        assert_eq!(n % (2 * PERTURBATIONS as usize), 0, "{n}");
+        assert!(n <= 2 * PERTURBATIONS as usize * PERTURB_STAGES);
+        assert!(n == 0 || row.optima.len() >= PERTURB_MIN_OPTIMA);
+    }
+    assert!(perturbed.iter().any(|&n| n > 0), "{perturbed:?}");
     // files written before `optima` existed still read
     let mut v = serde_json::to_value(&a.rows[0]).unwrap();
     v.as_object_mut().unwrap().remove("optima");

@@ -31,6 +31,7 @@ pub(crate) mod linalg;
 pub mod model;
 pub mod multistart;
 pub mod params;
+pub mod perturb;
 pub(crate) mod qp;
 pub mod reference;
 #[cfg(test)]

@@ -115,28 +115,27 @@ impl FamilySolves {
 
 /// Solve `p` from each of its `n` starts, in parallel on the current rayon pool.
 pub fn solve_family(p: &Params, settings: &Settings, n: usize) -> Result<FamilySolves, AdsmError> {
-    solve_family_with(p, settings, n, &|| {
-        let t0 = std::time::Instant::now();
-        let s = StartFamily::solve(p, settings, StartKind::Default)?;
-        Ok((s, t0.elapsed().as_secs_f64()))
-    })
+    solve_family_with(p, settings, n, &|_| None)
 }
 
-/// The solve of the default guess with its wall time (s).
-pub type DefaultSolve<'a> = dyn Fn() -> Result<(Solution, f64), AdsmError> + Sync + 'a;
+/// A start's solve (with its wall time, s) that a caller holds already, or shares
+/// with another part of its run; None: the start is solved here.
+pub type KnownSolve<'a> =
+    dyn Fn(StartKind) -> Option<Result<(Solution, f64), AdsmError>> + Sync + 'a;
 
-/// [`solve_family`] with start 0 (the default guess) from `default`, so that a caller
-/// holding that solve already (a sweep's single-start chain) does not repeat it.
+/// [`solve_family`] with the solves `known` gives taken from it, so that a caller
+/// holding them already (a sweep's single-start chains: the default guess by the
+/// settings' method and by the other one) does not repeat them.
 pub fn solve_family_with(
     p: &Params,
     settings: &Settings,
     n: usize,
-    default: &DefaultSolve,
+    known: &KnownSolve,
 ) -> Result<FamilySolves, AdsmError> {
     let family = StartFamily::new(p, n)?;
     let one = |&k: &StartKind| {
-        if k == StartKind::Default {
-            let (s, t) = default()?;
+        if let Some(r) = known(k) {
+            let (s, t) = r?;
             return Ok((k, s, t));
         }
         let t0 = std::time::Instant::now();

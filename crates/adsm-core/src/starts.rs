@@ -24,7 +24,7 @@ use crate::guess::{shaped_guess, DEFAULT_TDS_FRACTION};
 use crate::params::Params;
 use crate::solution::Solution;
 use crate::solve::{solve, solve_from_point};
-use crate::sqp::{Method, Settings};
+use crate::sqp::Settings;
 use crate::transcription::Transcription;
 
 /// Largest accepted number of starts per problem.
@@ -118,8 +118,9 @@ pub fn validate_starts(n: usize) -> Result<(), AdsmError> {
     Ok(())
 }
 
-/// SplitMix64: the seeded generator of the drawn shapes.
-fn splitmix(mut z: u64) -> u64 {
+/// SplitMix64: the seeded generator of the drawn shapes (and of
+/// [`crate::perturb`]'s noise).
+pub(crate) fn splitmix(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -127,7 +128,7 @@ fn splitmix(mut z: u64) -> u64 {
 }
 
 /// A uniform number in [0, 1) from a 64-bit word.
-fn unit(z: u64) -> f64 {
+pub(crate) fn unit(z: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
@@ -171,10 +172,7 @@ impl StartFamily {
             StartKind::Default => solve(p, settings, None),
             StartKind::OtherMethod => {
                 let mut other = settings.clone();
-                other.method = match settings.method {
-                    Method::InteriorPoint => Method::Sqp,
-                    Method::Sqp => Method::InteriorPoint,
-                };
+                other.method = settings.method.other();
                 solve(p, &other, None)
             }
             StartKind::AlphaHomotopy => {

@@ -82,7 +82,10 @@ impl SweepResult {
     /// ``T_DS``, ``T_stance``, ``peak_vgrf`` (float), ``n_peaks`` (int), ``r`` and
     /// ``rmse`` (float, or None when undefined), ``time`` (s, all attempts),
     /// ``start`` (``"cold"``, ``"neighbour"`` or ``"next_neighbour"``: where the kept
-    /// solve started; ``"family_I"``: start I of a multi-start family), ``retry``
+    /// solve started; ``"family_I"``: start I of a multi-start family;
+    /// ``"perturbed"``: a seeded perturbation of the point's kept solution in a
+    /// multi-start sweep's smoothing pass; ``"shared_P"``: the same problem's solution
+    /// in sweep P of the run), ``retry``
     /// (None, ``"warm_failed"``, ``"jump: ..."`` or ``"always"``: why a warm-started
     /// point was also solved cold) and ``optima`` (the distinct local optima found at
     /// the point, as in :attr:`Solution.optima`).

@@ -32,6 +32,14 @@ impl Method {
     pub(crate) fn before_field() -> Method {
         Method::Sqp
     }
+
+    /// The other method: the SQP for the interior point, and the other way round.
+    pub fn other(self) -> Method {
+        match self {
+            Method::InteriorPoint => Method::Sqp,
+            Method::Sqp => Method::InteriorPoint,
+        }
+    }
 }
 
 /// SQP settings; build with [`Settings::builder`] (validated) or use the default.

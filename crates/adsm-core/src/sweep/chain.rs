@@ -15,6 +15,7 @@ use crate::solution::Optimum;
 use crate::solution::Solution;
 use crate::solve::solve;
 use crate::sqp::Settings;
+use crate::starts::StartKind;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -104,22 +105,35 @@ pub(super) fn make_row(
 }
 
 /// A point's cold solve: the best of its `starts` start family (start 0, the default
-/// guess, alone when `starts` = 1; from cell `shared` where given), every start's
+/// guess, alone when `starts` = 1; from cell `shared` where given, and its
+/// other-method start from the same cell of `ctx.other_defaults`), every start's
 /// attempt, and the optima found.
 pub(super) fn cold_solve(
     ctx: Ctx,
     p: &Params,
     shared: Option<(&DefaultSolves, usize)>,
 ) -> Result<(Solution, Start, Vec<Attempt>, Vec<Optimum>), AdsmError> {
-    let default = || -> Result<(Solution, f64), AdsmError> {
+    let mut other = ctx.settings.clone();
+    other.method = ctx.settings.method.other();
+    let known = |kind: StartKind| -> Option<Result<(Solution, f64), AdsmError>> {
         // an error (invalid input) is not kept: it is computed again, and returned
-        let cell = shared.map(|(d, k)| d.get(k, || ctx.solve(p, None).ok()));
-        match cell {
-            Some(Some(v)) => Ok(v),
-            _ => ctx.solve(p, None),
+        let from = |cells: &DefaultSolves,
+                    k: usize,
+                    solve: &dyn Fn() -> Result<(Solution, f64), AdsmError>| {
+            match cells.get(k, || solve().ok()) {
+                Some(v) => Ok(v),
+                None => solve(),
+            }
+        };
+        match (kind, shared) {
+            (StartKind::Default, Some((d, k))) => Some(from(d, k, &|| ctx.solve(p, None))),
+            (StartKind::OtherMethod, Some((_, k))) => ctx
+                .other_defaults
+                .map(|d| from(d, k, &|| timed_solve(p, &other, None))),
+            _ => None,
         }
     };
-    let fam = solve_family_with(p, ctx.settings, ctx.spec.starts, &default)?;
+    let fam = solve_family_with(p, ctx.settings, ctx.spec.starts, &known)?;
     let optima = fam.optima();
     let attempts = fam
         .solves
@@ -133,8 +147,9 @@ pub(super) fn cold_solve(
 }
 
 /// Run one chain (points `range` of `spec`): the forward pass, then the backward
-/// pass, or, where `starts` > 1, the single-start chain beside the forward pass, its
-/// rows merged in ([`merge_single_start`]), and the smoothing pass. With `gated`, as
+/// pass, or, where `starts` > 1, the single-start chains (by the settings' method and
+/// by the other one) beside the forward pass, their rows merged in
+/// ([`merge_single_start`]), and the smoothing pass. With `gated`, as
 /// one chain of a scheduled run (its solves through the gate, its default-guess
 /// solves in the cells the run's helpers fill).
 pub(super) fn run_chain(
@@ -153,6 +168,7 @@ pub(super) fn run_chain(
         progress,
         checkpoint,
         gate: gated.map(|g| (g.gate, g.chain)),
+        other_defaults: None,
     };
     chain(ctx, range, gated.and_then(|g| g.defaults))
 }
@@ -177,6 +193,9 @@ pub(super) struct Ctx<'a> {
     progress: Progress<'a>,
     checkpoint: Option<&'a Checkpoint>,
     gate: Option<(&'a Gate, usize)>,
+    /// A multi-start forward pass's cells of the other method's default-guess solves,
+    /// shared with the other-method single-start chain beside it.
+    other_defaults: Option<&'a DefaultSolves>,
 }
 
 impl Ctx<'_> {
@@ -245,12 +264,33 @@ fn chain(
             checkpoint: single_cp.as_ref(),
             ..ctx
         };
-        let (rows, plain) = rayon::join(
-            || forward_pass(ctx, range.clone(), Some(&defaults)),
-            || chain(single_ctx, range.clone(), Some(&defaults)),
+        // and the single-start chain by the other method (at alpha = 0 the two
+        // methods' continuations follow different branches of optima)
+        let mut other_settings = settings.clone();
+        other_settings.method = settings.method.other();
+        let other_cp = checkpoint.map(Checkpoint::other_method);
+        let other_ctx = Ctx {
+            settings: &other_settings,
+            checkpoint: other_cp.as_ref(),
+            ..single_ctx
+        };
+        let other_defaults = DefaultSolves::new(range.len());
+        let forward_ctx = Ctx {
+            other_defaults: Some(&other_defaults),
+            ..ctx
+        };
+        let (rows, (plain, other)) = rayon::join(
+            || forward_pass(forward_ctx, range.clone(), Some(&defaults)),
+            || {
+                rayon::join(
+                    || chain(single_ctx, range.clone(), Some(&defaults)),
+                    || chain(other_ctx, range.clone(), Some(&other_defaults)),
+                )
+            },
         );
         let mut rows = rows?;
         merge_single_start(&mut rows, plain?);
+        merge_single_start(&mut rows, other?);
         rows
     } else if spec.warm && spec.guard == Guard::Always && shared.is_none() && ctx.gate.is_none() {
         // Every point's default-guess solve depends on nothing in the chain: they

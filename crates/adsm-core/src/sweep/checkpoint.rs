@@ -95,6 +95,14 @@ impl Checkpoint {
         }
     }
 
+    /// The checkpoints of the single-start chain by the other method that a
+    /// multi-start sweep runs beside its own (`checkpoint/starts-1-other-method/`).
+    pub(super) fn other_method(&self) -> Checkpoint {
+        Checkpoint {
+            dir: self.dir.join("starts-1-other-method"),
+        }
+    }
+
     /// The checkpoint directory.
     pub fn dir(&self) -> &Path {
         &self.dir

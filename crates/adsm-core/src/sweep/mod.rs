@@ -37,9 +37,11 @@
 //! solved cold once, with no backward pass.
 //!
 //! With `starts` > 1 ([`SweepSpec::starts`]) every cold solve is the best of the
-//! point's start family ([`crate::starts`], solved in parallel), and the backward
-//! pass becomes the smoothing pass (`smooth.rs`): every point re-solved from both
-//! neighbours' kept solutions until nothing improves. Each row lists the distinct
+//! point's start family ([`crate::starts`], solved in parallel), the single-start
+//! chains by both methods run beside the forward pass, and the backward pass becomes
+//! the smoothing pass (`smooth.rs`): every point re-solved from both neighbours' best
+//! solutions until nothing improves, then from seeded perturbations of its own
+//! ([`crate::perturb`]), and from its neighbours again. Each row lists the distinct
 //! optima found over all its attempts ([`SweepRow::optima`]).
 //!
 //! A point never aborts the sweep: a failed solve is a row with its status.
@@ -84,6 +86,9 @@ pub use output::{
 };
 pub use rows::{no_progress, Attempt, PointEvent, Progress, Retry, Start, SweepResult, SweepRow};
 pub use run::{run_sweep, run_sweeps, run_sweeps_checkpointed, with_threads};
+pub use smooth::{
+    BEAM_WIDTH, MAX_SMOOTH_ROUNDS, PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
+};
 pub use spec::{
     table1_base, table1_held, table1_values, Guard, SweepParam, SweepSpec, FIG4_CASES,
     TABLE1_SPEED, TABLE1_STEP_LENGTH,

@@ -22,6 +22,9 @@ pub enum Start {
     /// The same problem in another sweep of the run, whose solution was better
     /// (`shared.rs`).
     SharedPoint(SweepParam),
+    /// A seeded perturbation of the point's own kept solution (the smoothing pass;
+    /// [`crate::perturb`]).
+    Perturbed,
 }
 
 impl Start {
@@ -41,6 +44,7 @@ impl std::fmt::Display for Start {
             Start::Cold => "cold",
             Start::Neighbour => "neighbour",
             Start::NextNeighbour => "next_neighbour",
+            Start::Perturbed => "perturbed",
             Start::Family(i) => return write!(f, "family_{i}"),
             Start::SharedPoint(p) => return write!(f, "shared_{p}"),
         })

@@ -1,6 +1,7 @@
-//! The single-start chain that a multi-start sweep (`starts` > 1) runs beside its own
-//! forward pass: the default-guess solves the two chains share, and the merge of its
-//! rows, so that no point of a multi-start sweep ends above the `--starts 1` sweep's.
+//! The single-start chains that a multi-start sweep (`starts` > 1) runs beside its own
+//! forward pass (by the settings' method and by the other one): the default-guess
+//! solves a chain shares with the forward pass, and the merge of its rows, so that no
+//! point of a multi-start sweep ends above the `--starts 1` sweep's.
 
 use super::chain::replaces;
 use super::rows::SweepRow;

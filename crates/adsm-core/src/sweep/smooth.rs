@@ -12,8 +12,18 @@
 //! [`BACKWARD_GAIN`] relative, or succeeds where the point had failed. A point is
 //! solved from each beam member once (the forward pass counts as solved from the
 //! previous point's kept solution), so a round in which no beam changes ends the
-//! pass. Every re-solve's optimum is recorded in the point's `optima`. At most
+//! rounds. Every re-solve's optimum is recorded in the point's `optima`. At most
 //! [`MAX_SMOOTH_ROUNDS`] rounds.
+//!
+//! Then a **perturbation stage** (at most [`PERTURB_STAGES`]): every converged point
+//! that has shown at least [`PERTURB_MIN_OPTIMA`] distinct optima is re-solved from
+//! [`PERTURBATIONS`] seeded perturbations of its kept solution
+//! ([`crate::perturb`]), each by both methods, all in parallel and reduced in point,
+//! seed and method order, and taken as the neighbours' re-solves are; where a beam
+//! changed, the rounds run again. The interior point mostly returns to the optimum it
+//! starts near; the SQP's boxed steps leave its basin. On `adsm sweep --table1
+//! --starts 8` the stage lowered the stiffness sum from 18.3793 to 17.9954 (k = 1e5:
+//! 1.5247 to 1.3967).
 //!
 //! Why a beam: at alpha = 0 a neighbour's second- or third-best optimum often leads to
 //! a point's best. On `adsm sweep --table1 --starts 8` a beam of 3 in place of the
@@ -29,11 +39,15 @@ use crate::error::AdsmError;
 use crate::multistart::same_optimum;
 #[cfg(doc)]
 use crate::multistart::DISTINCT_REL;
+use crate::perturb::perturbed_start;
 use crate::reference::Reference;
 use crate::solution::Solution;
+use crate::solve::solve_from_point;
 use crate::sqp::Settings;
+use crate::transcription::Transcription;
 use rayon::prelude::*;
 use std::collections::HashSet;
+use std::time::Instant;
 
 /// Rounds of the smoothing pass at most.
 pub const MAX_SMOOTH_ROUNDS: usize = 20;
@@ -41,6 +55,19 @@ pub const MAX_SMOOTH_ROUNDS: usize = 20;
 /// Distinct solutions a point passes on to its neighbours in the smoothing pass (its
 /// lowest-J ones): a neighbour's second-best optimum can lead to a point's best.
 pub const BEAM_WIDTH: usize = 3;
+
+/// Perturbation stages of the smoothing pass at most: after the neighbour rounds
+/// settle, every point is re-solved from perturbations of its kept solution, and the
+/// rounds run again from what that found.
+pub const PERTURB_STAGES: usize = 1;
+
+/// Seeded perturbations per point and stage (each solved by both methods).
+pub const PERTURBATIONS: u64 = 6;
+
+/// Distinct optima a point must have shown (over all its solves so far) to be
+/// re-solved from perturbations: a point where the family and the neighbours found
+/// fewer is taken as unimodal enough.
+pub const PERTURB_MIN_OPTIMA: usize = 4;
 
 /// One solution of a point's beam, with an id unique within the pass.
 struct Member {
@@ -73,59 +100,105 @@ fn enter(beam: &mut Vec<Member>, b: &Solution, next_id: &mut usize) -> bool {
     true
 }
 
-/// The smoothing pass over one chain's rows, in place.
+/// The beams of a smoothing pass, and which (point, member) re-solves it has made.
+struct Beams {
+    beams: Vec<Vec<Member>>,
+    tried: HashSet<(usize, usize)>,
+    next_id: usize,
+}
+
+impl Beams {
+    /// Each point's beam holding its kept solution; the forward pass counts as having
+    /// solved every point from its previous neighbour's kept solution.
+    fn new(rows: &[SweepRow]) -> Beams {
+        let mut next_id = 0;
+        let beams: Vec<Vec<Member>> = rows
+            .iter()
+            .map(|r| {
+                let mut b = Vec::new();
+                enter(&mut b, &r.solution, &mut next_id);
+                b
+            })
+            .collect();
+        let tried = (1..rows.len())
+            .filter(|&i| rows[i - 1].is_success())
+            .filter_map(|i| beams[i - 1].first().map(|m| (i, m.id)))
+            .collect();
+        Beams {
+            beams,
+            tried,
+            next_id,
+        }
+    }
+
+    /// Take re-solve `b` of point `i` into its beam and its row; whether the beam
+    /// changed.
+    fn take(
+        &mut self,
+        rows: &mut [SweepRow],
+        i: usize,
+        (b, tb): (Solution, f64),
+        start: Start,
+        reference: Option<&Reference>,
+    ) -> bool {
+        let changed = enter(&mut self.beams[i], &b, &mut self.next_id);
+        take_resolve(&mut rows[i], b, tb, start, reference);
+        changed
+    }
+}
+
+/// The smoothing pass over one chain's rows, in place: the neighbour rounds, then up
+/// to [`PERTURB_STAGES`] perturbation stages, each followed by the neighbour rounds
+/// again where it changed a beam.
 pub(super) fn smooth_pass(
     rows: &mut [SweepRow],
     settings: &Settings,
     reference: Option<&Reference>,
 ) -> Result<(), AdsmError> {
+    let mut beams = Beams::new(rows);
+    neighbour_rounds(rows, &mut beams, settings, reference)?;
+    for stage in 0..PERTURB_STAGES {
+        if !perturb_stage(rows, &mut beams, stage, settings, reference)? {
+            break;
+        }
+        neighbour_rounds(rows, &mut beams, settings, reference)?;
+    }
+    Ok(())
+}
+
+/// Rounds of re-solves from the neighbours' beams until a round changes no beam (at
+/// most [`MAX_SMOOTH_ROUNDS`]).
+fn neighbour_rounds(
+    rows: &mut [SweepRow],
+    beams: &mut Beams,
+    settings: &Settings,
+    reference: Option<&Reference>,
+) -> Result<(), AdsmError> {
     let n = rows.len();
-    let mut next_id = 0;
-    let mut beams: Vec<Vec<Member>> = rows
-        .iter()
-        .map(|r| {
-            let mut b = Vec::new();
-            enter(&mut b, &r.solution, &mut next_id);
-            b
-        })
-        .collect();
-    // (point, member id) pairs solved already; the forward pass solved every point
-    // from its previous neighbour's kept solution
-    let mut tried: HashSet<(usize, usize)> = (1..n)
-        .filter(|&i| rows[i - 1].is_success())
-        .filter_map(|i| beams[i - 1].first().map(|m| (i, m.id)))
-        .collect();
     for _ in 0..MAX_SMOOTH_ROUNDS {
         let mut changed = false;
         let order = (0..n.saturating_sub(1))
             .rev()
-            .map(|i| (i, i + 1, 1))
-            .chain((1..n).map(|i| (i, i - 1, 0)));
-        for (i, j, side) in order {
-            let todo: Vec<&Member> = beams[j]
+            .map(|i| (i, i + 1, Start::NextNeighbour))
+            .chain((1..n).map(|i| (i, i - 1, Start::Neighbour)));
+        for (i, j, start) in order {
+            let todo: Vec<(usize, Solution)> = beams.beams[j]
                 .iter()
-                .filter(|m| !tried.contains(&(i, m.id)))
+                .filter(|m| !beams.tried.contains(&(i, m.id)))
+                .map(|m| (m.id, m.solution.clone()))
                 .collect();
             if todo.is_empty() {
                 continue;
             }
-            let start = if side == 1 {
-                Start::NextNeighbour
-            } else {
-                Start::Neighbour
-            };
             let p = rows[i].solution.params.clone();
             // the beam's re-solves in parallel, reduced in beam order
             let solved: Vec<Result<(Solution, f64), AdsmError>> = todo
                 .par_iter()
-                .map(|m| timed_solve(&p, settings, Some(&m.solution)))
+                .map(|(_, m)| timed_solve(&p, settings, Some(m)))
                 .collect();
-            let ids: Vec<usize> = todo.iter().map(|m| m.id).collect();
-            for (id, r) in ids.into_iter().zip(solved) {
-                tried.insert((i, id));
-                let (b, tb) = r?;
-                changed |= enter(&mut beams[i], &b, &mut next_id);
-                take_resolve(&mut rows[i], b, tb, start, reference);
+            for ((id, _), r) in todo.into_iter().zip(solved) {
+                beams.tried.insert((i, id));
+                changed |= beams.take(rows, i, r?, start, reference);
             }
         }
         if !changed {
@@ -133,6 +206,49 @@ pub(super) fn smooth_pass(
         }
     }
     Ok(())
+}
+
+/// One perturbation stage: every converged point with at least
+/// [`PERTURB_MIN_OPTIMA`] distinct optima found re-solved from [`PERTURBATIONS`]
+/// seeded perturbations of its kept solution ([`crate::perturb`]), each by both
+/// methods, all in parallel and reduced in point, seed and method order; whether a
+/// beam changed.
+fn perturb_stage(
+    rows: &mut [SweepRow],
+    beams: &mut Beams,
+    stage: usize,
+    settings: &Settings,
+    reference: Option<&Reference>,
+) -> Result<bool, AdsmError> {
+    let mut other = settings.clone();
+    other.method = settings.method.other();
+    let methods = [settings, &other];
+    let jobs: Vec<(usize, u64, &Settings)> = (0..rows.len())
+        .filter(|&i| rows[i].is_success() && rows[i].optima.len() >= PERTURB_MIN_OPTIMA)
+        .flat_map(|i| (0..PERTURBATIONS).flat_map(move |k| methods.map(|st| (i, k, st))))
+        .collect();
+    let kept: &[SweepRow] = rows;
+    let solved: Vec<Result<(Solution, f64), AdsmError>> = jobs
+        .par_iter()
+        .map(|&(i, k, st)| {
+            let t0 = Instant::now();
+            let p = &kept[i].solution.params;
+            let seed = perturb_seed(stage, i, k);
+            let x0 = perturbed_start(&Transcription::new(p), &kept[i].solution.trajectory, seed);
+            let b = solve_from_point(p, st, &x0)?;
+            Ok((b, t0.elapsed().as_secs_f64()))
+        })
+        .collect();
+    let mut changed = false;
+    for ((i, _, _), r) in jobs.into_iter().zip(solved) {
+        changed |= beams.take(rows, i, r?, Start::Perturbed, reference);
+    }
+    Ok(changed)
+}
+
+/// The seed of perturbation `k` of point `i` (its index in the chain) in `stage`.
+fn perturb_seed(stage: usize, i: usize, k: u64) -> u64 {
+    ((stage as u64) << 40) | ((i as u64) << 20) | k
 }
 
 #[cfg(test)]
