@@ -105,10 +105,12 @@ pub struct RunOpts {
     #[arg(long, requires = "out")]
     resume: bool,
     /// Starting points per cold solve (the default guess, alpha and damping
-    /// homotopies, the other method's solve, shaped guesses; see docs/multistart.md), solved in parallel, the
-    /// best kept; above 1 the single-start chain runs too and the backward pass
-    /// becomes the smoothing pass (each point re-solved from its neighbours' three
-    /// best solutions), so no point ends above --starts 1. 1: the default guess only.
+    /// homotopies, the other method's solve, shaped guesses; see docs/multistart.md),
+    /// solved in parallel, the best kept; above 1 the single-start chain runs too, by
+    /// both methods, and the backward pass becomes the smoothing pass (each point
+    /// re-solved from its neighbours' three best solutions and from seeded
+    /// perturbations of its own), so no point ends above --starts 1. 1: the default
+    /// guess only.
     #[arg(long, default_value_t = 1)]
     starts: usize,
 }

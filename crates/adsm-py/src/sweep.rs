@@ -386,11 +386,12 @@ pub(crate) fn run_settings(
 ///     T_stance jumped (faster; a chain can then follow a worse branch of optima).
 /// starts : int, default 1
 ///     Starting points per cold solve (the default guess, alpha and damping
-///     homotopies, the other method's solve, shaped guesses), solved in parallel, the best kept; above 1 the
-///     single-start chain runs too and the backward pass becomes the smoothing pass
-///     (every point re-solved from its neighbours' three best solutions until nothing
-///     new is found), so no point ends above ``starts=1``. In [1, 256]. Results do
-///     not depend on ``threads``.
+///     homotopies, the other method's solve, shaped guesses), solved in parallel, the
+///     best kept; above 1 the single-start chain runs too, by both methods, and the
+///     backward pass becomes the smoothing pass (every point re-solved from its
+///     neighbours' three best solutions and from seeded perturbations of its own
+///     until nothing new is found), so no point ends above ``starts=1``. In
+///     [1, 256]. Results do not depend on ``threads``.
 ///
 /// Returns
 /// -------
