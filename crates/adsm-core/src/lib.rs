@@ -12,7 +12,9 @@
 //! feasibility re-check, energy balance, re-integration), [`reference`](mod@reference) (measured GRF
 //! files, Pearson r, template curves), [`datasets`] (the bundled WBDS treadmill
 //! curves), [`sweep`] (Table 1 sweeps with guarded
-//! continuation), [`grid`] (parameter grids as chains and shards), [`io`] (atomic
+//! continuation), [`multistart`] and [`starts`] (the best of N starts, distinct optima),
+//! [`perturb`] (seeded perturbations of a solution, the starts of a multi-start sweep's
+//! perturbation stage), [`grid`] (parameter grids as chains and shards), [`io`] (atomic
 //! file writes), [`error`] (input errors). Internal:
 //! `linalg` (sparse entries, patterns, cached LDLᵀ) and `qp` (the subproblem and
 //! its solvers). The module map is in `docs/architecture.md`.

@@ -155,7 +155,9 @@ pub struct SweepSpec {
     #[serde(default = "Guard::before_field")]
     pub guard: Guard,
     /// Starts per cold solve ([`crate::starts`]; 1: the default guess only). Above 1
-    /// the backward pass becomes the smoothing pass ([`super::smooth`]).
+    /// the single-start chains by both methods run beside the forward pass, and the
+    /// backward pass becomes the smoothing pass (`smooth.rs`: neighbour rounds and a
+    /// perturbation stage, [`crate::perturb`]).
     #[serde(default = "one_start")]
     pub starts: usize,
 }
