@@ -170,11 +170,7 @@ impl StartFamily {
     pub fn solve(p: &Params, settings: &Settings, kind: StartKind) -> Result<Solution, AdsmError> {
         match kind {
             StartKind::Default => solve(p, settings, None),
-            StartKind::OtherMethod => {
-                let mut other = settings.clone();
-                other.method = settings.method.other();
-                solve(p, &other, None)
-            }
+            StartKind::OtherMethod => solve(p, &settings.with_other_method(), None),
             StartKind::AlphaHomotopy => {
                 let mut ph = p.clone();
                 ph.alpha = HOMOTOPY_ALPHA;

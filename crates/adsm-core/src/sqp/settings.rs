@@ -116,6 +116,14 @@ impl Settings {
         SettingsBuilder(Settings::default())
     }
 
+    /// The same settings with the other method ([`Method::other`]).
+    pub fn with_other_method(&self) -> Settings {
+        Settings {
+            method: self.method.other(),
+            ..self.clone()
+        }
+    }
+
     /// Check every field, naming the bad one.
     pub fn validate(&self) -> Result<(), AdsmError> {
         let bad = |field: &str, value: f64, range: Range| AdsmError::InvalidParameter {

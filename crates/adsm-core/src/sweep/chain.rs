@@ -113,8 +113,7 @@ pub(super) fn cold_solve(
     p: &Params,
     shared: Option<(&DefaultSolves, usize)>,
 ) -> Result<(Solution, Start, Vec<Attempt>, Vec<Optimum>), AdsmError> {
-    let mut other = ctx.settings.clone();
-    other.method = ctx.settings.method.other();
+    let other = ctx.settings.with_other_method();
     let known = |kind: StartKind| -> Option<Result<(Solution, f64), AdsmError>> {
         // an error (invalid input) is not kept: it is computed again, and returned
         let from = |cells: &DefaultSolves,
@@ -266,8 +265,7 @@ fn chain(
         };
         // and the single-start chain by the other method (at alpha = 0 the two
         // methods' continuations follow different branches of optima)
-        let mut other_settings = settings.clone();
-        other_settings.method = settings.method.other();
+        let other_settings = settings.with_other_method();
         let other_cp = checkpoint.map(Checkpoint::other_method);
         let other_ctx = Ctx {
             settings: &other_settings,

@@ -220,8 +220,7 @@ fn perturb_stage(
     settings: &Settings,
     reference: Option<&Reference>,
 ) -> Result<bool, AdsmError> {
-    let mut other = settings.clone();
-    other.method = settings.method.other();
+    let other = settings.with_other_method();
     let methods = [settings, &other];
     let jobs: Vec<(usize, u64, &Settings)> = (0..rows.len())
         .filter(|&i| rows[i].is_success() && rows[i].optima.len() >= PERTURB_MIN_OPTIMA)
