@@ -3,10 +3,10 @@
 //! neighbouring one (basin hopping). A multi-start sweep's smoothing pass solves each
 //! point from perturbations of its kept solution (`sweep/smooth.rs`).
 //!
-//! At alpha = 0 most local optima differ in the actuator profile: from k = 1e5's kept
-//! optimum (J 1.5247) a perturbation of the controls by 20 % of their largest
-//! magnitude reached J 1.4180, below every start of the family and every neighbour's
-//! solution.
+//! At alpha = 0 most local optima differ in the actuator profile: in `adsm sweep
+//! --table1 --starts 8`, the SQP from one of these perturbations of k = 1e5's kept
+//! optimum (J 1.5247, reached by every start of the family and every neighbour)
+//! reached J 1.3967.
 
 use crate::guess::{warm_start, NodeTrajectory};
 use crate::starts::{splitmix, unit};
