@@ -1,5 +1,6 @@
 //! Constraint values and their exact Jacobian.
 
+use super::element_list::{Element, Placed};
 use super::elements::{gather, to_arr};
 use super::problem::Transcription;
 use crate::linalg::Entries;
@@ -55,122 +56,52 @@ impl Transcription {
     /// `want_jac` (entries in a fixed order; the pattern is recorded on first use of `out`).
     pub fn constraints(&self, xs: &[f64], want_jac: bool, out: &mut ConstraintEval) {
         let x = self.unscale(xs);
-        let l = &self.layout;
         out.c.clear();
         out.c.resize(self.n_rows(), 0.0);
         if want_jac {
             out.jac.start();
         }
-        let mut row = 0;
-        macro_rules! put {
-            ($res:expr, $nout:expr) => {
-                put_rows!(self, out, row, $res, $nout)
-            };
+        for p in &self.elements {
+            self.put_element(&x, p, want_jac, out);
         }
-        for j in 0..l.n() {
-            if j < l.n_ds {
-                let idx = l.ds_defect_vars(j);
-                put!(element!(x, idx, want_jac, |v| self.defect_ds(v)), 8);
-            } else {
-                let idx = l.ss_defect_vars(j);
-                put!(element!(x, idx, want_jac, |v| self.defect_ss(v)), 6);
-            }
-        }
-        {
-            let idx = l.periodic_vars();
-            put!(element!(x, idx, want_jac, |v| self.periodic(v)), 6);
-        }
-        if l.has_slacks {
-            self.power_rows(&x, want_jac, out, &mut row);
-        }
-        debug_assert_eq!(row, self.n_eq);
-        let lmax = self.params.l_max;
-        for (leg, nodes) in [(1usize, 0..=l.n()), (2, 1..=l.n_ds)] {
-            let foot = self.model.foot_x(leg);
-            for node in nodes {
-                let idx = [l.z1(node, 0), l.z1(node, 1)];
-                let model = &self.model;
-                put!(
-                    element!(x, idx, want_jac, |v| [
-                        model.leg_length(v[0], v[1], foot) - lmax
-                    ]),
-                    1
-                );
-            }
-        }
-        for (leg, nodes) in [(1usize, 1..=l.n()), (2, 1..=l.n_ds.saturating_sub(1))] {
-            for node in nodes {
-                if leg == 2 && node >= l.n_ds {
-                    continue;
-                }
-                let idx = if leg == 1 {
-                    [l.z1(node, 4), l.z1(node, 5)]
-                } else {
-                    [l.z2(node, 0), l.z2(node, 1)]
-                };
-                put!(
-                    element!(x, idx, want_jac, |v| [-self.model.leg_force(v[0], v[1])]),
-                    1
-                );
-            }
-        }
-        debug_assert_eq!(row, self.n_rows());
     }
 
-    /// The power-slack definitions P(point) − P⁺ + P⁻ = 0 of both legs, from `row`.
-    fn power_rows(&self, x: &[f64], want_jac: bool, out: &mut ConstraintEval, row: &mut usize) {
-        let l = &self.layout;
+    /// One element's rows: its function's values (and local Jacobian) pushed in place.
+    fn put_element(&self, x: &[f64], p: &Placed, want_jac: bool, out: &mut ConstraintEval) {
+        let mut row = p.row;
         macro_rules! put {
-            ($res:expr, $nout:expr) => {
-                put_rows!(self, out, *row, $res, $nout)
-            };
+            ($n:literal, |$v:ident| $body:expr) => {{
+                let idx: [usize; $n] = p.vars[..].try_into().expect("element arity");
+                let nout = p.element.n_rows();
+                put_rows!(self, out, row, element!(x, idx, want_jac, |$v| $body), nout)
+            }};
         }
-        for leg in [1usize, 2] {
-            let n_int = if leg == 1 { l.n() } else { l.n_ds };
-            let foot = self.model.foot_x(leg);
-            for pt in 0..=2 * n_int {
-                let (pp, pm) = l.power_slacks(leg, pt);
-                if pt % 2 == 0 {
-                    let mut idx = [0usize; 8];
-                    idx[..6].copy_from_slice(&l.leg_node_state(leg, pt / 2));
-                    idx[6] = pp;
-                    idx[7] = pm;
-                    put!(
-                        element!(x, idx, want_jac, |v| {
-                            let core = [v[0], v[1], v[2], v[3], v[4], v[5]];
-                            [self.power_node(&core, foot) - v[6] + v[7]]
-                        }),
-                        1
-                    );
-                } else {
-                    let j = pt / 2;
-                    if j < l.n_ds {
-                        let mut idx = [0usize; 19];
-                        idx[..17].copy_from_slice(&l.ds_mid_vars(j));
-                        idx[17] = pp;
-                        idx[18] = pm;
-                        put!(
-                            element!(x, idx, want_jac, |v| {
-                                let core: [_; 17] = std::array::from_fn(|i| v[i]);
-                                [self.power_mid_ds(&core, leg) - v[17] + v[18]]
-                            }),
-                            1
-                        );
-                    } else {
-                        let mut idx = [0usize; 15];
-                        idx[..13].copy_from_slice(&l.ss_mid_vars(j));
-                        idx[13] = pp;
-                        idx[14] = pm;
-                        put!(
-                            element!(x, idx, want_jac, |v| {
-                                let core: [_; 13] = std::array::from_fn(|i| v[i]);
-                                [self.power_mid_ss(&core) - v[13] + v[14]]
-                            }),
-                            1
-                        );
-                    }
-                }
+        let model = &self.model;
+        match p.element {
+            Element::DefectDs { .. } => put!(19, |v| self.defect_ds(v)),
+            Element::DefectSs { .. } => put!(14, |v| self.defect_ss(v)),
+            Element::Periodic => put!(12, |v| self.periodic(v)),
+            Element::Power { leg, point } if point % 2 == 0 => {
+                let foot = model.foot_x(leg);
+                put!(8, |v| {
+                    let core = [v[0], v[1], v[2], v[3], v[4], v[5]];
+                    [self.power_node(&core, foot) - v[6] + v[7]]
+                })
             }
+            Element::Power { leg, point } if point / 2 < self.layout.n_ds => put!(19, |v| {
+                let core: [_; 17] = std::array::from_fn(|i| v[i]);
+                [self.power_mid_ds(&core, leg) - v[17] + v[18]]
+            }),
+            Element::Power { .. } => put!(15, |v| {
+                let core: [_; 13] = std::array::from_fn(|i| v[i]);
+                [self.power_mid_ss(&core) - v[13] + v[14]]
+            }),
+            Element::LegLength { leg, .. } => {
+                let (foot, lmax) = (model.foot_x(leg), self.params.l_max);
+                put!(2, |v| [model.leg_length(v[0], v[1], foot) - lmax])
+            }
+            Element::LegForce { .. } => put!(2, |v| [-model.leg_force(v[0], v[1])]),
         }
+        let _ = row;
     }
 }

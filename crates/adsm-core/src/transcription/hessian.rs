@@ -1,6 +1,7 @@
 //! The exact Lagrangian Hessian, and its element-wise PSD clipping for the fallback
 //! model.
 
+use super::element_list::{Element, Placed};
 use super::elements::{gather, to_arr};
 use super::problem::Transcription;
 use crate::linalg::Entries;
@@ -53,99 +54,86 @@ impl Transcription {
     fn lagrangian_hessians(&self, xs: &[f64], lam: &[f64], outs: &mut HessianOuts) {
         let out = outs;
         let x = self.unscale(xs);
-        let l = &self.layout;
         out.start();
-        // physical multiplier of row r: λ̃_r / σ_r
-        let lp = |r: usize| lam[r] / self.row_scale[r];
-        let mut row = 0;
-        for j in 0..l.n() {
-            if j < l.n_ds {
-                let lam8: [f64; 8] = std::array::from_fn(|k| lp(row + k));
-                for node in [j, j + 1] {
-                    let mut idx = [0usize; 11];
-                    idx[..8].copy_from_slice(&l.ds_state(node));
-                    idx[8] = l.u1(j);
-                    idx[9] = l.u2(j);
-                    idx[10] = l.tds;
-                    let h = self.defect_ds_node_hessian(&gather(&x, &idx), &lam8);
-                    self.push_psd(out, &idx, h);
-                }
-                row += 8;
-            } else {
-                let lam6: [f64; 6] = std::array::from_fn(|k| lp(row + k));
-                for node in [j, j + 1] {
-                    let mut idx = [0usize; 8];
-                    idx[..6].copy_from_slice(&l.ss_state(node));
-                    idx[6] = l.u1(j);
-                    idx[7] = l.tds;
-                    let h = self.defect_ss_node_hessian(&gather(&x, &idx), &lam6);
-                    self.push_psd(out, &idx, h);
-                }
-                row += 6;
-            }
+        for p in &self.elements {
+            // physical multipliers of the element's rows: λ̃_r / σ_r
+            let lp = |k: usize| lam[p.row + k] / self.row_scale[p.row + k];
+            self.element_hessian(&x, p, lp, out);
         }
-        row += 6; // periodicity is linear
-        if l.has_slacks {
-            for leg in [1usize, 2] {
-                let n_int = if leg == 1 { l.n() } else { l.n_ds };
-                let foot = self.model.foot_x(leg);
-                for pt in 0..=2 * n_int {
-                    let mu = lp(row);
-                    row += 1;
-                    if pt % 2 == 0 {
-                        let idx = l.leg_node_state(leg, pt / 2);
-                        let (idx, h) = element_hessian!(x, idx, |v| self.power_node(v, foot) * mu);
-                        self.push_psd(out, &idx, h);
-                    } else {
-                        let j = pt / 2;
-                        if j < l.n_ds {
-                            let idx = l.ds_mid_vars(j);
-                            let h = self.power_mid_ds_hessian(&gather(&x, &idx), leg) * mu;
-                            self.push_psd(out, &idx, h);
-                        } else {
-                            let idx = l.ss_mid_vars(j);
-                            let h = self.power_mid_ss_hessian(&gather(&x, &idx)) * mu;
-                            self.push_psd(out, &idx, h);
-                        }
-                    }
-                }
-            }
-        }
-        let lmax = self.params.l_max;
-        for (leg, nodes) in [(1usize, 0..=l.n()), (2, 1..=l.n_ds)] {
-            let foot = self.model.foot_x(leg);
-            for node in nodes {
-                let mu = lp(row);
-                row += 1;
-                let idx = [l.z1(node, 0), l.z1(node, 1)];
-                let (idx, h) =
-                    element_hessian!(x, idx, |v| (self.model.leg_length(v[0], v[1], foot) - lmax)
-                        * mu);
-                self.push_psd(out, &idx, h);
-            }
-        }
-        for (leg, nodes) in [(1usize, 1..=l.n()), (2, 1..=l.n_ds.saturating_sub(1))] {
-            for node in nodes {
-                if leg == 2 && node >= l.n_ds {
-                    continue;
-                }
-                let mu = lp(row);
-                row += 1;
-                let idx = if leg == 1 {
-                    [l.z1(node, 4), l.z1(node, 5)]
-                } else {
-                    [l.z2(node, 0), l.z2(node, 1)]
-                };
-                let (idx, h) = element_hessian!(x, idx, |v| -self.model.leg_force(v[0], v[1]) * mu);
-                self.push_psd(out, &idx, h);
-            }
-        }
-        debug_assert_eq!(row, self.n_rows());
-        if l.has_slacks {
+        if self.layout.has_slacks {
             self.work_tds_coupling(out);
         }
         if self.params.alpha > 0.0 {
             self.jf_hessian(xs, &x, out);
+        }
+    }
+
+    /// One element's multiplier-weighted Hessian `Σ_k λ_k ∇²c_k`, pushed in place: the
+    /// defects by their node terms (`node_hessian.rs`), the midpoint powers by the chain
+    /// rule (`mid_hessian.rs`), the rest by num-dual; the periodicity is linear.
+    fn element_hessian(
+        &self,
+        x: &[f64],
+        p: &Placed,
+        lp: impl Fn(usize) -> f64,
+        out: &mut HessianOuts,
+    ) {
+        let l = &self.layout;
+        let v = &p.vars;
+        let model = &self.model;
+        match p.element {
+            Element::DefectDs { .. } => {
+                let lam8: [f64; 8] = std::array::from_fn(&lp);
+                // both nodes' states, each with (s̈1, s̈2, T_DS)
+                for state in [&v[..8], &v[8..16]] {
+                    let mut idx = [0usize; 11];
+                    idx[..8].copy_from_slice(state);
+                    idx[8..].copy_from_slice(&v[16..19]);
+                    let h = self.defect_ds_node_hessian(&gather(x, &idx), &lam8);
+                    self.push_psd(out, &idx, h);
+                }
+            }
+            Element::DefectSs { .. } => {
+                let lam6: [f64; 6] = std::array::from_fn(&lp);
+                for state in [&v[..6], &v[6..12]] {
+                    let mut idx = [0usize; 8];
+                    idx[..6].copy_from_slice(state);
+                    idx[6..].copy_from_slice(&v[12..14]);
+                    let h = self.defect_ss_node_hessian(&gather(x, &idx), &lam6);
+                    self.push_psd(out, &idx, h);
+                }
+            }
+            Element::Periodic => {}
+            Element::Power { leg, point } => {
+                let mu = lp(0);
+                if point % 2 == 0 {
+                    let idx: [usize; 6] = v[..6].try_into().expect("node power arity");
+                    let foot = model.foot_x(leg);
+                    let (idx, h) = element_hessian!(x, idx, |v| self.power_node(v, foot) * mu);
+                    self.push_psd(out, &idx, h);
+                } else if point / 2 < l.n_ds {
+                    let idx: [usize; 17] = v[..17].try_into().expect("DS midpoint arity");
+                    let h = self.power_mid_ds_hessian(&gather(x, &idx), leg) * mu;
+                    self.push_psd(out, &idx, h);
+                } else {
+                    let idx: [usize; 13] = v[..13].try_into().expect("SS midpoint arity");
+                    let h = self.power_mid_ss_hessian(&gather(x, &idx)) * mu;
+                    self.push_psd(out, &idx, h);
+                }
+            }
+            Element::LegLength { leg, .. } => {
+                let (mu, foot, lmax) = (lp(0), model.foot_x(leg), self.params.l_max);
+                let idx: [usize; 2] = v[..].try_into().expect("leg length arity");
+                let (idx, h) =
+                    element_hessian!(x, idx, |v| (model.leg_length(v[0], v[1], foot) - lmax) * mu);
+                self.push_psd(out, &idx, h);
+            }
+            Element::LegForce { .. } => {
+                let mu = lp(0);
+                let idx: [usize; 2] = v[..].try_into().expect("leg force arity");
+                let (idx, h) = element_hessian!(x, idx, |v| -model.leg_force(v[0], v[1]) * mu);
+                self.push_psd(out, &idx, h);
+            }
         }
     }
 

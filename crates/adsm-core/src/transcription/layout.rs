@@ -11,7 +11,11 @@ pub enum Phase {
     Ss,
 }
 
-/// Index map of the variable vector (see the module docs).
+/// Index map of the variable vector (see the module docs). A node holds the CoM state
+/// (x, y, ẋ, ẏ) and leg 1's `leg_vars` variables; leg 2's variables follow at the
+/// double-support nodes, then each leg's `leg_controls` per interval, T_DS, the model's
+/// free parameters and the power slacks. The paper's model has 2 leg variables (s, ṡ)
+/// and 1 control (s̈).
 #[derive(Clone, Debug)]
 pub struct Layout {
     /// Intervals in double support.
@@ -20,6 +24,12 @@ pub struct Layout {
     pub n_ss: usize,
     /// Whether the power slacks (and their definitions) exist (alpha < 1).
     pub has_slacks: bool,
+    /// Variables of one leg at a node (2 for the ADSM: s, ṡ).
+    pub leg_vars: usize,
+    /// Controls of one leg per interval (1 for the ADSM: s̈).
+    pub leg_controls: usize,
+    /// Free model parameters (decision variables after T_DS).
+    pub n_free: usize,
     off_z2: usize,
     off_u1: usize,
     off_u2: usize,
@@ -32,14 +42,27 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// Layout for a mesh.
+    /// Layout of the paper's model on a mesh.
     pub fn new(n_ds: usize, n_ss: usize, has_slacks: bool) -> Layout {
+        Layout::with_shape(n_ds, n_ss, has_slacks, 2, 1, 0)
+    }
+
+    /// Layout of a model with `leg_vars` variables per leg and node, `leg_controls`
+    /// controls per leg and interval and `n_free` free parameters.
+    pub fn with_shape(
+        n_ds: usize,
+        n_ss: usize,
+        has_slacks: bool,
+        leg_vars: usize,
+        leg_controls: usize,
+        n_free: usize,
+    ) -> Layout {
         let n = n_ds + n_ss;
-        let off_z2 = 6 * (n + 1);
-        let off_u1 = off_z2 + 2 * (n_ds + 1);
-        let off_u2 = off_u1 + n;
-        let tds = off_u2 + n_ds;
-        let off_p1 = tds + 1;
+        let off_z2 = (4 + leg_vars) * (n + 1);
+        let off_u1 = off_z2 + leg_vars * (n_ds + 1);
+        let off_u2 = off_u1 + leg_controls * n;
+        let tds = off_u2 + leg_controls * n_ds;
+        let off_p1 = tds + 1 + n_free;
         let (off_p2, n_var) = if has_slacks {
             let p2 = off_p1 + 2 * (2 * n + 1);
             (p2, p2 + 2 * (2 * n_ds + 1))
@@ -50,6 +73,9 @@ impl Layout {
             n_ds,
             n_ss,
             has_slacks,
+            leg_vars,
+            leg_controls,
+            n_free,
             off_z2,
             off_u1,
             off_u2,
@@ -64,21 +90,42 @@ impl Layout {
     pub fn n(&self) -> usize {
         self.n_ds + self.n_ss
     }
-    /// Index of component `k` of (x, y, ẋ, ẏ, s1, ṡ1) at node `n`.
+    /// Index of component `k` of the node state (x, y, ẋ, ẏ, leg 1's variables) at
+    /// node `n` (the ADSM: (x, y, ẋ, ẏ, s1, ṡ1)).
     pub fn z1(&self, n: usize, k: usize) -> usize {
-        6 * n + k
+        (4 + self.leg_vars) * n + k
     }
-    /// Index of component `k` of (s2, ṡ2) at double-support node `n`.
+    /// Index of leg 2's variable `k` (the ADSM: (s2, ṡ2)) at double-support node `n`.
     pub fn z2(&self, n: usize, k: usize) -> usize {
-        self.off_z2 + 2 * n + k
+        self.off_z2 + self.leg_vars * n + k
     }
-    /// Index of s̈1 on interval `j`.
+    /// Index of leg 1's first control (the ADSM: s̈1) on interval `j`.
     pub fn u1(&self, j: usize) -> usize {
-        self.off_u1 + j
+        self.off_u1 + self.leg_controls * j
     }
-    /// Index of s̈2 on interval `j < N_DS`.
+    /// Index of leg 2's first control (the ADSM: s̈2) on interval `j < N_DS`.
     pub fn u2(&self, j: usize) -> usize {
-        self.off_u2 + j
+        self.off_u2 + self.leg_controls * j
+    }
+    /// Index of leg `leg`'s variable `k` at node `n` (leg 2: `n ≤ N_DS`).
+    pub fn leg_var(&self, leg: usize, n: usize, k: usize) -> usize {
+        if leg == 1 {
+            self.z1(n, 4 + k)
+        } else {
+            self.z2(n, k)
+        }
+    }
+    /// Index of leg `leg`'s control `k` on interval `j` (leg 2: `j < N_DS`).
+    pub fn control(&self, leg: usize, j: usize, k: usize) -> usize {
+        if leg == 1 {
+            self.u1(j) + k
+        } else {
+            self.u2(j) + k
+        }
+    }
+    /// Index of free parameter `k`.
+    pub fn free(&self, k: usize) -> usize {
+        self.tds + 1 + k
     }
     /// Index of leg 1's slack at point `pt` (`neg`: P⁻, else P⁺).
     pub fn p1(&self, pt: usize, neg: bool) -> usize {

@@ -71,6 +71,7 @@ macro_rules! element_hessian {
 }
 
 mod constraints;
+mod element_list;
 mod elements;
 mod hessian;
 mod layout;
@@ -85,6 +86,7 @@ mod testing;
 
 pub use crate::linalg::Entries;
 pub use constraints::ConstraintEval;
+pub use element_list::{Element, Placed};
 pub(crate) use elements::Physics;
 pub use hessian::{clip_psd, clip_psd_dyn};
 pub use layout::{Layout, Phase, RowKind};

@@ -11,6 +11,7 @@
 //! (σ_x, σ_c, J0) are held at the values of this transcription: the derivatives are those
 //! of the fixed-scale problem, whose solution is the physical solution.
 
+use super::element_list::{Element, Placed};
 use super::elements::{to_arr, Physics};
 use super::layout::Phase;
 use super::problem::Transcription;
@@ -134,23 +135,45 @@ impl Transcription {
     /// multipliers `lam` (see [`ParamDerivatives`]).
     pub fn parameter_derivatives(&self, xs: &[f64], lam: &[f64]) -> ParamDerivatives {
         let x = self.unscale(xs);
-        let l = &self.layout;
         let base = self.physics();
-        let th4 = [
-            self.params.k,
-            self.params.c,
-            self.step_time,
-            self.params.step_length,
-        ];
-        let nv = l.n_var;
+        let th4 = self.theta_physics();
         let mut dc = vec![[0.0; N_THETA]; self.n_rows()];
-        let mut dgrad = vec![[0.0; N_THETA]; nv];
+        let mut dgrad = vec![[0.0; N_THETA]; self.layout.n_var];
+        for p in &self.elements {
+            self.element_param_derivatives(&x, &base, th4, lam, p, &mut dc, &mut dgrad);
+        }
+        let df = self.objective_param_derivatives(&x, &base, th4, &mut dgrad);
+        ParamDerivatives { dc, dgrad, df }
+    }
+
+    /// (k, c, T, L_step): the parameters the element functions read.
+    fn theta_physics(&self) -> [f64; 4] {
+        let p = &self.params;
+        [p.k, p.c, self.step_time, p.step_length]
+    }
+
+    /// One element's θ columns of its rows (into `dc`) and the mixed block of its
+    /// multiplier-weighted Hessian (into `dgrad`).
+    #[allow(clippy::too_many_arguments)]
+    fn element_param_derivatives(
+        &self,
+        x: &[f64],
+        base: &Physics<f64>,
+        th4: [f64; 4],
+        lam: &[f64],
+        p: &Placed,
+        dc: &mut [[f64; N_THETA]],
+        dgrad: &mut [[f64; N_THETA]],
+    ) {
+        let row = p.row;
         // physical multiplier of row r
         let lp = |r: usize| lam[r] / self.row_scale[r];
-        let mut row = 0;
         macro_rules! rows {
-            ($nout:expr, $res:expr) => {{
-                let (idx, _vals, dth, _grad, mixed) = $res;
+            ($nv:literal, $ne:literal, $nout:literal, |$ph:ident, $v:ident| $body:expr) => {{
+                let idx: [usize; $nv] = p.vars[..].try_into().expect("element arity");
+                let w: [f64; $nout] = std::array::from_fn(|k| lp(row + k));
+                let (idx, _vals, dth, _grad, mixed) =
+                    param_element!(*base, x, idx, th4, w, $ne, |$ph, $v| $body);
                 for k in 0..$nout {
                     for j in 0..4 {
                         dc[row + k][j] = dth[k][j] / self.row_scale[row + k];
@@ -161,126 +184,51 @@ impl Transcription {
                         dgrad[i][j] += mixed[a][j] * self.var_scale[i];
                     }
                 }
-                row += $nout;
             }};
         }
-        for j in 0..l.n() {
-            if j < l.n_ds {
-                let w: [f64; 8] = std::array::from_fn(|k| lp(row + k));
-                let idx = l.ds_defect_vars(j);
-                rows!(
-                    8,
-                    param_element!(base, x, idx, th4, w, 23, |ph, v| ph.defect_ds(v))
-                );
-            } else {
-                let w: [f64; 6] = std::array::from_fn(|k| lp(row + k));
-                let idx = l.ss_defect_vars(j);
-                rows!(
-                    6,
-                    param_element!(base, x, idx, th4, w, 18, |ph, v| ph.defect_ss(v))
-                );
-            }
-        }
-        {
-            let idx = l.periodic_vars();
-            let w: [f64; 6] = std::array::from_fn(|k| lp(row + k));
-            rows!(
-                6,
-                param_element!(base, x, idx, th4, w, 16, |ph, v| ph.periodic(v))
-            );
-        }
-        if l.has_slacks {
-            for leg in [1usize, 2] {
-                let n_int = if leg == 1 { l.n() } else { l.n_ds };
-                for pt in 0..=2 * n_int {
-                    let (pp, pm) = l.power_slacks(leg, pt);
-                    let w = [lp(row)];
-                    if pt % 2 == 0 {
-                        let mut idx = [0usize; 8];
-                        idx[..6].copy_from_slice(&l.leg_node_state(leg, pt / 2));
-                        idx[6] = pp;
-                        idx[7] = pm;
-                        rows!(
-                            1,
-                            param_element!(base, x, idx, th4, w, 12, |ph, v| {
-                                let core = [v[0], v[1], v[2], v[3], v[4], v[5]];
-                                [ph.power_node(&core, ph.model.foot_x(leg)) - v[6] + v[7]]
-                            })
-                        );
-                    } else {
-                        let j = pt / 2;
-                        if j < l.n_ds {
-                            let mut idx = [0usize; 19];
-                            idx[..17].copy_from_slice(&l.ds_mid_vars(j));
-                            idx[17] = pp;
-                            idx[18] = pm;
-                            rows!(
-                                1,
-                                param_element!(base, x, idx, th4, w, 23, |ph, v| {
-                                    let core: [_; 17] = std::array::from_fn(|i| v[i]);
-                                    [ph.power_mid_ds(&core, leg) - v[17] + v[18]]
-                                })
-                            );
-                        } else {
-                            let mut idx = [0usize; 15];
-                            idx[..13].copy_from_slice(&l.ss_mid_vars(j));
-                            idx[13] = pp;
-                            idx[14] = pm;
-                            rows!(
-                                1,
-                                param_element!(base, x, idx, th4, w, 19, |ph, v| {
-                                    let core: [_; 13] = std::array::from_fn(|i| v[i]);
-                                    [ph.power_mid_ss(&core) - v[13] + v[14]]
-                                })
-                            );
-                        }
-                    }
-                }
-            }
-        }
-        debug_assert_eq!(row, self.n_eq);
         let lmax = self.params.l_max;
-        for (leg, nodes) in [(1usize, 0..=l.n()), (2, 1..=l.n_ds)] {
-            for node in nodes {
-                let idx = [l.z1(node, 0), l.z1(node, 1)];
-                let w = [lp(row)];
-                rows!(
-                    1,
-                    param_element!(base, x, idx, th4, w, 6, |ph, v| [ph.model.leg_length(
-                        v[0],
-                        v[1],
-                        ph.model.foot_x(leg)
-                    ) - lmax])
-                );
+        match p.element {
+            Element::DefectDs { .. } => rows!(19, 23, 8, |ph, v| ph.defect_ds(v)),
+            Element::DefectSs { .. } => rows!(14, 18, 6, |ph, v| ph.defect_ss(v)),
+            Element::Periodic => rows!(12, 16, 6, |ph, v| ph.periodic(v)),
+            Element::Power { leg, point } if point % 2 == 0 => rows!(8, 12, 1, |ph, v| {
+                let core = [v[0], v[1], v[2], v[3], v[4], v[5]];
+                [ph.power_node(&core, ph.model.foot_x(leg)) - v[6] + v[7]]
+            }),
+            Element::Power { leg, point } if point / 2 < self.layout.n_ds => {
+                rows!(19, 23, 1, |ph, v| {
+                    let core: [_; 17] = std::array::from_fn(|i| v[i]);
+                    [ph.power_mid_ds(&core, leg) - v[17] + v[18]]
+                })
+            }
+            Element::Power { .. } => rows!(15, 19, 1, |ph, v| {
+                let core: [_; 13] = std::array::from_fn(|i| v[i]);
+                [ph.power_mid_ss(&core) - v[13] + v[14]]
+            }),
+            Element::LegLength { leg, .. } => rows!(2, 6, 1, |ph, v| [ph
+                .model
+                .leg_length(v[0], v[1], ph.model.foot_x(leg))
+                - lmax]),
+            Element::LegForce { .. } => {
+                rows!(2, 6, 1, |ph, v| [-ph.model.leg_force(v[0], v[1])])
             }
         }
-        for (leg, nodes) in [(1usize, 1..=l.n()), (2, 1..=l.n_ds.saturating_sub(1))] {
-            for node in nodes {
-                if leg == 2 && node >= l.n_ds {
-                    continue;
-                }
-                let idx = if leg == 1 {
-                    [l.z1(node, 4), l.z1(node, 5)]
-                } else {
-                    [l.z2(node, 0), l.z2(node, 1)]
-                };
-                let w = [lp(row)];
-                rows!(
-                    1,
-                    param_element!(base, x, idx, th4, w, 6, |ph, v| [-ph
-                        .model
-                        .leg_force(v[0], v[1])])
-                );
-            }
-        }
-        debug_assert_eq!(row, self.n_rows());
+    }
 
-        // objective: f̃ = ((1 − alpha)·J_w + alpha·J_f)/J0
+    /// ∂f̃/∂θ of the objective f̃ = ((1 − alpha)·J_w + alpha·J_f)/J0, with its mixed
+    /// gradient terms added to `dgrad`.
+    fn objective_param_derivatives(
+        &self,
+        x: &[f64],
+        base: &Physics<f64>,
+        th4: [f64; 4],
+        dgrad: &mut [[f64; N_THETA]],
+    ) -> [f64; N_THETA] {
         let a = self.params.alpha;
         let j0 = self.scales.obj;
         let mut df = [0.0; N_THETA];
-        let work = self.work_parts(&x);
-        let jf = self.jf_parts(&x, &base, th4);
+        let work = self.work_parts(x);
+        let jf = self.jf_parts(x, base, th4);
         for (d, v) in df.iter_mut().zip(&jf.dvalue) {
             *d = a * v / j0;
         }
@@ -294,7 +242,7 @@ impl Transcription {
             g[theta::T] += (1.0 - a) * work.dgrad_dt[i] * s;
             g[theta::ALPHA] = (jf.grad[i] - work.grad[i]) * s;
         }
-        ParamDerivatives { dc, dgrad, df }
+        df
     }
 
     /// J_w (Simpson on the slacks), its physical gradient, and their derivatives by T.

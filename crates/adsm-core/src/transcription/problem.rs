@@ -1,6 +1,7 @@
 //! The discretized problem: parameters, layout, scales and bounds, and the
 //! double-support controls' scale factor.
 
+use super::element_list::{element_list, Placed};
 use super::layout::{Layout, Phase, RowKind};
 use super::scaling::Scales;
 use crate::model::{Model, Scalar};
@@ -47,6 +48,8 @@ pub struct Transcription {
     pub row_scale: Vec<f64>,
     /// Number of equality rows.
     pub n_eq: usize,
+    /// The constraint elements in row order (`element_list.rs`).
+    pub elements: Vec<Placed>,
     /// The double-support controls' scale factor (σ = factor·σ_u), exactly as set.
     pub(super) ds_factor: f64,
 }
@@ -119,59 +122,30 @@ impl Transcription {
             rows: Vec::new(),
             row_scale: Vec::new(),
             n_eq: 0,
+            elements: Vec::new(),
             ds_factor: 1.0,
         };
         t.build_rows();
         t
     }
 
+    /// Row kinds, scales and the equality count from the element list.
     fn build_rows(&mut self) {
-        let l = &self.layout;
-        let sc = &self.scales;
-        let comp_scale = [sc.pos, sc.pos, sc.vel, sc.vel, sc.s, sc.sd, sc.s, sc.sd];
-        let mut rows = Vec::new();
-        let mut scale = Vec::new();
-        for j in 0..l.n() {
-            let nc = if j < l.n_ds { 8 } else { 6 };
-            for (comp, &cs) in comp_scale.iter().enumerate().take(nc) {
-                rows.push(RowKind::Defect { interval: j, comp });
-                scale.push(cs);
+        let list = element_list(&self.layout);
+        self.rows.clear();
+        self.row_scale.clear();
+        for p in &list {
+            for k in 0..p.element.n_rows() {
+                self.rows.push(p.element.row_kind(k));
+                self.row_scale.push(p.element.row_scale(k, &self.scales));
             }
         }
-        for (comp, &cs) in comp_scale.iter().enumerate().take(6) {
-            rows.push(RowKind::Periodic { comp });
-            scale.push(cs);
-        }
-        if l.has_slacks {
-            for point in 0..=2 * l.n() {
-                rows.push(RowKind::Power { leg: 1, point });
-                scale.push(sc.power);
-            }
-            for point in 0..=2 * l.n_ds {
-                rows.push(RowKind::Power { leg: 2, point });
-                scale.push(sc.power);
-            }
-        }
-        let n_eq = rows.len();
-        for node in 0..=l.n() {
-            rows.push(RowKind::LegLength { leg: 1, node });
-            scale.push(sc.pos);
-        }
-        for node in 1..=l.n_ds {
-            rows.push(RowKind::LegLength { leg: 2, node });
-            scale.push(sc.pos);
-        }
-        for node in 1..=l.n() {
-            rows.push(RowKind::LegForce { leg: 1, node });
-            scale.push(sc.force);
-        }
-        for node in 1..l.n_ds {
-            rows.push(RowKind::LegForce { leg: 2, node });
-            scale.push(sc.force);
-        }
-        self.rows = rows;
-        self.row_scale = scale;
-        self.n_eq = n_eq;
+        self.n_eq = list
+            .iter()
+            .filter(|p| p.element.is_equality())
+            .map(|p| p.element.n_rows())
+            .sum();
+        self.elements = list;
     }
 
     /// Number of constraint rows.

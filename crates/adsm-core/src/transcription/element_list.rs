@@ -1,0 +1,202 @@
+//! The one list of the transcription's constraint elements (docs/formulation.md §5).
+//!
+//! An element is a group of constraint rows computed by one function of a few
+//! variables: the collocation defects of an interval, the periodicity, one power-slack
+//! definition, one leg-length or leg-force path row. The list is built once per
+//! [`Transcription`](super::Transcription), in row order, with each element's first row
+//! and the variables it reads; the constraint values and Jacobian
+//! (`constraints.rs`), the Lagrangian Hessian (`hessian.rs`), the parametric
+//! derivatives (`parametric.rs`) and the row kinds and scales (`problem.rs`) all walk
+//! it. A new row is one new entry here and one arm in each evaluation mode.
+
+use super::layout::{Layout, RowKind};
+use super::scaling::Scales;
+
+/// What an element computes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Element {
+    /// The 8 collocation defects (x, y, ẋ, ẏ, s1, ṡ1, s2, ṡ2) of double-support
+    /// interval `interval`.
+    DefectDs {
+        /// Interval.
+        interval: usize,
+    },
+    /// The 6 collocation defects (x, y, ẋ, ẏ, s1, ṡ1) of single-support interval
+    /// `interval`.
+    DefectSs {
+        /// Interval.
+        interval: usize,
+    },
+    /// The 6 periodicity rows (x shifted by the step length, y, ẋ, ẏ, s, ṡ).
+    Periodic,
+    /// The power-slack definition P − P⁺ + P⁻ = 0 of leg `leg` at Simpson point
+    /// `point` (even: node `point/2`; odd: midpoint of interval `point/2`).
+    Power {
+        /// Leg (1, 2).
+        leg: usize,
+        /// Point.
+        point: usize,
+    },
+    /// Leg length L − Lmax ≤ 0 at a node.
+    LegLength {
+        /// Leg (1, 2).
+        leg: usize,
+        /// Node.
+        node: usize,
+    },
+    /// Leg force −F ≤ 0 at a node.
+    LegForce {
+        /// Leg (1, 2).
+        leg: usize,
+        /// Node.
+        node: usize,
+    },
+}
+
+/// An element placed in the constraint vector.
+#[derive(Clone, Debug)]
+pub struct Placed {
+    /// What it computes.
+    pub element: Element,
+    /// Its first row.
+    pub row: usize,
+    /// The variables it reads, in the order its function takes them.
+    pub vars: Vec<usize>,
+}
+
+impl Element {
+    /// Number of rows.
+    pub fn n_rows(&self) -> usize {
+        match self {
+            Element::DefectDs { .. } => 8,
+            Element::DefectSs { .. } | Element::Periodic => 6,
+            Element::Power { .. } | Element::LegLength { .. } | Element::LegForce { .. } => 1,
+        }
+    }
+
+    /// Whether its rows are equalities (the list holds all equalities first).
+    pub fn is_equality(&self) -> bool {
+        !matches!(self, Element::LegLength { .. } | Element::LegForce { .. })
+    }
+
+    /// The kind of its row `k`, for diagnostics.
+    pub fn row_kind(&self, k: usize) -> RowKind {
+        match *self {
+            Element::DefectDs { interval } | Element::DefectSs { interval } => {
+                RowKind::Defect { interval, comp: k }
+            }
+            Element::Periodic => RowKind::Periodic { comp: k },
+            Element::Power { leg, point } => RowKind::Power { leg, point },
+            Element::LegLength { leg, node } => RowKind::LegLength { leg, node },
+            Element::LegForce { leg, node } => RowKind::LegForce { leg, node },
+        }
+    }
+
+    /// The physical size of one scaled unit of its row `k`.
+    pub fn row_scale(&self, k: usize, sc: &Scales) -> f64 {
+        let state = [sc.pos, sc.pos, sc.vel, sc.vel, sc.s, sc.sd, sc.s, sc.sd];
+        match self {
+            Element::DefectDs { .. } | Element::DefectSs { .. } | Element::Periodic => state[k],
+            Element::Power { .. } => sc.power,
+            Element::LegLength { .. } => sc.pos,
+            Element::LegForce { .. } => sc.force,
+        }
+    }
+
+    /// The variables it reads (see each function in `elements.rs`).
+    fn vars(&self, l: &Layout) -> Vec<usize> {
+        match *self {
+            Element::DefectDs { interval } => l.ds_defect_vars(interval).to_vec(),
+            Element::DefectSs { interval } => l.ss_defect_vars(interval).to_vec(),
+            Element::Periodic => l.periodic_vars().to_vec(),
+            Element::Power { leg, point } => {
+                let mut v = if point % 2 == 0 {
+                    l.leg_node_state(leg, point / 2).to_vec()
+                } else if point / 2 < l.n_ds {
+                    l.ds_mid_vars(point / 2).to_vec()
+                } else {
+                    l.ss_mid_vars(point / 2).to_vec()
+                };
+                let (pp, pm) = l.power_slacks(leg, point);
+                v.extend([pp, pm]);
+                v
+            }
+            Element::LegLength { node, .. } => vec![l.z1(node, 0), l.z1(node, 1)],
+            Element::LegForce { leg: 1, node } => vec![l.z1(node, 4), l.z1(node, 5)],
+            Element::LegForce { node, .. } => vec![l.z2(node, 0), l.z2(node, 1)],
+        }
+    }
+}
+
+/// The elements of a layout, in row order: defects per interval, periodicity, power
+/// definitions (where the slacks exist), then the inequalities: leg lengths at every
+/// node where the leg is on the ground (leg 2's node 0 is leg 1's node N by
+/// periodicity), leg forces where the spring is not fixed at rest (leg 1 from node 1,
+/// leg 2 on nodes 1..N_DS − 1).
+pub fn element_list(l: &Layout) -> Vec<Placed> {
+    let n = l.n();
+    let mut list = Vec::new();
+    let mut row = 0;
+    let mut put = |element: Element| {
+        let vars = element.vars(l);
+        list.push(Placed { element, row, vars });
+        row += element.n_rows();
+    };
+    for interval in 0..n {
+        put(if interval < l.n_ds {
+            Element::DefectDs { interval }
+        } else {
+            Element::DefectSs { interval }
+        });
+    }
+    put(Element::Periodic);
+    if l.has_slacks {
+        for (leg, n_int) in [(1, n), (2, l.n_ds)] {
+            for point in 0..=2 * n_int {
+                put(Element::Power { leg, point });
+            }
+        }
+    }
+    for (leg, nodes) in [(1, 0..=n), (2, 1..=l.n_ds)] {
+        for node in nodes {
+            put(Element::LegLength { leg, node });
+        }
+    }
+    for (leg, nodes) in [(1, 1..=n), (2, 1..=l.n_ds.saturating_sub(1))] {
+        for node in nodes {
+            put(Element::LegForce { leg, node });
+        }
+    }
+    list
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The list covers every row once, equalities first, and each element's rows are
+    /// contiguous.
+    #[test]
+    fn the_list_tiles_the_rows() {
+        for (n_ds, n_ss, slacks) in [(20, 40, true), (3, 5, false), (1, 2, true)] {
+            let l = Layout::new(n_ds, n_ss, slacks);
+            let list = element_list(&l);
+            let mut row = 0;
+            let mut seen_ineq = false;
+            for p in &list {
+                assert_eq!(p.row, row);
+                row += p.element.n_rows();
+                assert!(p.vars.iter().all(|&i| i < l.n_var));
+                if !p.element.is_equality() {
+                    seen_ineq = true;
+                } else {
+                    assert!(!seen_ineq, "an equality after an inequality");
+                }
+            }
+            let n = n_ds + n_ss;
+            let n_eq = 8 * n_ds + 6 * n_ss + 6 + if slacks { 2 * n + 1 + 2 * n_ds + 1 } else { 0 };
+            let n_ineq = (n + 1) + n_ds + n + n_ds.saturating_sub(1);
+            assert_eq!(row, n_eq + n_ineq);
+        }
+    }
+}
