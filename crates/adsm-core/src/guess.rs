@@ -26,9 +26,15 @@ pub struct NodeTrajectory {
 }
 
 impl NodeTrajectory {
-    /// Read the node trajectory out of a physical variable vector.
+    /// Read the node trajectory out of a physical variable vector. A model with fewer
+    /// than two variables per leg or no control leaves the rest 0 (a node's
+    /// `z1 = (x, y, ẋ, ẏ, v₀, v₁)` with v its leg variables, `z2 = (v₀, v₁)` of leg 2,
+    /// `u` the first control).
     pub fn from_vars(tr: &Transcription, x: &[f64]) -> NodeTrajectory {
         let l = &tr.layout;
+        if !tr.fast {
+            return Self::from_generic_vars(tr, x);
+        }
         NodeTrajectory {
             n_ds: l.n_ds,
             n_ss: l.n_ss,
@@ -41,6 +47,38 @@ impl NodeTrajectory {
                 .collect(),
             u1: (0..l.n()).map(|j| x[l.u1(j)]).collect(),
             u2: (0..l.n_ds).map(|j| x[l.u2(j)]).collect(),
+        }
+    }
+
+    fn from_generic_vars(tr: &Transcription, x: &[f64]) -> NodeTrajectory {
+        let l = &tr.layout;
+        let var = |leg: usize, n: usize, k: usize| {
+            if k < l.leg_vars {
+                x[l.leg_var(leg, n, k)]
+            } else {
+                0.0
+            }
+        };
+        let u = |leg: usize, j: usize| {
+            if l.leg_controls > 0 {
+                x[l.control(leg, j, 0)]
+            } else {
+                0.0
+            }
+        };
+        NodeTrajectory {
+            n_ds: l.n_ds,
+            n_ss: l.n_ss,
+            t_ds: x[l.tds],
+            z1: (0..=l.n())
+                .map(|n| {
+                    let c = |k| x[l.z1(n, k)];
+                    [c(0), c(1), c(2), c(3), var(1, n, 0), var(1, n, 1)]
+                })
+                .collect(),
+            z2: (0..=l.n_ds).map(|n| [var(2, n, 0), var(2, n, 1)]).collect(),
+            u1: (0..l.n()).map(|j| u(1, j)).collect(),
+            u2: (0..l.n_ds).map(|j| u(2, j)).collect(),
         }
     }
 
@@ -147,7 +185,18 @@ pub fn shaped_guess(tr: &Transcription, tds_fraction: f64, bounce: f64) -> Vec<f
         u1,
         |time| -u1(time),
     );
+    let traj = if tr.fast {
+        traj
+    } else {
+        to_model_guess(tr, traj)
+    };
     let mut x = vars_from_samples(tr, &traj);
+    if !tr.fast {
+        // fixed values exact (e.g. the minimal biped's forces at contact)
+        for ((xi, &lo), &hi) in x.iter_mut().zip(&tr.lo).zip(&tr.hi) {
+            *xi = xi.clamp(lo, hi);
+        }
+    }
     fill_slacks(tr, &mut x);
     x
 }
@@ -265,6 +314,9 @@ fn sample(
 
 fn vars_from_samples(tr: &Transcription, traj: &NodeTrajectory) -> Vec<f64> {
     let l = &tr.layout;
+    if !tr.fast {
+        return generic_vars_from_samples(tr, traj);
+    }
     let mut x = vec![0.0; l.n_var];
     for (n, z) in traj.z1.iter().enumerate() {
         for k in 0..6 {
@@ -285,6 +337,64 @@ fn vars_from_samples(tr: &Transcription, traj: &NodeTrajectory) -> Vec<f64> {
     x
 }
 
+/// The variables of a generic model from a trajectory of its own (see
+/// [`NodeTrajectory::from_vars`]).
+fn generic_vars_from_samples(tr: &Transcription, traj: &NodeTrajectory) -> Vec<f64> {
+    let l = &tr.layout;
+    let mut x = vec![0.0; l.n_var];
+    for (n, z) in traj.z1.iter().enumerate() {
+        for k in 0..4 {
+            x[l.z1(n, k)] = z[k];
+        }
+        for k in 0..l.leg_vars.min(2) {
+            x[l.leg_var(1, n, k)] = z[4 + k];
+        }
+    }
+    for (n, z) in traj.z2.iter().enumerate() {
+        for k in 0..l.leg_vars.min(2) {
+            x[l.leg_var(2, n, k)] = z[k];
+        }
+    }
+    if l.leg_controls > 0 {
+        for (j, &u) in traj.u1.iter().enumerate() {
+            x[l.control(1, j, 0)] = u;
+        }
+        for (j, &u) in traj.u2.iter().enumerate() {
+            x[l.control(2, j, 0)] = u;
+        }
+    }
+    x[l.tds] = traj.t_ds;
+    x
+}
+
+/// The ADSM guess's spring states and controls turned into a generic model's own
+/// variables ([`WalkingModel::guess_leg_vars`](crate::model::WalkingModel::guess_leg_vars)):
+/// the load of a leg is M·g·s/s_static.
+fn to_model_guess(tr: &Transcription, traj: NodeTrajectory) -> NodeTrajectory {
+    let w = tr.walking.as_ref();
+    let p = &tr.params;
+    let s_static = -p.weight() / p.k;
+    let pack = |s: f64, sd: f64| -> [f64; 2] {
+        let v = w.guess_leg_vars([s, sd], p.weight() * s / s_static);
+        [v.first().copied().unwrap_or(0.0), v.get(1).copied().unwrap_or(0.0)]
+    };
+    let control = |u: f64| w.guess_controls(u).first().copied().unwrap_or(0.0);
+    NodeTrajectory {
+        z1: traj
+            .z1
+            .iter()
+            .map(|z| {
+                let [a, b] = pack(z[4], z[5]);
+                [z[0], z[1], z[2], z[3], a, b]
+            })
+            .collect(),
+        z2: traj.z2.iter().map(|z| pack(z[0], z[1])).collect(),
+        u1: traj.u1.iter().map(|&u| control(u)).collect(),
+        u2: traj.u2.iter().map(|&u| control(u)).collect(),
+        ..traj
+    }
+}
+
 /// Set the power slacks to P⁺ = max(P, 0), P⁻ = max(−P, 0) of the current trajectory
 /// (nodes and collocation midpoints), so the power definitions hold exactly.
 pub fn fill_slacks(tr: &Transcription, x: &mut [f64]) {
@@ -298,7 +408,9 @@ pub fn fill_slacks(tr: &Transcription, x: &mut [f64]) {
         let n_int = if leg == 1 { l.n() } else { l.n_ds };
         let foot = m.foot_x(leg);
         for pt in 0..=2 * n_int {
-            let p = if pt % 2 == 0 {
+            let p = if !tr.fast {
+                tr.leg_power_at(x, leg, pt)
+            } else if pt % 2 == 0 {
                 let node = pt / 2;
                 let com = [
                     x[l.z1(node, 0)],

@@ -50,9 +50,9 @@ mod testing;
 pub mod transcription;
 
 pub use error::{AdsmError, Range};
-pub use model::LegLaw;
+pub use model::{LegLaw, ModelKind, WalkingModel, MODEL_NAMES};
 pub use multistart::solve_starts;
 pub use params::{Mesh, Params, ParamsBuilder};
 pub use solution::Solution;
-pub use solve::solve;
+pub use solve::{solve, solve_model};
 pub use sqp::{Globalization, IterTrace, Method, Settings, SolveInfo, Status};

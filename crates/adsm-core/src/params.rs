@@ -1,6 +1,7 @@
 //! Model and mesh parameters (SPEC §1, §5), validated when built.
 
 use crate::error::{AdsmError, Range};
+use crate::model::ModelKind;
 use serde::{Deserialize, Serialize};
 
 /// The paper's mean step lengths (m) at its three treadmill speeds (m/s), Table 1.
@@ -60,6 +61,9 @@ pub struct Params {
     pub b_neg: f64,
     /// Collocation mesh.
     pub mesh: Mesh,
+    /// The walking model (files written before the model family read as the ADSM).
+    #[serde(default)]
+    pub model: ModelKind,
 }
 
 impl Params {
@@ -116,6 +120,9 @@ impl Params {
                 });
             }
         }
+        if let ModelKind::Slip { l0 } = self.model {
+            check("l0", l0, Range::Closed(0.5, self.l_max))?;
+        }
         Ok(())
     }
 }
@@ -146,6 +153,7 @@ pub struct ParamsBuilder {
     b_pos: f64,
     b_neg: f64,
     mesh: Mesh,
+    model: ModelKind,
 }
 
 impl Default for ParamsBuilder {
@@ -162,6 +170,7 @@ impl Default for ParamsBuilder {
             b_pos: 0.25,
             b_neg: 1.20,
             mesh: Mesh::default(),
+            model: ModelKind::Adsm,
         }
     }
 }
@@ -199,6 +208,12 @@ impl ParamsBuilder {
         self
     }
 
+    /// The walking model (default: the paper's ADSM).
+    pub fn model(mut self, m: ModelKind) -> Self {
+        self.model = m;
+        self
+    }
+
     /// Mesh (N_DS, N_SS) intervals.
     pub fn mesh(mut self, n_ds: usize, n_ss: usize) -> Self {
         self.mesh = Mesh { n_ds, n_ss };
@@ -230,6 +245,7 @@ impl ParamsBuilder {
             b_pos: self.b_pos,
             b_neg: self.b_neg,
             mesh: self.mesh,
+            model: self.model,
         };
         p.validate()?;
         Ok(p)

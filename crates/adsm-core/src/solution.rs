@@ -127,6 +127,17 @@ fn unit_factor() -> f64 {
     1.0
 }
 
+/// What a solution holds per node and along the stance, model by model.
+struct NodeOutputs {
+    leg_forces: Vec<[f64; 2]>,
+    actuator_length: Vec<[f64; 2]>,
+    spring_deflection: Vec<[f64; 2]>,
+    leg_power: Vec<[f64; 2]>,
+    stance_time: Vec<f64>,
+    vgrf: Vec<f64>,
+    hgrf: Vec<f64>,
+}
+
 /// Assemble all outputs from a physical variable vector.
 pub fn build_solution(
     tr: &Transcription,
@@ -139,62 +150,28 @@ pub fn build_solution(
 ) -> Solution {
     let p = &tr.params;
     let l = &tr.layout;
-    let m = &tr.model;
     let n = l.n();
     let t_step = tr.step_time;
     let t_ds = x[l.tds];
     let traj = NodeTrajectory::from_vars(tr, x);
     let t: Vec<f64> = (0..=n).map(|k| node_time(tr, t_ds, k)).collect();
-    let bw = p.weight();
-    let mut leg_forces = Vec::with_capacity(n + 1);
-    let mut act = Vec::with_capacity(n + 1);
-    let mut defl = Vec::with_capacity(n + 1);
-    let mut power = Vec::with_capacity(n + 1);
-    for k in 0..=n {
-        let z = traj.z1[k];
-        let com = [z[0], z[1], z[2], z[3]];
-        let f1 = m.leg_force(z[4], z[5]);
-        let l1 = m.leg_length(z[0], z[1], m.foot_x(1));
-        let p1 = m.leg_power(&com, z[4], z[5], m.foot_x(1));
-        let (f2, a2, s2, p2) = if k <= l.n_ds {
-            let [s, sd] = traj.z2[k];
-            let l2 = m.leg_length(z[0], z[1], m.foot_x(2));
-            (
-                m.leg_force(s, sd),
-                l2 - s,
-                s,
-                m.leg_power(&com, s, sd, m.foot_x(2)),
-            )
-        } else {
-            (0.0, 0.0, 0.0, 0.0)
-        };
-        leg_forces.push([f1, f2]);
-        act.push([l1 - z[4], a2]);
-        defl.push([z[4], s2]);
-        power.push([p1, p2]);
-    }
+    let out = if tr.fast {
+        adsm_outputs(tr, &traj, &t)
+    } else {
+        generic_outputs(tr, x, &t)
+    };
     let controls = (0..n)
         .map(|j| [traj.u1[j], if j < l.n_ds { traj.u2[j] } else { 0.0 }])
         .collect();
-    // One leg's whole stance: leg 1 over the step, then leg 2's DS (its next DS).
-    let mut stance_time = Vec::new();
-    let mut vgrf = Vec::new();
-    let mut hgrf = Vec::new();
-    for k in 0..=n {
-        let z = traj.z1[k];
-        let (fx, fy) = m.leg_force_xy(z[0], z[1], z[4], z[5], m.foot_x(1));
-        stance_time.push(t[k]);
-        vgrf.push(fy / bw);
-        hgrf.push(fx / bw);
-    }
-    for k in 1..=l.n_ds {
-        let z = traj.z1[k];
-        let [s, sd] = traj.z2[k];
-        let (fx, fy) = m.leg_force_xy(z[0], z[1], s, sd, m.foot_x(2));
-        stance_time.push(t_step + t[k]);
-        vgrf.push(fy / bw);
-        hgrf.push(fx / bw);
-    }
+    let NodeOutputs {
+        leg_forces,
+        actuator_length: act,
+        spring_deflection: defl,
+        leg_power: power,
+        stance_time,
+        vgrf,
+        hgrf,
+    } = out;
     let t_stance = t_step + t_ds;
     let stance_pct: Vec<f64> = stance_time.iter().map(|v| 100.0 * v / t_stance).collect();
     let grid: Vec<f64> = (0..STANCE_POINTS).map(|i| i as f64).collect();
@@ -202,7 +179,11 @@ pub fn build_solution(
     let hgrf_101 = resample(&stance_pct, &hgrf, &grid);
     let peak_vgrf = vgrf.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let n_peaks = count_peaks(&vgrf_101, PEAK_PROMINENCE);
-    let j_w = work_from_trajectory(tr, x);
+    let j_w = if tr.fast {
+        work_from_trajectory(tr, x)
+    } else {
+        generic_work(tr, x)
+    };
     let j_f = crate::transcription::Transcription::jf_from_residuals(
         &tr.jf_residuals(&tr.scale(x), None),
     );
@@ -242,6 +223,153 @@ pub fn build_solution(
         optima: Vec::new(),
         sensitivities: None,
     }
+}
+
+/// The paper's model's node outputs, by its own formulas.
+fn adsm_outputs(tr: &Transcription, traj: &NodeTrajectory, t: &[f64]) -> NodeOutputs {
+    let p = &tr.params;
+    let l = &tr.layout;
+    let m = &tr.model;
+    let n = l.n();
+    let t_step = tr.step_time;
+    let bw = p.weight();
+    let mut leg_forces = Vec::with_capacity(n + 1);
+    let mut act = Vec::with_capacity(n + 1);
+    let mut defl = Vec::with_capacity(n + 1);
+    let mut power = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let z = traj.z1[k];
+        let com = [z[0], z[1], z[2], z[3]];
+        let f1 = m.leg_force(z[4], z[5]);
+        let l1 = m.leg_length(z[0], z[1], m.foot_x(1));
+        let p1 = m.leg_power(&com, z[4], z[5], m.foot_x(1));
+        let (f2, a2, s2, p2) = if k <= l.n_ds {
+            let [s, sd] = traj.z2[k];
+            let l2 = m.leg_length(z[0], z[1], m.foot_x(2));
+            (
+                m.leg_force(s, sd),
+                l2 - s,
+                s,
+                m.leg_power(&com, s, sd, m.foot_x(2)),
+            )
+        } else {
+            (0.0, 0.0, 0.0, 0.0)
+        };
+        leg_forces.push([f1, f2]);
+        act.push([l1 - z[4], a2]);
+        defl.push([z[4], s2]);
+        power.push([p1, p2]);
+    }
+    // One leg's whole stance: leg 1 over the step, then leg 2's DS (its next DS).
+    let mut stance_time = Vec::new();
+    let mut vgrf = Vec::new();
+    let mut hgrf = Vec::new();
+    for k in 0..=n {
+        let z = traj.z1[k];
+        let (fx, fy) = m.leg_force_xy(z[0], z[1], z[4], z[5], m.foot_x(1));
+        stance_time.push(t[k]);
+        vgrf.push(fy / bw);
+        hgrf.push(fx / bw);
+    }
+    for k in 1..=l.n_ds {
+        let z = traj.z1[k];
+        let [s, sd] = traj.z2[k];
+        let (fx, fy) = m.leg_force_xy(z[0], z[1], s, sd, m.foot_x(2));
+        stance_time.push(t_step + t[k]);
+        vgrf.push(fy / bw);
+        hgrf.push(fx / bw);
+    }
+    NodeOutputs {
+        leg_forces,
+        actuator_length: act,
+        spring_deflection: defl,
+        leg_power: power,
+        stance_time,
+        vgrf,
+        hgrf,
+    }
+}
+
+/// A generic model's node outputs, from its equations.
+fn generic_outputs(tr: &Transcription, x: &[f64], t: &[f64]) -> NodeOutputs {
+    let p = &tr.params;
+    let l = &tr.layout;
+    let w = tr.walking.as_ref();
+    let n = l.n();
+    let bw = p.weight();
+    let foot = |leg: usize| if leg == 1 { 0.0 } else { -p.step_length };
+    let geometry = |leg: usize, k: usize| {
+        let (cx, cy) = (x[l.z1(k, 0)], x[l.z1(k, 1)]);
+        let dx = cx - foot(leg);
+        let len = (dx * dx + cy * cy).sqrt();
+        (dx / len, cy / len, len)
+    };
+    let leg_at = |leg: usize, k: usize| {
+        let f = tr.leg_force_at(x, leg, k);
+        let (ex, ey, len) = geometry(leg, k);
+        let vars: Vec<f64> = (0..l.leg_vars).map(|i| x[l.leg_var(leg, k, i)]).collect();
+        let s = w.deflection(&vars, len);
+        (f, ex, ey, len, s, tr.leg_power_at(x, leg, 2 * k))
+    };
+    let mut out = NodeOutputs {
+        leg_forces: Vec::new(),
+        actuator_length: Vec::new(),
+        spring_deflection: Vec::new(),
+        leg_power: Vec::new(),
+        stance_time: Vec::new(),
+        vgrf: Vec::new(),
+        hgrf: Vec::new(),
+    };
+    for k in 0..=n {
+        let (f1, ex, ey, l1, s1, p1) = leg_at(1, k);
+        let (f2, l2, s2, p2) = if k <= l.n_ds {
+            let (f, _, _, len, s, pw) = leg_at(2, k);
+            (f, len - s, s, pw)
+        } else {
+            (0.0, 0.0, 0.0, 0.0)
+        };
+        out.leg_forces.push([f1, f2]);
+        out.actuator_length.push([l1 - s1, l2]);
+        out.spring_deflection.push([s1, s2]);
+        out.leg_power.push([p1, p2]);
+        out.stance_time.push(t[k]);
+        out.vgrf.push(f1 * ey / bw);
+        out.hgrf.push(f1 * ex / bw);
+    }
+    for k in 1..=l.n_ds {
+        let (f2, ex, ey, ..) = leg_at(2, k);
+        out.stance_time.push(tr.step_time + t[k]);
+        out.vgrf.push(f2 * ey / bw);
+        out.hgrf.push(f2 * ex / bw);
+    }
+    out
+}
+
+/// J_w of a generic model from its trajectory: |P|/b by Simpson's rule over nodes and
+/// collocation midpoints, the powers recomputed from the equations (not the slacks).
+fn generic_work(tr: &Transcription, x: &[f64]) -> f64 {
+    let p = &tr.params;
+    let l = &tr.layout;
+    if !tr.walking.has_power() {
+        return 0.0;
+    }
+    let cost = |pw: f64| {
+        if pw > 0.0 {
+            pw / p.b_pos
+        } else {
+            -pw / p.b_neg
+        }
+    };
+    let t_ds = x[l.tds];
+    let mut total = 0.0;
+    for (leg, n_int) in [(1, l.n()), (2, l.n_ds)] {
+        for j in 0..n_int {
+            let h = tr.h_of(l.phase(j), t_ds);
+            let pw = |pt: usize| cost(tr.leg_power_at(x, leg, pt));
+            total += h / 6.0 * (pw(2 * j) + 4.0 * pw(2 * j + 1) + pw(2 * j + 2));
+        }
+    }
+    total
 }
 
 /// Time of node `k` for a given T_DS.

@@ -6,6 +6,8 @@
 //! Rescaling restarts.
 
 use crate::error::AdsmError;
+use crate::model::WalkingModel;
+use std::sync::Arc;
 use crate::guess::{default_guess, warm_start};
 use crate::ipm::Ipm;
 use crate::params::Params;
@@ -19,9 +21,29 @@ pub fn solve(
     settings: &Settings,
     init: Option<&Solution>,
 ) -> Result<Solution, AdsmError> {
+    solve_model(p, p.model.walking(), settings, init)
+}
+
+/// [`solve`] for a walking model given by its implementation of the seam (one not
+/// among [`ModelKind`](crate::model::ModelKind)'s, e.g. a user's or a test's own).
+pub fn solve_model(
+    p: &Params,
+    model: Arc<dyn WalkingModel>,
+    settings: &Settings,
+    init: Option<&Solution>,
+) -> Result<Solution, AdsmError> {
     p.validate()?;
     settings.validate()?;
-    let tr = Transcription::new(p);
+    if let Some(s) = init {
+        if s.params.model.name() != p.model.name() {
+            return Err(AdsmError::InvalidGuess(format!(
+                "the warm start is a solution of the {} model, the problem is the {} model",
+                s.params.model.name(),
+                p.model.name()
+            )));
+        }
+    }
+    let tr = Transcription::with_model(p, model);
     let x0 = match init {
         Some(s) => {
             s.trajectory.validate().map_err(AdsmError::InvalidGuess)?;

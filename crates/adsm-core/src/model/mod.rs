@@ -2,11 +2,27 @@
 //! code gives values (`f64`) and exact first and second derivatives (num-dual). The
 //! leg's force law is [`LegLaw`] (`leg_law.rs`).
 
+mod adsm;
+pub mod dual;
+mod family;
+mod kelvin_voigt;
 mod leg_law;
+mod minimal_biped;
 mod scalar;
+mod slip;
+mod walking;
 
+pub use adsm::Adsm;
+pub use family::{ModelKind, MODEL_NAMES};
+pub use kelvin_voigt::KelvinVoigt;
 pub use leg_law::LegLaw;
+pub use minimal_biped::MinimalBiped;
 pub use scalar::{Param, Scalar, ScalarOver};
+pub use slip::Slip;
+pub use walking::{
+    BoundaryRow, Contact, Equations, EquationsIn, GenericEquations, LegAt, LegVar, ModelScales,
+    Role, Theta, WalkingModel, MAX_ELEMENT,
+};
 
 use crate::params::Params;
 

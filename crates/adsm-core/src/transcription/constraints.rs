@@ -62,7 +62,13 @@ impl Transcription {
             out.jac.start();
         }
         for p in &self.elements {
-            self.put_element(&x, p, want_jac, out);
+            if self.fast {
+                self.put_element(&x, p, want_jac, out);
+            } else {
+                let (val, jac) = self.generic_values(&x, p, want_jac);
+                let jac_slice = jac.as_ref().map(|m| m.as_slice());
+                self.push_element(out, p.row, &p.vars, &val, jac_slice, p.n_rows());
+            }
         }
     }
 
@@ -72,7 +78,7 @@ impl Transcription {
         macro_rules! put {
             ($n:literal, |$v:ident| $body:expr) => {{
                 let idx: [usize; $n] = p.vars[..].try_into().expect("element arity");
-                let nout = p.element.n_rows();
+                let nout = p.n_rows();
                 put_rows!(self, out, row, element!(x, idx, want_jac, |$v| $body), nout)
             }};
         }
@@ -101,6 +107,7 @@ impl Transcription {
                 put!(2, |v| [model.leg_length(v[0], v[1], foot) - lmax])
             }
             Element::LegForce { .. } => put!(2, |v| [-model.leg_force(v[0], v[1])]),
+            Element::Boundary { .. } => unreachable!("the paper's model has no boundary rows"),
         }
         let _ = row;
     }

@@ -51,6 +51,14 @@ pub enum Element {
         /// Node.
         node: usize,
     },
+    /// A model's boundary row at leg 1's touchdown or leg 2's toe-off
+    /// ([`BoundaryRow`](crate::model::BoundaryRow)).
+    Boundary {
+        /// The model's number for it.
+        id: usize,
+        /// Leg 1 (touchdown, node 0) or 2 (toe-off, node N_DS).
+        leg: usize,
+    },
 }
 
 /// An element placed in the constraint vector.
@@ -60,49 +68,53 @@ pub struct Placed {
     pub element: Element,
     /// Its first row.
     pub row: usize,
+    /// Its rows' kinds.
+    pub kinds: Vec<RowKind>,
+    /// Its rows' scales (physical units per scaled unit).
+    pub scales: Vec<f64>,
+    /// Whether its rows are equalities.
+    pub equality: bool,
     /// The variables it reads, in the order its function takes them.
     pub vars: Vec<usize>,
 }
 
-impl Element {
+impl Placed {
     /// Number of rows.
     pub fn n_rows(&self) -> usize {
-        match self {
-            Element::DefectDs { .. } => 8,
-            Element::DefectSs { .. } | Element::Periodic => 6,
-            Element::Power { .. } | Element::LegLength { .. } | Element::LegForce { .. } => 1,
-        }
+        self.kinds.len()
     }
+}
 
-    /// Whether its rows are equalities (the list holds all equalities first).
-    pub fn is_equality(&self) -> bool {
-        !matches!(self, Element::LegLength { .. } | Element::LegForce { .. })
-    }
+/// What the element list needs of the model beyond the layout.
+#[derive(Clone, Debug)]
+pub struct ModelRows {
+    /// The ADSM's hand-written elements (fixed variable lists) or the generic ones.
+    pub fast: bool,
+    /// Defect rows per DS / SS interval, with their scales.
+    pub defect_scales: [Vec<f64>; 2],
+    /// Periodicity rows: their components and scales.
+    pub periodic: Vec<(usize, f64)>,
+    /// Whether leg-force rows are imposed.
+    pub force_rows: bool,
+    /// Boundary rows: (id, leg, equality, scale), equalities first.
+    pub boundary: Vec<(usize, usize, bool, f64)>,
+}
 
-    /// The kind of its row `k`, for diagnostics.
-    pub fn row_kind(&self, k: usize) -> RowKind {
-        match *self {
-            Element::DefectDs { interval } | Element::DefectSs { interval } => {
-                RowKind::Defect { interval, comp: k }
-            }
-            Element::Periodic => RowKind::Periodic { comp: k },
-            Element::Power { leg, point } => RowKind::Power { leg, point },
-            Element::LegLength { leg, node } => RowKind::LegLength { leg, node },
-            Element::LegForce { leg, node } => RowKind::LegForce { leg, node },
-        }
-    }
-
-    /// The physical size of one scaled unit of its row `k`.
-    pub fn row_scale(&self, k: usize, sc: &Scales) -> f64 {
+impl ModelRows {
+    /// The paper's model's rows.
+    pub fn adsm(sc: &Scales) -> ModelRows {
         let state = [sc.pos, sc.pos, sc.vel, sc.vel, sc.s, sc.sd, sc.s, sc.sd];
-        match self {
-            Element::DefectDs { .. } | Element::DefectSs { .. } | Element::Periodic => state[k],
-            Element::Power { .. } => sc.power,
-            Element::LegLength { .. } => sc.pos,
-            Element::LegForce { .. } => sc.force,
+        ModelRows {
+            fast: true,
+            defect_scales: [state.to_vec(), state[..6].to_vec()],
+            periodic: (0..6).map(|k| (k, state[k])).collect(),
+            force_rows: true,
+            boundary: Vec::new(),
         }
     }
+}
 
+impl Element {
     /// The variables it reads (see each function in `elements.rs`).
     fn vars(&self, l: &Layout) -> Vec<usize> {
         match *self {
@@ -124,23 +136,74 @@ impl Element {
             Element::LegLength { node, .. } => vec![l.z1(node, 0), l.z1(node, 1)],
             Element::LegForce { leg: 1, node } => vec![l.z1(node, 4), l.z1(node, 5)],
             Element::LegForce { node, .. } => vec![l.z2(node, 0), l.z2(node, 1)],
+            Element::Boundary { .. } => unreachable!("the paper's model has no boundary rows"),
+        }
+    }
+
+    /// Its rows: kinds, scales, equality.
+    fn rows(&self, l: &Layout, m: &ModelRows, sc: &Scales) -> (Vec<RowKind>, Vec<f64>, bool) {
+        match *self {
+            Element::DefectDs { interval } | Element::DefectSs { interval } => {
+                let s = &m.defect_scales[usize::from(interval >= l.n_ds)];
+                let kinds = (0..s.len())
+                    .map(|comp| RowKind::Defect { interval, comp })
+                    .collect();
+                (kinds, s.clone(), true)
+            }
+            Element::Periodic => (
+                m.periodic
+                    .iter()
+                    .map(|&(comp, _)| RowKind::Periodic { comp })
+                    .collect(),
+                m.periodic.iter().map(|&(_, s)| s).collect(),
+                true,
+            ),
+            Element::Power { leg, point } => (vec![RowKind::Power { leg, point }], vec![sc.power], true),
+            Element::LegLength { leg, node } => {
+                (vec![RowKind::LegLength { leg, node }], vec![sc.pos], false)
+            }
+            Element::LegForce { leg, node } => {
+                (vec![RowKind::LegForce { leg, node }], vec![sc.force], false)
+            }
+            Element::Boundary { id, leg } => {
+                let &(_, _, eq, s) = m
+                    .boundary
+                    .iter()
+                    .find(|b| b.0 == id)
+                    .expect("a listed boundary row");
+                (vec![RowKind::Boundary { id, leg, equality: eq }], vec![s], eq)
+            }
         }
     }
 }
 
 /// The elements of a layout, in row order: defects per interval, periodicity, power
-/// definitions (where the slacks exist), then the inequalities: leg lengths at every
-/// node where the leg is on the ground (leg 2's node 0 is leg 1's node N by
-/// periodicity), leg forces where the spring is not fixed at rest (leg 1 from node 1,
-/// leg 2 on nodes 1..N_DS − 1).
-pub fn element_list(l: &Layout) -> Vec<Placed> {
+/// definitions (where the slacks exist), the model's boundary equalities, then the
+/// inequalities: leg lengths at every node where the leg is on the ground (leg 2's
+/// node 0 is leg 1's node N by periodicity), leg forces where the leg is not at its
+/// touchdown or toe-off (leg 1 from node 1, leg 2 on nodes 1..N_DS − 1), the model's
+/// boundary inequalities.
+pub fn element_list(l: &Layout, m: &ModelRows, sc: &Scales) -> Vec<Placed> {
     let n = l.n();
     let mut list = Vec::new();
     let mut row = 0;
     let mut put = |element: Element| {
-        let vars = element.vars(l);
-        list.push(Placed { element, row, vars });
-        row += element.n_rows();
+        let vars = if m.fast {
+            element.vars(l)
+        } else {
+            super::generic::vars(l, &element)
+        };
+        let (kinds, scales, equality) = element.rows(l, m, sc);
+        let n_rows = kinds.len();
+        list.push(Placed {
+            element,
+            row,
+            kinds,
+            scales,
+            equality,
+            vars,
+        });
+        row += n_rows;
     };
     for interval in 0..n {
         put(if interval < l.n_ds {
@@ -157,15 +220,23 @@ pub fn element_list(l: &Layout) -> Vec<Placed> {
             }
         }
     }
+    for &(id, leg, _, _) in m.boundary.iter().filter(|b| b.2) {
+        put(Element::Boundary { id, leg });
+    }
     for (leg, nodes) in [(1, 0..=n), (2, 1..=l.n_ds)] {
         for node in nodes {
             put(Element::LegLength { leg, node });
         }
     }
-    for (leg, nodes) in [(1, 1..=n), (2, 1..=l.n_ds.saturating_sub(1))] {
-        for node in nodes {
-            put(Element::LegForce { leg, node });
+    if m.force_rows {
+        for (leg, nodes) in [(1, 1..=n), (2, 1..=l.n_ds.saturating_sub(1))] {
+            for node in nodes {
+                put(Element::LegForce { leg, node });
+            }
         }
+    }
+    for &(id, leg, _, _) in m.boundary.iter().filter(|b| !b.2) {
+        put(Element::Boundary { id, leg });
     }
     list
 }
@@ -178,16 +249,21 @@ mod tests {
     /// contiguous.
     #[test]
     fn the_list_tiles_the_rows() {
-        for (n_ds, n_ss, slacks) in [(20, 40, true), (3, 5, false), (1, 2, true)] {
+        for (n_ds, n_ss, slacks) in [(20, 40, true), (3, 5, false), (2, 3, true)] {
             let l = Layout::new(n_ds, n_ss, slacks);
-            let list = element_list(&l);
+            let p = crate::params::Params::builder()
+                .mesh(n_ds, n_ss)
+                .build()
+                .unwrap();
+            let sc = Scales::new(&p);
+            let list = element_list(&l, &ModelRows::adsm(&sc), &sc);
             let mut row = 0;
             let mut seen_ineq = false;
             for p in &list {
                 assert_eq!(p.row, row);
-                row += p.element.n_rows();
+                row += p.n_rows();
                 assert!(p.vars.iter().all(|&i| i < l.n_var));
-                if !p.element.is_equality() {
+                if !p.equality {
                     seen_ineq = true;
                 } else {
                     assert!(!seen_ineq, "an equality after an inequality");

@@ -58,7 +58,13 @@ impl Transcription {
         for p in &self.elements {
             // physical multipliers of the element's rows: λ̃_r / σ_r
             let lp = |k: usize| lam[p.row + k] / self.row_scale[p.row + k];
-            self.element_hessian(&x, p, lp, out);
+            if self.fast {
+                self.element_hessian(&x, p, lp, out);
+            } else {
+                let w: Vec<f64> = (0..p.n_rows()).map(lp).collect();
+                let (idx, h) = self.generic_hessian(&x, p, &w);
+                self.push_psd_dyn(out, &idx, h);
+            }
         }
         if self.layout.has_slacks {
             self.work_tds_coupling(out);
@@ -134,6 +140,7 @@ impl Transcription {
                 let (idx, h) = element_hessian!(x, idx, |v| -model.leg_force(v[0], v[1]) * mu);
                 self.push_psd(out, &idx, h);
             }
+            Element::Boundary { .. } => unreachable!("the paper's model has no boundary rows"),
         }
     }
 
@@ -172,8 +179,13 @@ impl Transcription {
             let idx = l.jf_residual_vars(i);
             let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
             let wgt = self.params.alpha / self.scales.obj * r[i - 1] / jf;
-            let (idx, h) = element_hessian!(x, idx, |v| self.jf_residual(v, g0, g1) * wgt);
-            self.push_psd(out, &idx, h);
+            if self.fast {
+                let (idx, h) = element_hessian!(x, idx, |v| self.jf_residual(v, g0, g1) * wgt);
+                self.push_psd(out, &idx, h);
+            } else {
+                let (idx, h) = self.generic_jf_hessian(x, i, wgt);
+                self.push_psd_dyn(out, &idx, h);
+            }
         }
     }
 
@@ -217,6 +229,38 @@ impl Transcription {
                 } else {
                     (idx[b], idx[a])
                 };
+                out.push(r, c, hs[(a, b)], clipped[(a, b)]);
+            }
+        }
+    }
+}
+
+impl Transcription {
+    /// [`Self::push_psd`] for a generic element's Hessian: scaled to x̃, its upper
+    /// triangle pushed exact and, with T_DS's row and column kept exact and the rest's
+    /// negative eigenvalues clipped, convexified.
+    fn push_psd_dyn(&self, out: &mut HessianOuts, idx: &[usize], h: DMatrix<f64>) {
+        let m = idx.len();
+        let hs = DMatrix::from_fn(m, m, |a, b| h[(a, b)] * self.var_scale[idx[a]] * self.var_scale[idx[b]]);
+        let clipped = if out.clipped.is_none() {
+            hs.clone()
+        } else {
+            let keep: Vec<usize> = (0..m).filter(|&a| idx[a] != self.layout.tds).collect();
+            let sub = DMatrix::from_fn(keep.len(), keep.len(), |a, b| hs[(keep[a], keep[b])]);
+            let c = clip_psd_dyn(sub);
+            let mut full = hs.clone();
+            for (a, &ka) in keep.iter().enumerate() {
+                for (b, &kb) in keep.iter().enumerate() {
+                    full[(ka, kb)] = c[(a, b)];
+                }
+            }
+            full
+        };
+        for a in 0..m {
+            for b in a..m {
+                let (r, c) = (idx[a].min(idx[b]), idx[a].max(idx[b]));
+                // a variable read twice (none of the family's elements does) would
+                // double its diagonal here; the lists hold each once
                 out.push(r, c, hs[(a, b)], clipped[(a, b)]);
             }
         }

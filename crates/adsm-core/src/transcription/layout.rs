@@ -305,6 +305,15 @@ pub enum RowKind {
         /// Node.
         node: usize,
     },
+    /// A model's condition at leg 1's touchdown or leg 2's toe-off.
+    Boundary {
+        /// The model's number for it.
+        id: usize,
+        /// Leg 1 (touchdown) or 2 (toe-off).
+        leg: usize,
+        /// `= 0` (else `≤ 0`).
+        equality: bool,
+    },
 }
 
 impl RowKind {
@@ -333,6 +342,11 @@ impl RowKind {
             ),
             RowKind::LegLength { leg, node } => format!("leg {leg} length <= Lmax at node {node}"),
             RowKind::LegForce { leg, node } => format!("leg {leg} force >= 0 at node {node}"),
+            RowKind::Boundary { id, leg, equality } => format!(
+                "leg {leg} {} condition {id} ({})",
+                if leg == 1 { "touchdown" } else { "toe-off" },
+                if equality { "= 0" } else { "<= 0" }
+            ),
         }
     }
     /// Unit of the physical residual.
@@ -344,6 +358,7 @@ impl RowKind {
             RowKind::Power { .. } => "W",
             RowKind::LegLength { .. } => "m",
             RowKind::LegForce { .. } => "N",
+            RowKind::Boundary { .. } => "model units (scaled by the row's scale)",
         }
     }
 }

@@ -73,6 +73,7 @@ macro_rules! element_hessian {
 mod constraints;
 mod element_list;
 mod elements;
+mod generic;
 mod hessian;
 mod layout;
 mod mid_hessian;
@@ -86,7 +87,8 @@ mod testing;
 
 pub use crate::linalg::Entries;
 pub use constraints::ConstraintEval;
-pub use element_list::{Element, Placed};
+pub use element_list::{Element, ModelRows, Placed};
+pub use generic::Shape;
 pub(crate) use elements::Physics;
 pub use hessian::{clip_psd, clip_psd_dyn};
 pub use layout::{Layout, Phase, RowKind};

@@ -89,6 +89,16 @@ impl Transcription {
         }
         let mut r = Vec::with_capacity(k - 2);
         for i in 1..k - 1 {
+            if !self.fast {
+                let (idx, val, j) = self.generic_jf_residual(&x, i, want);
+                r.push(val);
+                if let (Some(e), Some(j)) = (entries.as_deref_mut(), j) {
+                    for (a, &col) in idx.iter().enumerate() {
+                        e.push(i - 1, col, j[a] * self.var_scale[col]);
+                    }
+                }
+                continue;
+            }
             let idx = l.jf_residual_vars(i);
             let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
             let (idx, val, j) = element!(x, idx, want, |v| [self.jf_residual(v, g0, g1)]);
@@ -152,8 +162,9 @@ impl Transcription {
         }
         let c = &mut out.curvature;
         c.start();
-        // a·JᵀJ, banded: the entries of each residual row are consecutive (7 per row)
-        for (vals, cols) in e.vals.chunks(7).zip(e.cols.chunks(7)) {
+        // a·JᵀJ, banded: the entries of each residual row are consecutive
+        let width = self.jf_width();
+        for (vals, cols) in e.vals.chunks(width).zip(e.cols.chunks(width)) {
             for i in 0..cols.len() {
                 for j in i..cols.len() {
                     let (ra, rb) = (cols[i].min(cols[j]), cols[i].max(cols[j]));

@@ -140,7 +140,22 @@ impl Transcription {
         let mut dc = vec![[0.0; N_THETA]; self.n_rows()];
         let mut dgrad = vec![[0.0; N_THETA]; self.layout.n_var];
         for p in &self.elements {
-            self.element_param_derivatives(&x, &base, th4, lam, p, &mut dc, &mut dgrad);
+            if self.fast {
+                self.element_param_derivatives(&x, &base, th4, lam, p, &mut dc, &mut dgrad);
+            } else {
+                let w: Vec<f64> = (0..p.n_rows()).map(|k| lam[p.row + k] / self.row_scale[p.row + k]).collect();
+                let (dth, mixed) = self.generic_param(&x, p, &w);
+                for (k, d) in dth.iter().enumerate() {
+                    for j in 0..4 {
+                        dc[p.row + k][j] = d[j] / self.row_scale[p.row + k];
+                    }
+                }
+                for (a, &i) in p.vars.iter().enumerate() {
+                    for j in 0..4 {
+                        dgrad[i][j] += mixed[a][j] * self.var_scale[i];
+                    }
+                }
+            }
         }
         let df = self.objective_param_derivatives(&x, &base, th4, &mut dgrad);
         ParamDerivatives { dc, dgrad, df }
@@ -212,6 +227,7 @@ impl Transcription {
             Element::LegForce { .. } => {
                 rows!(2, 6, 1, |ph, v| [-ph.model.leg_force(v[0], v[1])])
             }
+            Element::Boundary { .. } => unreachable!("the paper's model has no boundary rows"),
         }
     }
 
@@ -299,13 +315,18 @@ impl Transcription {
         let mut s = vec![0.0; nv];
         let mut s_th = vec![[0.0; 4]; nv];
         for i in 1..k - 1 {
-            let idx = l.jf_residual_vars(i);
-            let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
-            let (idx, vals, dth, grad, mixed) =
-                param_element!(*base, x, idx, th4, [1.0], 11, |ph, v| [
-                    ph.jf_residual(v, g0, g1)
-                ]);
-            let ri = vals[0];
+            let (idx, ri, dth, grad, mixed) = if self.fast {
+                let idx = l.jf_residual_vars(i);
+                let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
+                let (idx, vals, dth, grad, mixed) =
+                    param_element!(*base, x, idx, th4, [1.0], 11, |ph, v| [
+                        ph.jf_residual(v, g0, g1)
+                    ]);
+                (idx.to_vec(), vals[0], dth, grad, mixed)
+            } else {
+                let (idx, r, dth, grad, mixed) = self.generic_jf_param(x, i);
+                (idx, r, vec![dth], vec![grad], mixed)
+            };
             for (a, &col) in idx.iter().enumerate() {
                 s[col] += ri * grad[0][a];
                 for j in 0..4 {

@@ -1,7 +1,10 @@
 //! The discretized problem: parameters, layout, scales and bounds, and the
 //! double-support controls' scale factor.
 
-use super::element_list::{element_list, Placed};
+use super::element_list::{element_list, ModelRows, Placed};
+use super::generic::Shape;
+use crate::model::{Contact, LegVar, ModelScales, Role, WalkingModel};
+use std::sync::Arc;
 use super::layout::{Layout, Phase, RowKind};
 use super::scaling::Scales;
 use crate::model::{Model, Scalar};
@@ -50,13 +53,37 @@ pub struct Transcription {
     pub n_eq: usize,
     /// The constraint elements in row order (`element_list.rs`).
     pub elements: Vec<Placed>,
+    /// The walking model.
+    pub walking: Arc<dyn WalkingModel>,
+    /// Whether the elements are the paper's model's hand-written ones (else the
+    /// generic path, `generic.rs`).
+    pub fast: bool,
+    /// What the generic path reads of the problem.
+    pub shape: Shape,
+    /// The model's (k, c) as its equations read them.
+    pub model_kc: (f64, f64),
     /// The double-support controls' scale factor (σ = factor·σ_u), exactly as set.
     pub(super) ds_factor: f64,
 }
 
 impl Transcription {
-    /// Transcribe the problem `p` (assumed validated).
+    /// Transcribe the problem `p` (assumed validated) for its model.
     pub fn new(p: &Params) -> Transcription {
+        Self::with_model(p, p.model.walking())
+    }
+
+    /// Transcribe `p` for the model `walking` (which need not be one of
+    /// [`ModelKind`](crate::model::ModelKind)'s: the seam's own tests plug in others).
+    pub fn with_model(p: &Params, walking: Arc<dyn WalkingModel>) -> Transcription {
+        if walking.fast_path() {
+            Self::new_fast(p, walking)
+        } else {
+            Self::new_generic(p, walking)
+        }
+    }
+
+    /// The paper's model on its hand-written path.
+    fn new_fast(p: &Params, walking: Arc<dyn WalkingModel>) -> Transcription {
         let layout = Layout::new(p.mesh.n_ds, p.mesh.n_ss, p.alpha < 1.0);
         let scales = Scales::new(p);
         let model = Model::new(p);
@@ -110,6 +137,8 @@ impl Transcription {
                 lo[i] = 0.0;
             }
         }
+        let shape = Shape::of(p, walking.as_ref());
+        let rows = ModelRows::adsm(&scales);
         let mut t = Transcription {
             params: p.clone(),
             model,
@@ -123,27 +152,161 @@ impl Transcription {
             row_scale: Vec::new(),
             n_eq: 0,
             elements: Vec::new(),
+            model_kc: walking.theta(p.k, p.c),
+            walking,
+            fast: true,
+            shape,
             ds_factor: 1.0,
         };
-        t.build_rows();
+        t.build_rows(&rows);
         t
     }
 
+    /// A model on the generic path: the layout, scales and bounds from its variables.
+    fn new_generic(p: &Params, walking: Arc<dyn WalkingModel>) -> Transcription {
+        let w = walking.as_ref();
+        let scales = Scales::new(p);
+        let msc = Shape::model_scales(p);
+        let (vars, controls) = (w.leg_vars(&msc), w.leg_controls(&msc));
+        let slacks = p.alpha < 1.0 && w.has_power();
+        let layout = Layout::with_shape(
+            p.mesh.n_ds,
+            p.mesh.n_ss,
+            slacks,
+            vars.len(),
+            controls.len(),
+            0,
+        );
+        let step_time = p.step_time();
+        let nv = layout.n_var;
+        let (n, n_ds) = (layout.n(), layout.n_ds);
+        let mut var_scale = vec![1.0; nv];
+        let mut lo = vec![f64::NEG_INFINITY; nv];
+        let mut hi = vec![f64::INFINITY; nv];
+        let com_scales = [scales.pos, scales.pos, scales.vel, scales.vel];
+        for node in 0..=n {
+            for (k, &sc) in com_scales.iter().enumerate() {
+                var_scale[layout.z1(node, k)] = sc;
+            }
+            // Safety bounds that no gait reaches: keep iterates physical.
+            lo[layout.z1(node, 1)] = 0.3 * p.l_max;
+            hi[layout.z1(node, 1)] = p.l_max;
+        }
+        for (leg, nodes) in [(1, 0..=n), (2, 0..=n_ds)] {
+            for node in nodes {
+                for (k, v) in vars.iter().enumerate() {
+                    let i = layout.leg_var(leg, node, k);
+                    var_scale[i] = v.scale;
+                    lo[i] = v.lo;
+                    hi[i] = v.hi;
+                    let fixed = match (leg, node) {
+                        (1, 0) => v.at_touchdown,
+                        (2, nd) if nd == n_ds => v.at_toe_off,
+                        _ => None,
+                    };
+                    if let Some(f) = fixed {
+                        lo[i] = f;
+                        hi[i] = f;
+                    }
+                }
+            }
+        }
+        for (leg, n_int) in [(1, n), (2, n_ds)] {
+            for j in 0..n_int {
+                for (k, u) in controls.iter().enumerate() {
+                    var_scale[layout.control(leg, j, k)] = u.scale;
+                }
+            }
+        }
+        var_scale[layout.tds] = scales.tds;
+        lo[layout.tds] = 0.005;
+        hi[layout.tds] = 0.9 * step_time;
+        if layout.has_slacks {
+            for i in layout.p1(0, false)..nv {
+                var_scale[i] = scales.power;
+                lo[i] = 0.0;
+            }
+        }
+        let rows = Self::generic_rows(w, &msc, &scales, &vars);
+        let mut t = Transcription {
+            params: p.clone(),
+            model: Model::new(p),
+            layout,
+            scales,
+            step_time,
+            var_scale,
+            lo,
+            hi,
+            rows: Vec::new(),
+            row_scale: Vec::new(),
+            n_eq: 0,
+            elements: Vec::new(),
+            model_kc: w.theta(p.k, p.c),
+            shape: Shape::of(p, w),
+            walking,
+            fast: false,
+            ds_factor: 1.0,
+        };
+        t.build_rows(&rows);
+        t
+    }
+
+    /// A generic model's rows: defects of the CoM and the state variables of each leg
+    /// on the ground, its periodic components, its boundary rows.
+    fn generic_rows(
+        w: &dyn WalkingModel,
+        msc: &ModelScales,
+        sc: &Scales,
+        vars: &[LegVar],
+    ) -> ModelRows {
+        let com = [sc.pos, sc.pos, sc.vel, sc.vel];
+        let states: Vec<f64> = vars
+            .iter()
+            .filter(|v| v.role == Role::State)
+            .map(|v| v.scale)
+            .collect();
+        let defects = |legs: usize| {
+            let mut d = com.to_vec();
+            for _ in 0..legs {
+                d.extend(&states);
+            }
+            d
+        };
+        let periodic_com = w.periodic_com();
+        let mut periodic: Vec<(usize, f64)> = (0..4)
+            .filter(|&k| periodic_com[k])
+            .map(|k| (k, com[k]))
+            .collect();
+        periodic.extend(vars.iter().enumerate().map(|(k, v)| (4 + k, v.scale)));
+        ModelRows {
+            fast: false,
+            defect_scales: [defects(2), defects(1)],
+            periodic,
+            force_rows: w.force_row(),
+            boundary: w
+                .boundary_rows(msc)
+                .iter()
+                .map(|b| {
+                    let leg = if b.at == Contact::Touchdown { 1 } else { 2 };
+                    (b.id, leg, b.equality, b.scale)
+                })
+                .collect(),
+        }
+    }
+
     /// Row kinds, scales and the equality count from the element list.
-    fn build_rows(&mut self) {
-        let list = element_list(&self.layout);
+    fn build_rows(&mut self, model_rows: &ModelRows) {
+        let list = element_list(&self.layout, model_rows, &self.scales);
         self.rows.clear();
         self.row_scale.clear();
         for p in &list {
-            for k in 0..p.element.n_rows() {
-                self.rows.push(p.element.row_kind(k));
-                self.row_scale.push(p.element.row_scale(k, &self.scales));
-            }
+            self.rows.extend(&p.kinds);
+            self.row_scale.extend(&p.scales);
         }
         self.n_eq = list
             .iter()
-            .filter(|p| p.element.is_equality())
-            .map(|p| p.element.n_rows())
+            .filter(|p| p.equality)
+            .map(|p| p.n_rows())
             .sum();
         self.elements = list;
     }
