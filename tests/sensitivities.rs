@@ -140,13 +140,20 @@ fn resolve(s: &Solution, p: &Params) -> Solution {
     r
 }
 
+/// Tolerance of dT_stance/dp against the central difference of re-solves (relative).
+/// Measured at the 1.25 m/s Fig. 4 optimum (mesh (20, 40), tol 1e-11, h = 2e-4·p):
+/// k 7.6e-7, c 5.7e-8, alpha 6.2e-8, speed 1.9e-6, step_length 2.5e-6; the tolerance
+/// is 4 times the largest. A wrong dT_DS/dp (T_stance = T + T_DS) is off by far more.
+const DT_STANCE_REL_TOL: f64 = 1e-5;
+
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|a| a * a).sum::<f64>().sqrt()
 }
 
 /// dJ*/dp and d vgrf_101/dp agree with central differences of tight warm re-solves to
-/// 1e-4 relative (vgrf: in the 2-norm) for every parameter, at the 1.25 m/s Fig. 4
-/// optimum; the envelope and the chain rule agree.
+/// 1e-4 relative (vgrf: in the 2-norm) and dT_stance/dp to [`DT_STANCE_REL_TOL`] for
+/// every parameter, at the 1.25 m/s Fig. 4 optimum; the envelope and the chain rule
+/// agree.
 #[test]
 fn sensitivities_match_central_differences_of_resolves() {
     let p = fig4_125();
@@ -185,9 +192,9 @@ fn sensitivities_match_central_differences_of_resolves() {
             "{name}: dJ {:.6e} (fd {:.6e}, rel {ej:.1e}; chain rel {ec:.1e}); dvgrf rel {ev:.1e}; dT_stance {:.4e} (rel {et:.1e})",
             ps.dj, fd_j, ps.dt_stance
         );
-        if ej > 1e-4 || ev > 1e-4 || ec > 1e-6 {
+        if ej > 1e-4 || ev > 1e-4 || ec > 1e-6 || et > DT_STANCE_REL_TOL {
             failures.push(format!(
-                "{name}: dJ rel {ej:.1e}, dvgrf rel {ev:.1e}, chain {ec:.1e}"
+                "{name}: dJ rel {ej:.1e}, dvgrf rel {ev:.1e}, chain {ec:.1e}, dT_stance rel {et:.1e}"
             ));
         }
     }
