@@ -58,12 +58,21 @@ def test_fit_recovers_a_generated_curve() -> None:
     assert set(res.params) >= {"k", "c", "alpha"}
     assert res.params["c"] == 2e3
     assert res.fitted == ["k", "alpha"]
+    # The generated curve determines both parameters: measured relative half-widths
+    # (identifiable below 0.5) k 0.069, alpha 0.19 from the sensitivities, and k 0.047,
+    # alpha 0.12 from the finite differences. At least one must be identifiable by each
+    # measure, or the checks of the identified values below would pass on none.
     lin = res.sensitivity_uncertainty
     assert lin is not None
+    identified = [u["param"] for u in lin["params"] if u["identifiable"]]
+    assert identified, f"no fitted parameter identifiable (sensitivities): {lin['params']}"
     for u in lin["params"]:
         if u["identifiable"]:
             truth = {"k": 4.5e4, "alpha": 4e-4}[u["param"]]
             assert abs(u["value"] / truth - 1) < 0.05
+    assert set(identified) <= set(res.fitted)
+    fd = [u["param"] for u in res.uncertainty if u["identifiable"]]
+    assert fd, f"no fitted parameter identifiable (finite differences): {res.uncertainty}"
     sol = res.solution
     assert sol is not None and sol.sensitivities is not None
     h = res.history
