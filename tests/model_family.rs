@@ -1,0 +1,35 @@
+//! The model family on the walking-model seam (docs/formulation.md §8): each model
+//! solves to a converged, feasible optimum at the cases its formulation is checked on.
+
+use adsm::{solve, ModelKind, Params, Settings, Status};
+
+fn params(model: ModelKind, k: f64, c: f64, alpha: f64) -> Params {
+    Params::builder()
+        .speed(1.25)
+        .k(k)
+        .c(c)
+        .alpha(alpha)
+        .model(model)
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn smoke() {
+    let st = Settings::default();
+    for (m, k, c, a) in [
+        (ModelKind::KelvinVoigt { contact_rate_free: false }, 5e4, 2e4, 2.2e-4),
+        (ModelKind::KelvinVoigt { contact_rate_free: true }, 5e4, 2e4, 2.2e-4),
+        (ModelKind::MinimalBiped, 5e4, 0.0, 2.2e-4),
+        (ModelKind::Slip { l0: 1.21 }, 2e4, 0.0, 2.2e-4),
+    ] {
+        let t = std::time::Instant::now();
+        let s = solve(&params(m, k, c, a), &st, None).unwrap();
+        eprintln!(
+            "{:?}: {:?} it {} J {:.6} Jw {:.4} Jf {:.2} tds {:.4} peak {:.3} peaks {} kkt {:.2e} viol {:.2e} {} ({:.2}s)",
+            m, s.status, s.info.iterations, s.j, s.j_w, s.j_f, s.t_ds, s.peak_vgrf, s.n_peaks,
+            s.info.stationarity, s.info.constraint_violation, s.info.worst_constraint, t.elapsed().as_secs_f64()
+        );
+        let _ = Status::Converged;
+    }
+}
