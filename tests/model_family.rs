@@ -21,7 +21,7 @@ fn smoke() {
         (ModelKind::KelvinVoigt { contact_rate_free: false }, 5e4, 2e4, 2.2e-4),
         (ModelKind::KelvinVoigt { contact_rate_free: true }, 5e4, 2e4, 2.2e-4),
         (ModelKind::MinimalBiped, 5e4, 0.0, 2.2e-4),
-        (ModelKind::Slip { l0: 1.21 }, 2e4, 0.0, 2.2e-4),
+        (ModelKind::Slip { l0: 1.21, free_k: false, free_l0: false }, 2e4, 0.0, 2.2e-4),
     ] {
         let t = std::time::Instant::now();
         let s = solve(&params(m, k, c, a), &st, None).unwrap();
@@ -31,5 +31,34 @@ fn smoke() {
             s.info.stationarity, s.info.constraint_violation, s.info.worst_constraint, t.elapsed().as_secs_f64()
         );
         let _ = Status::Converged;
+    }
+}
+
+#[test]
+fn slip_probe() {
+    let st = Settings::default();
+    for k in [3e3, 5e3, 3.2e4, 4e4, 5e4] {
+        let t = std::time::Instant::now();
+        let s = solve(&params(ModelKind::Slip { l0: 1.21, free_k: false, free_l0: false }, k, 0.0, 2.2e-4), &st, None).unwrap();
+        eprintln!(
+            "slip k {k}: {:?} it {} J {:.6} tds {:.4} peaks {} viol {:.2e} {} ({:.2}s)",
+            s.status, s.info.iterations, s.j, s.t_ds, s.n_peaks,
+            s.info.constraint_violation, s.info.worst_constraint, t.elapsed().as_secs_f64()
+        );
+    }
+}
+
+#[test]
+fn slip_free_probe() {
+    let st = Settings::default();
+    for (fk, fl) in [(true, false), (true, true)] {
+        let t = std::time::Instant::now();
+        let m = ModelKind::Slip { l0: 1.21, free_k: fk, free_l0: fl };
+        let s = solve(&params(m, 2e4, 0.0, 2.2e-4), &st, None).unwrap();
+        eprintln!(
+            "slip free k {fk} l0 {fl}: {:?} it {} J {:.6} k {:.1} model {:?} tds {:.4} peaks {} viol {:.2e} {} ({:.2}s)",
+            s.status, s.info.iterations, s.j, s.params.k, s.params.model, s.t_ds, s.n_peaks,
+            s.info.constraint_violation, s.info.worst_constraint, t.elapsed().as_secs_f64()
+        );
     }
 }

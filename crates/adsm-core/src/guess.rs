@@ -364,6 +364,13 @@ fn generic_vars_from_samples(tr: &Transcription, traj: &NodeTrajectory) -> Vec<f
         }
     }
     x[l.tds] = traj.t_ds;
+    // the free parameters start at the problem's values
+    for (k, which) in tr.walking.free_params().iter().enumerate() {
+        x[l.free(k)] = match which {
+            crate::model::Free::K => tr.params.k,
+            crate::model::Free::L0 => tr.walking.rest_length(),
+        };
+    }
     x
 }
 

@@ -120,7 +120,7 @@ impl Params {
                 });
             }
         }
-        if let ModelKind::Slip { l0 } = self.model {
+        if let ModelKind::Slip { l0, .. } = self.model {
             check("l0", l0, Range::Closed(0.5, self.l_max))?;
         }
         Ok(())

@@ -192,7 +192,7 @@ pub fn build_solution(
         version: env!("CARGO_PKG_VERSION").to_string(),
         status,
         info,
-        params: p.clone(),
+        params: tr.params_at(x),
         settings: settings.clone(),
         j,
         j_w,

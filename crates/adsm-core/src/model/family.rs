@@ -24,8 +24,14 @@ pub enum ModelKind {
     MinimalBiped,
     /// The passive spring-loaded inverted pendulum (c = 0, the actuator held at L₀).
     Slip {
-        /// Rest length L₀ (m).
+        /// Rest length L₀ (m; the start where it is free).
         l0: f64,
+        /// k chosen by the optimizer (within `FREE_K_RANGE`; the problem's k is the start).
+        #[serde(default)]
+        free_k: bool,
+        /// L₀ chosen by the optimizer (within [0.5 m, L_max]).
+        #[serde(default)]
+        free_l0: bool,
     },
 }
 
@@ -41,7 +47,15 @@ impl ModelKind {
                 Arc::new(KelvinVoigt { contact_rate_free })
             }
             ModelKind::MinimalBiped => Arc::new(MinimalBiped),
-            ModelKind::Slip { l0 } => Arc::new(Slip { l0 }),
+            ModelKind::Slip {
+                l0,
+                free_k,
+                free_l0,
+            } => Arc::new(Slip {
+                l0,
+                free_k,
+                free_l0,
+            }),
         }
     }
 

@@ -20,7 +20,7 @@ pub use minimal_biped::MinimalBiped;
 pub use scalar::{Param, Scalar, ScalarOver};
 pub use slip::Slip;
 pub use walking::{
-    BoundaryRow, Contact, Equations, EquationsIn, GenericEquations, LegAt, LegVar, ModelScales,
+    BoundaryRow, Contact, Equations, Free, FREE_K_RANGE, EquationsIn, GenericEquations, LegAt, LegVar, ModelScales,
     Role, Theta, WalkingModel, MAX_ELEMENT,
 };
 

@@ -3,11 +3,12 @@
 //! leg is a linear spring, F = k·(L₀ − L) ≥ 0. There are no leg variables and no
 //! controls: the node states are the CoM's (x, y, ẋ, ẏ). Touchdown at L₁(0) = L₀,
 //! toe-off at L₂(T_DS) = L₀. The actuators do no work (J_w ≡ 0, J = alpha·J_f).
+//! Optionally k and/or L₀ are decision variables ([`Free`]): the smoothest SLIP gait.
 //! Periodicity of x (shifted), y and ẏ only: the model is conservative, so ẋ's follows
 //! from the energy, and imposing it as well makes the constraints rank-deficient.
 
 use super::walking::{
-    BoundaryRow, Contact, GenericEquations, LegAt, LegVar, ModelScales, Theta, WalkingModel,
+    BoundaryRow, Contact, Free, GenericEquations, LegAt, LegVar, ModelScales, Theta, WalkingModel,
 };
 use super::Scalar;
 
@@ -16,11 +17,15 @@ const TOUCHDOWN_LENGTH: usize = 0;
 /// Boundary row: leg 2's length at toe-off, L₂(T_DS) − L₀ = 0.
 const TOE_OFF_LENGTH: usize = 1;
 
-/// The SLIP with rest length `l0`.
+/// The SLIP with rest length `l0` (its start where free).
 #[derive(Clone, Copy, Debug)]
 pub struct Slip {
     /// Rest length L₀ (m).
     pub l0: f64,
+    /// Whether k is a decision variable.
+    pub free_k: bool,
+    /// Whether L₀ is a decision variable.
+    pub free_l0: bool,
 }
 
 impl WalkingModel for Slip {
@@ -56,6 +61,19 @@ impl WalkingModel for Slip {
     fn theta(&self, k: f64, _c: f64) -> (f64, f64) {
         (k, 0.0)
     }
+    fn rest_length(&self) -> f64 {
+        self.l0
+    }
+    fn free_params(&self) -> Vec<Free> {
+        let mut f = Vec::new();
+        if self.free_k {
+            f.push(Free::K);
+        }
+        if self.free_l0 {
+            f.push(Free::L0);
+        }
+        f
+    }
     fn guess_leg_vars(&self, _spring: [f64; 2], _force: f64) -> Vec<f64> {
         Vec::new()
     }
@@ -72,7 +90,7 @@ impl WalkingModel for Slip {
 
 impl GenericEquations for Slip {
     fn force<D: Scalar>(&self, th: &Theta<D>, leg: &LegAt<D>) -> D {
-        (-leg.length() + self.l0) * th.k
+        (-leg.length() + th.l0) * th.k
     }
     fn leg_rates<D: Scalar>(&self, _th: &Theta<D>, _leg: &LegAt<D>, _u: &[D]) -> Vec<D> {
         Vec::new()
@@ -80,7 +98,7 @@ impl GenericEquations for Slip {
     fn actuator_rate<D: Scalar>(&self, _th: &Theta<D>, _leg: &LegAt<D>) -> D {
         D::from(0.0)
     }
-    fn boundary<D: Scalar>(&self, _id: usize, _th: &Theta<D>, leg: &LegAt<D>) -> D {
-        leg.length() - self.l0
+    fn boundary<D: Scalar>(&self, _id: usize, th: &Theta<D>, leg: &LegAt<D>) -> D {
+        leg.length() - th.l0
     }
 }

@@ -93,7 +93,21 @@ pub struct Theta<D> {
     pub step_time: D,
     /// Step length (m): leg 2's foot is at (−L_step, 0).
     pub step_length: D,
+    /// The leg's rest length L₀ (m; the SLIP's, 0 where a model has none).
+    pub l0: D,
 }
+
+/// A model parameter that the optimizer chooses (a decision variable within bounds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Free {
+    /// The stiffness k, in [`FREE_K_RANGE`].
+    K,
+    /// The rest length L₀, in [0.5 m, L_max].
+    L0,
+}
+
+/// Bounds of a free stiffness k (N/m).
+pub const FREE_K_RANGE: (f64, f64) = (1e3, 2e5);
 
 /// What a leg's equations see at one point: the CoM state, the foot, the leg's variables.
 #[derive(Clone, Copy, Debug)]
@@ -150,6 +164,14 @@ pub trait WalkingModel: Send + Sync + std::fmt::Debug {
     /// This model's θ from the problem's parameters (k, c as the model reads them).
     fn theta(&self, k: f64, c: f64) -> (f64, f64) {
         (k, c)
+    }
+    /// The leg's rest length L₀ (m), where the model has one.
+    fn rest_length(&self) -> f64 {
+        0.0
+    }
+    /// The parameters the optimizer chooses.
+    fn free_params(&self) -> Vec<Free> {
+        Vec::new()
     }
     /// Whether the transcription uses the paper's hand-written derivatives (the ADSM
     /// only).

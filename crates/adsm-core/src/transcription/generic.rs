@@ -16,7 +16,7 @@ use super::element_list::{Element, Placed};
 use super::problem::Transcription;
 use super::layout::{Layout, Phase};
 use crate::model::dual::{D1, D2, N};
-use crate::model::{hermite_mid, EquationsIn, LegAt, ModelScales, Role, Scalar, Theta, WalkingModel};
+use crate::model::{hermite_mid, EquationsIn, Free, LegAt, ModelScales, Role, Scalar, Theta, WalkingModel};
 use crate::params::Params;
 use nalgebra::{DMatrix, DVector, SVector};
 use num_dual::{hessian, jacobian};
@@ -40,6 +40,9 @@ pub struct Shape {
     pub n_controls: usize,
     /// Which CoM components are periodic.
     pub periodic_com: [bool; 4],
+    /// The model parameters the optimizer chooses (variables after T_DS, read by every
+    /// element after its own variables, before a power element's slacks).
+    pub free: Vec<Free>,
 }
 
 impl Shape {
@@ -55,7 +58,34 @@ impl Shape {
             roles: w.leg_vars(&sc).iter().map(|v| v.role).collect(),
             n_controls: w.leg_controls(&sc).len(),
             periodic_com: w.periodic_com(),
+            free: w.free_params(),
         }
+    }
+
+    /// θ with the free parameters' values `f` in place.
+    pub(super) fn with_free<D: Scalar>(&self, th: &Theta<D>, f: &[D]) -> Theta<D> {
+        let mut t = *th;
+        for (which, &v) in self.free.iter().zip(f) {
+            match which {
+                Free::K => t.k = v,
+                Free::L0 => t.l0 = v,
+            }
+        }
+        t
+    }
+
+    /// An element's own variables, θ with its free parameters, and the slacks (the
+    /// last two of a power element).
+    fn split<'v, D: Scalar>(
+        &self,
+        th: &Theta<D>,
+        e: &Element,
+        v: &'v [D],
+    ) -> (&'v [D], Theta<D>, &'v [D]) {
+        let tail = if matches!(e, Element::Power { .. }) { 2 } else { 0 };
+        let (rest, slacks) = v.split_at(v.len() - tail);
+        let (own, free) = rest.split_at(rest.len() - self.free.len());
+        (own, self.with_free(th, free), slacks)
     }
 
     /// The scales a model builds its variables from.
@@ -196,6 +226,8 @@ impl Shape {
         n_ds_point: bool,
     ) -> Vec<D> {
         let nl = self.nl();
+        let (v, th, slacks) = self.split(th, e, v);
+        let th = &th;
         match *e {
             Element::DefectDs { .. } | Element::DefectSs { .. } => {
                 let phase = if matches!(e, Element::DefectDs { .. }) {
@@ -233,8 +265,7 @@ impl Shape {
                 out
             }
             Element::Power { leg, point } => {
-                let n = v.len();
-                let (pp, pm) = (v[n - 2], v[n - 1]);
+                let (pp, pm) = (slacks[0], slacks[1]);
                 let p = if point % 2 == 0 {
                     self.power(eq, th, leg, &v[..4], &v[4..4 + nl])
                 } else {
@@ -283,6 +314,8 @@ impl Shape {
         legs: [usize; 3],
         gaps: (Phase, Phase),
     ) -> D {
+        let (v, free) = v.split_at(v.len() - self.free.len());
+        let th = &self.with_free(th, free);
         let w = 4 + self.nl();
         let f: Vec<D> = (0..3)
             .map(|q| {
@@ -300,6 +333,21 @@ impl Shape {
 
 /// The generic elements' variable lists (see the module docs).
 pub fn vars(l: &Layout, e: &Element) -> Vec<usize> {
+    let mut v = own_vars(l, e);
+    let free = (0..l.n_free).map(|k| l.free(k));
+    if let Element::Power { leg, point } = *e {
+        let (pp, pm) = l.power_slacks(leg, point);
+        v.truncate(v.len() - 2);
+        v.extend(free);
+        v.extend([pp, pm]);
+    } else {
+        v.extend(free);
+    }
+    v
+}
+
+/// An element's own variables (without the free parameters).
+fn own_vars(l: &Layout, e: &Element) -> Vec<usize> {
     let nl = l.leg_vars;
     let node = |n: usize, legs: usize| -> Vec<usize> {
         let mut v: Vec<usize> = (0..4 + nl).map(|k| l.z1(n, k)).collect();
@@ -365,16 +413,18 @@ pub fn jf_vars(l: &Layout, i: usize) -> (Vec<usize>, [usize; 3]) {
         v.extend((0..l.leg_vars).map(|k| l.leg_var(leg, node, k)));
     }
     v.push(l.tds);
+    v.extend((0..l.n_free).map(|k| l.free(k)));
     (v, legs)
 }
 
-/// θ of scalar type `D` from its four values.
-pub fn theta_of<D: Scalar>(th: [D; 4]) -> Theta<D> {
+/// θ of scalar type `D` from (k, c, T, L_step) and the rest length.
+pub fn theta_of<D: Scalar>(th: [D; 4], l0: f64) -> Theta<D> {
     Theta {
         k: th[0],
         c: th[1],
         step_time: th[2],
         step_length: th[3],
+        l0: D::from(l0),
     }
 }
 
@@ -437,8 +487,8 @@ impl Transcription {
         values_jacobian(
             &xl,
             want_jac,
-            |v| sh.element(eq.f64(), &theta_of(th), &p.element, v, ds),
-            |v| sh.element(eq.dual(), &theta_of(th.map(D1::from)), &p.element, v, ds),
+            |v| sh.element(eq.f64(), &theta_of(th, self.walking.rest_length()), &p.element, v, ds),
+            |v| sh.element(eq.dual(), &theta_of(th.map(D1::from), self.walking.rest_length()), &p.element, v, ds),
         )
     }
 
@@ -449,7 +499,7 @@ impl Transcription {
         let idx: Vec<usize> = p.vars[..p.vars.len() - linear_tail].to_vec();
         let xl: Vec<f64> = idx.iter().map(|&i| x[i]).collect();
         let eq = self.walking.equations();
-        let th = theta_of(self.generic_theta().map(D2::from));
+        let th = theta_of(self.generic_theta().map(D2::from), self.walking.rest_length());
         let ds = self.is_ds_point(&p.element);
         let h = scalar_hessian(&xl, |v| {
             let mut full = v.to_vec();
@@ -478,7 +528,7 @@ impl Transcription {
         let eq = self.walking.equations();
         let ds = self.is_ds_point(&p.element);
         let sh = &self.shape;
-        let th_of = |v: &[D1]| theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]]);
+        let th_of = |v: &[D1]| theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
         let (_, jac) = values_jacobian(
             &xe,
             true,
@@ -487,7 +537,7 @@ impl Transcription {
         );
         let jac = jac.expect("Jacobian mode");
         let h = scalar_hessian(&xe, |v| {
-            let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]]);
+            let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
             let out = sh.element(eq.dual2(), &th, &p.element, &v[..m], ds);
             let mut acc = D2::from(0.0);
             for (o, wk) in out.iter().zip(w) {
@@ -521,8 +571,8 @@ impl Transcription {
         let (val, jac) = values_jacobian(
             &xl,
             want_grad,
-            |v| vec![sh.jf_residual(eq.f64(), &theta_of(th), v, legs, gaps)],
-            |v| vec![sh.jf_residual(eq.dual(), &theta_of(th.map(D1::from)), v, legs, gaps)],
+            |v| vec![sh.jf_residual(eq.f64(), &theta_of(th, self.walking.rest_length()), v, legs, gaps)],
+            |v| vec![sh.jf_residual(eq.dual(), &theta_of(th.map(D1::from), self.walking.rest_length()), v, legs, gaps)],
         );
         (idx, val[0], jac.map(|j| j.row(0).iter().copied().collect()))
     }
@@ -534,7 +584,7 @@ impl Transcription {
         let gaps = (l.gap_phase(i - 1), l.gap_phase(i));
         let xl: Vec<f64> = idx.iter().map(|&j| x[j]).collect();
         let eq = self.walking.equations();
-        let th = theta_of(self.generic_theta().map(D2::from));
+        let th = theta_of(self.generic_theta().map(D2::from), self.walking.rest_length());
         let h = scalar_hessian(&xl, |v| self.shape.jf_residual(eq.dual2(), &th, v, legs, gaps) * wgt);
         (idx, h)
     }
@@ -559,13 +609,13 @@ impl Transcription {
             true,
             |_| unreachable!(),
             |v| {
-                let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]]);
+                let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
                 vec![sh.jf_residual(eq.dual(), &th, &v[..m], legs, gaps)]
             },
         );
         let jac = jac.expect("Jacobian mode");
         let h = scalar_hessian(&xe, |v| {
-            let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]]);
+            let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
             sh.jf_residual(eq.dual2(), &th, &v[..m], legs, gaps)
         });
         let dth = std::array::from_fn(|j| jac[(0, m + j)]);
@@ -579,8 +629,26 @@ impl Transcription {
         if self.fast {
             7
         } else {
-            3 * (4 + self.layout.leg_vars) + 1
+            3 * (4 + self.layout.leg_vars) + 1 + self.layout.n_free
         }
+    }
+
+    /// The problem's parameters with the free model parameters at their values in `x`
+    /// (what a solution reports: the k or L₀ the optimizer chose).
+    pub fn params_at(&self, x: &[f64]) -> Params {
+        let mut p = self.params.clone();
+        for (k, which) in self.shape.free.iter().enumerate() {
+            let v = x[self.layout.free(k)];
+            match which {
+                Free::K => p.k = v,
+                Free::L0 => {
+                    if let crate::model::ModelKind::Slip { l0, .. } = &mut p.model {
+                        *l0 = v;
+                    }
+                }
+            }
+        }
+        p
     }
 
     /// A leg's force at a node (physical variables `x`; leg 2 only in double support).
@@ -588,7 +656,9 @@ impl Transcription {
         let l = &self.layout;
         let com: Vec<f64> = (0..4).map(|k| x[l.z1(node, k)]).collect();
         let vars: Vec<f64> = (0..l.leg_vars).map(|k| x[l.leg_var(leg, node, k)]).collect();
-        let th = theta_of(self.generic_theta());
+        let th = theta_of(self.generic_theta(), self.walking.rest_length());
+        let free: Vec<f64> = (0..l.n_free).map(|k| x[l.free(k)]).collect();
+        let th = self.shape.with_free(&th, &free);
         let at = Shape::leg(&th, leg, &com, &vars);
         self.walking.equations().f64().force(&th, &at)
     }
@@ -601,7 +671,7 @@ impl Transcription {
         // the slacks' places (past the end of a layout without them) read as 0
         let mut v: Vec<f64> = idx[..idx.len() - 2].iter().map(|&i| x[i]).collect();
         v.extend([0.0, 0.0]);
-        let th = theta_of(self.generic_theta());
+        let th = theta_of(self.generic_theta(), self.walking.rest_length());
         self.shape
             .element(self.walking.equations().f64(), &th, &e, &v, self.is_ds_point(&e))[0]
     }

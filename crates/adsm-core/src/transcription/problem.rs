@@ -3,7 +3,7 @@
 
 use super::element_list::{element_list, ModelRows, Placed};
 use super::generic::Shape;
-use crate::model::{Contact, LegVar, ModelScales, Role, WalkingModel};
+use crate::model::{Contact, Free, LegVar, ModelScales, Role, WalkingModel, FREE_K_RANGE};
 use std::sync::Arc;
 use super::layout::{Layout, Phase, RowKind};
 use super::scaling::Scales;
@@ -175,7 +175,7 @@ impl Transcription {
             slacks,
             vars.len(),
             controls.len(),
-            0,
+            w.free_params().len(),
         );
         let step_time = p.step_time();
         let nv = layout.n_var;
@@ -221,6 +221,13 @@ impl Transcription {
         var_scale[layout.tds] = scales.tds;
         lo[layout.tds] = 0.005;
         hi[layout.tds] = 0.9 * step_time;
+        for (k, which) in w.free_params().iter().enumerate() {
+            let i = layout.free(k);
+            (var_scale[i], lo[i], hi[i]) = match which {
+                Free::K => (p.k, FREE_K_RANGE.0, FREE_K_RANGE.1),
+                Free::L0 => (0.1, 0.5, p.l_max),
+            };
+        }
         if layout.has_slacks {
             for i in layout.p1(0, false)..nv {
                 var_scale[i] = scales.power;
