@@ -62,3 +62,23 @@ fn slip_free_probe() {
         );
     }
 }
+
+#[test]
+#[ignore = "a probe: prints the family side by side (cargo test --release --test model_family -- --ignored --nocapture)"]
+fn models_probe() {
+    use adsm::models::{default_cases, models_csv, run_models, ModelsSpec};
+    for fit in [false, true] {
+        let spec = ModelsSpec {
+            speed: 1.25,
+            step_length: None,
+            mesh: adsm::Mesh::default(),
+            reference: adsm::datasets::wbds(1.25).unwrap(),
+            fit,
+            settings: Settings::default(),
+        };
+        let t = std::time::Instant::now();
+        let rows = run_models(&spec, &default_cases(1.25, 1.21)).unwrap();
+        let rows: Vec<_> = rows.into_iter().map(|r| r.0).collect();
+        eprintln!("fit {fit} ({:.1} s):\n{}", t.elapsed().as_secs_f64(), models_csv(&rows));
+    }
+}

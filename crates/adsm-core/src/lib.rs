@@ -31,6 +31,7 @@ pub mod io;
 mod ipm;
 pub(crate) mod linalg;
 pub mod model;
+pub mod models;
 pub mod multistart;
 pub mod params;
 pub mod perturb;
