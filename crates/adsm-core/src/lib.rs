@@ -16,8 +16,10 @@
 //! [`perturb`] (seeded perturbations of a solution, the starts of a multi-start sweep's
 //! perturbation stage), [`grid`] (parameter grids as chains and shards), [`io`] (atomic
 //! file writes), [`error`] (input errors). Internal:
-//! `linalg` (sparse entries, patterns, cached LDLᵀ) and `qp` (the subproblem and
-//! its solvers). The module map is in `docs/architecture.md`.
+//! `nlp` (the NLP layer under both solvers: the scaled problem, counted evaluations,
+//! the KKT and stop tests, the filter; the public types [`sqp`] re-exports), `ipm`
+//! (the NLP interior point), `linalg` (sparse entries, patterns, cached LDLᵀ) and `qp`
+//! (the subproblem and its solvers). The module map is in `docs/architecture.md`.
 #![warn(missing_docs)]
 
 pub mod check;
@@ -32,6 +34,7 @@ mod ipm;
 pub(crate) mod linalg;
 pub mod model;
 pub mod multistart;
+mod nlp;
 pub mod params;
 pub mod perturb;
 pub(crate) mod qp;

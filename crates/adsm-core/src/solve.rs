@@ -10,7 +10,8 @@ use crate::guess::{default_guess, warm_start};
 use crate::ipm::Ipm;
 use crate::params::Params;
 use crate::solution::{build_solution, Solution};
-use crate::sqp::{Method, Settings, SolveInfo, Sqp, Status, Stop};
+use crate::nlp::{Method, Settings, SolveInfo, Status, Stop};
+use crate::sqp::Sqp;
 use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX};
 
 /// Solve the problem `p` from the default guess, or warm-started from `init`.

@@ -15,8 +15,24 @@
 //! until a point makes progress again.
 
 use super::iterate::{Point, Step};
+use super::state::{Measures, State};
 use super::Ipm;
-use crate::transcription::ConstraintEval;
+use crate::nlp::{ConstraintEval, Filter};
+
+/// The barrier problem counts as solved at error κ_ε·μ (fixed mode).
+const KAPPA_EPS: f64 = 10.0;
+/// μ ← min(κ_μ·μ, μ^θ_μ) (fixed mode).
+const KAPPA_MU: f64 = 0.2;
+const THETA_MU: f64 = 1.5;
+/// In the fixed mode μ is also lowered after this many iterations at one μ, where the
+/// constraints hold to [`MU_STALL_FEAS`]: along J_f's flat direction (its norm is linear along the
+/// residual) the barrier problem's Newton steps grow like 1/δ_w and it is solved
+/// slowly (the 1.25 m/s Fig. 4 case at (10, 20): 496 iterations, 480 of them at
+/// μ = 0.1; 50 with this rule; measured with the monotone rule alone, before the
+/// adaptive one). Cost-model set then: 1445 iterations without the rule, 1061 after
+/// 15 iterations, 897 after 30.
+const MU_STALL_ITER: usize = 30;
+const MU_STALL_FEAS: f64 = 1e-3;
 
 /// μ ≤ this times the first mean complementarity (IPOPT's `mu_max_fact`).
 const MU_MAX_FACT: f64 = 1e3;
@@ -63,6 +79,20 @@ pub(super) struct BarrierUpdate {
     pub mu_min: f64,
     /// The KKT-error globalization's reference values (the last free iterates').
     refs: Vec<f64>,
+}
+
+/// What the μ rule found at the iterate, for the step and its record.
+pub(super) struct Rule {
+    /// The objective f̃ there.
+    pub f: f64,
+    /// The NLP error (the barrier problem's at μ = 0).
+    pub error: f64,
+    /// The mean complementarity.
+    pub avg: f64,
+    /// The quality function's ingredients (the free mode's step).
+    pub quality: Quality,
+    /// The fixed mode is on.
+    pub fixed: bool,
 }
 
 /// The quality function's fixed ingredients at the current point (built once per
@@ -178,16 +208,52 @@ impl BarrierUpdate {
     }
 }
 
+impl Ipm<'_> {
+    /// The barrier parameter's rule at the measured iterate: the mode (free or
+    /// fixed), and in the fixed mode μ lowered while the barrier problem is solved;
+    /// each new μ starts a new filter.
+    pub(super) fn update_mu(&self, s: &mut State, at: &Measures) -> Rule {
+        let (p, ev, grad_l) = (&s.p, &s.ev, &at.grad_l);
+        let f = self.nlp.objective_uncounted(&p.x);
+        let error = self.barrier_error(p, grad_l, ev, 0.0);
+        let avg = self.avg_compl(p);
+        let quality = Quality::new(self, p, grad_l, ev);
+        let pd = quality.pd_error(self, p);
+        if let Some(m) = s.bu.update_mode(f, self.theta(&ev.c, &p.s), error, avg, pd) {
+            (s.mu, s.mu_since) = (m, s.iter);
+            s.filter = Filter::new(self.theta(&ev.c, &p.s));
+        }
+        let fixed = s.bu.mode == Mode::Fixed;
+        let mu_min = s.bu.mu_min;
+        while fixed
+            && s.mu > mu_min
+            && (self.barrier_error(p, grad_l, ev, s.mu) <= KAPPA_EPS * s.mu
+                || (s.iter - s.mu_since >= MU_STALL_ITER && s.kkt.feas < MU_STALL_FEAS))
+        {
+            s.mu = mu_min.max((KAPPA_MU * s.mu).min(s.mu.powf(THETA_MU)));
+            s.filter = Filter::new(self.theta(&ev.c, &p.s));
+            s.mu_since = s.iter;
+        }
+        Rule {
+            f,
+            error,
+            avg,
+            quality,
+            fixed,
+        }
+    }
+}
+
 /// The squared complementarity products at `p`, or at `p` moved by `d` with the step
 /// lengths (α_p, α_d).
 fn compl_sq(ipm: &Ipm, p: &Point, d: Option<(&Step, f64, f64)>) -> f64 {
     let mut compl = 0.0;
     for i in 0..p.x.len() {
         let (gl, gu, zl, zu) = match d {
-            None => (p.x[i] - ipm.lo[i], ipm.hi[i] - p.x[i], p.zl[i], p.zu[i]),
+            None => (p.x[i] - ipm.nlp.lo[i], ipm.nlp.hi[i] - p.x[i], p.zl[i], p.zu[i]),
             Some((d, a_p, a_d)) => (
-                p.x[i] + a_p * d.x[i] - ipm.lo[i],
-                ipm.hi[i] - p.x[i] - a_p * d.x[i],
+                p.x[i] + a_p * d.x[i] - ipm.nlp.lo[i],
+                ipm.nlp.hi[i] - p.x[i] - a_p * d.x[i],
                 p.zl[i] + a_d * d.zl[i],
                 p.zu[i] + a_d * d.zu[i],
             ),
@@ -211,10 +277,10 @@ fn compl_sq(ipm: &Ipm, p: &Point, d: Option<(&Step, f64, f64)>) -> f64 {
 
 impl Quality {
     pub(super) fn new(ipm: &Ipm, p: &Point, grad_l: &[f64], ev: &ConstraintEval) -> Quality {
-        let ne = ipm.ne;
+        let ne = ipm.nlp.n_eq;
         let (mut dual_sq, mut n_dual, mut n_compl) = (0.0, 0.0, 0.0);
         for i in 0..p.x.len() {
-            if ipm.fixed[i] {
+            if ipm.nlp.fixed[i] {
                 continue;
             }
             let r = grad_l[i] - p.zl[i] + p.zu[i];

@@ -4,7 +4,7 @@
 //! the multipliers' safeguard.
 
 use super::Ipm;
-use crate::transcription::ConstraintEval;
+use crate::nlp::ConstraintEval;
 
 /// Bound push of a cold start (relative, and of the bounds' gap; IPOPT's
 /// `bound_push`, `bound_frac`, `slack_bound_push`).
@@ -60,11 +60,11 @@ impl Step {
 
 impl Ipm<'_> {
     pub(super) fn finite_lo(&self, i: usize) -> bool {
-        !self.fixed[i] && self.lo[i].is_finite()
+        !self.nlp.fixed[i] && self.nlp.lo[i].is_finite()
     }
 
     pub(super) fn finite_hi(&self, i: usize) -> bool {
-        !self.fixed[i] && self.hi[i].is_finite()
+        !self.nlp.fixed[i] && self.nlp.hi[i].is_finite()
     }
 
     /// The start: x pushed inside its bounds, slacks inside theirs, multipliers 1 on
@@ -82,11 +82,11 @@ impl Ipm<'_> {
             BOUND_PUSH
         };
         for i in 0..n {
-            if self.fixed[i] {
-                x[i] = self.lo[i];
+            if self.nlp.fixed[i] {
+                x[i] = self.nlp.lo[i];
                 continue;
             }
-            let (l, u) = (self.lo[i], self.hi[i]);
+            let (l, u) = (self.nlp.lo[i], self.nlp.hi[i]);
             let gap = u - l;
             if l.is_finite() {
                 let push = (push_rel * l.abs().max(1.0)).min(push_rel * gap);
@@ -97,8 +97,8 @@ impl Ipm<'_> {
                 x[i] = x[i].min(u - push);
             }
         }
-        self.constraints(&x, ev, false);
-        let ne = self.ne;
+        self.nlp.constraints(&x, false, ev);
+        let ne = self.nlp.n_eq;
         let s: Vec<f64> = ev.c[ne..].iter().map(|c| (-c).max(push_rel)).collect();
         let (lam, zl, zu) = match warm {
             Some((lam, zb)) => {
@@ -144,7 +144,7 @@ impl Ipm<'_> {
 
     /// ℓ1 violation of c_E = 0 and c_I + s = 0.
     pub(super) fn theta(&self, c: &[f64], s: &[f64]) -> f64 {
-        let ne = self.ne;
+        let ne = self.nlp.n_eq;
         c[..ne].iter().map(|v| v.abs()).sum::<f64>()
             + c[ne..]
                 .iter()
@@ -155,14 +155,13 @@ impl Ipm<'_> {
 
     /// The barrier objective φ_μ.
     pub(super) fn barrier(&mut self, x: &[f64], s: &[f64], mu: f64) -> f64 {
-        self.info.objective_evals += 1;
-        let mut phi = self.tr.objective(x).0;
+        let mut phi = self.nlp.objective(x);
         for (i, &xi) in x.iter().enumerate() {
             if self.finite_lo(i) {
-                phi -= mu * (xi - self.lo[i]).ln();
+                phi -= mu * (xi - self.nlp.lo[i]).ln();
             }
             if self.finite_hi(i) {
-                phi -= mu * (self.hi[i] - xi).ln();
+                phi -= mu * (self.nlp.hi[i] - xi).ln();
             }
         }
         phi - mu * s.iter().map(|v| v.ln()).sum::<f64>()
@@ -173,10 +172,10 @@ impl Ipm<'_> {
     pub(super) fn with_barrier(&self, x: &[f64], i: usize, g: f64, mu: f64) -> f64 {
         let mut gi = g;
         if self.finite_lo(i) {
-            gi -= mu / (x[i] - self.lo[i]);
+            gi -= mu / (x[i] - self.nlp.lo[i]);
         }
         if self.finite_hi(i) {
-            gi += mu / (self.hi[i] - x[i]);
+            gi += mu / (self.nlp.hi[i] - x[i]);
         }
         gi
     }
@@ -185,7 +184,7 @@ impl Ipm<'_> {
     pub(super) fn barrier_slope(&self, p: &Point, grad: &[f64], d: &Step, mu: f64) -> f64 {
         let mut g = 0.0;
         for i in 0..p.x.len() {
-            if self.fixed[i] {
+            if self.nlp.fixed[i] {
                 continue;
             }
             g += self.with_barrier(&p.x, i, grad[i], mu) * d.x[i];
@@ -213,7 +212,7 @@ impl Ipm<'_> {
     pub(super) fn net_bounds(&self, p: &Point, grad_l: &[f64]) -> Vec<f64> {
         let mut zb: Vec<f64> = p.zu.iter().zip(&p.zl).map(|(u, l)| u - l).collect();
         for (i, z) in zb.iter_mut().enumerate() {
-            if self.fixed[i] {
+            if self.nlp.fixed[i] {
                 *z = -grad_l[i];
             }
         }
@@ -228,20 +227,20 @@ impl Ipm<'_> {
         ev: &ConstraintEval,
         mu: f64,
     ) -> f64 {
-        let ne = self.ne;
+        let ne = self.nlp.n_eq;
         let r = grad_l;
         let mut stat: f64 = 0.0;
         let mut compl: f64 = 0.0;
         for i in 0..p.x.len() {
-            if self.fixed[i] {
+            if self.nlp.fixed[i] {
                 continue;
             }
             stat = stat.max((r[i] - p.zl[i] + p.zu[i]).abs());
             if self.finite_lo(i) {
-                compl = compl.max((p.zl[i] * (p.x[i] - self.lo[i]) - mu).abs());
+                compl = compl.max((p.zl[i] * (p.x[i] - self.nlp.lo[i]) - mu).abs());
             }
             if self.finite_hi(i) {
-                compl = compl.max((p.zu[i] * (self.hi[i] - p.x[i]) - mu).abs());
+                compl = compl.max((p.zu[i] * (self.nlp.hi[i] - p.x[i]) - mu).abs());
             }
         }
         for (k, (&s, &v)) in p.s.iter().zip(&p.v).enumerate() {
@@ -271,11 +270,11 @@ impl Ipm<'_> {
         let (mut sum, mut count) = (0.0, 0usize);
         for i in 0..p.x.len() {
             if self.finite_lo(i) {
-                sum += p.zl[i] * (p.x[i] - self.lo[i]);
+                sum += p.zl[i] * (p.x[i] - self.nlp.lo[i]);
                 count += 1;
             }
             if self.finite_hi(i) {
-                sum += p.zu[i] * (self.hi[i] - p.x[i]);
+                sum += p.zu[i] * (self.nlp.hi[i] - p.x[i]);
                 count += 1;
             }
         }
@@ -289,10 +288,10 @@ impl Ipm<'_> {
         let mut a: f64 = 1.0;
         for i in 0..p.x.len() {
             if self.finite_lo(i) && d.x[i] < 0.0 {
-                a = a.min(-tau * (p.x[i] - self.lo[i]) / d.x[i]);
+                a = a.min(-tau * (p.x[i] - self.nlp.lo[i]) / d.x[i]);
             }
             if self.finite_hi(i) && d.x[i] > 0.0 {
-                a = a.min(tau * (self.hi[i] - p.x[i]) / d.x[i]);
+                a = a.min(tau * (self.nlp.hi[i] - p.x[i]) / d.x[i]);
             }
         }
         for (s, ds) in p.s.iter().zip(&d.s) {
@@ -324,10 +323,10 @@ impl Ipm<'_> {
         let clamp = |z: f64, gap: f64| z.clamp(mu / (KAPPA_SIGMA * gap), KAPPA_SIGMA * mu / gap);
         for i in 0..p.x.len() {
             if self.finite_lo(i) {
-                p.zl[i] = clamp(p.zl[i], p.x[i] - self.lo[i]);
+                p.zl[i] = clamp(p.zl[i], p.x[i] - self.nlp.lo[i]);
             }
             if self.finite_hi(i) {
-                p.zu[i] = clamp(p.zu[i], self.hi[i] - p.x[i]);
+                p.zu[i] = clamp(p.zu[i], self.nlp.hi[i] - p.x[i]);
             }
         }
         for (v, s) in p.v.iter_mut().zip(&p.s) {

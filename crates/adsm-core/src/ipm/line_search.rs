@@ -1,12 +1,13 @@
 //! The interior point's line search: backtracking by halves from the largest step
 //! that keeps x and s a fraction τ inside their bounds (`crate::ipm`'s rule), each trial
-//! judged by the SQP's filter on (θ, φ_μ); then the step, the bound multipliers with
+//! judged by the NLP layer's filter on (θ, φ_μ); then the step, the bound multipliers with
 //! their own largest step.
 
 use super::iterate::{Point, Step};
+use super::state::{Measures, State};
 use super::Ipm;
-use crate::sqp::{Filter, Verdict};
-use crate::transcription::ConstraintEval;
+use crate::nlp::Verdict;
+use std::time::Instant;
 
 /// Halvings of the line search before it gives up.
 const MAX_BACKTRACKS: usize = 40;
@@ -25,20 +26,33 @@ pub(super) struct Accepted {
 }
 
 impl Ipm<'_> {
-    /// The first trial along `d` the filter accepts (an h-type one adds the current
-    /// point to the filter); `None` after [`MAX_BACKTRACKS`] halvings.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn line_search(
+    /// The first trial along `d` from the iterate that the state's filter accepts
+    /// (an h-type one adds the current point to the filter), on the barrier problem
+    /// at the state's μ with the fraction to the boundary `tau`; `None` after
+    /// [`MAX_BACKTRACKS`] halvings.
+    pub(super) fn search(
         &mut self,
-        p: &Point,
+        s: &mut State,
+        at: &Measures,
         d: &Step,
-        grad: &[f64],
-        ev: &ConstraintEval,
-        filter: &mut Filter,
-        mu: f64,
         tau: f64,
-        trial: &mut ConstraintEval,
     ) -> Option<Accepted> {
+        let tl = Instant::now();
+        let accepted = self.backtrack(s, at, d, tau);
+        self.nlp.info.times.line_search += tl.elapsed().as_secs_f64();
+        accepted
+    }
+
+    /// [`Ipm::search`], untimed.
+    fn backtrack(
+        &mut self,
+        state: &mut State,
+        at: &Measures,
+        d: &Step,
+        tau: f64,
+    ) -> Option<Accepted> {
+        let (p, ev, mu, grad) = (&state.p, &state.ev, state.mu, &at.grad);
+        let (filter, trial) = (&mut state.filter, &mut state.trial);
         let a_z = self.max_step_dual(p, d, tau);
         let theta0 = self.theta(&ev.c, &p.s);
         let phi0 = self.barrier(&p.x, &p.s, mu);
@@ -48,7 +62,7 @@ impl Ipm<'_> {
         for _ in 0..MAX_BACKTRACKS {
             let x: Vec<f64> = p.x.iter().zip(&d.x).map(|(x, dx)| x + a * dx).collect();
             let s: Vec<f64> = p.s.iter().zip(&d.s).map(|(s, ds)| s + a * ds).collect();
-            self.constraints(&x, trial, false);
+            self.nlp.constraints(&x, false, trial);
             let theta = self.theta(&trial.c, &s);
             let phi = self.barrier(&x, &s, mu);
             let verdict = filter.judge((theta0, phi0), gd, a, (theta, phi));

@@ -19,7 +19,7 @@
 //! other entries, so their step is zero.
 
 use crate::linalg::{factor_cached, pattern, sym_mul, Entries, Ldl};
-use crate::transcription::NormModel;
+use crate::nlp::NormModel;
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::QDLDLSettingsBuilder;
 
@@ -284,15 +284,16 @@ impl Newton {
 mod tests {
     use super::*;
     use crate::guess::default_guess;
+    use crate::nlp::{ConstraintEval, Method, ScaledProblem, Settings};
     use crate::params::Params;
-    use crate::transcription::{ConstraintEval, Transcription};
+    use crate::transcription::Transcription;
     use nalgebra::{DMatrix, DVector};
 
     /// ∇f + Jᵀλ at `xs`.
-    fn lagrangian_gradient(tr: &Transcription, xs: &[f64], lam: &[f64]) -> Vec<f64> {
-        let mut g = tr.objective_gradient(xs);
+    fn lagrangian_gradient(nlp: &mut ScaledProblem, xs: &[f64], lam: &[f64]) -> Vec<f64> {
+        let mut g = nlp.gradient_uncounted(xs);
         let mut ev = ConstraintEval::default();
-        tr.constraints(xs, true, &mut ev);
+        nlp.constraints(xs, true, &mut ev);
         let j = &ev.jac;
         for ((&r, &c), &v) in j.rows.iter().zip(&j.cols).zip(&j.vals) {
             g[c] += lam[r] * v;
@@ -315,20 +316,19 @@ mod tests {
                 .build()
                 .unwrap();
             let tr = Transcription::new(&p);
+            let st = Settings::default();
+            let mut nlp = ScaledProblem::new(&tr, &st, Method::InteriorPoint);
             let xs = tr.scale(&default_guess(&tr));
-            let (n, m, ne) = (xs.len(), tr.n_rows(), tr.n_eq);
+            let (n, m, ne) = (xs.len(), nlp.n_rows(), nlp.n_eq);
             let lam: Vec<f64> = (0..m).map(|r| 0.3 + 0.01 * (r % 7) as f64).collect();
-            let fixed: Vec<bool> = (0..n).map(|i| tr.lo[i] == tr.hi[i]).collect();
+            let fixed = nlp.fixed.clone();
             let sigma_x: Vec<f64> = (0..n).map(|i| 0.5 + 0.1 * (i % 3) as f64).collect();
             let d_rows: Vec<f64> = (0..m).map(|r| if r < ne { 0.0 } else { 0.2 }).collect();
             let mut h = Entries::default();
-            tr.lagrangian_hessian(&xs, &lam, false, &mut h);
             let mut norm = NormModel::default();
-            if alpha > 0.0 {
-                tr.jf_norm_model(&xs, &mut norm);
-            }
+            nlp.hessian_uncounted(&xs, &lam, &mut h, &mut norm);
             let mut ev = ConstraintEval::default();
-            tr.constraints(&xs, true, &mut ev);
+            nlp.constraints(&xs, true, &mut ev);
             let norm_ref = (alpha > 0.0).then_some(&norm);
             let mut nw = Newton::new(n, m, &h, norm_ref, &ev.jac);
             let diag = Diagonals {
@@ -364,8 +364,8 @@ mod tests {
                 let mut xm = xs.clone();
                 xp[i] += eps;
                 xm[i] -= eps;
-                let gp = lagrangian_gradient(&tr, &xp, &lam);
-                let gm = lagrangian_gradient(&tr, &xm, &lam);
+                let gp = lagrangian_gradient(&mut nlp, &xp, &lam);
+                let gm = lagrangian_gradient(&mut nlp, &xm, &lam);
                 for (b, &j) in free.iter().enumerate() {
                     k[(b, a)] = (gp[j] - gm[j]) / (2.0 * eps);
                 }

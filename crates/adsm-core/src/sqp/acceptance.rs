@@ -2,8 +2,7 @@
 //! function alone. Both fall back on the merit function's Armijo test (in
 //! [`super::line_search`]) where the rule itself does not accept.
 
-use super::filter::{Filter, Verdict};
-use super::settings::Globalization;
+use crate::nlp::{Filter, Globalization, Verdict};
 
 /// A rule that accepts trial points of a line search.
 pub(super) trait Acceptance {

@@ -2,11 +2,11 @@
 //! [`super::acceptance`] and one second-order correction (Maratos) at the full step.
 
 use super::acceptance::Acceptance;
-use super::info::note_qp;
 use super::solver::Sqp;
-use super::state::{Evaluation, Iterate, Kkt};
+use super::state::{Evaluation, Iterate};
+use super::step::note_qp;
+use crate::nlp::{ConstraintEval, Kkt};
 use crate::qp::{QpData, QpResult, Subproblem};
-use crate::transcription::ConstraintEval;
 use std::time::Instant;
 
 /// Relative predicted merit decrease below which a feasible full step is taken even
@@ -52,19 +52,19 @@ impl Sqp<'_> {
         lin_viol: f64,
     ) -> Start {
         let nu = it.nu;
-        let v0 = self.viol1(&e.ev.c);
-        let f0 = self.objective(&it.xs);
+        let v0 = self.nlp.viol1(&e.ev.c);
+        let f0 = self.nlp.objective(&it.xs);
         let phi0 = f0 + nu * v0;
+        let jf = self.jf;
         let jf0_model = if cone {
-            self.cone_w
-                * (e.r_hat.iter().map(|v| v * v).sum::<f64>() + self.sqrt_eps * self.sqrt_eps)
-                    .sqrt()
+            jf.cone_w
+                * (e.r_hat.iter().map(|v| v * v).sum::<f64>() + jf.sqrt_eps * jf.sqrt_eps).sqrt()
         } else {
             0.0
         };
         let model_df = if cone {
             let gd: f64 = e.grad_w.iter().zip(&qp.d).map(|(a, b)| a * b).sum();
-            gd + self.cone_w * qp.tau - jf0_model
+            gd + jf.cone_w * qp.tau - jf0_model
         } else {
             e.grad_full.iter().zip(&qp.d).map(|(a, b)| a * b).sum()
         };
@@ -107,10 +107,10 @@ impl Sqp<'_> {
         let mut soc_tried = false;
         for _ in 0..40 {
             for i in 0..n {
-                xt[i] = (it.xs[i] + t * d[i]).clamp(self.lo_s[i], self.hi_s[i]);
+                xt[i] = (it.xs[i] + t * d[i]).clamp(self.nlp.lo[i], self.nlp.hi[i]);
             }
-            self.constraints(&xt, trial, false);
-            let (ft, vt) = (self.objective(&xt), self.viol1(&trial.c));
+            self.nlp.constraints(&xt, false, trial);
+            let (ft, vt) = (self.nlp.objective(&xt), self.nlp.viol1(&trial.c));
             let phit = ft + s0.nu * vt;
             if acc.judge((v0, f0), s0.model_df, t, (vt, ft)) {
                 accepted = true;
@@ -123,7 +123,7 @@ impl Sqp<'_> {
             // the iterate feasible to the tolerance (the KKT test decides).
             let resolved_out = t == 1.0
                 && pred <= NOISE_PRED * phi0.abs().max(1.0)
-                && self.viol_inf(&trial.c).0 <= st.tol.max(kkt.feas);
+                && self.nlp.viol_inf(&trial.c).0 <= st.tol.max(kkt.feas);
             if phit.is_finite()
                 && (phit <= phi0 - st.armijo * t * pred.max(0.0)
                     || (pred <= noise && phit <= phi0 + noise)
@@ -134,11 +134,11 @@ impl Sqp<'_> {
             }
             if t == 1.0 && !soc_tried && lin_viol == 0.0 {
                 soc_tried = true;
-                self.info.soc_tried += 1;
+                self.nlp.info.soc_tried += 1;
                 let soc = self.second_order_correction(it, e, data, qp, &d, sub, trial, &mut xt);
                 if soc.is_some_and(|q2| self.soc_accepted(&s0, trial, &xt, qp, q2, acc)) {
                     accepted = true;
-                    self.info.soc_accepted += 1;
+                    self.nlp.info.soc_accepted += 1;
                     break;
                 }
             }
@@ -147,7 +147,7 @@ impl Sqp<'_> {
                 break;
             }
         }
-        self.info.times.line_search += tl.elapsed().as_secs_f64();
+        self.nlp.info.times.line_search += tl.elapsed().as_secs_f64();
         Trial {
             accepted,
             t,
@@ -173,7 +173,7 @@ impl Sqp<'_> {
         trial: &mut ConstraintEval,
         xt: &mut [f64],
     ) -> Option<QpResult> {
-        let (n, m) = (it.xs.len(), self.tr.n_rows());
+        let (n, m) = (it.xs.len(), self.nlp.n_rows());
         let jac = &e.ev.jac;
         // c(x + d) − J d: the corrected step d' solves J d' = −c(x+d) + J d.
         let mut c_soc = trial.c.clone();
@@ -192,15 +192,15 @@ impl Sqp<'_> {
             .or(it.active.as_ref())
             .filter(|_| self.try_active(it));
         let q2 = sub.solve(&data2, 0.0, guess);
-        note_qp(&mut self.info, &q2);
-        self.info.times.subproblem += tq2.elapsed().as_secs_f64();
+        note_qp(&mut self.nlp.info, &q2);
+        self.nlp.info.times.subproblem += tq2.elapsed().as_secs_f64();
         if !q2.usable() {
             return None;
         }
         for (i, v) in xt.iter_mut().enumerate().take(n) {
-            *v = (it.xs[i] + q2.d[i]).clamp(self.lo_s[i], self.hi_s[i]);
+            *v = (it.xs[i] + q2.d[i]).clamp(self.nlp.lo[i], self.nlp.hi[i]);
         }
-        self.constraints(xt, trial, false);
+        self.nlp.constraints(xt, false, trial);
         Some(q2)
     }
 
@@ -215,7 +215,7 @@ impl Sqp<'_> {
         q2: QpResult,
         acc: &mut dyn Acceptance,
     ) -> bool {
-        let (ft, vt) = (self.objective(xt), self.viol1(&trial.c));
+        let (ft, vt) = (self.nlp.objective(xt), self.nlp.viol1(&trial.c));
         let phit = ft + s0.nu * vt;
         let ok = acc.judge((s0.v0, s0.f0), s0.model_df, 1.0, (vt, ft))
             || (phit.is_finite() && phit <= s0.phi0 - self.settings.armijo * s0.pred.max(0.0));

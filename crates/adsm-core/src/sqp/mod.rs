@@ -6,43 +6,40 @@
 //! second-order correction; elastic mode when the linearization is inconsistent. Stops
 //! on a scaled KKT test.
 //!
-//! One file per step of an iteration: `eval.rs` (evaluations and the KKT test),
-//! `termination.rs` (stops and final diagnostics), `model.rs` (the quadratic model),
-//! `step.rs` (the subproblem and taking the step), `line_search.rs` with
-//! `acceptance.rs` (filter or merit) and `filter.rs`; `solver.rs` holds the solver's
-//! data, `state.rs` what the iterations share, `settings.rs` and `info.rs` the public types.
+//! One file per step of an iteration: `eval.rs` (the evaluations at the iterate),
+//! `termination.rs` (the SQP's stops), `model.rs` (the quadratic model), `step.rs`
+//! (the subproblem and taking the step), `line_search.rs` with `acceptance.rs`
+//! (filter or merit); `solver.rs` holds the solver's data, `state.rs` what the
+//! iterations share. The KKT test, the counted evaluations, the stop tests, the final
+//! diagnostics, the filter and the public types are the NLP layer's (`crate::nlp`),
+//! shared with the interior point; the types' public path is this module.
 //!
 //! Why each step is as it is, with the measurements: `docs/solver.md` (Globalization,
 //! Convexification); what each step costs: `docs/performance.md`.
 
 mod acceptance;
 mod eval;
-mod filter;
-mod info;
 mod line_search;
 mod model;
-mod settings;
 mod solver;
 mod state;
 mod step;
 mod termination;
 
-pub(crate) use filter::{Filter, Verdict};
-pub use info::{IterTrace, PhaseTimes, SolveInfo, Status, Trace};
-pub(crate) use info::{SqpOutput, Stop};
-pub use settings::{Globalization, Method, Settings, SettingsBuilder};
+pub use crate::nlp::{
+    Globalization, IterTrace, Method, PhaseTimes, Settings, SettingsBuilder, SolveInfo, Status,
+    Trace,
+};
 pub(crate) use solver::Sqp;
-pub(crate) use state::Kkt;
 
 use crate::convexify::Model as HessModel;
-use crate::transcription::ConstraintEval;
+use crate::nlp::{ConstraintEval, NlpOutput, Stop};
 use state::{Evaluation, Subproblems};
-use std::time::Instant;
 
 impl Sqp<'_> {
     /// Run from scaled point `xs` with optional scaled multipliers (rows, bounds).
-    pub(crate) fn run(mut self, xs: Vec<f64>, warm0: Option<(Vec<f64>, Vec<f64>)>) -> SqpOutput {
-        let t0 = Instant::now();
+    pub(crate) fn run(mut self, xs: Vec<f64>, warm0: Option<(Vec<f64>, Vec<f64>)>) -> NlpOutput {
+        self.nlp.start_clock();
         let mut it = self.start(xs, warm0);
         let mut e = Evaluation::default();
         let mut w = self.workspace(it.xs.len());
@@ -54,14 +51,14 @@ impl Sqp<'_> {
             if !self.evaluate(&it.xs, &mut e) {
                 break Stop::Done(Status::NumericalError);
             }
-            let kkt = self.kkt(&it.xs, &e.grad_full, &e.ev, &it.lam, &it.zb);
+            let kkt = self.nlp.kkt(&it.xs, &e.grad_full, &e.ev, &it.lam, &it.zb);
             self.log_iteration(&it, &kkt);
             it.last_kkt = kkt;
-            if let Some(stop) = self.check_stop(&it, &kkt, t0) {
+            if let Some(stop) = self.check_stop(&it, &kkt) {
                 break stop;
             }
             it.iter += 1;
-            let qp_iterations0 = self.info.qp_iterations;
+            let qp_iterations0 = self.nlp.info.qp_iterations;
             // --- quadratic model and subproblem
             let qm = self.quadratic_model(&it, &e, &mut w);
             let (dlo, dhi) = self.step_box(&it);
@@ -92,23 +89,23 @@ impl Sqp<'_> {
                     it.retry_clipped = true;
                     continue;
                 }
-                break self.failure_stop(&kkt, lin_viol);
+                break Stop::Done(self.nlp.failure(&kkt, lin_viol));
             }
             // --- take the step
             it.retry_clipped = false;
-            self.info.trace.push(IterTrace {
+            self.nlp.info.trace.push(IterTrace {
                 f: ls.f0,
                 feasibility: kkt.feas,
                 stationarity: kkt.stat,
                 penalty: it.nu,
                 step: ls.t,
-                qp_iterations: self.info.qp_iterations - qp_iterations0,
+                qp_iterations: self.nlp.info.qp_iterations - qp_iterations0,
             });
             acc.taken((ls.v0, ls.f0));
             if let Some(stop) = self.advance(&mut it, &mut qp, &ls, &e, &qm, lin_viol) {
                 break stop;
             }
         };
-        self.finish(stop, it, &e, &w, t0)
+        self.finish(stop, it, &e, &w)
     }
 }

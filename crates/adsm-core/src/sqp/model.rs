@@ -33,30 +33,29 @@ impl Sqp<'_> {
         e: &Evaluation,
         w: &mut Workspace,
     ) -> QuadModel {
-        let th = Instant::now();
-        let tr = self.tr;
         let st = self.settings;
         let (xs, lam) = (&it.xs, &it.lam);
         let n = xs.len();
-        let alpha = tr.params.alpha;
+        let alpha = self.nlp.alpha();
         // Where the fallback model is expected (a retry, or the last iteration found
         // no ρ), both Hessians come from one pass over the elements.
         let mut clipped_pre: Option<Entries> = None;
         if it.retry_clipped || w.convex.as_ref().is_some_and(|c| c.expects_fallback()) {
             let mut h = Entries::default();
-            tr.lagrangian_hessian_pair(xs, lam, &mut w.hess, &mut h);
+            self.nlp
+                .hessian_pair(xs, lam, &mut w.hess, &mut h, &mut w.norm);
             clipped_pre = Some(h);
         } else {
-            tr.lagrangian_hessian(xs, lam, false, &mut w.hess);
+            self.nlp.hessian(xs, lam, &mut w.hess, &mut w.norm);
         }
-        self.info.hessian_evals += 1;
-        if alpha > 0.0 {
-            tr.jf_norm_model(xs, &mut w.norm);
-        }
+        // (the Hessian's evaluation is timed by `crate::nlp`, its convexification here)
+        let th = Instant::now();
+        let tds = self.nlp.tds();
         let conv = w.convex.get_or_insert_with(|| {
-            Convexifier::new(n, tr.layout.tds, &w.hess, &w.norm.curvature, &e.ev.jac)
+            Convexifier::new(n, tds, &w.hess, &w.norm.curvature, &e.ev.jac)
         });
         let (row_w, var_w) = self.augmented_span(it, e);
+        let nlp = &self.nlp;
         let model = conv.build(
             !it.retry_clipped,
             &w.hess,
@@ -68,13 +67,13 @@ impl Sqp<'_> {
             || {
                 clipped_pre.unwrap_or_else(|| {
                     let mut h = Entries::default();
-                    tr.lagrangian_hessian(xs, lam, true, &mut h);
+                    nlp.clipped_hessian_uncounted(xs, lam, &mut h);
                     h
                 })
             },
         );
         if model == HessModel::Clipped {
-            self.info.clipped_models += 1;
+            self.nlp.info.clipped_models += 1;
         }
         // Secant correction of the clipped model (alpha = 0, where J_f has no cone):
         // along the last step the clipped model over-estimates the Lagrangian's
@@ -96,8 +95,8 @@ impl Sqp<'_> {
                     &mut w.secant_row,
                 )
             });
-        self.info.secant_models += secant as usize;
-        self.info.times.hessian += th.elapsed().as_secs_f64();
+        self.nlp.info.secant_models += secant as usize;
+        self.nlp.info.times.hessian += th.elapsed().as_secs_f64();
         QuadModel {
             model,
             secant,
@@ -114,23 +113,23 @@ impl Sqp<'_> {
     /// variable, and exact subproblem solves then crept off it by ρ⁻¹|∇L| per
     /// iteration: k = 5e3 at alpha = 0 took 1000 iterations at steps of 4e-9.)
     fn augmented_span(&self, it: &Iterate, e: &Evaluation) -> (Vec<f64>, Vec<f64>) {
-        let tr = self.tr;
+        let nlp = &self.nlp;
         let (xs, lam, zb) = (&it.xs, &it.lam, &it.zb);
-        let row_w: Vec<f64> = (0..tr.n_rows())
+        let row_w: Vec<f64> = (0..nlp.n_rows())
             .map(|r| {
-                let active = r < tr.n_eq || lam[r] > 1e-8 || e.ev.c[r] > -BOUND_ACTIVE;
+                let active = r < nlp.n_eq || lam[r] > 1e-8 || e.ev.c[r] > -BOUND_ACTIVE;
                 active as u8 as f64
             })
             .collect();
         let var_w: Vec<f64> = (0..xs.len())
             .map(|i| {
-                let (dl, du) = (xs[i] - self.lo_s[i], self.hi_s[i] - xs[i]);
+                let (dl, du) = (xs[i] - nlp.lo[i], nlp.hi[i] - xs[i]);
                 let near = dl <= BOUND_ACTIVE || du <= BOUND_ACTIVE;
                 // a multiplier of the near bound's sign (upper: z > 0, lower: z < 0)
                 let signed =
                     (du <= BOUND_ACTIVE && zb[i] > 1e-8) || (dl <= BOUND_ACTIVE && zb[i] < -1e-8);
                 let held = signed || dl == 0.0 || du == 0.0;
-                let active = self.fixed[i] || (near && held);
+                let active = nlp.fixed[i] || (near && held);
                 active as u8 as f64
             })
             .collect();
@@ -145,13 +144,13 @@ impl Sqp<'_> {
             HessModel::Augmented(rho) if rho > 0.0 => rho,
             _ => return,
         };
-        let (n, m) = (qp.d.len(), self.tr.n_rows());
+        let (n, m) = (qp.d.len(), self.nlp.n_rows());
         let mut jd = vec![0.0; m];
         for ((&row, &col), &v) in jac.rows.iter().zip(&jac.cols).zip(&jac.vals) {
             jd[row] += v * qp.d[col];
         }
         for (r, &jdr) in jd.iter().enumerate() {
-            if qm.row_w[r] > 0.0 && (r < self.tr.n_eq || qp.lam[r] > 1e-9) {
+            if qm.row_w[r] > 0.0 && (r < self.nlp.n_eq || qp.lam[r] > 1e-9) {
                 qp.lam[r] += rho * jdr;
             }
         }

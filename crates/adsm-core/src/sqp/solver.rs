@@ -1,26 +1,18 @@
-//! The SQP solver bound to one transcription: the scaled bounds, the J_f scales, the
-//! counters of the run, and the subproblem solvers it uses.
+//! The SQP solver bound to one transcription: the scaled problem (bounds, counted
+//! evaluations, the run's counters; `crate::nlp`), the J_f scales, and the subproblem
+//! solvers it uses.
 
-use super::info::SolveInfo;
-use super::settings::{Method, Settings};
+use crate::nlp::{JfScales, Method, ScaledProblem, Settings};
 use crate::qp::{default_chain, SolverChain};
-use crate::transcription::{Transcription, JF_EPS};
+use crate::transcription::Transcription;
 
 /// The SQP solver bound to one transcription.
 pub(crate) struct Sqp<'a> {
-    pub(super) tr: &'a Transcription,
+    /// The scaled problem, with the run's counters.
+    pub(super) nlp: ScaledProblem<'a>,
     pub(super) settings: &'a Settings,
-    /// Fixed variables (equal bounds), and the scaled bounds.
-    pub(crate) fixed: Vec<bool>,
-    pub(crate) lo_s: Vec<f64>,
-    pub(crate) hi_s: Vec<f64>,
-    /// J_f residual scale (N/s^1.5): r̂ = r / jf_ref.
-    pub(super) jf_ref: f64,
-    /// Objective weight of the cone's τ (scaled).
-    pub(super) cone_w: f64,
-    /// √ε of J_f in the scale of r̂.
-    pub(super) sqrt_eps: f64,
-    pub(super) info: SolveInfo,
+    /// J_f's scales of the cone model.
+    pub(super) jf: JfScales,
     pub(super) stop_for_rescale: bool,
     /// The warm multipliers also start the first subproblem of each structure.
     pub(super) seed_subproblems: bool,
@@ -48,42 +40,19 @@ pub(super) fn mesh_box(trust_box: f64, n_ss: usize) -> f64 {
 impl<'a> Sqp<'a> {
     /// Prepare for `tr`.
     pub(crate) fn new(tr: &'a Transcription, settings: &'a Settings) -> Sqp<'a> {
-        let lo_s: Vec<f64> = tr
-            .lo
-            .iter()
-            .zip(&tr.var_scale)
-            .map(|(l, s)| l / s)
-            .collect();
-        let hi_s: Vec<f64> = tr
-            .hi
-            .iter()
-            .zip(&tr.var_scale)
-            .map(|(h, s)| h / s)
-            .collect();
-        let fixed = lo_s.iter().zip(&hi_s).map(|(l, h)| l == h).collect();
-        let p = &tr.params;
-        let jf_ref = p.weight() / tr.step_time.powf(1.5);
+        let nlp = ScaledProblem::new(tr, settings, Method::Sqp);
         Sqp {
-            tr,
+            jf: nlp.jf_scales(),
+            trust_box: mesh_box(settings.trust_box, nlp.n_single_support()),
+            nlp,
             settings,
-            fixed,
-            lo_s,
-            hi_s,
-            jf_ref,
-            cone_w: p.alpha * jf_ref / tr.scales.obj,
-            sqrt_eps: JF_EPS.sqrt() / jf_ref,
-            info: SolveInfo {
-                solved_by: Method::Sqp,
-                ..SolveInfo::default()
-            },
             stop_for_rescale: false,
             seed_subproblems: false,
             qp_chain: default_chain,
-            trust_box: mesh_box(settings.trust_box, p.mesh.n_ss),
         }
     }
 
-    /// Let the run stop ([`super::Stop::Rescale`]) once T_DS has moved so far that the
+    /// Let the run stop ([`crate::nlp::Stop::Rescale`]) once T_DS has moved so far that the
     /// double-support controls' scale of [`Transcription::ds_control_factor_for`]
     /// differs from the one in use by more than 2×, after at least 10 iterations.
     pub(crate) fn stop_for_rescale(mut self, yes: bool) -> Self {

@@ -5,19 +5,8 @@
 use super::solver::Sqp;
 use crate::convexify::Convexifier;
 use crate::linalg::Entries;
+use crate::nlp::{ConstraintEval, Kkt, NormModel};
 use crate::qp::{ActiveSet, Subproblem};
-use crate::transcription::{ConstraintEval, NormModel};
-
-/// KKT measures at a point.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Kkt {
-    /// Max scaled constraint violation.
-    pub feas: f64,
-    /// Scaled stationarity (wrong-signed inequality multipliers included).
-    pub stat: f64,
-    /// Scaled complementarity.
-    pub compl: f64,
-}
 
 /// The iterate, its multipliers and the memory of the globalization.
 pub(super) struct Iterate {
@@ -116,20 +105,20 @@ impl Sqp<'_> {
     /// The first iterate: `xs` clipped to the bounds, the warm multipliers where
     /// their lengths fit.
     pub(super) fn start(&self, mut xs: Vec<f64>, warm0: Option<(Vec<f64>, Vec<f64>)>) -> Iterate {
-        let tr = self.tr;
+        let nlp = &self.nlp;
         let n = xs.len();
-        let m = tr.n_rows();
+        let m = nlp.n_rows();
         for (i, x) in xs.iter_mut().enumerate() {
-            *x = x.clamp(self.lo_s[i], self.hi_s[i]);
+            *x = x.clamp(nlp.lo[i], nlp.hi[i]);
         }
         let warm0 = warm0.filter(|(l, z)| l.len() == m && z.len() == n);
         let warm = warm0.is_some();
         let (lam, zb) = warm0.unwrap_or_else(|| (vec![0.0; m], vec![0.0; n]));
         let active: Option<ActiveSet> = warm.then(|| ActiveSet {
-            rows: lam[tr.n_eq..].iter().map(|&l| l > 0.0).collect(),
+            rows: lam[nlp.n_eq..].iter().map(|&l| l > 0.0).collect(),
             bounds: zb
                 .iter()
-                .zip(&self.fixed)
+                .zip(&nlp.fixed)
                 .map(|(&z, &fixed)| (!fixed) as i8 * ((z > 0.0) as i8 - (z < 0.0) as i8))
                 .collect(),
         });
@@ -142,11 +131,7 @@ impl Sqp<'_> {
             nu: 1.0,
             radius: self.trust_box,
             retry_clipped: false,
-            last_kkt: Kkt {
-                feas: f64::INFINITY,
-                stat: f64::INFINITY,
-                compl: f64::INFINITY,
-            },
+            last_kkt: Kkt::UNKNOWN,
             stall: 0,
             active,
             active_set_stalls: 0,

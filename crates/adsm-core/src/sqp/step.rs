@@ -2,12 +2,12 @@
 //! the linearization is inconsistent), the penalty update, and taking the accepted
 //! step (multipliers, box, stall counters).
 
-use super::info::{note_qp, Status, Stop};
 use super::line_search::Trial;
 use super::model::QuadModel;
 use super::solver::Sqp;
 use super::state::{Evaluation, Iterate, QpKind, Subproblems, Workspace};
 use crate::convexify::Model as HessModel;
+use crate::nlp::{SolveInfo, Status, Stop};
 use crate::qp::{ConeData, QpData, QpResult, Subproblem};
 use std::time::Instant;
 
@@ -24,7 +24,7 @@ impl Sqp<'_> {
     pub(super) fn qp_kind(&self, qm: &QuadModel) -> QpKind {
         if qm.secant {
             QpKind::Secant
-        } else if self.tr.params.alpha > 0.0 && qm.model == HessModel::Clipped {
+        } else if self.nlp.alpha() > 0.0 && qm.model == HessModel::Clipped {
             QpKind::Cone
         } else {
             QpKind::Quadratic
@@ -36,9 +36,11 @@ impl Sqp<'_> {
         let (xs, radius) = (&it.xs, it.radius);
         let n = xs.len();
         let dlo: Vec<f64> = (0..n)
-            .map(|i| (self.lo_s[i] - xs[i]).max(-radius))
+            .map(|i| (self.nlp.lo[i] - xs[i]).max(-radius))
             .collect();
-        let dhi: Vec<f64> = (0..n).map(|i| (self.hi_s[i] - xs[i]).min(radius)).collect();
+        let dhi: Vec<f64> = (0..n)
+            .map(|i| (self.nlp.hi[i] - xs[i]).min(radius))
+            .collect();
         (dlo, dhi)
     }
 
@@ -48,7 +50,7 @@ impl Sqp<'_> {
         if qm.secant {
             Some(&w.all_cols[..])
         } else {
-            (self.qp_kind(qm) == QpKind::Quadratic && self.tr.params.alpha > 0.0)
+            (self.qp_kind(qm) == QpKind::Quadratic && self.nlp.alpha() > 0.0)
                 .then_some(&w.norm.lift_cols[..])
         }
     }
@@ -65,7 +67,7 @@ impl Sqp<'_> {
         dhi: &'a [f64],
     ) -> QpData<'a> {
         let use_cone = self.qp_kind(qm) == QpKind::Cone;
-        let use_lift = self.tr.params.alpha > 0.0 && !use_cone;
+        let use_lift = self.nlp.alpha() > 0.0 && !use_cone;
         let hess = if qm.secant {
             &w.secant_entries
         } else {
@@ -80,8 +82,8 @@ impl Sqp<'_> {
             cone: use_cone.then_some(ConeData {
                 r: &e.r_hat,
                 jac: &e.jr,
-                sqrt_eps: self.sqrt_eps,
-                weight: self.cone_w,
+                sqrt_eps: self.jf.sqrt_eps,
+                weight: self.jf.cone_w,
             }),
             dlo,
             dhi,
@@ -100,7 +102,7 @@ impl Sqp<'_> {
     /// sweeps took as long or longer (k = 1e5 warm: 67 → 606 iterations). Also not
     /// after ACTIVE_SET_STALLS tiny steps (see [`Sqp::advance`]).
     pub(super) fn try_active(&self, it: &Iterate) -> bool {
-        self.tr.params.alpha > 0.0 && it.active_set_stalls < ACTIVE_SET_STALLS
+        self.nlp.alpha() > 0.0 && it.active_set_stalls < ACTIVE_SET_STALLS
     }
 
     /// Solve the subproblem `data` of `kind`, elastic where the plain one fails;
@@ -114,15 +116,14 @@ impl Sqp<'_> {
         data: &QpData,
         lift_cols: Option<&[usize]>,
     ) -> (QpResult, f64) {
-        let tr = self.tr;
         let st = self.settings;
-        let (n, m) = (it.xs.len(), tr.n_rows());
+        let (n, m, n_eq) = (it.xs.len(), self.nlp.n_rows(), self.nlp.n_eq);
         let tq = Instant::now();
-        let (fixed, chain) = (&self.fixed, self.qp_chain);
+        let (fixed, chain) = (&self.nlp.fixed, self.qp_chain);
         let build = |elastic: bool| {
             Subproblem::new(
                 n,
-                tr.n_eq,
+                n_eq,
                 m,
                 fixed,
                 data.hess,
@@ -144,7 +145,7 @@ impl Sqp<'_> {
         }
         let guess = it.active.as_ref().filter(|_| self.try_active(it));
         let mut qp = sub.solve(data, 0.0, guess);
-        note_qp(&mut self.info, &qp);
+        note_qp(&mut self.nlp.info, &qp);
         let mut lin_viol = 0.0;
         if !qp.usable() {
             // Inconsistent (or numerically hard) linearization: elastic mode.
@@ -153,12 +154,12 @@ impl Sqp<'_> {
             // step reduces the linearized violation as far as the box allows.
             let pen = it.nu.max(10.0);
             qp = sub.solve(data, pen, None);
-            note_qp(&mut self.info, &qp);
-            self.info.elastic_solves += 1;
+            note_qp(&mut self.nlp.info, &qp);
+            self.nlp.info.elastic_solves += 1;
             it.nu = pen;
             lin_viol = qp.elastic_sum;
         }
-        self.info.times.subproblem += tq.elapsed().as_secs_f64();
+        self.nlp.info.times.subproblem += tq.elapsed().as_secs_f64();
         (qp, lin_viol)
     }
 
@@ -174,7 +175,7 @@ impl Sqp<'_> {
         lin_viol: f64,
     ) -> Option<Stop> {
         let st = self.settings;
-        let (n, m) = (it.xs.len(), self.tr.n_rows());
+        let (n, m) = (it.xs.len(), self.nlp.n_rows());
         if qp.active.is_some() {
             it.active = qp.active.take();
         }
@@ -205,7 +206,7 @@ impl Sqp<'_> {
         if qp.on_active_set && dx < 1e-6 {
             it.active_set_stalls += 1;
             if it.active_set_stalls == ACTIVE_SET_STALLS {
-                self.info.active_set_stopped = true;
+                self.nlp.info.active_set_stopped = true;
             }
         } else if it.active_set_stalls < ACTIVE_SET_STALLS {
             it.active_set_stalls = 0;
@@ -219,7 +220,7 @@ impl Sqp<'_> {
                 qm.model
             );
         }
-        if self.tr.params.alpha == 0.0 {
+        if self.nlp.alpha() == 0.0 {
             // (only the alpha = 0 secant correction reads it)
             it.last_step = Some((it.xs.clone(), e.grad_full.clone(), e.ev.jac.vals.clone()));
         }
@@ -241,6 +242,15 @@ impl Sqp<'_> {
         }
         None
     }
+}
+
+/// Count one subproblem solve.
+pub(super) fn note_qp(info: &mut SolveInfo, qp: &QpResult) {
+    info.qp_solves += 1;
+    info.qp_iterations += qp.iterations as u64;
+    info.active_set_solves += qp.on_active_set as usize;
+    info.kkt_factorizations += qp.kkt_factorizations as u64;
+    info.times.active_set += qp.active_set_time;
 }
 
 /// Raise the merit penalty ν above the largest multiplier.

@@ -1,4 +1,4 @@
-//! SQP settings: a validated builder with a one-line doc per field.
+//! The solvers' settings (both methods): a validated builder with a one-line doc per field.
 
 use crate::error::{AdsmError, Range};
 use serde::{Deserialize, Serialize};

@@ -1,11 +1,10 @@
-//! What a run reports: the public status and diagnostics, the per-iteration trace,
-//! and the internal stop reason of one run.
+//! What a run of either solver reports: the public status and diagnostics, the
+//! per-iteration trace, and the internal stop reason and output of one run.
 
 use super::settings::Method;
-use crate::qp::QpResult;
 use serde::{Deserialize, Serialize};
 
-/// Why the SQP stopped.
+/// Why the solver stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Status {
     /// Scaled KKT test passed at the requested tolerance.
@@ -215,7 +214,7 @@ impl SolveInfo {
     }
 }
 
-/// Why one SQP run stopped: a public [`Status`], or a rescale stop, which is internal
+/// Why one run stopped: a public [`Status`], or a rescale stop, which is internal
 /// to [`crate::solve::solve`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Stop {
@@ -237,9 +236,9 @@ impl Stop {
     }
 }
 
-/// Raw SQP output: the scaled point and multipliers.
+/// Raw output of one run of either solver: the scaled point and multipliers.
 #[derive(Clone, Debug)]
-pub(crate) struct SqpOutput {
+pub(crate) struct NlpOutput {
     /// Why it stopped.
     pub stop: Stop,
     /// Scaled variables.
@@ -250,15 +249,6 @@ pub(crate) struct SqpOutput {
     pub zb: Vec<f64>,
     /// Diagnostics.
     pub info: SolveInfo,
-}
-
-/// Count one subproblem solve.
-pub(crate) fn note_qp(info: &mut SolveInfo, qp: &QpResult) {
-    info.qp_solves += 1;
-    info.qp_iterations += qp.iterations as u64;
-    info.active_set_solves += qp.on_active_set as usize;
-    info.kkt_factorizations += qp.kkt_factorizations as u64;
-    info.times.active_set += qp.active_set_time;
 }
 
 #[cfg(test)]
