@@ -88,4 +88,8 @@ pub enum AdsmError {
         #[source]
         source: std::io::Error,
     },
+    /// A model name that is not one of the family's, or an option that the chosen model
+    /// does not read.
+    #[error("{0}")]
+    Model(String),
 }

@@ -69,6 +69,32 @@ fn warm_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Vec<f
     same.then(|| rescale_multipliers(tr, s)).flatten()
 }
 
+/// Scaled constraint violation below which some iterate of a failed solve must have
+/// come for the failure to be called numerical rather than infeasible.
+pub const INFEASIBLE_VIOLATION: f64 = 1e-3;
+
+/// The smallest violation of the solve's iterates and its final point.
+fn note_smallest_violation(info: &mut SolveInfo) {
+    info.smallest_violation = info
+        .trace
+        .iter()
+        .map(|t| t.feasibility)
+        .fold(info.constraint_violation, f64::min);
+}
+
+/// The status of a solve that failed (not at a limit) after both methods: infeasible
+/// where no iterate came within [`INFEASIBLE_VIOLATION`] of feasibility (the smallest
+/// violation reached is `info.smallest_violation`; e.g. the SLIP at k = 5e4, where no
+/// periodic gait exists), else as the solver said.
+fn infeasible_or(status: Status, info: &SolveInfo) -> Status {
+    let failed = !status.is_success() && !matches!(status, Status::MaxIterations | Status::MaxTime);
+    if failed && info.smallest_violation > INFEASIBLE_VIOLATION {
+        Status::Infeasible
+    } else {
+        status
+    }
+}
+
 /// Solve `p` from the physical point `x0` (a start of a
 /// [`StartFamily`](crate::starts::StartFamily)): no multipliers are handed over.
 pub(crate) fn solve_from_point(
@@ -102,8 +128,10 @@ fn run_from(
         if out.stop.status().is_success() || limit {
             let x = tr.unscale(&out.xs);
             let status = out.stop.status();
+            let mut info = out.info;
+            note_smallest_violation(&mut info);
             return Ok(build_solution(
-                &tr, settings, &x, status, out.info, out.lam, out.zb,
+                &tr, settings, &x, status, info, out.lam, out.zb,
             ));
         }
         if settings.verbose {
@@ -137,14 +165,10 @@ fn run_from(
                 first.extend(info);
                 info = first;
             }
+            note_smallest_violation(&mut info);
+            let status = infeasible_or(out.stop.status(), &info);
             return Ok(build_solution(
-                &tr,
-                settings,
-                &x,
-                out.stop.status(),
-                info,
-                out.lam,
-                out.zb,
+                &tr, settings, &x, status, info, out.lam, out.zb,
             ));
         }
         let old_scale = tr.var_scale.clone();

@@ -49,6 +49,7 @@ pub fn to_py(e: AdsmError) -> PyErr {
                 "ReferenceFileError",
                 (message.clone(), path.clone(), *line),
             ),
+            AdsmError::Model(_) => return PyValueError::new_err(message),
             AdsmError::Io { source, .. } => {
                 return match source.kind() {
                     std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),

@@ -3,6 +3,7 @@
 //! implementing [`WalkingModel`] and one variant here.
 
 use super::walking::WalkingModel;
+use crate::error::AdsmError;
 use super::{Adsm, KelvinVoigt, MinimalBiped, Slip};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -81,5 +82,137 @@ impl ModelKind {
     /// Whether it is the paper's model.
     pub fn is_adsm(&self) -> bool {
         matches!(self, ModelKind::Adsm)
+    }
+}
+
+/// The model options a user gives by name (the command line's `--model`,
+/// `--contact-rate`, `--l0`, `--free`; Python's `model=` and friends).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelChoice {
+    /// Model name (one of [`MODEL_NAMES`]; default `adsm`).
+    pub name: Option<String>,
+    /// `fixed` (default) or `free`: the Kelvin–Voigt leg's contact rate ṡ₁(0).
+    pub contact_rate: Option<String>,
+    /// The SLIP's rest length L₀ (m; default L_max).
+    pub l0: Option<f64>,
+    /// The SLIP's free parameters (`k`, `l0`).
+    pub free: Vec<String>,
+    /// Whether k was given (refused for the minimal biped).
+    pub k_given: bool,
+    /// Whether c was given (refused for the minimal biped and the SLIP).
+    pub c_given: bool,
+}
+
+impl ModelChoice {
+    /// The model, or an error naming the option and the model that does not read it.
+    pub fn resolve(&self, l_max: f64) -> Result<ModelKind, AdsmError> {
+        let name = self.name.as_deref().unwrap_or("adsm");
+        let refuse = |flag: &str| {
+            Err(AdsmError::Model(format!(
+                "{flag} has no meaning for the {name} model"
+            )))
+        };
+        if self.contact_rate.is_some() && name != "kelvin-voigt" {
+            return refuse("--contact-rate");
+        }
+        if self.l0.is_some() && name != "slip" {
+            return refuse("--l0");
+        }
+        if !self.free.is_empty() && name != "slip" {
+            return refuse("--free");
+        }
+        if self.k_given && name == "minimal-biped" {
+            return refuse("--k");
+        }
+        if self.c_given && matches!(name, "minimal-biped" | "slip") {
+            return refuse("--c");
+        }
+        match name {
+            "adsm" => Ok(ModelKind::Adsm),
+            "kelvin-voigt" => match self.contact_rate.as_deref().unwrap_or("fixed") {
+                "fixed" => Ok(ModelKind::KelvinVoigt {
+                    contact_rate_free: false,
+                }),
+                "free" => Ok(ModelKind::KelvinVoigt {
+                    contact_rate_free: true,
+                }),
+                other => Err(AdsmError::Model(format!(
+                    "--contact-rate {other}: must be fixed or free"
+                ))),
+            },
+            "minimal-biped" => Ok(ModelKind::MinimalBiped),
+            "slip" => {
+                let mut free_k = false;
+                let mut free_l0 = false;
+                for f in &self.free {
+                    match f.as_str() {
+                        "k" => free_k = true,
+                        "l0" => free_l0 = true,
+                        other => {
+                            return Err(AdsmError::Model(format!(
+                                "--free {other}: the slip's free parameters are k and l0"
+                            )))
+                        }
+                    }
+                }
+                Ok(ModelKind::Slip {
+                    l0: self.l0.unwrap_or(l_max),
+                    free_k,
+                    free_l0,
+                })
+            }
+            other => Err(AdsmError::Model(format!(
+                "unknown model {other}: must be one of {}",
+                MODEL_NAMES.join(", ")
+            ))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_choice_resolves_or_names_the_bad_option() {
+        let c = |name: &str| ModelChoice {
+            name: Some(name.into()),
+            ..Default::default()
+        };
+        assert_eq!(c("adsm").resolve(1.21).unwrap(), ModelKind::Adsm);
+        assert_eq!(
+            c("slip").resolve(1.21).unwrap(),
+            ModelKind::Slip {
+                l0: 1.21,
+                free_k: false,
+                free_l0: false
+            }
+        );
+        let e = ModelChoice {
+            k_given: true,
+            ..c("minimal-biped")
+        }
+        .resolve(1.21)
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--k") && e.contains("minimal-biped"), "{e}");
+        let e = ModelChoice {
+            c_given: true,
+            ..c("slip")
+        }
+        .resolve(1.21)
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--c") && e.contains("slip"), "{e}");
+        let e = c("walker").resolve(1.21).unwrap_err().to_string();
+        assert!(e.contains("walker") && e.contains("kelvin-voigt"), "{e}");
+        let e = ModelChoice {
+            free: vec!["c".into()],
+            ..c("slip")
+        }
+        .resolve(1.21)
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--free c"), "{e}");
     }
 }

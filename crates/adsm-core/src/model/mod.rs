@@ -13,7 +13,7 @@ mod slip;
 mod walking;
 
 pub use adsm::Adsm;
-pub use family::{ModelKind, MODEL_NAMES};
+pub use family::{ModelChoice, ModelKind, MODEL_NAMES};
 pub use kelvin_voigt::KelvinVoigt;
 pub use leg_law::LegLaw;
 pub use minimal_biped::MinimalBiped;

@@ -99,6 +99,10 @@ pub struct SolveInfo {
     pub worst_violation_unit: String,
     /// Which constraint is worst.
     pub worst_constraint: String,
+    /// The smallest max scaled constraint violation of any iterate (and of the final
+    /// point): what an infeasible solve could reach (set by [`crate::solve()`]).
+    #[serde(default)]
+    pub smallest_violation: f64,
     /// Scaled stationarity ‖∇L‖∞ / s_d.
     pub stationarity: f64,
     /// Scaled complementarity.
