@@ -95,7 +95,7 @@ pub struct Solution {
     /// Parametric sensitivities of the optimum ([`crate::sensitivity::sensitivities`]),
     /// where asked for; absent otherwise and in files written before they existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sensitivities: Option<crate::sensitivity::Sensitivities>,
+    pub sensitivities: Option<crate::sensitivity::report::Sensitivities>,
 }
 
 /// One distinct local optimum of a problem (see [`crate::multistart`] for what

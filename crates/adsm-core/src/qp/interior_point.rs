@@ -20,6 +20,7 @@ use super::newton_system::{a_and_at_mul, dot, norm2, sym_mul, Reduced, Soc};
 use super::soc;
 use super::solver::{QpProblem, QpSetup, QpSolution, QpSolver, QpStatus};
 use super::working_set::ActiveSet;
+use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 
 /// Fraction of the step to the boundary of the cone.
@@ -119,6 +120,15 @@ impl Cones {
     fn degree(&self) -> usize {
         self.nn_end - self.n_zero + self.soc.is_some() as usize
     }
+    /// The mean complementarity μ = sᵀz / degree over the cone's rows (0 without any).
+    fn mean_compl(&self, s: &[f64], z: &[f64]) -> f64 {
+        let degree = self.degree();
+        if degree > 0 {
+            dot(&s[self.n_zero..], &z[self.n_zero..]) / degree as f64
+        } else {
+            0.0
+        }
+    }
     /// The largest α ≤ 1 keeping s + α ds and z + α dz in the cone.
     fn max_step(&self, s: &[f64], ds: &[f64], z: &[f64], dz: &[f64]) -> f64 {
         let nn = self.n_zero..self.nn_end;
@@ -187,7 +197,7 @@ impl Direction {
 #[allow(clippy::too_many_arguments)]
 fn newton_step(
     sys: &mut Reduced,
-    a: &clarabel::algebra::CscMatrix<f64>,
+    a: &CscMatrix<f64>,
     w: &[f64],
     nt: Option<&soc::NtScaling>,
     cones: &Cones,
@@ -220,6 +230,296 @@ fn newton_step(
     }
 }
 
+/// The interior point's iterate: (x, z, s).
+struct Point {
+    x: Vec<f64>,
+    z: Vec<f64>,
+    s: Vec<f64>,
+}
+
+impl Point {
+    /// The start: x = 0 (the SQP's own iterate, d = 0), s = b floored at the cone's
+    /// unit element, z = that unit element, or on the nonnegative rows the last
+    /// subproblem's z (`last_z`) floored at [`WARM_Z_FLOOR`]. Over the cost-model set,
+    /// with z = 1 everywhere, this took 3313 interior-point iterations, against 3499
+    /// with s = b shifted by one constant and 3897 with Clarabel's start (the solve with
+    /// unit weights on the cone rows, which costs a factorization more).
+    fn start(b: &[f64], cones: &Cones, last_z: Option<&[f64]>, n: usize) -> Point {
+        let m = b.len();
+        let x = vec![0.0; n];
+        let mut z = cones.unit(m);
+        if let Some(last) = last_z.filter(|v| v.len() == m) {
+            for r in cones.n_zero..cones.nn_end {
+                z[r] = last[r].max(WARM_Z_FLOOR);
+            }
+        }
+        let mut s: Vec<f64> = vec![0.0; m];
+        s[cones.n_zero..].copy_from_slice(&b[cones.n_zero..]);
+        cones.floor_inside(&mut s);
+        Point { x, z, s }
+    }
+
+    /// Move along `d` by the fraction [`STEP_FRACTION`] of the step to the cone's
+    /// boundary (at most 1); false where that step is not finite or below 1e-10.
+    fn take(&mut self, d: &Direction, cones: &Cones) -> bool {
+        let alpha = (STEP_FRACTION * cones.max_step(&self.s, &d.ds, &self.z, &d.dz)).min(1.0);
+        if !(alpha.is_finite()) || alpha < 1e-10 {
+            return false;
+        }
+        self.x.iter_mut().zip(&d.dx).for_each(|(v, d)| *v += alpha * d);
+        self.z.iter_mut().zip(&d.dz).for_each(|(v, d)| *v += alpha * d);
+        self.s.iter_mut().zip(&d.ds).for_each(|(v, d)| *v += alpha * d);
+        true
+    }
+
+    /// The solution at this iterate after `iterations`.
+    fn solved(self, iterations: u32) -> QpSolution {
+        QpSolution {
+            status: QpStatus::Solved,
+            x: self.x,
+            z: self.z,
+            s: self.s,
+            iterations,
+            active: None,
+            kkt_factorizations: 0,
+        }
+    }
+}
+
+/// A failed solve of `n` variables and `m` rows after `iterations`.
+fn failed(n: usize, m: usize, iterations: u32) -> QpSolution {
+    QpSolution {
+        status: QpStatus::Failed,
+        x: vec![f64::NAN; n],
+        z: vec![0.0; m],
+        s: Vec::new(),
+        iterations,
+        active: None,
+        kkt_factorizations: 0,
+    }
+}
+
+/// The residuals' measures of Clarabel's termination criteria.
+struct Residuals {
+    /// Relative primal and dual residuals.
+    res_p: f64,
+    res_d: f64,
+    /// Absolute and relative duality gap.
+    gap_abs: f64,
+    gap_rel: f64,
+}
+
+impl Residuals {
+    fn finite(&self) -> bool {
+        self.res_p.is_finite() && self.res_d.is_finite() && self.gap_abs.is_finite()
+    }
+
+    /// The gap (absolute or relative) and both residuals below `tol`.
+    fn converged(&self, tol: f64) -> bool {
+        (self.gap_abs < tol || self.gap_rel < tol) && self.res_p < tol && self.res_d < tol
+    }
+}
+
+/// The scaling of the iterate's cone: NT on the second-order cone (the nonnegative
+/// rows' w = s/z is in [`Work::w`]).
+struct Scaling {
+    nt: Option<soc::NtScaling>,
+}
+
+/// One solve's work space: the residuals, the scaling's diagonal and the Newton
+/// system's right-hand sides, the predictor's and the corrector's directions.
+struct Work {
+    norm_q: f64,
+    norm_b: f64,
+    px: Vec<f64>,
+    atz: Vec<f64>,
+    ax: Vec<f64>,
+    /// Dual residual r_x = Px + q + Aᵀz, its negative, primal residual r_p = Ax + s − b.
+    rx: Vec<f64>,
+    mrx: Vec<f64>,
+    rp: Vec<f64>,
+    /// w = s/z on the nonnegative rows, and the NT scaling's W² (upper triangle).
+    w: Vec<f64>,
+    w2: Vec<f64>,
+    /// The targets Wξ of the predictor and the corrector.
+    wxi_a: Vec<f64>,
+    wxi: Vec<f64>,
+    affine: Direction,
+    step: Direction,
+}
+
+impl Work {
+    fn new(qp: &QpProblem) -> Work {
+        let (n, m) = (qp.a.n, qp.a.m);
+        Work {
+            norm_q: norm2(qp.q),
+            norm_b: norm2(qp.b),
+            px: vec![0.0; n],
+            atz: vec![0.0; n],
+            ax: vec![0.0; m],
+            rx: vec![0.0; n],
+            mrx: vec![0.0; n],
+            rp: vec![0.0; m],
+            w: vec![0.0; m],
+            w2: Vec::new(),
+            wxi_a: vec![0.0; m],
+            wxi: vec![0.0; m],
+            affine: Direction::new(n, m),
+            step: Direction::new(n, m),
+        }
+    }
+
+    /// The residuals at `pt` and their measures.
+    fn residuals(&mut self, qp: &QpProblem, pt: &Point) -> Residuals {
+        let (p, q, a, b) = (qp.p, qp.q.as_slice(), qp.a, qp.b.as_slice());
+        let (n, m) = (a.n, a.m);
+        let Point { x, z, s } = pt;
+        let Work {
+            norm_q,
+            norm_b,
+            px,
+            atz,
+            ax,
+            rx,
+            rp,
+            ..
+        } = self;
+        sym_mul(p, x, px);
+        a_and_at_mul(a, x, z, ax, atz);
+        for j in 0..n {
+            rx[j] = px[j] + q[j] + atz[j];
+        }
+        for r in 0..m {
+            rp[r] = ax[r] + s[r] - b[r];
+        }
+        let xpx = dot(x, px);
+        let cost_p = 0.5 * xpx + dot(q, x);
+        let cost_d = -0.5 * xpx - dot(b, z);
+        let (nx, nz, ns) = (norm2(x), norm2(z), norm2(s));
+        let gap_abs = (cost_p - cost_d).abs();
+        Residuals {
+            res_p: norm2(rp) / (*norm_b + nx + ns).max(1.0),
+            res_d: norm2(rx) / (*norm_q + nx + nz).max(1.0),
+            gap_abs,
+            gap_rel: gap_abs / cost_p.abs().min(cost_d.abs()).max(1.0),
+        }
+    }
+
+    /// The scaling at `pt` and the Newton system factored with it; `None` where the
+    /// cone's scaling or the factorization fails.
+    fn scale_and_factor(
+        &mut self,
+        sys: &mut Reduced,
+        a: &CscMatrix<f64>,
+        pt: &Point,
+        cones: &Cones,
+    ) -> Option<Scaling> {
+        let (s, z) = (&pt.s, &pt.z);
+        for r in cones.n_zero..cones.nn_end {
+            self.w[r] = s[r] / z[r];
+        }
+        let sr = cones.soc_range();
+        let nt = if sr.is_empty() {
+            None
+        } else {
+            Some(soc::NtScaling::new(&s[sr.clone()], &z[sr])?)
+        };
+        if let Some(nt) = &nt {
+            self.w2 = nt.squared_upper();
+        }
+        if !sys.factor(a, &self.w, &self.w2) {
+            return None;
+        }
+        self.mrx.iter_mut().zip(&self.rx).for_each(|(v, r)| *v = -r);
+        Some(Scaling { nt })
+    }
+
+    // Newton system: P Δx + AᵀΔz = −r_x, A Δx + Δs = −r_p and the linearized
+    // complementarity λ∘(W⁻¹Δs + WΔz) = −r_c, with W the scaling (√(s/z) on
+    // the nonnegative rows, NT on the cone) and λ = W z. With
+    // ξ = λ \ (−r_c): Δs = Wξ − W²Δz, so A Δx − W²Δz = −r_p − Wξ.
+
+    /// The predictor (affine scaling, r_c = λ∘λ: ξ = −λ, Wξ = −s) into
+    /// [`Work::affine`], and the centring σ = (μ_a/μ)³ (at most 1) it implies, `mu`
+    /// the mean complementarity at `pt`.
+    fn predictor(
+        &mut self,
+        sys: &mut Reduced,
+        a: &CscMatrix<f64>,
+        sc: &Scaling,
+        cones: &Cones,
+        pt: &Point,
+        mu: f64,
+    ) -> f64 {
+        let (s, z, n_zero) = (&pt.s, &pt.z, cones.n_zero);
+        let m = s.len();
+        for r in 0..m {
+            self.wxi_a[r] = if r < n_zero { 0.0 } else { -s[r] };
+        }
+        let nt = sc.nt.as_ref();
+        let (mrx, rp) = (&self.mrx, &self.rp);
+        newton_step(sys, a, &self.w, nt, cones, mrx, rp, &self.wxi_a, false, &mut self.affine);
+        let (dz_a, ds_a) = (&self.affine.dz, &self.affine.ds);
+        let alpha_a = cones.max_step(s, ds_a, z, dz_a);
+        let degree = cones.degree();
+        let mu_a = if degree > 0 {
+            (n_zero..m)
+                .map(|r| (s[r] + alpha_a * ds_a[r]) * (z[r] + alpha_a * dz_a[r]))
+                .sum::<f64>()
+                / degree as f64
+        } else {
+            0.0
+        };
+        if mu > 0.0 {
+            (mu_a / mu).powi(3).min(1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// The corrector (centring and second-order term:
+    /// r_c = λ∘λ + (W⁻¹Δs_a)∘(WΔz_a) − σμe) into [`Work::step`], refined.
+    #[allow(clippy::too_many_arguments)]
+    fn corrector(
+        &mut self,
+        sys: &mut Reduced,
+        a: &CscMatrix<f64>,
+        sc: &Scaling,
+        cones: &Cones,
+        pt: &Point,
+        sigma: f64,
+        mu: f64,
+    ) {
+        let (s, z) = (&pt.s, &pt.z);
+        let (dz_a, ds_a) = (&self.affine.dz, &self.affine.ds);
+        let wxi = &mut self.wxi;
+        wxi.iter_mut().for_each(|v| *v = 0.0);
+        for r in cones.n_zero..cones.nn_end {
+            let rc = s[r] * z[r] + ds_a[r] * dz_a[r] - sigma * mu;
+            wxi[r] = -rc / z[r];
+        }
+        if let Some(nt) = &sc.nt {
+            let sr = cones.soc_range();
+            let lam = nt.apply(&z[sr.clone()]);
+            let mut t = soc::jordan(
+                &nt.apply_inv(&ds_a[sr.clone()]),
+                &nt.apply(&dz_a[sr.clone()]),
+            );
+            t.iter_mut().for_each(|v| *v = -*v);
+            t[0] += sigma * mu;
+            let mut xi = soc::jordan_solve(&lam, &t);
+            xi.iter_mut().zip(&lam).for_each(|(v, l)| *v -= l);
+            let wx = nt.apply(&xi);
+            for (k, r) in sr.enumerate() {
+                wxi[r] = wx[k];
+            }
+        }
+        let nt = sc.nt.as_ref();
+        let (mrx, rp) = (&self.mrx, &self.rp);
+        newton_step(sys, a, &self.w, nt, cones, mrx, rp, &self.wxi, true, &mut self.step);
+    }
+}
+
 impl QpSolver for InteriorPointQp {
     fn seed(&mut self, z: &[f64]) {
         if self.last_z.is_none() {
@@ -227,177 +527,44 @@ impl QpSolver for InteriorPointQp {
         }
     }
 
+    /// Mehrotra's predictor–corrector from [`Point::start`] until Clarabel's criteria
+    /// hold ([`Residuals::converged`]), at most `max_iter` iterations.
     fn solve(&mut self, qp: &QpProblem, _guess: Option<&ActiveSet>) -> QpSolution {
-        let (p, q, a, b) = (qp.p, qp.q.as_slice(), qp.a, qp.b.as_slice());
+        let (p, a) = (qp.p, qp.a);
         let (n, m, n_zero, soc) = (a.n, a.m, self.n_zero, self.soc);
         let sys = self
             .sys
             .get_or_insert_with(|| Reduced::new(p, a, n_zero, soc));
         sys.load(p, a);
-        let failed = |iterations| QpSolution {
-            status: QpStatus::Failed,
-            x: vec![f64::NAN; n],
-            z: vec![0.0; m],
-            s: Vec::new(),
-            iterations,
-            active: None,
-            kkt_factorizations: 0,
-        };
         let cones = Cones {
             n_zero,
             nn_end: soc.map(|c| c.start).unwrap_or(m),
             soc,
         };
-        let (nn, sr) = (n_zero..cones.nn_end, cones.soc_range());
-        let degree = cones.degree();
-        let norm_q = norm2(q);
-        let norm_b = norm2(b);
-
-        // Starting point: x = 0 (the SQP's own iterate, d = 0), s = b floored at the
-        // cone's unit element, z = that unit element, or on the nonnegative rows the
-        // last subproblem's z floored at WARM_Z_FLOOR. Over the cost-model set, with
-        // z = 1 everywhere, this took 3313 interior-point iterations, against 3499
-        // with s = b shifted by one constant and 3897 with Clarabel's start (the
-        // solve with unit weights on the cone rows, which costs a factorization more).
-        let mut w = vec![0.0; m];
-        let mut w2 = Vec::new();
-        let mut x = vec![0.0; n];
-        let mut z = cones.unit(m);
-        if let Some(last) = self.last_z.as_ref().filter(|v| v.len() == m) {
-            for r in nn.clone() {
-                z[r] = last[r].max(WARM_Z_FLOOR);
-            }
-        }
-        let mut ax = vec![0.0; m];
-        let mut s: Vec<f64> = vec![0.0; m];
-        s[n_zero..].copy_from_slice(&b[n_zero..]);
-        cones.floor_inside(&mut s);
-
-        let mut px = vec![0.0; n];
-        let mut atz = vec![0.0; n];
-        let (mut rx, mut mrx, mut rp) = (vec![0.0; n], vec![0.0; n], vec![0.0; m]);
-        let (mut wxi_a, mut wxi) = (vec![0.0; m], vec![0.0; m]);
-        let (mut affine, mut step) = (Direction::new(n, m), Direction::new(n, m));
+        let mut pt = Point::start(qp.b, &cones, self.last_z.as_deref(), n);
+        let mut work = Work::new(qp);
         for iter in 0..=self.max_iter {
-            // residuals and termination (Clarabel's criteria)
-            sym_mul(p, &x, &mut px);
-            a_and_at_mul(a, &x, &z, &mut ax, &mut atz);
-            for j in 0..n {
-                rx[j] = px[j] + q[j] + atz[j];
+            let res = work.residuals(qp, &pt);
+            if !res.finite() {
+                return failed(n, m, iter);
             }
-            for r in 0..m {
-                rp[r] = ax[r] + s[r] - b[r];
-            }
-            let xpx = dot(&x, &px);
-            let cost_p = 0.5 * xpx + dot(q, &x);
-            let cost_d = -0.5 * xpx - dot(b, &z);
-            let (nx, nz, ns) = (norm2(&x), norm2(&z), norm2(&s));
-            let res_p = norm2(&rp) / (norm_b + nx + ns).max(1.0);
-            let res_d = norm2(&rx) / (norm_q + nx + nz).max(1.0);
-            let gap_abs = (cost_p - cost_d).abs();
-            let gap_rel = gap_abs / cost_p.abs().min(cost_d.abs()).max(1.0);
-            if !(res_p.is_finite() && res_d.is_finite() && gap_abs.is_finite()) {
-                return failed(iter);
-            }
-            if (gap_abs < self.tol || gap_rel < self.tol) && res_p < self.tol && res_d < self.tol {
-                self.last_z = Some(z.clone());
-                return QpSolution {
-                    status: QpStatus::Solved,
-                    x,
-                    z,
-                    s,
-                    iterations: iter,
-                    active: None,
-                    kkt_factorizations: 0,
-                };
+            if res.converged(self.tol) {
+                self.last_z = Some(pt.z.clone());
+                return pt.solved(iter);
             }
             if iter == self.max_iter {
                 break;
             }
-            let mu = if degree > 0 {
-                dot(&s[n_zero..], &z[n_zero..]) / degree as f64
-            } else {
-                0.0
+            let mu = cones.mean_compl(&pt.s, &pt.z);
+            let Some(sc) = work.scale_and_factor(sys, a, &pt, &cones) else {
+                return failed(n, m, iter);
             };
-            for r in nn.clone() {
-                w[r] = s[r] / z[r];
+            let sigma = work.predictor(sys, a, &sc, &cones, &pt, mu);
+            work.corrector(sys, a, &sc, &cones, &pt, sigma, mu);
+            if !pt.take(&work.step, &cones) {
+                return failed(n, m, iter + 1);
             }
-            let nt = if sr.is_empty() {
-                None
-            } else {
-                match soc::NtScaling::new(&s[sr.clone()], &z[sr.clone()]) {
-                    Some(nt) => Some(nt),
-                    None => return failed(iter),
-                }
-            };
-            if let Some(nt) = &nt {
-                w2 = nt.squared_upper();
-            }
-            if !sys.factor(a, &w, &w2) {
-                return failed(iter);
-            }
-            mrx.iter_mut().zip(&rx).for_each(|(v, r)| *v = -r);
-            // Newton system: P Δx + AᵀΔz = −r_x, A Δx + Δs = −r_p and the linearized
-            // complementarity λ∘(W⁻¹Δs + WΔz) = −r_c, with W the scaling (√(s/z) on
-            // the nonnegative rows, NT on the cone) and λ = W z. With
-            // ξ = λ \ (−r_c): Δs = Wξ − W²Δz, so A Δx − W²Δz = −r_p − Wξ.
-            //
-            // Predictor (affine scaling, r_c = λ∘λ): ξ = −λ, Wξ = −s.
-            for r in 0..m {
-                wxi_a[r] = if r < n_zero { 0.0 } else { -s[r] };
-            }
-            // the Newton system's solve for a target Wξ into a direction (refined or not)
-            let mut direction = |wxi: &[f64], refine: bool, out: &mut Direction| {
-                newton_step(sys, a, &w, nt.as_ref(), &cones, &mrx, &rp, wxi, refine, out)
-            };
-            direction(&wxi_a, false, &mut affine);
-            let (dz_a, ds_a) = (&affine.dz, &affine.ds);
-            let alpha_a = cones.max_step(&s, ds_a, &z, dz_a);
-            let mu_a = if degree > 0 {
-                (n_zero..m)
-                    .map(|r| (s[r] + alpha_a * ds_a[r]) * (z[r] + alpha_a * dz_a[r]))
-                    .sum::<f64>()
-                    / degree as f64
-            } else {
-                0.0
-            };
-            let sigma = if mu > 0.0 {
-                (mu_a / mu).powi(3).min(1.0)
-            } else {
-                0.0
-            };
-            // Corrector (centring and second-order term):
-            // r_c = λ∘λ + (W⁻¹Δs_a)∘(WΔz_a) − σμe.
-            wxi.iter_mut().for_each(|v| *v = 0.0);
-            for r in nn.clone() {
-                let rc = s[r] * z[r] + ds_a[r] * dz_a[r] - sigma * mu;
-                wxi[r] = -rc / z[r];
-            }
-            if let Some(nt) = &nt {
-                let lam = nt.apply(&z[sr.clone()]);
-                let mut t = soc::jordan(
-                    &nt.apply_inv(&ds_a[sr.clone()]),
-                    &nt.apply(&dz_a[sr.clone()]),
-                );
-                t.iter_mut().for_each(|v| *v = -*v);
-                t[0] += sigma * mu;
-                let mut xi = soc::jordan_solve(&lam, &t);
-                xi.iter_mut().zip(&lam).for_each(|(v, l)| *v -= l);
-                let wx = nt.apply(&xi);
-                for (k, r) in sr.clone().enumerate() {
-                    wxi[r] = wx[k];
-                }
-            }
-            direction(&wxi, true, &mut step);
-            let (dx, dz, ds) = (&step.dx, &step.dz, &step.ds);
-            let alpha = (STEP_FRACTION * cones.max_step(&s, ds, &z, dz)).min(1.0);
-            if !(alpha.is_finite()) || alpha < 1e-10 {
-                return failed(iter + 1);
-            }
-            x.iter_mut().zip(dx).for_each(|(v, d)| *v += alpha * d);
-            z.iter_mut().zip(dz).for_each(|(v, d)| *v += alpha * d);
-            s.iter_mut().zip(ds).for_each(|(v, d)| *v += alpha * d);
         }
-        failed(self.max_iter)
+        failed(n, m, self.max_iter)
     }
 }
