@@ -220,6 +220,9 @@ pub trait Equations: Send + Sync {
     fn dual(&self) -> &dyn EquationsIn<crate::model::dual::D1>;
     /// Equations in the Hessian's dual numbers.
     fn dual2(&self) -> &dyn EquationsIn<crate::model::dual::D2>;
+    /// Equations in a directional derivative's dual number (the sensitivities' map to
+    /// the vGRF curve).
+    fn dual64(&self) -> &dyn EquationsIn<num_dual::Dual64>;
 }
 
 /// Largest number of variables one element of a generic model reads (θ included).
@@ -275,6 +278,9 @@ impl<T: GenericEquations> Equations for T {
         self
     }
     fn dual2(&self) -> &dyn EquationsIn<crate::model::dual::D2> {
+        self
+    }
+    fn dual64(&self) -> &dyn EquationsIn<num_dual::Dual64> {
         self
     }
 }

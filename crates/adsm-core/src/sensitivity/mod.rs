@@ -238,8 +238,12 @@ impl<'s> AtSolution<'s> {
                 .map(|i| Dual64::new(self.x[i], dxs[i] * tr.var_scale[i]))
                 .collect();
             let thd = [0, 1, 2, 3].map(|j| Dual64::new(th[j], dth[j]));
-            let ph = physics_at(&base, thd);
-            let (v101, t_stance) = stance::vgrf_101(&ph, &tr.layout, &xd, weight);
+            let (v101, t_stance) = if tr.fast {
+                let ph = physics_at(&base, thd);
+                stance::vgrf_101(&ph, &tr.layout, &xd, weight)
+            } else {
+                stance::vgrf_101_generic(tr, &xd, thd)
+            };
             let dot = |v: &[f64; N_THETA]| (0..N_THETA).map(|j| dth[j] * v[j]).sum::<f64>();
             let value = param_value(tr, q);
             params.push(ParamSensitivity {

@@ -8,7 +8,9 @@
 //!
 //! [`Solution::vgrf_101`]: crate::Solution::vgrf_101
 
-use crate::model::Scalar;
+use crate::model::{LegAt, Scalar};
+use crate::transcription::{theta_of, Transcription};
+use num_dual::Dual64;
 use crate::solution::STANCE_POINTS;
 use crate::transcription::{Layout, Phase, Physics};
 
@@ -45,6 +47,62 @@ pub(crate) fn vgrf_101<D: Scalar>(
     }
     let t_stance = tds + ph.step_time;
     let pct: Vec<D> = time.iter().map(|&t| t * 100.0 / t_stance).collect();
+    let out = (0..STANCE_POINTS)
+        .map(|i| resample_at(&pct, &vgrf, i as f64))
+        .collect();
+    (out, t_stance)
+}
+
+/// [`vgrf_101`] of a model on the generic path: the leg forces from its equations, θ
+/// = (k, c, T, L_step) of the dual type.
+pub(crate) fn vgrf_101_generic(
+    tr: &Transcription,
+    x: &[Dual64],
+    th: [Dual64; 4],
+) -> (Vec<Dual64>, Dual64) {
+    let l = &tr.layout;
+    let n = l.n();
+    let tds = x[l.tds];
+    let eq = tr.walking.equations().dual64();
+    let th = theta_of(th, tr.walking.rest_length());
+    let free: Vec<Dual64> = (0..l.n_free).map(|k| x[l.free(k)]).collect();
+    let th = tr.shape.with_free(&th, &free);
+    let weight = tr.params.weight();
+    let h = |ph: Phase| tr.shape.h_of(ph, tds, th.step_time);
+    let node_time = |k: usize| -> Dual64 {
+        if k <= l.n_ds {
+            h(Phase::Ds) * k as f64
+        } else {
+            tds + h(Phase::Ss) * (k - l.n_ds) as f64
+        }
+    };
+    let vgrf_at = |leg: usize, k: usize| -> Dual64 {
+        let com = [0, 1, 2, 3].map(|c| x[l.z1(k, c)]);
+        let vars: Vec<Dual64> = (0..l.leg_vars).map(|i| x[l.leg_var(leg, k, i)]).collect();
+        let foot = if leg == 1 {
+            Dual64::from(0.0)
+        } else {
+            -th.step_length
+        };
+        let at = LegAt {
+            com,
+            foot,
+            vars: &vars,
+        };
+        eq.force(&th, &at) * com[1] / at.length() / weight
+    };
+    let mut time = Vec::with_capacity(n + 1 + l.n_ds);
+    let mut vgrf = Vec::with_capacity(n + 1 + l.n_ds);
+    for k in 0..=n {
+        time.push(node_time(k));
+        vgrf.push(vgrf_at(1, k));
+    }
+    for k in 1..=l.n_ds {
+        time.push(node_time(k) + th.step_time);
+        vgrf.push(vgrf_at(2, k));
+    }
+    let t_stance = tds + th.step_time;
+    let pct: Vec<Dual64> = time.iter().map(|&t| t * 100.0 / t_stance).collect();
     let out = (0..STANCE_POINTS)
         .map(|i| resample_at(&pct, &vgrf, i as f64))
         .collect();

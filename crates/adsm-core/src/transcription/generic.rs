@@ -63,7 +63,7 @@ impl Shape {
     }
 
     /// θ with the free parameters' values `f` in place.
-    pub(super) fn with_free<D: Scalar>(&self, th: &Theta<D>, f: &[D]) -> Theta<D> {
+    pub fn with_free<D: Scalar>(&self, th: &Theta<D>, f: &[D]) -> Theta<D> {
         let mut t = *th;
         for (which, &v) in self.free.iter().zip(f) {
             match which {
