@@ -62,6 +62,115 @@ pub fn load_reference(path: impl AsRef<Path>) -> Result<Reference, AdsmError> {
     parse_reference(&text, &path.display().to_string())
 }
 
+/// The header's columns: stance_pct, mean_bw and (optional) sd_bw.
+fn header_columns(
+    fields: &[String],
+    source: &str,
+    line_no: usize,
+) -> Result<(usize, usize, Option<usize>), AdsmError> {
+    let find = |name: &str| -> Result<Option<usize>, AdsmError> {
+        let hits: Vec<usize> = fields
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.as_str() == name)
+            .map(|(j, _)| j)
+            .collect();
+        match hits.len() {
+            0 => Ok(None),
+            1 => Ok(Some(hits[0])),
+            _ => Err(err(
+                source,
+                line_no,
+                format!("header names column `{name}` more than once"),
+            )),
+        }
+    };
+    let need = |name: &str| -> Result<usize, AdsmError> {
+        find(name)?.ok_or_else(|| {
+            err(
+                source,
+                line_no,
+                format!(
+                    "missing column `{name}` in header (found: {}); \
+                     need stance_pct, mean_bw and optionally sd_bw",
+                    fields.join(", ")
+                ),
+            )
+        })
+    };
+    Ok((need("stance_pct")?, need("mean_bw")?, find("sd_bw")?))
+}
+
+/// One data row: (stance_pct, mean_bw, sd_bw), checked against the header and the
+/// previous row's stance_pct.
+fn data_row(
+    fields: &[String],
+    names: &[String],
+    cols: (usize, usize, Option<usize>),
+    prev: Option<f64>,
+    source: &str,
+    line_no: usize,
+) -> Result<(f64, f64, Option<f64>), AdsmError> {
+    if fields.len() != names.len() {
+        return Err(err(
+            source,
+            line_no,
+            format!(
+                "{} fields, but the header has {} columns",
+                fields.len(),
+                names.len()
+            ),
+        ));
+    }
+    let num = |j: usize| -> Result<f64, AdsmError> {
+        let s = &fields[j];
+        let v: f64 = s.parse().map_err(|_| {
+            err(
+                source,
+                line_no,
+                format!("column `{}`: `{s}` is not a number", names[j]),
+            )
+        })?;
+        if !v.is_finite() {
+            return Err(err(
+                source,
+                line_no,
+                format!("column `{}`: `{s}` is not finite", names[j]),
+            ));
+        }
+        Ok(v)
+    };
+    let p = num(cols.0)?;
+    let m = num(cols.1)?;
+    if !(0.0..=100.0).contains(&p) {
+        return Err(err(
+            source,
+            line_no,
+            format!("stance_pct = {p} is outside [0, 100]"),
+        ));
+    }
+    if let Some(prev) = prev {
+        if p <= prev {
+            return Err(err(
+                source,
+                line_no,
+                format!("stance_pct = {p} is not greater than the previous row's {prev}"),
+            ));
+        }
+    }
+    let s = match cols.2 {
+        Some(js) => {
+            let s = num(js)?;
+            if s < 0.0 {
+                return Err(err(source, line_no, format!("sd_bw = {s} is negative")));
+            }
+            Some(s)
+        }
+        None => None,
+    };
+    Ok((p, m, s))
+}
+
 /// Parse reference CSV text; `source` names it in errors and in [`Reference::source`].
 pub fn parse_reference(text: &str, source: &str) -> Result<Reference, AdsmError> {
     let mut header: Option<(usize, Vec<String>)> = None;
@@ -81,92 +190,12 @@ pub fn parse_reference(text: &str, source: &str) -> Result<Reference, AdsmError>
             .map(|f| f.trim().trim_matches('"').to_string())
             .collect();
         let Some((_, names)) = &header else {
-            let find = |name: &str| -> Result<Option<usize>, AdsmError> {
-                let hits: Vec<usize> = fields
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, f)| f.as_str() == name)
-                    .map(|(j, _)| j)
-                    .collect();
-                match hits.len() {
-                    0 => Ok(None),
-                    1 => Ok(Some(hits[0])),
-                    _ => Err(err(
-                        source,
-                        line_no,
-                        format!("header names column `{name}` more than once"),
-                    )),
-                }
-            };
-            let need = |name: &str| -> Result<usize, AdsmError> {
-                find(name)?.ok_or_else(|| {
-                    err(
-                        source,
-                        line_no,
-                        format!(
-                            "missing column `{name}` in header (found: {}); \
-                             need stance_pct, mean_bw and optionally sd_bw",
-                            fields.join(", ")
-                        ),
-                    )
-                })
-            };
-            cols = (need("stance_pct")?, need("mean_bw")?, find("sd_bw")?);
+            cols = header_columns(&fields, source, line_no)?;
             header = Some((line_no, fields));
             continue;
         };
-        if fields.len() != names.len() {
-            return Err(err(
-                source,
-                line_no,
-                format!(
-                    "{} fields, but the header has {} columns",
-                    fields.len(),
-                    names.len()
-                ),
-            ));
-        }
-        let num = |j: usize| -> Result<f64, AdsmError> {
-            let s = &fields[j];
-            let v: f64 = s.parse().map_err(|_| {
-                err(
-                    source,
-                    line_no,
-                    format!("column `{}`: `{s}` is not a number", names[j]),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(err(
-                    source,
-                    line_no,
-                    format!("column `{}`: `{s}` is not finite", names[j]),
-                ));
-            }
-            Ok(v)
-        };
-        let p = num(cols.0)?;
-        let m = num(cols.1)?;
-        if !(0.0..=100.0).contains(&p) {
-            return Err(err(
-                source,
-                line_no,
-                format!("stance_pct = {p} is outside [0, 100]"),
-            ));
-        }
-        if let Some(&prev) = pct.last() {
-            if p <= prev {
-                return Err(err(
-                    source,
-                    line_no,
-                    format!("stance_pct = {p} is not greater than the previous row's {prev}"),
-                ));
-            }
-        }
-        if let Some(js) = cols.2 {
-            let s = num(js)?;
-            if s < 0.0 {
-                return Err(err(source, line_no, format!("sd_bw = {s} is negative")));
-            }
+        let (p, m, s) = data_row(&fields, names, cols, pct.last().copied(), source, line_no)?;
+        if let Some(s) = s {
             sd.push(s);
         }
         pct.push(p);
