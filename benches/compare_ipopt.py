@@ -355,8 +355,11 @@ class Structure:
         # J recomputed from the trajectory (J_w from |P| itself, not from the slacks)
         self.parts_fn = ca.Function("parts", [xs, p], [jw_traj, jf])
         self.power_fn = ca.Function("powers", [xs, p], [ca.vertcat(*[pw for _, _, pw in powers])])
-        self.solver = ca.nlpsol("ipopt", "ipopt", {"x": xs, "p": p, "f": f, "g": gs}, ipopt_opts)
+        self.nlp = {"x": xs, "p": p, "f": f, "g": gs}
+        self.base_opts = ipopt_opts
+        self.solvers: Dict[str, object] = {}
         self.build_time = time.perf_counter() - t0
+        self.solver_build_times: Dict[str, float] = {}
         self.lbg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_g - self.n_eq, -np.inf)])
         self.ubg = np.zeros(self.n_g)
 
@@ -462,27 +465,82 @@ class Structure:
         return dict(viol=max(viol_eq, viol_in, viol_b), viol_eq=viol_eq, viol_ineq=viol_in,
                     viol_bounds=viol_b, J_obj=f * j0, J=j_traj, J_w=jw, J_f=jf)
 
-    def solve(self, x0_phys: np.ndarray, case: Case) -> dict:
+    def solver(self, variant: str, opts: dict):
+        """The IPOPT solver of one option set (built once per structure and variant)."""
+        if variant not in self.solvers:
+            t0 = time.perf_counter()
+            self.solvers[variant] = ca.nlpsol(f"ipopt_{variant}", "ipopt", self.nlp,
+                                              {**self.base_opts, **opts})
+            self.solver_build_times[variant] = time.perf_counter() - t0
+        return self.solvers[variant]
+
+    def solve(self, x0_phys: np.ndarray, case: Case, variant: str = "adaptive",
+              opts: Optional[dict] = None, lam: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> dict:
+        """One IPOPT solve; ``lam`` = (lam_g, lam_x) of an earlier solve (scaled NLP) for a
+        multiplier warm start."""
+        solver = self.solver(variant, opts if opts is not None else VARIANT_OPTS[variant])
         vs = self.scale_vec(case)
         lo, hi = bounds(self.lay, case.step, case.speed)
+        kw = dict(x0=x0_phys / vs, p=self.pvec(case), lbx=lo / vs, ubx=hi / vs,
+                  lbg=self.lbg, ubg=self.ubg)
+        if lam is not None:
+            kw["lam_g0"], kw["lam_x0"] = lam
         t0 = time.perf_counter()
-        res = self.solver(x0=x0_phys / vs, p=self.pvec(case), lbx=lo / vs, ubx=hi / vs,
-                          lbg=self.lbg, ubg=self.ubg)
+        res = solver(**kw)
         t_call = time.perf_counter() - t0
-        st = self.solver.stats()
+        st = solver.stats()
         x = np.array(res["x"]).ravel() * vs
         t_eval = sum(v for kk, v in st.items() if kk.startswith("t_wall_nlp_"))
-        return dict(x=x, status=st["return_status"], iters=st["iter_count"], t_eval=t_eval,
+        return dict(x=x, lam=(np.array(res["lam_g"]).ravel(), np.array(res["lam_x"]).ravel()),
+                    status=st["return_status"], iters=st["iter_count"], t_eval=t_eval,
                     t_wall=st.get("t_wall_total", float("nan")), t_call=t_call,
                     success=bool(st["success"]))
 
+# ----- IPOPT's variants -----
+# Every variant: MUMPS, exact Hessian, tol 1e-8 (IPOPT's defaults otherwise, so
+# acceptable termination on). Cold: the adaptive and the monotone μ. Warm (the case
+# with k × 1.01 from the solver's own cold solution of the case): each μ strategy
+# from its own cold solve, primal only (default options), or with that solve's
+# multipliers (lam_g, lam_x) and IPOPT's warm-start options, the pushes and μ_init
+# set to WARM_PUSH. The faster converged variant per case is "IPOPT at its best".
+MU = ("adaptive", "monotone")
+WARM_PUSH = 1e-9
+
+
+def warm_mult_opts(push: float) -> dict:
+    return {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": push,
+            "ipopt.warm_start_bound_frac": push, "ipopt.warm_start_slack_bound_push": push,
+            "ipopt.warm_start_slack_bound_frac": push, "ipopt.warm_start_mult_bound_push": push,
+            "ipopt.mu_init": push}
+
+
+VARIANT_OPTS: Dict[str, dict] = {}
+
+
+def set_variants(push: float) -> None:
+    VARIANT_OPTS.clear()
+    for mu in MU:
+        VARIANT_OPTS[mu] = {"ipopt.mu_strategy": mu}
+        VARIANT_OPTS[mu + "-mult"] = {"ipopt.mu_strategy": mu, **warm_mult_opts(push)}
+
+
+COLD_VARIANTS = list(MU)                                   # solved from the default guess
+WARM_VARIANTS = [f"{mu}-{w}" for mu in MU for w in ("primal", "mult")]  # k × 1.01 re-solves
+
+
+def warm_solver_variant(v: str) -> str:
+    """The option set of a warm variant: primal starts use the cold options."""
+    mu, how = v.split("-")
+    return mu if how == "primal" else mu + "-mult"
+
 
 class Ipopt:
-    def __init__(self, n_ds: int, n_ss: int, max_wall: float):
+    def __init__(self, n_ds: int, n_ss: int, max_wall: float, extra: Optional[dict] = None):
         self.n_ds, self.n_ss = n_ds, n_ss
         self.opts = {"ipopt.tol": 1e-8, "ipopt.print_level": 0, "print_time": False,
                      "record_time": True, "ipopt.sb": "yes",
-                     "ipopt.linear_solver": "mumps", "ipopt.max_wall_time": max_wall}
+                     "ipopt.linear_solver": "mumps", "ipopt.max_wall_time": max_wall,
+                     **(extra or {})}
         self.structs: Dict[bool, Structure] = {}
 
     def get(self, alpha: float) -> Structure:
@@ -493,6 +551,28 @@ class Ipopt:
             print(f"# built CasADi NLP (slacks={key}): {s.lay.n_var} variables, {s.n_g} rows "
                   f"({s.n_eq} equalities), graph building {s.build_time:.2f} s", flush=True)
         return self.structs[key]
+
+
+def versions() -> Dict[str, str]:
+    """CasADi's version and those of the IPOPT and MUMPS libraries its wheel bundles."""
+    import glob
+    import re
+    d = os.path.dirname(ca.__file__)
+    out = {"casadi": ca.__version__, "ipopt": "?", "mumps": "?"}
+    for f in glob.glob(os.path.join(d, "libipopt.so.*.*.*")) + glob.glob(os.path.join(d, "libipopt.*.dylib")):
+        m = re.search(r"(\d+\.\d+\.\d+)", os.path.basename(f))
+        if m:
+            out["ipopt"] = m.group(1)
+    for f in glob.glob(os.path.join(d, "libcoinmumps.so*")):
+        try:
+            data = open(f, "rb").read()
+        except OSError:
+            continue
+        m = re.search(rb"\x00(5\.\d+\.\d+)\x00", data)
+        if m:
+            out["mumps"] = m.group(1).decode()
+            break
+    return out
 
 
 def rel_gap(a: float, b: float) -> float:
@@ -506,10 +586,298 @@ def winner(ad_ok: bool, ad_j: float, ip_ok: bool, ip_j: float) -> str:
     return "adsm" if ad_ok else ("ipopt" if ip_ok else "none")
 
 
+# ----- adsm in a fresh process (the CLI) -----
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def adsm_fresh(binary: str, case: Case, n_ds: int, n_ss: int, method: str, tmpdir: str) -> dict:
+    """``adsm solve`` as a subprocess: its first solve in a new process (no symbolic
+    analysis kept), the solve time it reports (info.times.total) and the process's wall."""
+    import json
+    import subprocess
+    out = os.path.join(tmpdir, "fresh.json")
+    cmd = [binary, "solve", "--speed", repr(case.speed), "--step-length", repr(case.step),
+           "--k", repr(case.k), "--c", repr(case.c), "--alpha", repr(case.alpha),
+           "--n-ds", str(n_ds), "--n-ss", str(n_ss), "--method", method, "--out", out]
+    t0 = time.perf_counter()
+    cp = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t_proc = time.perf_counter() - t0
+    if cp.returncode not in (0, 2) or not os.path.exists(out):
+        raise RuntimeError(f"{' '.join(cmd)}: exit {cp.returncode}\n{cp.stderr}")
+    with open(out) as fh:
+        sol = json.load(fh)
+    os.remove(out)
+    info = sol["info"]
+    return dict(t=float(info["times"]["total"]), t_proc=t_proc, J=float(sol["j"]),
+                iters=int(info["iterations"]), status=str(sol["status"]))
+
+
+# ----- the timed comparison -----
+def run_compare(args) -> int:
+    import tempfile
+    set_variants(args.warm_push)
+    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+    cases = {"table1": table1_cases(), "fig4": fig4_cases(),
+             "all": table1_cases() + fig4_cases()}[args.cases]
+    if args.limit is not None:
+        cases = cases[: args.limit]
+    ip = Ipopt(args.n_ds, args.n_ss, args.max_wall)
+    for a in sorted({c.alpha < 1.0 for c in cases}, reverse=True):
+        st = ip.get(0.0 if a else 1.0)
+        for v in VARIANT_OPTS:
+            st.solver(v, VARIANT_OPTS[v])
+    binary = args.adsm_bin
+    fresh = "cold" in modes and not args.no_fresh
+    if fresh and not os.path.exists(binary):
+        print(f"# {binary} not found (cargo build --release -p adsm-cli): no fresh-process column",
+              file=sys.stderr)
+        fresh = False
+    ver = versions()
+    print(f"# adsm {adsm.__version__}, casadi {ver['casadi']}, IPOPT {ver['ipopt']}, MUMPS "
+          f"{ver['mumps']}; mesh ({args.n_ds}, {args.n_ss}); {len(cases)} cases, modes {modes}, "
+          f"{args.rounds} rounds, adsm method {args.method}; warm push {args.warm_push:g}", flush=True)
+    tmpdir = tempfile.mkdtemp(prefix="adsm-fresh-")
+    # runs[(mode, case)] -> {"adsm": [...], "fresh": [...], variant: [...]}, one entry per round
+    runs: Dict[Tuple[str, str], Dict[str, list]] = {}
+    meta: Dict[Tuple[str, str], Tuple[Case, Case]] = {}
+
+    def put(mode, case, key, val):
+        runs.setdefault((mode, case.name), {}).setdefault(key, []).append(val)
+
+    for rnd in range(args.rounds):
+        print(f"\n## round {rnd + 1} of {args.rounds}", flush=True)
+        for ci, case in enumerate(cases):
+            st = ip.get(case.alpha)
+            wcase = Case(case.name + " k+1%", case.chain, case.speed, case.step,
+                         case.k * 1.01, case.c, case.alpha)
+            meta[("cold", case.name)] = (case, case)
+            meta[("warm", case.name)] = (case, wcase)
+
+            def adsm_block():
+                t0 = time.perf_counter()
+                sol = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
+                                 alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss,
+                                 max_time=args.max_wall, method=args.method)
+                t = time.perf_counter() - t0
+                ev = st.evaluate(st.from_adsm(sol), case)
+                put("cold", case, "adsm", dict(t=t, sol=sol, ev=ev))
+                if fresh:
+                    put("cold", case, "fresh", adsm_fresh(binary, case, args.n_ds, args.n_ss,
+                                                          args.method, tmpdir))
+                if "warm" in modes:
+                    t0 = time.perf_counter()
+                    w = adsm.solve(speed=wcase.speed, step_length=wcase.step, k=wcase.k,
+                                   c=wcase.c, alpha=wcase.alpha, n_ds=args.n_ds, n_ss=args.n_ss,
+                                   init=sol, max_time=args.max_wall, method=args.method)
+                    t = time.perf_counter() - t0
+                    put("warm", case, "adsm", dict(t=t, sol=w, ev=st.evaluate(st.from_adsm(w), wcase)))
+
+            def ipopt_block():
+                colds = {}
+                for v in COLD_VARIANTS:
+                    r = st.solve(st.default_guess(case), case, v)
+                    r["ev"] = st.evaluate(r["x"], case)
+                    colds[v] = r
+                    put("cold", case, v, r)
+                if "warm" in modes:
+                    for v in WARM_VARIANTS:
+                        mu, how = v.split("-")
+                        c0 = colds[mu]
+                        x0 = st.warm_guess(c0["x"], wcase)
+                        r = st.solve(x0, wcase, warm_solver_variant(v),
+                                     lam=c0["lam"] if how == "mult" else None)
+                        r["ev"] = st.evaluate(r["x"], wcase)
+                        put("warm", case, v, r)
+
+            blocks = [adsm_block, ipopt_block]
+            if (rnd + ci) % 2:
+                blocks.reverse()
+            for b in blocks:
+                b()
+            for mode in modes:
+                rr = runs[(mode, case.name)]
+                a = rr["adsm"][-1]
+                vs = COLD_VARIANTS if mode == "cold" else WARM_VARIANTS
+                ts = " ".join(f"{v} {rr[v][-1]['t_wall']:.3f}/{rr[v][-1]['iters']}" for v in vs)
+                fr = f" fresh {rr['fresh'][-1]['t']:.3f}" if mode == "cold" and fresh else ""
+                print(f"{mode:4} {case.name:16} adsm {a['t']:.3f}/{a['sol'].iterations}{fr} "
+                      f"J {a['sol'].J:.8g} | IPOPT {ts}", flush=True)
+        if args.out:
+            write_csv(args.out, aggregate(runs, meta, modes, cases, fresh))
+    rows = aggregate(runs, meta, modes, cases, fresh)
+    if args.out:
+        write_csv(args.out, rows)
+    print_summary(rows, modes)
+    return 0
+
+
+def ok_ipopt(r: dict) -> bool:
+    return r["success"] and r["ev"]["viol"] <= FEAS_TOL
+
+
+def aggregate(runs, meta, modes, cases, fresh) -> List[dict]:
+    """One row per (mode, case): each solver's best time over the rounds; IPOPT at its
+    best is its fastest converged variant."""
+    rows = []
+    for mode in modes:
+        for case in cases:
+            rr = runs.get((mode, case.name))
+            if not rr or "adsm" not in rr:
+                continue
+            base, c = meta[(mode, case.name)]
+            a0 = rr["adsm"][0]
+            sol, ev_a = a0["sol"], a0["ev"]
+            ad_ok = sol.converged and ev_a["viol"] <= FEAS_TOL
+            t_ad = min(x["t"] for x in rr["adsm"])
+            row = dict(mode=mode, case=c.name, chain=c.chain, speed=c.speed, k=c.k, c=c.c,
+                       alpha=c.alpha, start="warm" if mode == "warm" else "cold",
+                       rounds=len(rr["adsm"]), J_adsm=sol.J, iter_adsm=sol.iterations,
+                       status_adsm=sol.status, solved_by_adsm=sol.info.get("solved_by", ""),
+                       t_adsm=t_ad, t_adsm_rounds=";".join(f"{x['t']:.4f}" for x in rr["adsm"]),
+                       adsm_J_same_all_rounds=all(x["sol"].J == sol.J for x in rr["adsm"]),
+                       viol_adsm=ev_a["viol"], validation_rel_gap=rel_gap(ev_a["J"], sol.J))
+            if mode == "cold" and fresh and "fresh" in rr:
+                fr = rr["fresh"]
+                row.update(t_adsm_fresh=min(x["t"] for x in fr),
+                           t_adsm_fresh_process=min(x["t_proc"] for x in fr),
+                           J_adsm_fresh=fr[0]["J"], iter_adsm_fresh=fr[0]["iters"],
+                           status_adsm_fresh=fr[0]["status"])
+            variants = COLD_VARIANTS if mode == "cold" else WARM_VARIANTS
+            best_v, best_t, min_j = None, math.inf, math.inf
+            for v in variants:
+                rs = rr[v]
+                r0 = rs[0]
+                t = min(x["t_wall"] for x in rs)
+                ok = ok_ipopt(r0)
+                row.update({f"t_ipopt_{v}": t, f"iter_ipopt_{v}": r0["iters"],
+                            f"J_ipopt_{v}": r0["ev"]["J"], f"status_ipopt_{v}": r0["status"],
+                            f"ok_ipopt_{v}": ok})
+                if ok and t < best_t:
+                    best_v, best_t = v, t
+                if ok:
+                    min_j = min(min_j, r0["ev"]["J"])
+            if best_v is None:  # none converged: the fastest, for the record
+                best_v = min(variants, key=lambda v: min(x["t_wall"] for x in rr[v]))
+                best_t = row[f"t_ipopt_{best_v}"]
+            rb = rr[best_v][0]
+            ip_ok = ok_ipopt(rb)
+            row.update(ipopt_best=best_v, t_ipopt=best_t, iter_ipopt=rb["iters"],
+                       J_ipopt=rb["ev"]["J"], status_ipopt=rb["status"], viol_ipopt=rb["ev"]["viol"],
+                       rel_gap=rel_gap(rb["ev"]["J"], sol.J), ratio=best_t / t_ad,
+                       winner=winner(ad_ok, sol.J, ip_ok, rb["ev"]["J"]),
+                       J_ipopt_min=min_j,
+                       winner_min=winner(ad_ok, sol.J, math.isfinite(min_j), min_j))
+            if "t_adsm_fresh" in row:
+                row["ratio_fresh"] = best_t / row["t_adsm_fresh"]
+                row["ratio_fresh_process"] = best_t / row["t_adsm_fresh_process"]
+            for v in variants:
+                row[f"ratio_{v}"] = row[f"t_ipopt_{v}"] / t_ad
+            rows.append(row)
+    return rows
+
+
+def print_summary(rows: List[dict], modes: List[str]) -> None:
+    print("\n## summary (ratio = IPOPT time / adsm time, each solver's best over the rounds; "
+          "IPOPT its faster converged variant)")
+    for mode in modes:
+        rs = [r for r in rows if r["mode"] == mode]
+        if not rs:
+            continue
+        med = lambda key: statistics.median([r[key] for r in rs if key in r])  # noqa: E731
+        wins = {w: sum(r["winner"] == w for r in rs) for w in ("adsm", "ipopt", "tie", "none")}
+        wmin = sum(r["winner_min"] in ("adsm", "tie") for r in rs)
+        conv_a = sum(r["status_adsm"] in ("Converged", "Acceptable") for r in rs)
+        conv_i = sum(r["status_ipopt"].startswith("Solve") for r in rs)
+        line = (f"{mode}: {len(rs)} cases; median t_adsm {med('t_adsm'):.4f} s, IPOPT at its best "
+                f"{med('t_ipopt'):.4f} s; median ratio {med('ratio'):.2f}")
+        if mode == "cold" and any("ratio_fresh" in r for r in rs):
+            line += (f" (adsm in a fresh process {med('ratio_fresh'):.2f}: median {med('t_adsm_fresh'):.4f} s"
+                     f", whole process {med('t_adsm_fresh_process'):.4f} s)")
+        vs = COLD_VARIANTS if mode == "cold" else WARM_VARIANTS
+        line += "; per IPOPT variant " + ", ".join(f"{v} {med('ratio_' + v):.2f}" for v in vs)
+        line += (f"; fastest variant: " + ", ".join(f"{v} {sum(r['ipopt_best'] == v for r in rs)}" for v in vs))
+        line += (f"; converged adsm {conv_a}, IPOPT (best variant) {conv_i}; lower J against the "
+                 f"fastest variant: adsm {wins['adsm']}, IPOPT {wins['ipopt']}, tie {wins['tie']}, "
+                 f"none {wins['none']} (adsm equal or lower {wins['adsm'] + wins['tie']}/{len(rs)}; "
+                 f"against the lowest J of any converged variant {wmin}/{len(rs)}); median adsm "
+                 f"iterations {med('iter_adsm'):g}; max adsm viol in CasADi "
+                 f"{max(r['viol_adsm'] for r in rs):.1e}")
+        print(line)
+
+
+# ----- the optima table (tests/data/ipopt_optima.csv) -----
+def optima_cases() -> List[Case]:
+    return fig4_cases() + [c for c in table1_cases() if c.chain == "alpha" and c.alpha >= 1e-4]
+
+
+def run_optima(args) -> int:
+    """IPOPT at tol 1e-10 (acceptable termination off), both μ strategies, from the
+    default guess and from adsm's own solution; the lowest converged, feasible J."""
+    import datetime
+    tight = {"ipopt.tol": args.optima_tol, "ipopt.acceptable_iter": 0, "ipopt.max_iter": 3000}
+    ip = Ipopt(args.n_ds, args.n_ss, args.max_wall, tight)
+    ver = versions()
+    out_rows = []
+    for case in optima_cases():
+        st = ip.get(case.alpha)
+        sol = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
+                         alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss, method=args.method)
+        starts = {"default": st.default_guess(case), "adsm": st.from_adsm(sol)}
+        best = None
+        for sname, x0 in starts.items():
+            for mu in MU:
+                r = st.solve(x0, case, mu, {"ipopt.mu_strategy": mu})
+                ev = st.evaluate(r["x"], case)
+                ok = r["status"] == "Solve_Succeeded" and ev["viol"] <= args.optima_feas
+                print(f"{case.name:16} start {sname:7} {mu:8} {r['status']:22} it {r['iters']:4d} "
+                      f"J {ev['J']:.12g} viol {ev['viol']:.1e} (adsm {sol.J:.12g})", flush=True)
+                if ok and (best is None or ev["J"] < best["J"]):
+                    best = dict(J=ev["J"], start=sname, mu=mu, iters=r["iters"], viol=ev["viol"])
+        if best is None:
+            print(f"# {case.name}: no converged IPOPT solve, left out", file=sys.stderr)
+            continue
+        out_rows.append((case, best, sol))
+    cmd = "python benches/compare_ipopt.py " + " ".join(sys.argv[1:])
+    hdr = [
+        "# IPOPT's optimal J on the default mesh, for tests/ipopt_optima.rs.",
+        f"# Produced by: {cmd}",
+        f"# Date: {datetime.date.today().isoformat()}; CasADi {ver['casadi']}, IPOPT {ver['ipopt']}, "
+        f"linear solver MUMPS {ver['mumps']}, exact Hessian.",
+        f"# NLP: benches/compare_ipopt.py's CasADi copy of the transcription, mesh "
+        f"({args.n_ds}, {args.n_ss}).",
+        f"# IPOPT options: tol {args.optima_tol:g}, acceptable_iter 0 (acceptable termination off), "
+        "max_iter 3000, mu_strategy adaptive and monotone, otherwise IPOPT's defaults.",
+        "# Starts: the default guess (guess.rs default_guess) and adsm's own solution (adsm "
+        f"{adsm.__version__}, default settings, method {args.method}); per case the lowest J",
+        f"# among the four solves with status Solve_Succeeded and scaled violation <= "
+        f"{args.optima_feas:g}. J = (1 - alpha) J_w + alpha J_f from the trajectory.",
+        "# Columns: start and mu_strategy of the kept solve, its IPOPT iterations; J_adsm is",
+        "# adsm's J when the table was made (for the record, not used by the test).",
+    ]
+    tmp = args.optima + ".tmp"
+    with open(tmp, "w", newline="") as fh:
+        fh.write("\n".join(hdr) + "\n")
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["case", "speed", "step_length", "k", "c", "alpha", "J_ipopt", "start",
+                    "mu_strategy", "iter_ipopt", "J_adsm"])
+        for case, b, sol in out_rows:
+            w.writerow([case.name, repr(case.speed), repr(case.step), repr(case.k), repr(case.c),
+                        repr(case.alpha), repr(b["J"]), b["start"], b["mu"], b["iters"], repr(sol.J)])
+    os.replace(tmp, args.optima)
+    print(f"wrote {args.optima}: {len(out_rows)} cases")
+    for case, b, sol in out_rows:
+        g = rel_gap(sol.J, b["J"])
+        print(f"{case.name:16} J_ipopt {b['J']:.12g} ({b['start']}, {b['mu']}) J_adsm {sol.J:.12g} "
+              f"rel {g:+.2e} {'ok' if g <= 1e-6 else 'ABOVE'}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cases", choices=["table1", "fig4", "all"], default="all")
     ap.add_argument("--modes", default="cold,warm")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds, the two solvers' order alternating; each one's best time is kept")
     ap.add_argument("--limit", type=int, default=None, help="first N cases only")
     ap.add_argument("--out", default=None, help="CSV of the per-case results")
     ap.add_argument("--n-ds", type=int, default=N_DS)
@@ -517,125 +885,34 @@ def main() -> int:
     ap.add_argument("--max-wall", type=float, default=300.0, help="per-solve limit (s), both solvers")
     ap.add_argument("--method", choices=["sqp", "interior-point"], default="interior-point",
                     help="adsm's NLP solver (adsm.solve's method)")
+    ap.add_argument("--warm-push", type=float, default=WARM_PUSH,
+                    help="IPOPT's warm_start_*_push / _frac and mu_init in the multiplier warm start")
+    ap.add_argument("--adsm-bin", default=os.path.join(REPO, "target", "release", "adsm"),
+                    help="the CLI for the fresh-process column")
+    ap.add_argument("--no-fresh", action="store_true", help="no fresh-process column")
+    ap.add_argument("--optima", default=None, metavar="CSV",
+                    help="instead: write IPOPT's tight optima (tests/data/ipopt_optima.csv)")
+    ap.add_argument("--optima-tol", type=float, default=1e-10)
+    ap.add_argument("--optima-feas", type=float, default=1e-8)
     args = ap.parse_args()
-    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
-    if any(m not in ("cold", "warm") for m in modes):
+    if any(m.strip() not in ("cold", "warm") for m in args.modes.split(",") if m.strip()):
         ap.error("--modes: cold, warm")
-    cases = {"table1": table1_cases(), "fig4": fig4_cases(),
-             "all": table1_cases() + fig4_cases()}[args.cases]
-    if args.limit is not None:
-        cases = cases[: args.limit]
-
-    ip = Ipopt(args.n_ds, args.n_ss, args.max_wall)
-    print(f"# adsm {adsm.__version__}, casadi {ca.__version__}; mesh ({args.n_ds}, {args.n_ss}); "
-          f"{len(cases)} cases, modes {modes}, adsm method {args.method}", flush=True)
-    rows: List[dict] = []
-    hdr = (f"{'mode':4} {'case':20} {'start':5} {'J_adsm':>12} {'J_ipopt':>12} {'rel_gap':>9} "
-           f"{'it_a':>5} {'it_i':>5} {'t_adsm':>7} {'t_ipopt':>7} {'t_ip+bld':>8} {'ratio':>6} "
-           f"{'viol_a':>8} {'viol_i':>8} {'dJ_val':>8}  status_adsm / status_ipopt")
-    # cold solutions of each solver, reused to warm-start the perturbed Fig. 4 cases
-    cold_sols: Dict[str, Tuple[object, np.ndarray]] = {}
-    for mode in modes:
-        print(f"\n## mode {mode}\n{hdr}", flush=True)
-        prev: Dict[str, Tuple[Optional[object], Optional[np.ndarray]]] = {}
-        for case in cases:
-            start = "cold"
-            ad_init, ip_init = None, None
-            if mode == "warm" and case.chain == "fig4":
-                # warm re-solve after a 1 % change of k, from each solver's own cold solution
-                if case.name not in cold_sols:
-                    st0 = ip.get(case.alpha)
-                    s0 = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
-                                    alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss,
-                                    max_time=args.max_wall, method=args.method)
-                    cold_sols[case.name] = (s0, st0.solve(st0.default_guess(case), case)["x"])
-                ad_init, ip_init = cold_sols[case.name]
-                case = Case(case.name + " k+1%", case.chain, case.speed, case.step,
-                            case.k * 1.01, case.c, case.alpha)
-                start = "warm"
-            elif mode == "warm":
-                ad_prev, ip_prev = prev.get(case.chain, (None, None))
-                if ad_prev is not None:
-                    ad_init, start = ad_prev, "warm"
-                if ip_prev is not None:
-                    ip_init, start = ip_prev, "warm"
-            st = ip.get(case.alpha)
-            # adsm
-            t0 = time.perf_counter()
-            sol = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
-                             alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss, init=ad_init,
-                             max_time=args.max_wall, method=args.method)
-            t_ad = time.perf_counter() - t0
-            # IPOPT
-            x0 = st.default_guess(case) if ip_init is None else st.warm_guess(ip_init, case)
-            r = st.solve(x0, case)
-            # both solutions evaluated in the CasADi NLP
-            ev_a = st.evaluate(st.from_adsm(sol), case)
-            ev_i = st.evaluate(r["x"], case)
-            ad_ok = sol.converged and ev_a["viol"] <= FEAS_TOL
-            ip_ok = r["success"] and ev_i["viol"] <= FEAS_TOL
-            if mode == "cold":
-                cold_sols[case.name] = (sol, r["x"])
-            if mode == "warm":
-                a_keep = sol if sol.converged else prev.get(case.chain, (None, None))[0]
-                i_keep = r["x"] if r["success"] else prev.get(case.chain, (None, None))[1]
-                prev[case.chain] = (a_keep, i_keep)
-            gap = rel_gap(ev_i["J"], sol.J)
-            dj_val = rel_gap(ev_a["J"], sol.J)  # adsm's J re-evaluated by the CasADi NLP
-            dj_obj = rel_gap(ev_a["J_obj"], sol.J)  # ... and through the scaled objective f·J0
-            t_bld = r["t_call"] + st.build_time
-            row = dict(mode=mode, case=case.name, chain=case.chain, speed=case.speed, k=case.k,
-                       c=case.c, alpha=case.alpha, start=start,
-                       J_adsm=sol.J, J_ipopt=ev_i["J"], rel_gap=gap,
-                       iter_adsm=sol.iterations, iter_ipopt=r["iters"],
-                       t_adsm=t_ad, t_adsm_info=sol.info["times"]["total"],
-                       qp_iter_adsm=sol.info["qp_iterations"],
-                       t_adsm_subproblem=sol.info["times"]["subproblem"],
-                       t_adsm_hessian=sol.info["times"]["hessian"],
-                       t_adsm_line_search=sol.info["times"]["line_search"],
-                       t_adsm_evaluation=sol.info["times"]["evaluation"],
-                       t_ipopt=r["t_wall"], t_ipopt_nlp_eval=r["t_eval"], t_ipopt_call=r["t_call"], t_build=st.build_time,
-                       t_ipopt_with_build=t_bld, ratio=r["t_wall"] / t_ad,
-                       ratio_with_build=t_bld / t_ad,
-                       status_adsm=sol.status, status_ipopt=r["status"],
-                       viol_adsm=ev_a["viol"], viol_ipopt=ev_i["viol"],
-                       J_adsm_in_casadi=ev_a["J"], J_adsm_casadi_obj=ev_a["J_obj"],
-                       validation_rel_gap=dj_val, validation_obj_rel_gap=dj_obj, winner=winner(ad_ok, sol.J, ip_ok, ev_i["J"]))
-            rows.append(row)
-            print(f"{mode:4} {case.name:20} {start:5} {sol.J:12.6g} {ev_i['J']:12.6g} {gap:9.2e} "
-                  f"{sol.iterations:5d} {r['iters']:5d} {t_ad:7.2f} {r['t_wall']:7.2f} {t_bld:8.2f} "
-                  f"{row['ratio']:6.2f} {ev_a['viol']:8.1e} {ev_i['viol']:8.1e} {dj_val:8.1e}  "
-                  f"{sol.status} / {r['status']}", flush=True)
-            if args.out:
-                write_csv(args.out, rows)
-
-    print("\n## summary (ratio = IPOPT time / adsm time; > 1: adsm faster)")
-    for mode in modes:
-        rs = [r for r in rows if r["mode"] == mode]
-        timed = [r for r in rs if mode == "cold" or r["start"] == "warm"]
-        if not rs:
-            continue
-        med = statistics.median([r["ratio"] for r in timed]) if timed else float("nan")
-        medb = statistics.median([r["ratio_with_build"] for r in timed]) if timed else float("nan")
-        wins = {w: sum(r["winner"] == w for r in rs) for w in ("adsm", "ipopt", "tie", "none")}
-        print(f"{mode}: {len(rs)} cases ({len(timed)} timed); median t_adsm {statistics.median([r['t_adsm'] for r in timed]):.2f} s, "
-              f"t_ipopt {statistics.median([r['t_ipopt'] for r in timed]):.2f} s; median ratio {med:.2f} "
-              f"(with graph building {medb:.2f}); lower J: adsm {wins['adsm']}, IPOPT {wins['ipopt']}, "
-              f"tie {wins['tie']}, neither feasible {wins['none']}; adsm equal-or-lower "
-              f"{wins['adsm'] + wins['tie']}/{len(rs)}; max |J re-eval gap| "
-              f"{max(abs(r['validation_rel_gap']) for r in rs):.1e} (objective f*J0: "
-              f"{max(abs(r['validation_obj_rel_gap']) for r in rs):.1e}), max adsm viol in CasADi "
-              f"{max(r['viol_adsm'] for r in rs):.1e}")
-    return 0
+    if args.optima:
+        return run_optima(args)
+    return run_compare(args)
 
 
 def write_csv(path: str, rows: List[dict]) -> None:
+    if not rows:
+        return
+    keys: List[str] = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
     tmp = path + ".tmp"
     with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
-    import os
     os.replace(tmp, path)
 
 
