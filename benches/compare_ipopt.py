@@ -14,14 +14,31 @@ neighbour's node trajectory, clamp it into the bounds and refill the slacks
 
 The NLP is built once per structure (slacks for alpha < 1, none at alpha = 1) with
 (k, c, alpha, speed, step length) as CasADi parameters, so graph building is timed
-separately from the solves. IPOPT (MUMPS, exact Hessian) at tol 1e-8; adsm through
-its Python bindings, same process, default settings.
+separately from the solves.
+
+IPOPT (MUMPS, exact Hessian, tol 1e-8) is given its best: every case is solved by
+several variants and the fastest converged one is the published time. Cold, from the
+default guess: ``mu_strategy`` adaptive and monotone. Warm (the case with k × 1.01,
+re-solved from the solver's own cold solution of the case; each μ strategy from its
+own cold solve): primal only, and with that solve's multipliers (lam_g, lam_x) and
+``warm_start_init_point yes``, the warm-start pushes and fractions and ``mu_init`` at
+each ``--warm-push`` value.
+
+adsm (default settings): in this process through its Python bindings (its warm start
+from its cold solution carries the multipliers), and cold in a fresh process, the
+first solve of a new ``adsm solve`` process (no symbolic analysis kept from an earlier
+solve), its reported solve time and the whole process's wall time.
+
+Timing: ``--rounds`` rounds over all cases; per case the order of the two solvers
+alternates from round to round and case to case, and each solver's (each variant's)
+best time over the rounds is kept.
 
 Every adsm solution is also evaluated in this NLP (constraint violation and J), which
 validates the CasADi transcription against adsm's on every case.
 
     python3 benches/compare_ipopt.py --cases fig4 --modes cold,warm --out fig4.csv
     python3 benches/compare_ipopt.py --cases all --modes cold,warm --out results.csv
+    python3 benches/compare_ipopt.py --optima tests/data/ipopt_optima.csv
 """
 
 from __future__ import annotations
@@ -30,6 +47,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import statistics
 import sys
 import time
@@ -469,7 +487,8 @@ class Structure:
         """The IPOPT solver of one option set (built once per structure and variant)."""
         if variant not in self.solvers:
             t0 = time.perf_counter()
-            self.solvers[variant] = ca.nlpsol(f"ipopt_{variant}", "ipopt", self.nlp,
+            name = "ipopt_" + "_".join(w for w in re.split(r"[^A-Za-z0-9]+", variant) if w)
+            self.solvers[variant] = ca.nlpsol(name, "ipopt", self.nlp,
                                               {**self.base_opts, **opts})
             self.solver_build_times[variant] = time.perf_counter() - t0
         return self.solvers[variant]
@@ -498,13 +517,14 @@ class Structure:
 
 # ----- IPOPT's variants -----
 # Every variant: MUMPS, exact Hessian, tol 1e-8 (IPOPT's defaults otherwise, so
-# acceptable termination on). Cold: the adaptive and the monotone μ. Warm (the case
-# with k × 1.01 from the solver's own cold solution of the case): each μ strategy
-# from its own cold solve, primal only (default options), or with that solve's
-# multipliers (lam_g, lam_x) and IPOPT's warm-start options, the pushes and μ_init
-# set to WARM_PUSH. The faster converged variant per case is "IPOPT at its best".
+# acceptable termination on). Cold (from the default guess): the adaptive and the
+# monotone μ. Warm (the case with k × 1.01, from the solver's own cold solution of the
+# case): each μ strategy from its own cold solve, primal only (the cold options), or
+# with that solve's multipliers (lam_g, lam_x) and IPOPT's warm-start options, the
+# pushes and fractions and μ_init set to each of WARM_PUSHES. The fastest converged
+# variant per case is "IPOPT at its best".
 MU = ("adaptive", "monotone")
-WARM_PUSH = 1e-9
+WARM_PUSHES = (1e-6, 1e-9)
 
 
 def warm_mult_opts(push: float) -> dict:
@@ -515,23 +535,26 @@ def warm_mult_opts(push: float) -> dict:
 
 
 VARIANT_OPTS: Dict[str, dict] = {}
+COLD_VARIANTS: List[str] = list(MU)
+WARM_VARIANTS: List[str] = []
 
 
-def set_variants(push: float) -> None:
+def set_variants(pushes) -> None:
+    """The option set of every variant; a warm "MU-primal" variant uses MU's."""
     VARIANT_OPTS.clear()
+    WARM_VARIANTS.clear()
     for mu in MU:
         VARIANT_OPTS[mu] = {"ipopt.mu_strategy": mu}
-        VARIANT_OPTS[mu + "-mult"] = {"ipopt.mu_strategy": mu, **warm_mult_opts(push)}
-
-
-COLD_VARIANTS = list(MU)                                   # solved from the default guess
-WARM_VARIANTS = [f"{mu}-{w}" for mu in MU for w in ("primal", "mult")]  # k × 1.01 re-solves
+        WARM_VARIANTS.append(mu + "-primal")
+        for push in pushes:
+            name = f"{mu}-mult{push:g}"
+            VARIANT_OPTS[name] = {"ipopt.mu_strategy": mu, **warm_mult_opts(push)}
+            WARM_VARIANTS.append(name)
 
 
 def warm_solver_variant(v: str) -> str:
-    """The option set of a warm variant: primal starts use the cold options."""
-    mu, how = v.split("-")
-    return mu if how == "primal" else mu + "-mult"
+    mu, how = v.split("-", 1)
+    return mu if how == "primal" else v
 
 
 class Ipopt:
@@ -615,7 +638,8 @@ def adsm_fresh(binary: str, case: Case, n_ds: int, n_ss: int, method: str, tmpdi
 # ----- the timed comparison -----
 def run_compare(args) -> int:
     import tempfile
-    set_variants(args.warm_push)
+    pushes = [float(x) for x in args.warm_push.split(",") if x.strip()]
+    set_variants(pushes)
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
     cases = {"table1": table1_cases(), "fig4": fig4_cases(),
              "all": table1_cases() + fig4_cases()}[args.cases]
@@ -635,7 +659,8 @@ def run_compare(args) -> int:
     ver = versions()
     print(f"# adsm {adsm.__version__}, casadi {ver['casadi']}, IPOPT {ver['ipopt']}, MUMPS "
           f"{ver['mumps']}; mesh ({args.n_ds}, {args.n_ss}); {len(cases)} cases, modes {modes}, "
-          f"{args.rounds} rounds, adsm method {args.method}; warm push {args.warm_push:g}", flush=True)
+          f"{args.rounds} rounds, adsm method {args.method}; IPOPT variants cold {COLD_VARIANTS}, "
+          f"warm {WARM_VARIANTS}", flush=True)
     tmpdir = tempfile.mkdtemp(prefix="adsm-fresh-")
     # runs[(mode, case)] -> {"adsm": [...], "fresh": [...], variant: [...]}, one entry per round
     runs: Dict[Tuple[str, str], Dict[str, list]] = {}
@@ -681,11 +706,11 @@ def run_compare(args) -> int:
                     put("cold", case, v, r)
                 if "warm" in modes:
                     for v in WARM_VARIANTS:
-                        mu, how = v.split("-")
+                        mu, how = v.split("-", 1)
                         c0 = colds[mu]
                         x0 = st.warm_guess(c0["x"], wcase)
                         r = st.solve(x0, wcase, warm_solver_variant(v),
-                                     lam=c0["lam"] if how == "mult" else None)
+                                     lam=None if how == "primal" else c0["lam"])
                         r["ev"] = st.evaluate(r["x"], wcase)
                         put("warm", case, v, r)
 
@@ -885,8 +910,9 @@ def main() -> int:
     ap.add_argument("--max-wall", type=float, default=300.0, help="per-solve limit (s), both solvers")
     ap.add_argument("--method", choices=["sqp", "interior-point"], default="interior-point",
                     help="adsm's NLP solver (adsm.solve's method)")
-    ap.add_argument("--warm-push", type=float, default=WARM_PUSH,
-                    help="IPOPT's warm_start_*_push / _frac and mu_init in the multiplier warm start")
+    ap.add_argument("--warm-push", default=",".join(f"{p:g}" for p in WARM_PUSHES),
+                    help="IPOPT's warm_start_*_push / _frac and mu_init of the multiplier warm "
+                         "starts, one variant per value (comma-separated)")
     ap.add_argument("--adsm-bin", default=os.path.join(REPO, "target", "release", "adsm"),
                     help="the CLI for the fresh-process column")
     ap.add_argument("--no-fresh", action="store_true", help="no fresh-process column")

@@ -4,9 +4,12 @@
     python3 benches/compare_ipopt_report.py results.csv --md docs/benchmarks/compare_ipopt.md
 
 prints the per-subset summary (the README's table) and, with ``--md``, writes the
-per-case table (atomically). Ratio = IPOPT time / adsm time (> 1: adsm faster); warm
-medians are over the points that started warm; "lower J" counts only converged and
-feasible solutions, gaps within 1e-6 relative are ties (the ``winner`` column).
+per-case table (atomically). Ratio = IPOPT time / adsm time (> 1: adsm faster), each
+solver's best time over the run's rounds, IPOPT at its best (its fastest converged
+variant per case). "In-process" is adsm's time in the harness's process; "fresh process"
+its first solve in a new ``adsm solve`` process (the solve time the CLI reports). "Lower
+J" counts only converged and feasible solutions, gaps within 1e-6 relative are ties,
+against the J of IPOPT's fastest variant (the ``winner`` column).
 """
 import argparse
 import csv
@@ -18,6 +21,15 @@ from typing import Dict, List
 SUBSETS = [("stiffness sweep", "k"), ("damping sweep", "c"), ("weight sweep", "alpha"), ("Fig. 4", "fig4")]
 
 
+def variants(rows: List[Dict[str, str]]) -> List[str]:
+    """IPOPT's variants of these rows (the CSV's ``t_ipopt_<variant>`` columns they fill)."""
+    out: List[str] = []
+    for r in rows:
+        out += [k[len("t_ipopt_"):] for k, v in r.items()
+                if k.startswith("t_ipopt_") and v not in (None, "") and k[len("t_ipopt_"):] not in out]
+    return out
+
+
 def load(path: str) -> List[Dict[str, str]]:
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
@@ -27,56 +39,76 @@ def subset(rows: List[Dict[str, str]], chain: str) -> List[Dict[str, str]]:
     return [r for r in rows if chain == "all" or r["chain"] == chain]
 
 
-def wins(rows: List[Dict[str, str]]) -> str:
-    c = {w: sum(r["winner"] == w for r in rows) for w in ("adsm", "ipopt", "tie")}
+def wins(rows: List[Dict[str, str]], key: str = "winner") -> str:
+    c = {w: sum(r[key] == w for r in rows) for w in ("adsm", "ipopt", "tie")}
     return f"{c['adsm']} / {c['ipopt']} / {c['tie']}"
 
 
 def med(rows: List[Dict[str, str]], key: str) -> float:
-    vals = [float(r[key]) for r in rows]
+    vals = [float(r[key]) for r in rows if r.get(key) not in (None, "")]
     return statistics.median(vals) if vals else float("nan")
+
+
+def converged_adsm(r: Dict[str, str]) -> bool:
+    return r["status_adsm"] in ("Converged", "Acceptable")
 
 
 def summary(rows: List[Dict[str, str]]) -> str:
     out = [
-        "| subset | cases | median ratio cold | median ratio warm | SQP iter adsm / IPOPT (median, cold) "
+        "| subset | cases | median ratio cold, in-process | cold, fresh process | median ratio warm "
+        "| iter adsm / IPOPT cold (median) | iter adsm / IPOPT warm (median) "
         "| lower J cold (adsm / IPOPT / tie) | lower J warm (adsm / IPOPT / tie) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, chain in SUBSETS + [("**all**", "all")]:
         rs = subset(rows, chain)
         cold = [r for r in rs if r["mode"] == "cold"]
         warm = [r for r in rs if r["mode"] == "warm"]
-        warm_timed = [r for r in warm if r["start"] == "warm"]
-        rc, rw = med(cold, "ratio"), med(warm_timed, "ratio")
+        if not cold and not warm:
+            continue
+        cells = [f"{med(cold, 'ratio'):.2f}", f"{med(cold, 'ratio_fresh'):.2f}", f"{med(warm, 'ratio'):.2f}"]
         if chain == "all":
-            cell_c = f"**{rc:.2f}** ({med(cold, 'ratio_with_build'):.2f} with graph building)"
-            cell_w = f"**{rw:.2f}** ({med(warm_timed, 'ratio_with_build'):.2f})"
-        else:
-            cell_c, cell_w = f"{rc:.2f}", f"{rw:.2f}"
+            cells = [f"**{c}**" for c in cells]
         out.append(
-            f"| {name} | {len(cold)} | {cell_c} | {cell_w} | {med(cold, 'iter_adsm'):g} / "
-            f"{med(cold, 'iter_ipopt'):g} | {wins(cold)} | {wins(warm)} |"
+            f"| {name} | {max(len(cold), len(warm))} | {' | '.join(cells)} | {med(cold, 'iter_adsm'):g} / "
+            f"{med(cold, 'iter_ipopt'):g} | {med(warm, 'iter_adsm'):g} / {med(warm, 'iter_ipopt'):g} "
+            f"| {wins(cold)} | {wins(warm)} |"
         )
-    cold = [r for r in rows if r["mode"] == "cold"]
-    warm_timed = [r for r in rows if r["mode"] == "warm" and r["start"] == "warm"]
     out.append("")
+    for mode in ("cold", "warm"):
+        rs = [r for r in rows if r["mode"] == mode]
+        if not rs:
+            continue
+        vs = variants(rs)
+        n = len(rs)
+        line = (
+            f"{mode.capitalize()}: median time adsm {med(rs, 't_adsm'):.3f} s in-process"
+            + (f", {med(rs, 't_adsm_fresh'):.3f} s in a fresh process ({med(rs, 't_adsm_fresh_process'):.3f} s "
+               f"the whole process)" if mode == "cold" else "")
+            + f", IPOPT at its best {med(rs, 't_ipopt'):.3f} s. Per IPOPT variant, median time / ratio / "
+            "converged / fastest in: "
+            + "; ".join(
+                f"{v} {med(rs, 't_ipopt_' + v):.3f} s / {med(rs, 'ratio_' + v):.2f} / "
+                f"{sum(r['ok_ipopt_' + v] == 'True' for r in rs)} / {sum(r['ipopt_best'] == v for r in rs)}"
+                for v in vs
+            )
+            + f". Converged: adsm {sum(converged_adsm(r) for r in rs)} of {n}"
+            + (f" (fresh process {sum(r.get('status_adsm_fresh') in ('Converged', 'Acceptable') for r in rs)})"
+               if mode == "cold" else "")
+            + f", IPOPT's fastest variant {sum(r['status_ipopt'].startswith('Solve') for r in rs)} of {n}. "
+            f"adsm's J equal or lower: {sum(r['winner'] in ('adsm', 'tie') for r in rs)} of {n} against the "
+            f"fastest variant, {sum(r['winner_min'] in ('adsm', 'tie') for r in rs)} of {n} against the lowest "
+            "J of any converged variant."
+        )
+        out.append(line)
+        out.append("")
     out.append(
-        f"Median times, cold: adsm {med(cold, 't_adsm'):.2f} s, IPOPT {med(cold, 't_ipopt'):.2f} s; "
-        f"warm: {med(warm_timed, 't_adsm'):.2f} s and {med(warm_timed, 't_ipopt'):.2f} s. "
-        f"Converged: adsm {sum(r['status_adsm'] in ('Converged', 'Acceptable') for r in rows)} of {len(rows)}, "
-        f"IPOPT {sum(r['status_ipopt'].startswith('Solve') for r in rows)} of {len(rows)}. "
         f"Largest scaled violation of an adsm solution in the CasADi NLP "
         f"{max(float(r['viol_adsm']) for r in rows):.1e}; largest relative gap between adsm's J "
-        f"and its re-evaluation there {max(abs(float(r['validation_rel_gap'])) for r in rows):.1e}."
-    )
-    tot = {k: sum(float(r[k]) for r in cold) for k in ("t_adsm_subproblem", "t_adsm_hessian", "t_adsm_evaluation", "t_adsm_line_search", "t_adsm_info")}
-    out.append(
-        "Where adsm's cold time goes (sums over the cold solves): subproblems "
-        f"{100 * tot['t_adsm_subproblem'] / tot['t_adsm_info']:.0f} %, Hessian and convexification "
-        f"{100 * tot['t_adsm_hessian'] / tot['t_adsm_info']:.0f} %, evaluation "
-        f"{100 * tot['t_adsm_evaluation'] / tot['t_adsm_info']:.1f} %, line search "
-        f"{100 * tot['t_adsm_line_search'] / tot['t_adsm_info']:.1f} %."
+        f"and its re-evaluation there {max(abs(float(r['validation_rel_gap'])) for r in rows):.1e}; "
+        f"fresh-process J identical to in-process: "
+        f"{sum(r['J_adsm_fresh'] == r['J_adsm'] for r in rows if r.get('J_adsm_fresh'))} of "
+        f"{sum(1 for r in rows if r.get('J_adsm_fresh'))}."
     )
     return "\n".join(out)
 
@@ -85,24 +117,27 @@ def per_case(rows: List[Dict[str, str]], csv_name: str) -> str:
     out = [
         "# adsm against CasADi + IPOPT: every case",
         "",
-        "Written by `benches/compare_ipopt_report.py` from the CSV of",
-        "`/tmp/ipopt-venv/bin/python benches/compare_ipopt.py --cases all --modes cold,warm --out results.csv`",
-        f"(one run, both solvers in the same process; raw numbers in `{csv_name}` beside this file).",
-        "rel. gap = (J_IPOPT − J_adsm)/J_adsm (negative: IPOPT lower); ratio = IPOPT time / adsm time",
-        "(> 1: adsm faster); t IPOPT is IPOPT's own `t_wall_total`; `start` is the start adsm's warm",
-        "mode used (the first point of each sweep is cold in both solvers).",
+        "Written by `benches/compare_ipopt_report.py` from the CSV of `benches/compare_ipopt.py`",
+        f"(one run, rounds alternated; raw numbers, every IPOPT variant's, in `{csv_name}` beside this",
+        "file). Times are each solver's best over the rounds; IPOPT's is its fastest converged variant",
+        "(named in `IPOPT best`). rel. gap = (J_IPOPT − J_adsm)/J_adsm (negative: IPOPT lower);",
+        "ratio = IPOPT time / adsm time (> 1: adsm faster); t IPOPT is IPOPT's own `t_wall_total`;",
+        "t adsm fresh is the solve time `adsm solve` reports as the first solve of a new process.",
+        "A warm case is the case with k × 1.01, started from the solver's own cold solution.",
         "",
-        "| mode | case | start | J adsm | J IPOPT | rel. gap | iter adsm / IPOPT | QP iter adsm | t adsm (s) "
-        "| t IPOPT (s) | ratio | lower J | status adsm / IPOPT |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| mode | case | J adsm | J IPOPT | rel. gap | iter adsm / IPOPT | t adsm (s) | t adsm fresh (s) "
+        "| t IPOPT (s) | IPOPT best | ratio | ratio fresh | lower J | status adsm / IPOPT |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         st_i = r["status_ipopt"].replace("Solve_Succeeded", "Succeeded")
+        fr = f"{float(r['t_adsm_fresh']):.3f}" if r.get("t_adsm_fresh") else ""
+        rf = f"{float(r['ratio_fresh']):.2f}" if r.get("ratio_fresh") else ""
         out.append(
-            f"| {r['mode']} | {r['case']} | {r['start']} | {float(r['J_adsm']):.6g} | {float(r['J_ipopt']):.6g} "
-            f"| {float(r['rel_gap']):+.1e} | {r['iter_adsm']} / {r['iter_ipopt']} | {r['qp_iter_adsm']} "
-            f"| {float(r['t_adsm']):.2f} | {float(r['t_ipopt']):.2f} | {float(r['ratio']):.2f} | {r['winner']} "
-            f"| {r['status_adsm']} / {st_i} |"
+            f"| {r['mode']} | {r['case']} | {float(r['J_adsm']):.6g} | {float(r['J_ipopt']):.6g} "
+            f"| {float(r['rel_gap']):+.1e} | {r['iter_adsm']} / {r['iter_ipopt']} "
+            f"| {float(r['t_adsm']):.3f} | {fr} | {float(r['t_ipopt']):.3f} | {r['ipopt_best']} "
+            f"| {float(r['ratio']):.2f} | {rf} | {r['winner']} | {r['status_adsm']} / {st_i} |"
         )
     return "\n".join(out) + "\n"
 
