@@ -510,7 +510,10 @@ class Structure:
         st = solver.stats()
         x = np.array(res["x"]).ravel() * vs
         t_eval = sum(v for kk, v in st.items() if kk.startswith("t_wall_nlp_"))
+        its = st.get("iterations") or {}
+        last = lambda key: float(its[key][-1]) if its.get(key) else float("nan")  # noqa: E731
         return dict(x=x, lam=(np.array(res["lam_g"]).ravel(), np.array(res["lam_x"]).ravel()),
+                    inf_pr=last("inf_pr"), inf_du=last("inf_du"),
                     status=st["return_status"], iters=st["iter_count"], t_eval=t_eval,
                     t_wall=st.get("t_wall_total", float("nan")), t_call=t_call,
                     success=bool(st["success"]))
@@ -836,28 +839,45 @@ def optima_cases() -> List[Case]:
 
 
 def run_optima(args) -> int:
-    """IPOPT at tol 1e-10 (acceptable termination off), both μ strategies, from the
-    default guess and from adsm's own solution; the lowest converged, feasible J."""
+    """IPOPT at tol 1e-10 (the acceptable-iterates heuristic off, the original bounds
+    unrelaxed), both μ strategies, from the default guess and from adsm's own solution;
+    the lowest converged, feasible J. Where no solve converges at a tolerance, the next
+    looser one of ``--optima-tol`` is tried."""
     import datetime
-    tight = {"ipopt.tol": args.optima_tol, "ipopt.acceptable_iter": 0, "ipopt.max_iter": 3000}
-    ip = Ipopt(args.n_ds, args.n_ss, args.max_wall, tight)
+    tols = [float(t) for t in args.optima_tol.split(",") if t.strip()]
+    ips: Dict[float, Ipopt] = {}
+
+    def tight(tol: float) -> Ipopt:
+        if tol not in ips:
+            ips[tol] = Ipopt(args.n_ds, args.n_ss, args.max_wall, {
+                "ipopt.tol": tol, "ipopt.acceptable_iter": 0,
+                "ipopt.acceptable_tol": max(args.optima_acceptable_tol, tol),
+                "ipopt.bound_relax_factor": 0.0, "ipopt.max_iter": 3000})
+        return ips[tol]
+
     ver = versions()
     out_rows = []
     for case in optima_cases():
-        st = ip.get(case.alpha)
         sol = adsm.solve(speed=case.speed, step_length=case.step, k=case.k, c=case.c,
                          alpha=case.alpha, n_ds=args.n_ds, n_ss=args.n_ss, method=args.method)
-        starts = {"default": st.default_guess(case), "adsm": st.from_adsm(sol)}
         best = None
-        for sname, x0 in starts.items():
-            for mu in MU:
-                r = st.solve(x0, case, mu, {"ipopt.mu_strategy": mu})
-                ev = st.evaluate(r["x"], case)
-                ok = r["status"] == "Solve_Succeeded" and ev["viol"] <= args.optima_feas
-                print(f"{case.name:16} start {sname:7} {mu:8} {r['status']:22} it {r['iters']:4d} "
-                      f"J {ev['J']:.12g} viol {ev['viol']:.1e} (adsm {sol.J:.12g})", flush=True)
-                if ok and (best is None or ev["J"] < best["J"]):
-                    best = dict(J=ev["J"], start=sname, mu=mu, iters=r["iters"], viol=ev["viol"])
+        for tol in tols:
+            st = tight(tol).get(case.alpha)
+            starts = {"default": st.default_guess(case), "adsm": st.from_adsm(sol)}
+            for sname, x0 in starts.items():
+                for mu in MU:
+                    r = st.solve(x0, case, mu, {"ipopt.mu_strategy": mu})
+                    ev = st.evaluate(r["x"], case)
+                    ok = (r["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+                          and ev["viol"] <= args.optima_feas)
+                    print(f"{case.name:16} tol {tol:g} start {sname:7} {mu:8} {r['status']:26} "
+                          f"it {r['iters']:4d} J {ev['J']:.12g} viol {ev['viol']:.1e} inf_pr "
+                          f"{r['inf_pr']:.1e} inf_du {r['inf_du']:.1e} (adsm {sol.J:.12g})", flush=True)
+                    if ok and (best is None or ev["J"] < best["J"]):
+                        best = dict(J=ev["J"], start=sname, mu=mu, iters=r["iters"], viol=ev["viol"],
+                                    status=r["status"], inf_pr=r["inf_pr"], inf_du=r["inf_du"], tol=tol)
+            if best is not None:
+                break
         if best is None:
             print(f"# {case.name}: no converged IPOPT solve, left out", file=sys.stderr)
             continue
@@ -870,24 +890,33 @@ def run_optima(args) -> int:
         f"linear solver MUMPS {ver['mumps']}, exact Hessian.",
         f"# NLP: benches/compare_ipopt.py's CasADi copy of the transcription, mesh "
         f"({args.n_ds}, {args.n_ss}).",
-        f"# IPOPT options: tol {args.optima_tol:g}, acceptable_iter 0 (acceptable termination off), "
-        "max_iter 3000, mu_strategy adaptive and monotone, otherwise IPOPT's defaults.",
+        f"# IPOPT options: tol {tols[0]:g} (where no solve converged there, the next of "
+        f"{', '.join(f'{t:g}' for t in tols[1:])}: column tol), acceptable_iter 0 (the "
+        "acceptable-iterates heuristic off),",
+        f"# acceptable_tol max({args.optima_acceptable_tol:g}, tol),",
+        "# bound_relax_factor 0 (the original bounds, unrelaxed), max_iter 3000, mu_strategy "
+        "adaptive and monotone, otherwise IPOPT's defaults.",
         "# Starts: the default guess (guess.rs default_guess) and adsm's own solution (adsm "
-        f"{adsm.__version__}, default settings, method {args.method}); per case the lowest J",
-        f"# among the four solves with status Solve_Succeeded and scaled violation <= "
-        f"{args.optima_feas:g}. J = (1 - alpha) J_w + alpha J_f from the trajectory.",
-        "# Columns: start and mu_strategy of the kept solve, its IPOPT iterations; J_adsm is",
-        "# adsm's J when the table was made (for the record, not used by the test).",
+        f"{adsm.__version__}, default settings, method {args.method}, primal only);",
+        "# per case the lowest J of the four solves (2 starts x 2 mu strategies) that ended "
+        "Solve_Succeeded, or Solved_To_Acceptable_Level",
+        f"# (IPOPT's error <= acceptable_tol, no progress to tol), with scaled violation "
+        f"<= {args.optima_feas:g} in the NLP. J = (1 - alpha) J_w + alpha J_f, from the trajectory.",
+        "# Columns: start, mu_strategy, status, iterations and last inf_pr / inf_du of the kept "
+        "solve; J_adsm is adsm's J when",
+        "# the table was made (for the record; the test solves again).",
     ]
     tmp = args.optima + ".tmp"
     with open(tmp, "w", newline="") as fh:
         fh.write("\n".join(hdr) + "\n")
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(["case", "speed", "step_length", "k", "c", "alpha", "J_ipopt", "start",
-                    "mu_strategy", "iter_ipopt", "J_adsm"])
+                    "tol", "mu_strategy", "status", "iter_ipopt", "inf_pr", "inf_du", "J_adsm"])
         for case, b, sol in out_rows:
             w.writerow([case.name, repr(case.speed), repr(case.step), repr(case.k), repr(case.c),
-                        repr(case.alpha), repr(b["J"]), b["start"], b["mu"], b["iters"], repr(sol.J)])
+                        repr(case.alpha), repr(b["J"]), b["start"], f"{b['tol']:g}", b["mu"],
+                        b["status"], b["iters"],
+                        f"{b['inf_pr']:.2e}", f"{b['inf_du']:.2e}", repr(sol.J)])
     os.replace(tmp, args.optima)
     print(f"wrote {args.optima}: {len(out_rows)} cases")
     for case, b, sol in out_rows:
@@ -918,7 +947,9 @@ def main() -> int:
     ap.add_argument("--no-fresh", action="store_true", help="no fresh-process column")
     ap.add_argument("--optima", default=None, metavar="CSV",
                     help="instead: write IPOPT's tight optima (tests/data/ipopt_optima.csv)")
-    ap.add_argument("--optima-tol", type=float, default=1e-10)
+    ap.add_argument("--optima-tol", default="1e-10,1e-9,1e-8",
+                    help="IPOPT's tol for the optima, then the looser ones where none converges")
+    ap.add_argument("--optima-acceptable-tol", type=float, default=1e-9)
     ap.add_argument("--optima-feas", type=float, default=1e-8)
     args = ap.parse_args()
     if any(m.strip() not in ("cold", "warm") for m in args.modes.split(",") if m.strip()):
