@@ -11,3 +11,11 @@ pub type D1 = num_dual::DualSVec64<N>;
 
 /// Second-order dual number (Hessians).
 pub type D2 = num_dual::Dual2SVec64<N>;
+
+/// Width of the small second-order dual numbers: one node's term of a collocation
+/// defect (a node state, the controls, T_DS and the free parameters: 11 for the ADSM's
+/// double support).
+pub const N_SMALL: usize = 12;
+
+/// Second-order dual number of [`N_SMALL`] variables (the defects' node terms).
+pub type D2Small = num_dual::Dual2SVec64<N_SMALL>;

@@ -223,6 +223,8 @@ pub trait Equations: Send + Sync {
     /// Equations in a directional derivative's dual number (the sensitivities' map to
     /// the vGRF curve).
     fn dual64(&self) -> &dyn EquationsIn<num_dual::Dual64>;
+    /// Equations in the small Hessian dual numbers (a defect's node term).
+    fn dual2_small(&self) -> &dyn EquationsIn<crate::model::dual::D2Small>;
 }
 
 /// Largest number of variables one element of a generic model reads (θ included).
@@ -281,6 +283,9 @@ impl<T: GenericEquations> Equations for T {
         self
     }
     fn dual64(&self) -> &dyn EquationsIn<num_dual::Dual64> {
+        self
+    }
+    fn dual2_small(&self) -> &dyn EquationsIn<crate::model::dual::D2Small> {
         self
     }
 }

@@ -15,7 +15,7 @@
 use super::element_list::{Element, Placed};
 use super::problem::Transcription;
 use super::layout::{Layout, Phase};
-use crate::model::dual::{D1, D2, N};
+use crate::model::dual::{D2Small, D1, D2, N, N_SMALL};
 use crate::model::{hermite_mid, EquationsIn, Free, LegAt, ModelScales, Role, Scalar, Theta, WalkingModel};
 use crate::params::Params;
 use nalgebra::{DMatrix, DVector, SVector};
@@ -129,7 +129,7 @@ impl Shape {
     }
 
     /// Width of a node state with `legs` legs on the ground.
-    fn width(&self, legs: usize) -> usize {
+    pub(super) fn width(&self, legs: usize) -> usize {
         4 + legs * self.nl()
     }
 
@@ -185,7 +185,7 @@ impl Shape {
         self.periodic_com.iter().filter(|p| **p).count() + self.nl()
     }
 
-    fn legs(phase: Phase) -> usize {
+    pub(super) fn legs(phase: Phase) -> usize {
         match phase {
             Phase::Ds => 2,
             Phase::Ss => 1,
@@ -214,6 +214,31 @@ impl Shape {
             m[i] = hermite_mid(za[i], zb[i], fa[r], fb[r], h);
         }
         m
+    }
+
+    /// One node's term −(h/2)·λᵀf(z, u) of an interval's defects (their only
+    /// curvature): `v` = (the node's state, the legs' controls, T_DS, the free
+    /// parameters), `lam` the defect rows' physical multipliers.
+    pub fn defect_node_term<D: Scalar>(
+        &self,
+        eq: &dyn EquationsIn<D>,
+        th: &Theta<D>,
+        phase: Phase,
+        v: &[D],
+        lam: &[f64],
+    ) -> D {
+        let (v, free) = v.split_at(v.len() - self.free.len());
+        let th = self.with_free(th, free);
+        let legs = Self::legs(phase);
+        let (w, nu) = (self.width(legs), legs * self.n_controls);
+        let (z, u, tds) = (&v[..w], &v[w..w + nu], v[w + nu]);
+        let h = self.h_of(phase, tds, th.step_time);
+        let f = self.rates(eq, &th, z, legs, u);
+        let mut acc = D::from(0.0);
+        for (fr, lr) in f.iter().zip(lam) {
+            acc += *fr * *lr;
+        }
+        -h * 0.5 * acc
     }
 
     /// The element's residuals (physical units).
@@ -494,7 +519,15 @@ impl Transcription {
 
     /// An element's multiplier-weighted Hessian Σ_k w_k ∇²c_k over its variables (the
     /// power slacks, which enter linearly, left out).
-    pub(super) fn generic_hessian(&self, x: &[f64], p: &Placed, w: &[f64]) -> (Vec<usize>, DMatrix<f64>) {
+    pub(super) fn generic_hessian(
+        &self,
+        x: &[f64],
+        p: &Placed,
+        w: &[f64],
+    ) -> Vec<(Vec<usize>, DMatrix<f64>)> {
+        if let Some(terms) = self.defect_node_hessians(x, p, w) {
+            return terms;
+        }
         let linear_tail = if matches!(p.element, Element::Power { .. }) { 2 } else { 0 };
         let idx: Vec<usize> = p.vars[..p.vars.len() - linear_tail].to_vec();
         let xl: Vec<f64> = idx.iter().map(|&i| x[i]).collect();
@@ -511,7 +544,47 @@ impl Transcription {
             }
             acc
         });
-        (idx, h)
+        vec![(idx, h)]
+    }
+
+    /// A defect element's Hessian as its two node terms' (each over one node's state,
+    /// the controls, T_DS and the free parameters; the defect is otherwise linear), by
+    /// the small dual numbers; `None` for other elements or a node term too wide.
+    fn defect_node_hessians(
+        &self,
+        x: &[f64],
+        p: &Placed,
+        w: &[f64],
+    ) -> Option<Vec<(Vec<usize>, DMatrix<f64>)>> {
+        let phase = match p.element {
+            Element::DefectDs { .. } => Phase::Ds,
+            Element::DefectSs { .. } => Phase::Ss,
+            _ => return None,
+        };
+        let width = self.shape.width(Shape::legs(phase));
+        let shared = &p.vars[2 * width..];
+        if width + shared.len() > N_SMALL {
+            return None;
+        }
+        let eq = self.walking.equations().dual2_small();
+        let th = theta_of(self.generic_theta().map(D2Small::from), self.walking.rest_length());
+        let terms = [&p.vars[..width], &p.vars[width..2 * width]]
+            .into_iter()
+            .map(|state| {
+                let idx: Vec<usize> = state.iter().chain(shared).copied().collect();
+                let m = idx.len();
+                let xe = SVector::<f64, N_SMALL>::from_fn(|i, _| if i < m { x[idx[i]] } else { 0.0 });
+                let (_, _, h) = hessian(
+                    |sv: SVector<D2Small, N_SMALL>| {
+                        self.shape
+                            .defect_node_term(eq, &th, phase, &sv.as_slice()[..m], w)
+                    },
+                    &xe,
+                );
+                (idx, DMatrix::from_fn(m, m, |a, b| h[(a, b)]))
+            })
+            .collect();
+        Some(terms)
     }
 
     /// An element's θ columns (values × 4) and the mixed block ∂²(Σ w_k c_k)/∂v∂θ

@@ -62,8 +62,9 @@ impl Transcription {
                 self.element_hessian(&x, p, lp, out);
             } else {
                 let w: Vec<f64> = (0..p.n_rows()).map(lp).collect();
-                let (idx, h) = self.generic_hessian(&x, p, &w);
-                self.push_psd_dyn(out, &idx, h);
+                for (idx, h) in self.generic_hessian(&x, p, &w) {
+                    self.push_psd_dyn(out, &idx, h);
+                }
             }
         }
         if self.layout.has_slacks {
