@@ -8,9 +8,9 @@
 use crate::error::AdsmError;
 use crate::guess::{default_guess, warm_start};
 use crate::ipm::Ipm;
+use crate::nlp::{Method, Settings, SolveInfo, Status, Stop};
 use crate::params::Params;
 use crate::solution::{build_solution, Solution};
-use crate::nlp::{Method, Settings, SolveInfo, Status, Stop};
 use crate::sqp::Sqp;
 use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX};
 

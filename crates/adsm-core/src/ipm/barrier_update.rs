@@ -250,7 +250,12 @@ fn compl_sq(ipm: &Ipm, p: &Point, d: Option<(&Step, f64, f64)>) -> f64 {
     let mut compl = 0.0;
     for i in 0..p.x.len() {
         let (gl, gu, zl, zu) = match d {
-            None => (p.x[i] - ipm.nlp.lo[i], ipm.nlp.hi[i] - p.x[i], p.zl[i], p.zu[i]),
+            None => (
+                p.x[i] - ipm.nlp.lo[i],
+                ipm.nlp.hi[i] - p.x[i],
+                p.zl[i],
+                p.zu[i],
+            ),
             Some((d, a_p, a_d)) => (
                 p.x[i] + a_p * d.x[i] - ipm.nlp.lo[i],
                 ipm.nlp.hi[i] - p.x[i] - a_p * d.x[i],

@@ -42,7 +42,16 @@ impl Ipm<'_> {
             (d, (1.0 - s.mu).max(TAU_MIN))
         } else {
             let tau = (1.0 - rule.error).max(TAU_MIN);
-            let free = self.free_step(nw, &s.bu, &s.p, &at.grad_l, &s.ev, &rule.quality, rule.avg, tau);
+            let free = self.free_step(
+                nw,
+                &s.bu,
+                &s.p,
+                &at.grad_l,
+                &s.ev,
+                &rule.quality,
+                rule.avg,
+                tau,
+            );
             let d = free.map(|(d, mu_free)| {
                 s.mu = mu_free;
                 s.filter = Filter::new(self.theta(&s.ev.c, &s.p.s));

@@ -40,7 +40,8 @@ impl std::fmt::Display for Status {
 /// Wall time spent per phase (s).
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct PhaseTimes {
-    /// Constraint, objective and derivative evaluation.
+    /// Constraint, objective and derivative evaluation (every counted evaluation, the
+    /// line search's trials included).
     pub evaluation: f64,
     /// Hessian evaluation and convexification.
     pub hessian: f64,

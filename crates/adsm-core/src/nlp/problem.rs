@@ -178,7 +178,13 @@ impl<'a> ScaledProblem<'a> {
 
     /// The Lagrangian Hessian at (`x`, `lam`) into `h` and, where alpha > 0, J_f's
     /// second-order model into `norm`.
-    pub(crate) fn hessian(&mut self, x: &[f64], lam: &[f64], h: &mut Entries, norm: &mut NormModel) {
+    pub(crate) fn hessian(
+        &mut self,
+        x: &[f64],
+        lam: &[f64],
+        h: &mut Entries,
+        norm: &mut NormModel,
+    ) {
         let th = Instant::now();
         self.hessian_uncounted(x, lam, h, norm);
         self.info.hessian_evals += 1;
@@ -217,7 +223,13 @@ impl<'a> ScaledProblem<'a> {
     }
 
     /// [`ScaledProblem::hessian`], neither counted nor timed.
-    pub(crate) fn hessian_uncounted(&self, x: &[f64], lam: &[f64], h: &mut Entries, norm: &mut NormModel) {
+    pub(crate) fn hessian_uncounted(
+        &self,
+        x: &[f64],
+        lam: &[f64],
+        h: &mut Entries,
+        norm: &mut NormModel,
+    ) {
         self.tr.lagrangian_hessian(x, lam, false, h);
         if self.alpha() > 0.0 {
             self.tr.jf_norm_model(x, norm);

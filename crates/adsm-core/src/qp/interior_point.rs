@@ -266,9 +266,18 @@ impl Point {
         if !(alpha.is_finite()) || alpha < 1e-10 {
             return false;
         }
-        self.x.iter_mut().zip(&d.dx).for_each(|(v, d)| *v += alpha * d);
-        self.z.iter_mut().zip(&d.dz).for_each(|(v, d)| *v += alpha * d);
-        self.s.iter_mut().zip(&d.ds).for_each(|(v, d)| *v += alpha * d);
+        self.x
+            .iter_mut()
+            .zip(&d.dx)
+            .for_each(|(v, d)| *v += alpha * d);
+        self.z
+            .iter_mut()
+            .zip(&d.dz)
+            .for_each(|(v, d)| *v += alpha * d);
+        self.s
+            .iter_mut()
+            .zip(&d.ds)
+            .for_each(|(v, d)| *v += alpha * d);
         true
     }
 
@@ -453,12 +462,23 @@ impl Work {
     ) -> f64 {
         let (s, z, n_zero) = (&pt.s, &pt.z, cones.n_zero);
         let m = s.len();
-        for r in 0..m {
-            self.wxi_a[r] = if r < n_zero { 0.0 } else { -s[r] };
+        for (r, v) in self.wxi_a.iter_mut().enumerate() {
+            *v = if r < n_zero { 0.0 } else { -s[r] };
         }
         let nt = sc.nt.as_ref();
         let (mrx, rp) = (&self.mrx, &self.rp);
-        newton_step(sys, a, &self.w, nt, cones, mrx, rp, &self.wxi_a, false, &mut self.affine);
+        newton_step(
+            sys,
+            a,
+            &self.w,
+            nt,
+            cones,
+            mrx,
+            rp,
+            &self.wxi_a,
+            false,
+            &mut self.affine,
+        );
         let (dz_a, ds_a) = (&self.affine.dz, &self.affine.ds);
         let alpha_a = cones.max_step(s, ds_a, z, dz_a);
         let degree = cones.degree();
@@ -516,7 +536,18 @@ impl Work {
         }
         let nt = sc.nt.as_ref();
         let (mrx, rp) = (&self.mrx, &self.rp);
-        newton_step(sys, a, &self.w, nt, cones, mrx, rp, &self.wxi, true, &mut self.step);
+        newton_step(
+            sys,
+            a,
+            &self.w,
+            nt,
+            cones,
+            mrx,
+            rp,
+            &self.wxi,
+            true,
+            &mut self.step,
+        );
     }
 }
 

@@ -136,9 +136,8 @@ impl<'s> AtSolution<'s> {
             let r: f64 = grad[i] + (0..m).map(|r| jac[(r, i)] * lam[r]).sum::<f64>() + zb[i];
             stat = stat.max(r.abs());
         }
-        let scaled = |b: &[f64]| -> Vec<f64> {
-            b.iter().zip(&tr.var_scale).map(|(a, s)| a / s).collect()
-        };
+        let scaled =
+            |b: &[f64]| -> Vec<f64> { b.iter().zip(&tr.var_scale).map(|(a, s)| a / s).collect() };
         let (lo, hi) = (scaled(&tr.lo), scaled(&tr.hi));
         Ok(AtSolution {
             tr,
@@ -273,7 +272,10 @@ impl<'s> AtSolution<'s> {
         if !finite {
             return Sensitivities::failed(
                 SensitivityStatus::Singular,
-                format!("the KKT solve gave non-finite values; {}", self.summary(set)),
+                format!(
+                    "the KKT solve gave non-finite values; {}",
+                    self.summary(set)
+                ),
             );
         }
         let mut note = format!(

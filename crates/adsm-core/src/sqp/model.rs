@@ -51,9 +51,9 @@ impl Sqp<'_> {
         // (the Hessian's evaluation is timed by `crate::nlp`, its convexification here)
         let th = Instant::now();
         let tds = self.nlp.tds();
-        let conv = w.convex.get_or_insert_with(|| {
-            Convexifier::new(n, tds, &w.hess, &w.norm.curvature, &e.ev.jac)
-        });
+        let conv = w
+            .convex
+            .get_or_insert_with(|| Convexifier::new(n, tds, &w.hess, &w.norm.curvature, &e.ev.jac));
         let (row_w, var_w) = self.augmented_span(it, e);
         let nlp = &self.nlp;
         let model = conv.build(
