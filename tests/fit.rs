@@ -74,7 +74,7 @@ fn bad_input_is_an_error_naming_it() {
     assert!(invalid_field(&s).contains("fitted parameters"));
     let mut s = good.clone();
     s.starts = 0;
-    assert_eq!(invalid_field(&s), "starts");
+    assert_eq!(invalid_field(&s), "fit_starts");
 
     let short = Reference {
         stance_pct: (0..9).map(|i| i as f64 * 12.5).collect(),

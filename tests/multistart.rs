@@ -42,12 +42,12 @@ fn more_starts_find_a_lower_optimum_and_every_optimum_rechecks() {
     );
     assert!(three.optima.len() >= 2, "{:?}", three.optima);
     assert_eq!(
-        three.optima[0].j, three.j,
+        three.optima[0].summary.j, three.j,
         "the kept solve is the lowest optimum"
     );
     for w in three.optima.windows(2) {
         assert!(
-            w[1].j - w[0].j > DISTINCT_REL * w[0].j,
+            w[1].summary.j - w[0].summary.j > DISTINCT_REL * w[0].summary.j,
             "distinct and sorted"
         );
     }
@@ -63,7 +63,7 @@ fn more_starts_find_a_lower_optimum_and_every_optimum_rechecks() {
                 three
                     .optima
                     .iter()
-                    .any(|o| (o.j - s.j).abs() <= DISTINCT_REL * s.j),
+                    .any(|o| (o.summary.j - s.j).abs() <= DISTINCT_REL * s.j),
                 "{k}: J {} not recorded",
                 s.j
             );
@@ -116,10 +116,10 @@ fn bits(r: &SweepResult) -> Vec<(u64, String, usize, Vec<u64>, usize)> {
         .iter()
         .map(|row| {
             (
-                row.j.to_bits(),
+                row.summary.j.to_bits(),
                 row.start.to_string(),
                 row.total_iterations,
-                row.optima.iter().map(|o| o.j.to_bits()).collect(),
+                row.optima.iter().map(|o| o.summary.j.to_bits()).collect(),
                 row.attempts.len(),
             )
         })
@@ -133,21 +133,21 @@ fn no_point_of_a_multistart_sweep_ends_above_the_single_start_sweep() {
     for (a, b) in one.rows.iter().zip(&three.rows) {
         assert!(a.is_success() && b.is_success());
         assert!(
-            b.j <= a.j * (1.0 + 1e-9),
+            b.summary.j <= a.summary.j * (1.0 + 1e-9),
             "k = {}: starts 3 J {} above starts 1 J {}",
             b.value,
-            b.j,
-            a.j
+            b.summary.j,
+            a.summary.j
         );
         // the single-start chain's solves are among the multi-start row's attempts
         assert!(b.attempts.len() > a.attempts.len());
         assert!(
             b.optima
                 .iter()
-                .any(|o| (o.j - a.j).abs() <= DISTINCT_REL * a.j),
+                .any(|o| (o.summary.j - a.summary.j).abs() <= DISTINCT_REL * a.summary.j),
             "k = {}: the single-start optimum {} is recorded",
             b.value,
-            a.j
+            a.summary.j
         );
     }
 }
@@ -167,11 +167,12 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
         assert!(!row.optima.is_empty());
         // the kept solution is the lowest optimum: no recorded solve is lower by more
         // than the gain that replaces a kept solution
-        let lowest = row.optima[0].j;
+        let lowest = row.optima[0].summary.j;
         assert!(
-            lowest <= row.j && row.j - lowest <= BACKWARD_GAIN * row.j.abs(),
+            lowest <= row.summary.j
+                && row.summary.j - lowest <= BACKWARD_GAIN * row.summary.j.abs(),
             "kept {} against the lowest solve {lowest}",
-            row.j
+            row.summary.j
         );
         assert!(recheck(&row.solution).max_scaled <= RECHECK_TOL);
     }
@@ -203,5 +204,5 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
     let spec: SweepSpec = serde_json::from_value(v).unwrap();
     assert_eq!(spec.starts, 1);
     let s: Solution = Solution::from_json(&a.rows[0].solution.to_json()).unwrap();
-    assert_eq!(s.j, a.rows[0].j);
+    assert_eq!(s.j, a.rows[0].summary.j);
 }

@@ -111,6 +111,11 @@ fn failing_point_leaves_the_other_points_intact() {
     for (ra, rb) in [(&a.rows[0], &b.rows[0]), (&a.rows[2], &b.rows[1])] {
         assert_eq!(ra.value, rb.value);
         assert_eq!(ra.status, rb.status);
-        assert_eq!(ra.j.to_bits(), rb.j.to_bits(), "k = {}", ra.value);
+        assert_eq!(
+            ra.summary.j.to_bits(),
+            rb.summary.j.to_bits(),
+            "k = {}",
+            ra.value
+        );
     }
 }

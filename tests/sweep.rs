@@ -33,7 +33,7 @@ fn same_numbers(a: &SweepResult, b: &SweepResult) {
         assert_eq!(x.value, y.value);
         assert_eq!(x.status, y.status);
         assert_eq!(x.total_iterations, y.total_iterations);
-        assert_eq!(x.j, y.j);
+        assert_eq!(x.summary.j, y.summary.j);
         assert_eq!(x.start, y.start);
         assert_eq!(x.solution.vgrf_101, y.solution.vgrf_101);
     }
@@ -70,11 +70,11 @@ fn three_point_sweep(guard: Guard) {
         assert!(w.is_success(), "k = {}: {}", w.value, w.status);
         // continuation never ends above the cold solve
         assert!(
-            w.j <= c.j * (1.0 + 1e-6),
+            w.summary.j <= c.summary.j * (1.0 + 1e-6),
             "k = {}: warm J {} vs cold J {}",
             w.value,
-            w.j,
-            c.j
+            w.summary.j,
+            c.summary.j
         );
         assert_eq!(c.start, Start::Cold);
         assert_eq!(c.attempts.len(), 1);
@@ -240,7 +240,7 @@ fn outputs_are_written_atomically_and_parse_back() {
         let get = |name: &str| f[cols.iter().position(|c| *c == name).unwrap()];
         assert_eq!(get("param"), "k");
         assert_eq!(get("value").parse::<f64>().unwrap(), row.value);
-        assert_eq!(get("j").parse::<f64>().unwrap(), row.j);
+        assert_eq!(get("j").parse::<f64>().unwrap(), row.summary.j);
         assert_eq!(get("status"), row.status.to_string());
         assert_eq!(get("r").parse::<f64>().unwrap(), row.r.unwrap());
         assert_eq!(get("start"), row.start.to_string());
@@ -280,7 +280,7 @@ fn outputs_are_written_atomically_and_parse_back() {
     assert_eq!(json["sweeps"][0]["spec"]["param"], "k");
     for (v, row) in rows.iter().zip(&res.rows) {
         let sol: Solution = serde_json::from_value(v["solution"].clone()).unwrap();
-        assert_eq!(sol.j, row.j);
+        assert_eq!(sol.j, row.summary.j);
         assert_eq!(sol.vgrf_101, row.solution.vgrf_101);
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -304,13 +304,13 @@ fn guard_always_keeps_the_lower_of_warm_and_cold() {
         assert!(w.is_success() && c.is_success(), "k = {}", w.value);
         // the cold attempt inside the guarded row is the cold sweep's solve
         let cold_attempt = w.attempts.iter().find(|a| a.start == Start::Cold).unwrap();
-        assert_eq!(cold_attempt.j, c.j, "k = {}", w.value);
+        assert_eq!(cold_attempt.j, c.summary.j, "k = {}", w.value);
         assert!(
-            w.j <= c.j,
+            w.summary.j <= c.summary.j,
             "k = {}: kept J {} above cold J {}",
             w.value,
-            w.j,
-            c.j
+            w.summary.j,
+            c.summary.j
         );
         if i > 0 {
             assert_ne!(w.retry, Retry::None, "k = {}", w.value);
@@ -341,7 +341,61 @@ fn cold_points_are_independent_chains() {
         let own = adsm::solve(&p, &settings, None).unwrap();
         assert_eq!(row.value, spec.values[i]);
         assert_eq!(row.start, Start::Cold);
-        assert_eq!(row.j, own.j, "k = {}", row.value);
+        assert_eq!(row.summary.j, own.j, "k = {}", row.value);
         assert_eq!(row.solution.vgrf_101, own.vgrf_101);
     }
+}
+
+/// Files written before the summary was one struct (`tests/fixtures/*-before-summary*`:
+/// `adsm sweep --param k --values 5e4 --n-ds 3 --n-ss 4 --starts 2` of that code, and
+/// a grid row in that code's field order) read as they did, and are written again byte
+/// for byte: `results.json` and `summary.csv` the same text, the rows' and optima's
+/// summary fields at the top level in their old order.
+#[test]
+fn files_written_before_the_summary_struct_read_and_write_the_same() {
+    use adsm::grid::GridRow;
+    use adsm::sweep::{results_json, summary_csv};
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures");
+    let text = std::fs::read_to_string(format!("{dir}/results-before-summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let sweeps: Vec<SweepResult> = serde_json::from_value(v["sweeps"].clone()).unwrap();
+    let settings: Settings = serde_json::from_value(v["settings"].clone()).unwrap();
+    let row = &sweeps[0].rows[0];
+    assert_eq!(row.summary, row.solution.summary());
+    assert_eq!(
+        row.summary.j,
+        v["sweeps"][0]["rows"][0]["j"].as_f64().unwrap()
+    );
+    assert_eq!(row.summary.n_peaks, 2);
+    assert!(!row.optima.is_empty());
+    assert_eq!(
+        row.optima[0].summary.t_ds,
+        v["sweeps"][0]["rows"][0]["optima"][0]["t_ds"]
+    );
+    assert_eq!(
+        results_json(&sweeps, &settings),
+        text,
+        "results.json byte for byte"
+    );
+    let csv = std::fs::read_to_string(format!("{dir}/summary-before-summary.csv")).unwrap();
+    assert_eq!(summary_csv(&sweeps), csv, "summary.csv byte for byte");
+
+    let text = std::fs::read_to_string(format!("{dir}/grid-row-before-summary.json")).unwrap();
+    let old: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let g: GridRow = serde_json::from_str(&text).unwrap();
+    assert_eq!(g.summary, row.summary);
+    let again = serde_json::to_string(&g).unwrap();
+    assert_eq!(
+        serde_json::from_str::<serde_json::Value>(&again).unwrap(),
+        old
+    );
+    // the fields in the old order (the fixture's, as serde derived it)
+    let order: Vec<usize> = text
+        .split("\": ")
+        .filter_map(|k| k.rsplit('"').next())
+        .filter(|k| old.get(*k).is_some())
+        .map(|k| again.find(&format!("\"{k}\":")).unwrap())
+        .collect();
+    assert_eq!(order.len(), old.as_object().unwrap().len());
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "{again}");
 }

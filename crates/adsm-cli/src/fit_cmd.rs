@@ -1,6 +1,7 @@
 //! `adsm fit`: identify k, c and alpha from a measured vGRF curve.
 
-use crate::sweep_cmd::MethodArg;
+use crate::out::outln;
+use crate::problem::{self, ProblemArgs};
 use crate::{Failure, EXIT_NOT_CONVERGED};
 use adsm_core::datasets;
 use adsm_core::fit::{
@@ -8,7 +9,7 @@ use adsm_core::fit::{
 };
 use adsm_core::io::write_atomic;
 use adsm_core::reference::Reference;
-use adsm_core::{AdsmError, Params, Settings, Solution};
+use adsm_core::{AdsmError, Solution};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -23,17 +24,26 @@ pub enum MetricArg {
     Rmse,
 }
 
+/// `adsm fit`.
 #[derive(clap::Args, Debug)]
+#[command(
+    mut_arg("speed", |a| a.required(true)),
+    mut_arg("k", |a| a
+        .help("Leg stiffness k (N/m) where not fitted")
+        .default_value(problem::DEFAULT_K)),
+    mut_arg("c", |a| a
+        .help("Leg damping c (N·s/m²) where not fitted")
+        .default_value(problem::DEFAULT_C)),
+    mut_arg("alpha", |a| a
+        .help("Objective weight alpha where not fitted")
+        .default_value(problem::DEFAULT_ALPHA)),
+    // no inner multi-start: `--starts` (the outer starts before --fit-starts) is refused
+    mut_arg("starts", |a| a.default_value(None).hide(true)),
+)]
 pub struct FitArgs {
     /// The measured curve: a CSV file (stance_pct, mean_bw[, sd_bw]) or wbds:SPEED.
     #[arg(long, value_name = "FILE|wbds:SPEED")]
     reference: String,
-    /// Walking speed v (m/s). 1.0, 1.25 and 1.5 fill in the paper's step length.
-    #[arg(long, allow_negative_numbers = true)]
-    speed: f64,
-    /// Step length (m); required at speeds other than 1.0, 1.25, 1.5.
-    #[arg(long, allow_negative_numbers = true)]
-    step_length: Option<f64>,
     /// The parameters fitted, comma-separated (k, c, alpha).
     #[arg(long, default_value = "k,c,alpha")]
     fit: String,
@@ -43,34 +53,17 @@ pub struct FitArgs {
     /// The match: Pearson r or RMSE.
     #[arg(long, value_enum, default_value_t = MetricArg::R)]
     metric: MetricArg,
-    /// Starts of the outer loop (1..=8, a fixed deterministic list).
+    /// Starts of the fit's outer loop (Nelder–Mead; 1..=8, a fixed deterministic list).
     #[arg(long, default_value_t = 3)]
-    starts: usize,
+    fit_starts: usize,
     /// Nelder–Mead iterations per start at most.
     #[arg(long, default_value_t = 40)]
     iters_per_start: u64,
-    /// Leg stiffness k (N/m) where not fitted.
-    #[arg(long, default_value_t = 5e4, allow_negative_numbers = true)]
-    k: f64,
-    /// Leg damping c (N·s/m²) where not fitted.
-    #[arg(long, default_value_t = 2e4, allow_negative_numbers = true)]
-    c: f64,
-    /// Objective weight alpha where not fitted.
-    #[arg(long, default_value_t = 2.2e-4, allow_negative_numbers = true)]
-    alpha: f64,
-    /// Collocation intervals in double support.
-    #[arg(long, default_value_t = 20)]
-    n_ds: usize,
-    /// Collocation intervals in single support.
-    #[arg(long, default_value_t = 40)]
-    n_ss: usize,
     /// Directory for fit.json and history.csv (written atomically).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// The inner solves' NLP solver: the primal–dual interior point on the NLP itself
-    /// (where it stalls the SQP takes over), or the SQP (docs/solver.md).
-    #[arg(long, value_enum, default_value_t = MethodArg::InteriorPoint)]
-    method: MethodArg,
+    #[command(flatten)]
+    pub(crate) problem: ProblemArgs,
 }
 
 fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
@@ -82,14 +75,15 @@ fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(Failure::Usage)?;
     let bounds = Bounds::parse(&a.bounds).map_err(Failure::Usage)?;
-    let base = Params::builder()
-        .speed(a.speed)
-        .k(a.k)
-        .c(a.c)
-        .alpha(a.alpha)
-        .step_length_opt(a.step_length)
-        .mesh(a.n_ds, a.n_ss)
-        .build()?;
+    let solver = &a.problem.solver;
+    if let Some(n) = solver.starts_given() {
+        return Err(Failure::Usage(format!(
+            "--starts {n}: adsm fit has no multi-start of its inner solves; the fit's \
+             outer (Nelder–Mead) starts are --fit-starts (formerly --starts), e.g. \
+             --fit-starts {n}"
+        )));
+    }
+    let base = a.problem.params()?;
     let reference = datasets::reference(&a.reference)?;
     let mut spec = FitSpec::new(reference, base);
     spec.reference_stance_time = reference_stance_time_of(&spec.reference.source);
@@ -99,12 +93,9 @@ fn spec_from(a: &FitArgs) -> Result<FitSpec, Failure> {
         MetricArg::R => Metric::R,
         MetricArg::Rmse => Metric::Rmse,
     };
-    spec.starts = a.starts;
+    spec.starts = a.fit_starts;
     spec.iters_per_start = a.iters_per_start;
-    spec.settings = Settings {
-        method: a.method.method(),
-        ..Settings::default()
-    };
+    spec.settings = solver.settings(false)?;
     spec.validate()?;
     Ok(spec)
 }
@@ -135,29 +126,31 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
         b.finish_and_clear();
     }
     let p = &res.params;
-    println!("reference    {}", res.reference);
-    println!(
+    outln!("reference    {}", res.reference);
+    outln!(
         "status       {:?} (inner solve {})",
-        res.status, res.solve_status
+        res.status,
+        res.solve_status
     );
-    println!("k            {:.6e} N/m", p.k);
-    println!("c            {:.6e} N·s/m²", p.c);
-    println!("alpha        {:.6e}", p.alpha);
-    println!("r            {:.4}", res.r);
-    println!("RMSE         {:.4} BW", res.rmse);
+    outln!("k            {:.6e} N/m", p.k);
+    outln!("c            {:.6e} N·s/m²", p.c);
+    outln!("alpha        {:.6e}", p.alpha);
+    outln!("r            {:.4}", res.r);
+    outln!("RMSE         {:.4} BW", res.rmse);
     match res.t_stance_reference {
-        Some(t) => println!(
+        Some(t) => outln!(
             "stance time  {:.4} s model, {t:.4} s reference",
             res.t_stance_model
         ),
-        None => println!("stance time  {:.4} s model", res.t_stance_model),
+        None => outln!("stance time  {:.4} s model", res.t_stance_model),
     }
-    println!(
+    outln!(
         "KKT          violation {:.3e}, stationarity {:.3e} (scaled)",
-        res.constraint_violation, res.stationarity
+        res.constraint_violation,
+        res.stationarity
     );
     for u in &res.uncertainty {
-        println!(
+        outln!(
             "r − 0.001    {} in [{:.4e}, {:.4e}]{}",
             u.param.name(),
             u.lower,
@@ -171,7 +164,7 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
     }
     if let Some(lin) = &res.sensitivity_uncertainty {
         for u in &lin.params {
-            println!(
+            outln!(
                 "sensitivity  {} in [{:.4e}, {:.4e}] others re-fitted, [{:.4e}, {:.4e}] held{}",
                 u.param.name(),
                 u.lower,
@@ -186,7 +179,7 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
             );
         }
     }
-    println!("solves       {} in {:.1} s", res.evaluations, res.wall_s);
+    outln!("solves       {} in {:.1} s", res.evaluations, res.wall_s);
     if let Some(dir) = &a.out {
         let j = dir.join("fit.json");
         write_atomic(&j, res.to_json().as_bytes())
@@ -194,7 +187,7 @@ pub fn run_fit_cmd(a: &FitArgs) -> Result<u8, Failure> {
         let h = dir.join("history.csv");
         write_atomic(&h, res.history_csv().as_bytes())
             .with_context(|| format!("writing {}", h.display()))?;
-        println!("wrote        {} and {}", j.display(), h.display());
+        outln!("wrote        {} and {}", j.display(), h.display());
     }
     Ok(if res.status == FitStatus::NoSolution {
         EXIT_NOT_CONVERGED

@@ -8,9 +8,9 @@
 //! (every point in point order).
 
 use crate::grid_parquet::{self, batch, part_metadata, read_part, schema, PartFile};
-use crate::sweep_cmd::{
-    load_spec, mesh, parse_range, parse_values, points_bar, settings, SolverOpts,
-};
+use crate::out::outln;
+use crate::problem::SolverArgs;
+use crate::sweep_cmd::{load_spec, parse_range, parse_values, points_bar, ChainOpts};
 use crate::Failure;
 use adsm_core::grid::{check_parts, run_chains, ChainResult, GridManifest, GridSpec, Part, Shard};
 use adsm_core::io::write_atomic;
@@ -22,6 +22,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// `adsm grid`.
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("starts", |a| a.help(
+    "Starts per point; only 1 in grids (multi-start runs on solve, sweep and bestfit)"
+)))]
 pub struct GridArgs {
     /// Leg stiffnesses k (N/m): a list `A,B,C` or a range `START:STOP:N` (N values,
     /// ends included; `START:STOP:N:log` for geometric spacing).
@@ -50,9 +53,6 @@ pub struct GridArgs {
     /// tasks 1..N of a job array cover the grid exactly once.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
-    /// Starts per point; only 1 in grids (multi-start runs on solve, sweep and bestfit).
-    #[arg(long, default_value_t = 1)]
-    starts: usize,
     /// Output directory: grid.json and parts/*.parquet (one file per chain).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -65,7 +65,9 @@ pub struct GridArgs {
     #[arg(long, value_name = "FILE|wbds:SPEED")]
     reference: Option<String>,
     #[command(flatten)]
-    solver: SolverOpts,
+    chain: ChainOpts,
+    #[command(flatten)]
+    solver: SolverArgs,
 }
 
 /// `adsm merge`.
@@ -131,10 +133,10 @@ fn part_path(dir: &Path, chain: usize, shard: Shard) -> PathBuf {
 
 /// The grid of the flags (with its settings and reference), validated.
 fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
-    if a.starts != 1 {
+    if a.solver.starts() != 1 {
         return Err(usage(format!(
             "--starts {}: only 1 is supported in grids (multi-start runs on solve, sweep and bestfit)",
-            a.starts
+            a.solver.starts()
         )));
     }
     let k = parse_axis("k", &a.k)?;
@@ -146,10 +148,10 @@ fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
         .as_deref()
         .map(|s| parse_axis("step-length", s))
         .transpose()?;
-    let mut spec = GridSpec::new(k, c, alpha, speed, step_length, mesh(&a.solver))?;
-    spec.warm = !a.solver.cold;
-    spec.guard = a.solver.guard.into();
-    let settings = settings(&a.solver)?;
+    let mut spec = GridSpec::new(k, c, alpha, speed, step_length, a.solver.mesh())?;
+    spec.warm = !a.chain.cold;
+    spec.guard = a.chain.guard.into();
+    let settings = a.solver.settings(false)?;
     let reference = a.reference.as_deref().map(load_spec).transpose()?;
     Ok(GridManifest::new(&spec, &settings, reference.as_ref()))
 }
@@ -232,7 +234,7 @@ pub fn run_grid_cmd(a: &GridArgs) -> Result<u8, Failure> {
             })
     };
     let t0 = std::time::Instant::now();
-    let results = with_threads(a.solver.threads, || {
+    let results = with_threads(a.chain.threads, || {
         run_chains(
             &m.spec,
             &todo,
@@ -251,7 +253,7 @@ pub fn run_grid_cmd(a: &GridArgs) -> Result<u8, Failure> {
     }
     let n_failed = failed.load(Ordering::Relaxed);
     let solved: usize = results.iter().map(|c| c.rows.len()).sum();
-    println!(
+    outln!(
         "grid of {} points in {n_chains} chains along alpha; shard {shard}: {} chains, {} points \
          ({solved} solved, {} from finished chains), {n_failed} failed, {:.2} s wall",
         m.n_points,
@@ -260,7 +262,7 @@ pub fn run_grid_cmd(a: &GridArgs) -> Result<u8, Failure> {
         n_resumed * na,
         t0.elapsed().as_secs_f64()
     );
-    println!(
+    outln!(
         "wrote {} and {} chain file(s) in {}",
         a.out.join("grid.json").display(),
         results.len(),
@@ -346,13 +348,13 @@ pub fn run_merge_cmd(a: &MergeArgs) -> Result<u8, Failure> {
     shards.dedup();
     let names: Vec<String> = shards.iter().map(|s| s.to_string()).collect();
     let n_failed: usize = read.iter().map(|p| p.failed()).sum();
-    println!(
+    outln!(
         "{} points in {} chains from shard(s) {}: complete, {n_failed} failed",
         m.n_points,
         m.chains.len(),
         names.join(", ")
     );
-    println!("wrote {}", out.display());
+    outln!("wrote {}", out.display());
     Ok(0)
 }
 

@@ -5,6 +5,7 @@
 
 use adsm_core::grid::{GridManifest, GridRow, Shard, COLUMNS};
 use adsm_core::io::write_atomic;
+use adsm_core::summary::{Summary, Value};
 use anyhow::{anyhow, bail, Context};
 use arrow_array::builder::{Float64Builder, ListBuilder};
 use arrow_array::{Array, ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
@@ -83,13 +84,7 @@ pub fn batch(rows: &[GridRow], schema: SchemaRef) -> anyhow::Result<RecordBatch>
             "status" => text(|r| r.status.to_string()),
             "iterations" => int(|r| r.iterations),
             "total_iterations" => int(|r| r.total_iterations),
-            "J" => float(|r| r.j),
-            "J_w" => float(|r| r.j_w),
-            "J_f" => float(|r| r.j_f),
-            "T_DS" => float(|r| r.t_ds),
-            "T_stance" => float(|r| r.t_stance),
-            "peak_vgrf" => float(|r| r.peak_vgrf),
-            "n_peaks" => int(|r| r.n_peaks),
+            n if Summary::COLUMNS.contains(&n) => summary_column(rows, n),
             "r" => opt(|r| r.r),
             "rmse" => opt(|r| r.rmse),
             "time" => float(|r| r.time),
@@ -99,6 +94,19 @@ pub fn batch(rows: &[GridRow], schema: SchemaRef) -> anyhow::Result<RecordBatch>
         })
         .collect();
     Ok(RecordBatch::try_new(schema, columns)?)
+}
+
+/// Summary column `name` of `rows` (a count column as Int64, the others as Float64).
+fn summary_column(rows: &[GridRow], name: &str) -> ArrayRef {
+    let values = rows
+        .iter()
+        .map(|r| r.summary.get(name).expect("a summary column"));
+    match data_type(name).0 {
+        DataType::Int64 => Arc::new(Int64Array::from_iter_values(
+            values.map(|v| v.as_count().expect("a count column") as i64),
+        )),
+        _ => Arc::new(Float64Array::from_iter_values(values.map(Value::as_f64))),
+    }
 }
 
 /// Write `batches` (all of `schema`) as one Parquet file at `path`, atomically.

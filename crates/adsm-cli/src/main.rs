@@ -8,13 +8,18 @@
 mod fit_cmd;
 mod grid_cmd;
 mod grid_parquet;
+mod out;
 mod plot_cmd;
+mod problem;
+mod summary_fmt;
 mod sweep_cmd;
 
 use adsm_core::io::write_atomic;
-use adsm_core::{AdsmError, Globalization, Method, Params, Settings, Solution};
+use adsm_core::{AdsmError, Method, Solution};
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
+use out::{out, outln};
+use problem::ProblemArgs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -55,28 +60,21 @@ enum Command {
 }
 
 #[derive(clap::Args, Debug)]
+#[command(
+    mut_arg("speed", |a| a.default_value(problem::DEFAULT_SPEED)),
+    mut_arg("k", |a| a.default_value(problem::DEFAULT_K)),
+    mut_arg("c", |a| a.default_value(problem::DEFAULT_C)),
+    mut_arg("alpha", |a| a.default_value(problem::DEFAULT_ALPHA)),
+    mut_arg("starts", |a| a.help(
+        "Starting points (the default guess, alpha and damping homotopies, the other \
+         method's solve, shaped guesses; see docs/multistart.md), solved in parallel, the \
+         best kept and every distinct optimum listed; with --init the warm start is tried \
+         too"
+    )),
+)]
 struct SolveArgs {
-    /// Walking speed v (m/s). 1.0, 1.25 and 1.5 fill in the paper's step length.
-    #[arg(long, default_value_t = 1.25, allow_negative_numbers = true)]
-    speed: f64,
-    /// Leg stiffness k (N/m).
-    #[arg(long, default_value_t = 5e4, allow_negative_numbers = true)]
-    k: f64,
-    /// Leg damping c (N·s/m²).
-    #[arg(long, default_value_t = 2e4, allow_negative_numbers = true)]
-    c: f64,
-    /// Objective weight alpha in [0, 1]: J = (1 − alpha)·J_w + alpha·J_f.
-    #[arg(long, default_value_t = 2.2e-4, allow_negative_numbers = true)]
-    alpha: f64,
-    /// Step length (m); required at speeds other than 1.0, 1.25, 1.5.
-    #[arg(long, allow_negative_numbers = true)]
-    step_length: Option<f64>,
-    /// Collocation intervals in double support.
-    #[arg(long, default_value_t = 20)]
-    n_ds: usize,
-    /// Collocation intervals in single support.
-    #[arg(long, default_value_t = 40)]
-    n_ss: usize,
+    #[command(flatten)]
+    problem: ProblemArgs,
     /// Warm start from a solution JSON file (written by `--out ... --format json`).
     #[arg(long, value_name = "FILE.json")]
     init: Option<PathBuf>,
@@ -86,30 +84,6 @@ struct SolveArgs {
     /// What `--out` holds: the full solution (json) or the stance GRF curves (csv).
     #[arg(long, value_enum, default_value_t = Format::Json)]
     format: Format,
-    /// Maximal iterations.
-    #[arg(long)]
-    max_iter: Option<usize>,
-    /// Scaled KKT tolerance.
-    #[arg(long, allow_negative_numbers = true)]
-    tol: Option<f64>,
-    /// Step acceptance of the SQP line search.
-    #[arg(long, value_enum, default_value_t = GlobalizationArg::Filter)]
-    globalization: GlobalizationArg,
-    /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
-    /// solve each) before the interior-point solver takes it, where alpha > 0; 0 turns
-    /// this off.
-    #[arg(long)]
-    active_set_rounds: Option<usize>,
-    /// The NLP solver: the primal–dual interior point on the NLP itself (one Newton
-    /// step per iteration; where it stalls the SQP takes over), or the SQP
-    /// (docs/solver.md).
-    #[arg(long, value_enum, default_value_t = sweep_cmd::MethodArg::InteriorPoint)]
-    method: sweep_cmd::MethodArg,
-    /// Starting points (the default guess, alpha and damping homotopies, the other
-    /// method's solve, shaped guesses; see docs/multistart.md), solved in parallel, the best kept and every distinct
-    /// optimum listed; with --init the warm start is tried too.
-    #[arg(long, default_value_t = 1)]
-    starts: usize,
     /// Compute the optimum's parametric sensitivities (dJ*/dp, d vgrf_101/dp,
     /// dT_stance/dp for k, c, alpha, speed, step length; docs/fit.md) into the JSON
     /// and a summary on stdout.
@@ -118,15 +92,6 @@ struct SolveArgs {
     /// Print one line per iteration to stderr.
     #[arg(long)]
     verbose: bool,
-}
-
-/// `--globalization` values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum GlobalizationArg {
-    /// Filter (IPOPT's rules), the l1 merit where the filter rejects.
-    Filter,
-    /// l1 merit function with Armijo backtracking only.
-    Merit,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -171,7 +136,7 @@ fn main() -> ExitCode {
         Command::Merge(args) => grid_cmd::run_merge_cmd(&args),
     };
     match result {
-        Ok(code) => ExitCode::from(code),
+        Ok(code) => out::status(code),
         Err(Failure::Input(e)) => {
             eprintln!("error: {e}");
             ExitCode::from(EXIT_BAD_INPUT)
@@ -187,32 +152,6 @@ fn main() -> ExitCode {
     }
 }
 
-fn build_params(a: &SolveArgs) -> Result<Params, AdsmError> {
-    Params::builder()
-        .speed(a.speed)
-        .k(a.k)
-        .c(a.c)
-        .alpha(a.alpha)
-        .step_length_opt(a.step_length)
-        .mesh(a.n_ds, a.n_ss)
-        .build()
-}
-
-fn build_settings(a: &SolveArgs) -> Result<Settings, AdsmError> {
-    let d = Settings::default();
-    Settings::builder()
-        .max_iter(a.max_iter.unwrap_or(d.max_iter))
-        .tol(a.tol.unwrap_or(d.tol))
-        .active_set_rounds(a.active_set_rounds.unwrap_or(d.active_set_rounds))
-        .globalization(match a.globalization {
-            GlobalizationArg::Filter => Globalization::Filter,
-            GlobalizationArg::Merit => Globalization::Merit,
-        })
-        .method(a.method.method())
-        .verbose(a.verbose)
-        .build()
-}
-
 fn read_init(path: &Path) -> Result<Solution, AdsmError> {
     let text = std::fs::read_to_string(path).map_err(|source| AdsmError::Io {
         path: path.display().to_string(),
@@ -225,33 +164,30 @@ fn read_init(path: &Path) -> Result<Solution, AdsmError> {
 }
 
 fn run_solve(a: &SolveArgs) -> Result<u8, Failure> {
-    let params = build_params(a)?;
-    let settings = build_settings(a)?;
+    let params = a.problem.params()?;
+    let settings = a.problem.solver.settings(a.verbose)?;
+    let starts = a.problem.solver.starts();
     let init = a.init.as_deref().map(read_init).transpose()?;
-    let mut sol = if a.starts == 1 {
+    let mut sol = if starts == 1 {
         adsm_core::solve(&params, &settings, init.as_ref())?
     } else {
-        adsm_core::solve_starts(&params, &settings, init.as_ref(), a.starts)?
+        adsm_core::solve_starts(&params, &settings, init.as_ref(), starts)?
     };
     if a.sensitivities {
         sol.sensitivities = Some(adsm_core::sensitivity::sensitivities(&sol)?);
     }
-    print!("{}", summary(&sol));
+    out!("{}", summary(&sol));
     if let Some(sens) = &sol.sensitivities {
-        print!("{}", sensitivity_summary(sens));
+        out!("{}", sensitivity_summary(sens));
     }
     for (i, o) in sol.optima.iter().enumerate() {
-        println!(
-            "optimum {:<3} J {:.6}, T_DS {:.4} s, T_stance {:.4} s, peak {:.3} BW, {} peaks, from {} ({} of {} starts)",
+        outln!(
+            "optimum {:<3} {}, from {} ({} of {} starts)",
             i + 1,
-            o.j,
-            o.t_ds,
-            o.t_stance,
-            o.peak_vgrf,
-            o.n_peaks,
+            summary_fmt::brief(&o.summary),
             o.start,
             o.found,
-            a.starts + usize::from(init.is_some())
+            starts + usize::from(init.is_some())
         );
     }
     if let Some(out) = &a.out {
@@ -260,7 +196,7 @@ fn run_solve(a: &SolveArgs) -> Result<u8, Failure> {
             Format::Csv => sol.curves_csv(),
         };
         write_atomic(out, text.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
-        println!("wrote        {}", out.display());
+        outln!("wrote        {}", out.display());
     }
     Ok(if sol.status.is_success() {
         0
@@ -319,13 +255,9 @@ fn summary(s: &Solution) -> String {
     );
     line("iterations", format!("{}", i.iterations));
     line("QP iters", format!("{}", i.qp_iterations));
-    line("J", format!("{:.6}", s.j));
-    line("J_w", format!("{:.6} J", s.j_w));
-    line("J_f", format!("{:.6} N/s^1.5", s.j_f));
-    line("T_DS", format!("{:.4} s", s.t_ds));
-    line("T_stance", format!("{:.4} s", s.t_stance));
-    line("peak vGRF", format!("{:.4} BW", s.peak_vgrf));
-    line("peaks", format!("{}", s.n_peaks));
+    for (k, v) in summary_fmt::lines(&s.summary()) {
+        line(k, v);
+    }
     line(
         "violation",
         format!(
@@ -339,4 +271,67 @@ fn summary(s: &Solution) -> String {
     line("stationarity", format!("{:.3e}", i.stationarity));
     line("wall time", format!("{:.3} s", i.times.total));
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// Every subcommand builds (each `mut_arg` names a flag it has) and passes clap's
+    /// own checks.
+    #[test]
+    fn the_command_line_is_well_formed() {
+        Cli::command().debug_assert();
+    }
+
+    /// Every command of the README's tour parses (without running it).
+    #[test]
+    fn the_readme_commands_parse() {
+        let readme = include_str!("../../../README.md");
+        let mut n = 0;
+        let mut in_code = false;
+        for line in readme.lines() {
+            if line.starts_with("```") {
+                in_code = !in_code;
+            }
+            if !in_code || !line.starts_with("adsm ") {
+                continue;
+            }
+            let cmd = line.split(" #").next().unwrap();
+            if cmd.contains("...") || cmd.contains('$') {
+                continue;
+            }
+            let args: Vec<&str> = cmd.split_whitespace().collect();
+            if let Err(e) = Cli::try_parse_from(&args) {
+                panic!("{cmd}: {e}");
+            }
+            n += 1;
+        }
+        assert!(n >= 6, "{n} commands");
+    }
+
+    /// The shared flags have each subcommand's defaults.
+    #[test]
+    fn each_subcommand_has_its_defaults() {
+        let parse = |args: &[&str]| Cli::try_parse_from(args).unwrap().command;
+        let Command::Solve(s) = parse(&["adsm", "solve"]) else {
+            panic!()
+        };
+        let p = s.problem.params().unwrap();
+        assert_eq!((p.speed, p.k, p.c, p.alpha), (1.25, 5e4, 2e4, 2.2e-4));
+        assert_eq!(s.problem.solver.starts(), 1);
+        let Command::Sweep(s) = parse(&["adsm", "sweep", "--param", "k"]) else {
+            panic!()
+        };
+        assert_eq!(s.problem.k, None, "held at the Table 1 value");
+        let fit = ["adsm", "fit", "--reference", "wbds:1.25", "--speed", "1.5"];
+        let Command::Fit(f) = parse(&fit) else {
+            panic!()
+        };
+        let p = f.problem.params().unwrap();
+        assert_eq!((p.speed, p.step_length, p.k), (1.5, 0.69, 5e4));
+        assert_eq!(f.problem.solver.starts_given(), None);
+        assert!(Cli::try_parse_from(["adsm", "fit", "--reference", "wbds:1.25"]).is_err());
+    }
 }

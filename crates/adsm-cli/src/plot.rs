@@ -548,6 +548,46 @@ pub struct FamilyFigure {
     pub reference: Option<(String, Reference)>,
 }
 
+/// The rows of `rows` (of a `p` sweep) whose value is in `values` (relative tolerance
+/// 1e-9; every value must match a row), else [`DEFAULT_CURVES`] evenly spaced rows.
+fn pick_rows<'a>(
+    rows: &[&'a SweepRow],
+    p: SweepParam,
+    values: Option<&[f64]>,
+) -> Result<Vec<&'a SweepRow>> {
+    Ok(match values {
+        Some(vs) => {
+            if vs.len() > MAX_CURVES {
+                bail!("at most {MAX_CURVES} curves per figure, {} asked", vs.len());
+            }
+            let mut out = Vec::new();
+            for &v in vs {
+                let row = rows
+                    .iter()
+                    .find(|r| (r.value - v).abs() <= 1e-9 * v.abs().max(r.value.abs()))
+                    .ok_or_else(|| {
+                        let have: Vec<String> = rows.iter().map(|r| num(r.value)).collect();
+                        anyhow!(
+                            "no point with {p} = {v} in the sweep (values: {})",
+                            have.join(", ")
+                        )
+                    })?;
+                out.push(*row);
+            }
+            out
+        }
+        None => {
+            let n = rows.len();
+            let m = n.min(DEFAULT_CURVES);
+            if m <= 1 {
+                rows[..m].to_vec()
+            } else {
+                (0..m).map(|i| rows[i * (n - 1) / (m - 1)]).collect()
+            }
+        }
+    })
+}
+
 impl FamilyFigure {
     /// The curves of the rows whose value is in `values` (relative tolerance 1e-9;
     /// every value must match a row), else [`DEFAULT_CURVES`] evenly spaced rows.
@@ -560,37 +600,7 @@ impl FamilyFigure {
         reference: Option<&Reference>,
     ) -> Result<FamilyFigure> {
         let (p, rows) = select_rows(results, param)?;
-        let picked: Vec<&SweepRow> = match values {
-            Some(vs) => {
-                if vs.len() > MAX_CURVES {
-                    bail!("at most {MAX_CURVES} curves per figure, {} asked", vs.len());
-                }
-                let mut out = Vec::new();
-                for &v in vs {
-                    let row = rows
-                        .iter()
-                        .find(|r| (r.value - v).abs() <= 1e-9 * v.abs().max(r.value.abs()))
-                        .ok_or_else(|| {
-                            let have: Vec<String> = rows.iter().map(|r| num(r.value)).collect();
-                            anyhow!(
-                                "no point with {p} = {v} in the sweep (values: {})",
-                                have.join(", ")
-                            )
-                        })?;
-                    out.push(*row);
-                }
-                out
-            }
-            None => {
-                let n = rows.len();
-                let m = n.min(DEFAULT_CURVES);
-                if m <= 1 {
-                    rows[..m].to_vec()
-                } else {
-                    (0..m).map(|i| rows[i * (n - 1) / (m - 1)]).collect()
-                }
-            }
-        };
+        let picked = pick_rows(&rows, p, values)?;
         let speeds_differ = picked
             .windows(2)
             .any(|w| w[0].solution.params.speed != w[1].solution.params.speed);
@@ -761,9 +771,9 @@ impl SummaryFigure {
             param: p,
             values: rows.iter().map(|r| r.value).collect(),
             r: rows.iter().map(|r| r.r.unwrap_or(f64::NAN)).collect(),
-            j_w: rows.iter().map(|r| r.j_w).collect(),
-            t_stance: rows.iter().map(|r| r.t_stance).collect(),
-            peak_vgrf: rows.iter().map(|r| r.peak_vgrf).collect(),
+            j_w: rows.iter().map(|r| r.summary.j_w).collect(),
+            t_stance: rows.iter().map(|r| r.summary.t_stance).collect(),
+            peak_vgrf: rows.iter().map(|r| r.summary.peak_vgrf).collect(),
             success: rows.iter().map(|r| r.is_success()).collect(),
         })
     }

@@ -1,5 +1,6 @@
 //! `adsm plot`: the paper's figures from a solution JSON or a sweep's results.json.
 
+use crate::out::outln;
 use crate::sweep_cmd::load_spec;
 use crate::Failure;
 use adsm_cli::plot::{
@@ -136,7 +137,7 @@ pub fn run_plot_cmd(a: &PlotArgs) -> Result<u8, Failure> {
         let (sol, fit_ref) = crate::fit_cmd::read_fit(dir)?;
         let r = reference.unwrap_or(fit_ref);
         for p in write_figure(&GrfFigure::new(&sol, Some(&r)), &a.out)? {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
         return Ok(0);
     }
@@ -187,7 +188,7 @@ pub fn run_plot_cmd(a: &PlotArgs) -> Result<u8, Failure> {
         }
     };
     for p in written {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
     Ok(0)
 }

@@ -1,6 +1,8 @@
 //! `adsm sweep` and `adsm bestfit`: the paper's Table 1 sweeps and Fig. 4 best fits.
 
-use crate::Failure;
+use crate::out::{out, outln};
+use crate::problem::{self, ProblemArgs, SolverArgs};
+use crate::{summary_fmt, Failure};
 use adsm_core::datasets;
 use adsm_core::reference::{load_reference, Reference};
 use adsm_core::sweep::{
@@ -8,7 +10,7 @@ use adsm_core::sweep::{
     Guard, PointEvent, SweepParam, SweepResult, SweepRow, SweepSpec, FIG4_CASES, TABLE1_SPEED,
     TABLE1_STEP_LENGTH,
 };
-use adsm_core::{Mesh, Method, Params, Settings};
+use adsm_core::{Method, Params, Settings};
 
 /// `--guard` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -33,15 +35,9 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Mesh, continuation and solver options shared by `sweep`, `bestfit` and `grid`.
+/// Continuation and thread options shared by `sweep`, `bestfit` and `grid`.
 #[derive(clap::Args, Debug)]
-pub struct SolverOpts {
-    /// Collocation intervals in double support.
-    #[arg(long, default_value_t = 20)]
-    pub(crate) n_ds: usize,
-    /// Collocation intervals in single support.
-    #[arg(long, default_value_t = 40)]
-    pub(crate) n_ss: usize,
+pub struct ChainOpts {
     /// Solve every point from the default guess (no continuation); the points are
     /// independent and run in parallel.
     #[arg(long)]
@@ -55,22 +51,6 @@ pub struct SolverOpts {
     /// Worker threads for the independent chains (default: all cores).
     #[arg(long)]
     pub(crate) threads: Option<usize>,
-    /// Maximal iterations per solve.
-    #[arg(long)]
-    pub(crate) max_iter: Option<usize>,
-    /// Scaled KKT tolerance.
-    #[arg(long, allow_negative_numbers = true)]
-    pub(crate) tol: Option<f64>,
-    /// Working sets each subproblem tries on the previous one's active set (one LDLᵀ
-    /// solve each) before the interior-point solver takes it, where alpha > 0; 0 turns
-    /// this off.
-    #[arg(long)]
-    pub(crate) active_set_rounds: Option<usize>,
-    /// The NLP solver: the primal–dual interior point on the NLP itself (one Newton
-    /// step per iteration; where it stalls the SQP takes over), or the SQP
-    /// (docs/solver.md).
-    #[arg(long, value_enum, default_value_t = MethodArg::InteriorPoint)]
-    pub(crate) method: MethodArg,
 }
 
 /// `--method` values.
@@ -91,11 +71,19 @@ impl MethodArg {
     }
 }
 
+/// `--starts` of `sweep` and `bestfit`.
+const SWEEP_STARTS_HELP: &str = "Starting points per cold solve (the default guess, alpha \
+and damping homotopies, the other method's solve, shaped guesses; see docs/multistart.md), \
+solved in parallel, the best kept; above 1 the single-start chain runs too, by both \
+methods, and the backward pass becomes the smoothing pass (each point re-solved from its \
+neighbours' three best solutions and from seeded perturbations of its own), so no point \
+ends above --starts 1. 1: the default guess only";
+
 /// Options shared by `sweep` and `bestfit`.
 #[derive(clap::Args, Debug)]
 pub struct RunOpts {
     #[command(flatten)]
-    solver: SolverOpts,
+    chain: ChainOpts,
     /// Write summary.csv, curves.csv, timings.csv and results.json into this directory (finished
     /// points are also kept in DIR/checkpoint as they complete).
     #[arg(long, value_name = "DIR")]
@@ -104,19 +92,20 @@ pub struct RunOpts {
     /// there with the same parameters and settings are reused, not solved again.
     #[arg(long, requires = "out")]
     resume: bool,
-    /// Starting points per cold solve (the default guess, alpha and damping
-    /// homotopies, the other method's solve, shaped guesses; see docs/multistart.md),
-    /// solved in parallel, the best kept; above 1 the single-start chain runs too, by
-    /// both methods, and the backward pass becomes the smoothing pass (each point
-    /// re-solved from its neighbours' three best solutions and from seeded
-    /// perturbations of its own), so no point ends above --starts 1. 1: the default
-    /// guess only.
-    #[arg(long, default_value_t = 1)]
-    starts: usize,
 }
 
 /// `adsm sweep`.
 #[derive(clap::Args, Debug)]
+#[command(
+    mut_arg("speed", |a| a.default_value(problem::DEFAULT_SPEED)),
+    mut_arg("step_length", |a| a.help(
+        "Step length (m); default 0.62 at 1.25 m/s, the paper's at 1.0 and 1.5 m/s"
+    )),
+    mut_arg("k", |a| a.help("Held stiffness k (N/m); default the Table 1 value of the sweep")),
+    mut_arg("c", |a| a.help("Held damping c (N·s/m²); default the Table 1 value of the sweep")),
+    mut_arg("alpha", |a| a.help("Held weight alpha; default the Table 1 value of the sweep")),
+    mut_arg("starts", |a| a.help(SWEEP_STARTS_HELP)),
+)]
 pub struct SweepArgs {
     /// The swept parameter; by default over its 20 Table 1 values.
     #[arg(long, value_parser = parse_param, required_unless_present = "table1")]
@@ -133,21 +122,6 @@ pub struct SweepArgs {
     /// Space --range geometrically.
     #[arg(long, requires = "range")]
     log: bool,
-    /// Walking speed (m/s).
-    #[arg(long, default_value_t = TABLE1_SPEED, allow_negative_numbers = true)]
-    speed: f64,
-    /// Step length (m); default 0.62 at 1.25 m/s, the paper's at 1.0 and 1.5 m/s.
-    #[arg(long, allow_negative_numbers = true)]
-    step_length: Option<f64>,
-    /// Held stiffness k (N/m); default the Table 1 value of the sweep.
-    #[arg(long, allow_negative_numbers = true)]
-    k: Option<f64>,
-    /// Held damping c (N·s/m²); default the Table 1 value of the sweep.
-    #[arg(long, allow_negative_numbers = true)]
-    c: Option<f64>,
-    /// Held weight alpha; default the Table 1 value of the sweep.
-    #[arg(long, allow_negative_numbers = true)]
-    alpha: Option<f64>,
     /// Split each sweep into N independent chains (each starts cold); they run in
     /// parallel. Results depend on N, never on --threads (with --cold every point is
     /// its own chain).
@@ -159,16 +133,21 @@ pub struct SweepArgs {
     #[arg(long, value_name = "FILE|wbds:SPEED")]
     reference: Option<String>,
     #[command(flatten)]
+    pub(crate) problem: ProblemArgs,
+    #[command(flatten)]
     run: RunOpts,
 }
 
 /// `adsm bestfit`.
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("starts", |a| a.help(SWEEP_STARTS_HELP)))]
 pub struct BestfitArgs {
     /// Directory with vgrf_1.0.csv, vgrf_1.25.csv and vgrf_1.5.csv (measured vGRF);
     /// default: the bundled WBDS curves (wbds:1.0, wbds:1.25, wbds:1.5).
     #[arg(long, value_name = "DIR")]
     reference_dir: Option<PathBuf>,
+    #[command(flatten)]
+    solver: SolverArgs,
     #[command(flatten)]
     run: RunOpts,
 }
@@ -244,48 +223,36 @@ pub(crate) fn parse_range(s: &str, log: bool) -> Result<Vec<f64>, Failure> {
         .collect())
 }
 
-pub(crate) fn settings(o: &SolverOpts) -> Result<Settings, Failure> {
-    let d = Settings::default();
-    Ok(Settings::builder()
-        .max_iter(o.max_iter.unwrap_or(d.max_iter))
-        .tol(o.tol.unwrap_or(d.tol))
-        .active_set_rounds(o.active_set_rounds.unwrap_or(d.active_set_rounds))
-        .method(o.method.method())
-        .build()?)
+/// Step length at `speed` without `--step-length`: 0.62 m at 1.25 m/s (Table 1), else
+/// None (the builder fills in the paper's or refuses).
+fn table1_step_length(speed: f64) -> Option<f64> {
+    ((speed - TABLE1_SPEED).abs() < 1e-12).then_some(TABLE1_STEP_LENGTH)
 }
 
-pub(crate) fn mesh(o: &SolverOpts) -> Mesh {
-    Mesh {
-        n_ds: o.n_ds,
-        n_ss: o.n_ss,
+impl ChainOpts {
+    /// Set the continuation (and the starts of `solver`) of `spec`.
+    fn apply(&self, spec: &mut SweepSpec, solver: &SolverArgs) {
+        spec.warm = !self.cold;
+        spec.guard = self.guard.into();
+        spec.starts = solver.starts();
     }
 }
 
-/// Step length at `speed`: the flag, else 0.62 m at 1.25 m/s (Table 1), else the
-/// paper's (None lets the builder fill it or refuse).
-fn step_length(speed: f64, flag: Option<f64>) -> Option<f64> {
-    flag.or(((speed - TABLE1_SPEED).abs() < 1e-12).then_some(TABLE1_STEP_LENGTH))
-}
-
 fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
-    let (hk, hc, ha) = table1_held(param);
+    let pr = &a.problem;
     let given = match param {
-        SweepParam::K => a.k,
-        SweepParam::C => a.c,
-        SweepParam::Alpha => a.alpha,
+        SweepParam::K => pr.k,
+        SweepParam::C => pr.c,
+        SweepParam::Alpha => pr.alpha,
     };
     if given.is_some() && !a.table1 {
         return Err(usage(format!(
             "--{param} is the swept parameter: give its values with --values or --range"
         )));
     }
-    let base: Params = Params::builder()
-        .speed(a.speed)
-        .step_length_opt(step_length(a.speed, a.step_length))
-        .k(a.k.unwrap_or(hk))
-        .c(a.c.unwrap_or(hc))
-        .alpha(a.alpha.unwrap_or(ha))
-        .mesh(a.run.solver.n_ds, a.run.solver.n_ss)
+    let speed = pr.speed.expect("--speed has a default");
+    let base: Params = pr
+        .builder(table1_held(param), table1_step_length(speed))
         .build()?;
     let values = match (&a.values, &a.range) {
         (Some(v), _) => parse_values(v)?,
@@ -293,9 +260,7 @@ fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
         (None, None) => table1_values(param),
     };
     let mut spec = SweepSpec::new(param, values, base);
-    spec.warm = !a.run.solver.cold;
-    spec.guard = a.run.solver.guard.into();
-    spec.starts = a.run.starts;
+    a.run.chain.apply(&mut spec, &pr.solver);
     if a.segments == 0 || a.segments > spec.values.len() {
         return Err(usage(format!(
             "--segments {}: must be in [1, {}] (the number of points)",
@@ -334,7 +299,7 @@ pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
     } else {
         vec![a.param.expect("clap requires --param or --table1")]
     };
-    let settings = settings(&a.run.solver)?;
+    let settings = a.problem.solver.settings(false)?;
     let measured = a.reference.as_deref().map(load_spec).transpose()?;
     let mut jobs = Vec::new();
     for &p in &params {
@@ -349,12 +314,10 @@ pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
 
 /// `adsm bestfit`.
 pub fn run_bestfit_cmd(a: &BestfitArgs) -> Result<u8, Failure> {
-    let settings = settings(&a.run.solver)?;
+    let settings = a.solver.settings(false)?;
     let mut jobs = Vec::new();
-    for mut spec in SweepSpec::bestfit(mesh(&a.run.solver))? {
-        spec.warm = !a.run.solver.cold;
-        spec.guard = a.run.solver.guard.into();
-        spec.starts = a.run.starts;
+    for mut spec in SweepSpec::bestfit(a.solver.mesh())? {
+        a.run.chain.apply(&mut spec, &a.solver);
         let v = spec.base.speed;
         let reference = match &a.reference_dir {
             Some(d) => load(&d.join(format!("vgrf_{v:?}.csv")))?,
@@ -392,7 +355,7 @@ fn run_and_report(
         }
     }
     let t0 = std::time::Instant::now();
-    let results = with_threads(o.solver.threads, || {
+    let results = with_threads(o.chain.threads, || {
         run_sweeps_checkpointed(jobs, settings, &on_point, checkpoint.as_ref())
     })??;
     let wall = t0.elapsed().as_secs_f64();
@@ -400,14 +363,14 @@ fn run_and_report(
         b.finish_and_clear();
     }
     if bestfit {
-        print!("{}", bestfit_table(&results));
+        out!("{}", bestfit_table(&results));
     } else {
         for r in &results {
-            print!("{}", sweep_table(r));
+            out!("{}", sweep_table(r));
         }
     }
     let n_failed: usize = results.iter().map(|r| r.failed()).sum();
-    println!(
+    outln!(
         "{total} points, {n_failed} failed, {:.2} s wall ({:.2} s summed over points)",
         wall,
         results.iter().map(|r| r.total_time()).sum::<f64>()
@@ -417,7 +380,7 @@ fn run_and_report(
             .map_err(anyhow::Error::from)
             .with_context(|| format!("writing into {}", dir.display()))?;
         for f in files {
-            println!("wrote {}", f.display());
+            outln!("wrote {}", f.display());
         }
     }
     Ok(if n_failed > 0 {
@@ -464,21 +427,21 @@ fn reference_line(r: &SweepResult) -> String {
     }
 }
 
-const COLS: &str = "status         iters  J            J_w (J)      J_f          T_DS (s) T_st (s) peak  pk r       rmse   time (s) start";
+/// The columns of a row's outcome (the header of [`row_tail`]).
+fn cols() -> String {
+    format!(
+        "status         iters  {} r       rmse   time (s) start",
+        summary_fmt::TABLE_HEADER
+    )
+}
 
 fn row_tail(r: &SweepRow) -> String {
     let o = |v: Option<f64>, p: usize| v.map(|x| format!("{x:.p$}")).unwrap_or("-".into());
     format!(
-        "{:<14} {:>5}  {:<12.6} {:<12.6} {:<12.4} {:<8.4} {:<8.4} {:<5.3} {:>2} {:<7} {:<6} {:<8.2} {}",
+        "{:<14} {:>5}  {} {:<7} {:<6} {:<8.2} {}",
         r.status.to_string(),
         r.iterations,
-        r.j,
-        r.j_w,
-        r.j_f,
-        r.t_ds,
-        r.t_stance,
-        r.peak_vgrf,
-        r.n_peaks,
+        summary_fmt::table_cells(&r.summary),
         o(r.r, 4),
         o(r.rmse, 3),
         r.time,
@@ -513,7 +476,7 @@ pub fn sweep_table(r: &SweepResult) -> String {
         },
         reference_line(r)
     );
-    o.push_str(&format!("{:<9} {COLS}\n", s.param.name()));
+    o.push_str(&format!("{:<9} {}\n", s.param.name(), cols()));
     for row in &r.rows {
         o.push_str(&format!("{:<9} {}\n", num(row.value), row_tail(row)));
     }
@@ -528,7 +491,7 @@ pub fn optima_line(r: &SweepResult) -> String {
     format!(
         "# starts {}: summed J {:.4} over {} of {} converged points; distinct optima {} (per point {}–{})",
         r.spec.starts,
-        ok.iter().map(|row| row.j).sum::<f64>(),
+        ok.iter().map(|row| row.summary.j).sum::<f64>(),
         ok.len(),
         r.rows.len(),
         counts.iter().sum::<usize>(),
@@ -547,7 +510,10 @@ pub fn bestfit_table(results: &[SweepResult]) -> String {
             reference_line(r)
         ));
     }
-    o.push_str(&format!("speed k      c       alpha   r_paper {COLS}\n"));
+    o.push_str(&format!(
+        "speed k      c       alpha   r_paper {}\n",
+        cols()
+    ));
     for r in results {
         for row in &r.rows {
             let p = &row.solution.params;

@@ -212,3 +212,43 @@ fn the_interior_point_method_solves_and_says_so() {
         "{err}"
     );
 }
+
+/// `adsm solve ... | head -3`: a reader that closes early ends the output quietly, no
+/// panic; the command still finishes its work (`--out` written) with its usual status.
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let dir = scratch("closed-stdout");
+    let file = dir.join("sol.json");
+    let run = |lines: usize| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_adsm"))
+            .args(["solve", "--n-ds", "5", "--n-ss", "10", "--starts", "2"])
+            .args(["--out", file.to_str().unwrap()])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run adsm");
+        // read `lines` lines (0: none; the reader is gone before the first write)
+        let mut reader = BufReader::new(child.stdout.take().unwrap());
+        for _ in 0..lines {
+            let mut l = String::new();
+            reader.read_line(&mut l).unwrap();
+            assert!(!l.is_empty());
+        }
+        drop(reader);
+        child.wait_with_output().unwrap()
+    };
+    for lines in [0, 3] {
+        let _ = std::fs::remove_file(&file);
+        let out = run(lines);
+        let err = text(&out.stderr);
+        assert!(!err.contains("panicked"), "{lines} lines read: {err}");
+        assert!(
+            err.is_empty(),
+            "{lines} lines read: nothing on stderr: {err}"
+        );
+        assert_eq!(out.status.code(), Some(0), "{lines} lines read: {err}");
+        assert!(file.exists(), "{lines} lines read: --out is written");
+    }
+}

@@ -27,7 +27,10 @@ fn bad_fit_input_exits_2_naming_it() {
     refused(&with(&["--bounds", "k=2e5:1e3"]), "upper bound of k");
     refused(&with(&["--bounds", "c=5:5"]), "upper bound of c");
     refused(&with(&["--bounds", "beta=0:1"]), "`beta`");
-    refused(&with(&["--starts", "0"]), "starts");
+    refused(&with(&["--fit-starts", "0"]), "fit_starts");
+    // the outer starts were --starts before --fit-starts: refused by name, any value
+    refused(&with(&["--starts", "3"]), "--fit-starts 3");
+    refused(&with(&["--starts", "1"]), "--fit-starts");
     refused(&with(&["--method", "newton"]), "interior-point");
     let dir = std::env::temp_dir().join(format!("adsm-fit-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -82,7 +85,7 @@ fn a_one_parameter_fit_writes_its_files() {
         "10",
         "--n-ss",
         "20",
-        "--starts",
+        "--fit-starts",
         "1",
         "--iters-per-start",
         "15",

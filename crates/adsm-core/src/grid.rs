@@ -32,6 +32,7 @@ use crate::error::{AdsmError, Range};
 use crate::params::{paper_step_length, Mesh, Params};
 use crate::reference::{Reference, TEMPLATE_LABEL};
 use crate::sqp::{Settings, Status};
+use crate::summary::Summary;
 use crate::sweep::{
     run_sweep, Guard, Progress, Start, SweepParam, SweepRow, SweepSpec, TABLE1_SPEED,
     TABLE1_STEP_LENGTH,
@@ -364,20 +365,10 @@ pub struct GridRow {
     pub iterations: usize,
     /// SQP iterations of all the point's solves.
     pub total_iterations: usize,
-    /// J.
-    pub j: f64,
-    /// J_w (J).
-    pub j_w: f64,
-    /// J_f (N/s^1.5).
-    pub j_f: f64,
-    /// T_DS (s).
-    pub t_ds: f64,
-    /// T_stance (s).
-    pub t_stance: f64,
-    /// Peak per-leg vGRF (BW).
-    pub peak_vgrf: f64,
-    /// Number of vGRF peaks.
-    pub n_peaks: usize,
+    /// The kept solution's J, J_w, J_f, T_DS, T_stance, peak vGRF and peaks (the
+    /// columns [`Summary::COLUMNS`]; their fields at the top level of the JSON).
+    #[serde(flatten)]
+    pub summary: Summary,
     /// Pearson r against the reference.
     pub r: Option<f64>,
     /// RMSE (BW) against the reference.
@@ -405,13 +396,7 @@ impl GridRow {
             status: r.status,
             iterations: r.iterations,
             total_iterations: r.total_iterations,
-            j: r.j,
-            j_w: r.j_w,
-            j_f: r.j_f,
-            t_ds: r.t_ds,
-            t_stance: r.t_stance,
-            peak_vgrf: r.peak_vgrf,
-            n_peaks: r.n_peaks,
+            summary: r.summary,
             r: r.r,
             rmse: r.rmse,
             time: r.time,
@@ -722,6 +707,16 @@ mod tests {
             Mesh { n_ds: 3, n_ss: 4 },
         )
         .unwrap()
+    }
+
+    /// The grid's summary columns are the summary's, in its order.
+    #[test]
+    fn the_columns_hold_the_summary_columns() {
+        let at = COLUMNS
+            .iter()
+            .position(|&c| c == Summary::COLUMNS[0])
+            .unwrap();
+        assert_eq!(COLUMNS[at..at + Summary::LEN], Summary::COLUMNS);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! derivatives), [`convexify`] (the PSD quadratic model of each iteration), [`sqp`]
 //! (globalized SQP: settings, status, diagnostics), [`solve`](mod@solve) (the entry point with
 //! its rescaling restarts), [`guess`] (initial guesses and warm starts), [`solution`]
-//! (results), [`signal`] (resampling, peak counts), [`sensitivity`] (parametric sensitivities of an optimum), [`check`] (independent
+//! (results), [`summary`] (what a row or an optimum keeps of a solution), [`signal`] (resampling, peak counts), [`sensitivity`] (parametric sensitivities of an optimum), [`check`] (independent
 //! feasibility re-check, energy balance, re-integration), [`reference`](mod@reference) (measured GRF
 //! files, Pearson r, template curves), [`datasets`] (the bundled WBDS treadmill
 //! curves), [`sweep`] (Table 1 sweeps with guarded
@@ -43,6 +43,7 @@ pub mod signal;
 pub mod solution;
 pub mod solve;
 pub mod sqp;
+pub mod summary;
 pub mod starts;
 pub mod sweep;
 #[cfg(test)]
@@ -55,4 +56,5 @@ pub use multistart::solve_starts;
 pub use params::{Mesh, Params, ParamsBuilder};
 pub use solution::Solution;
 pub use solve::solve;
+pub use summary::Summary;
 pub use sqp::{Globalization, IterTrace, Method, Settings, SolveInfo, Status};

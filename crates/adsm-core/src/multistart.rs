@@ -14,12 +14,27 @@
 use crate::check::recheck;
 use crate::error::AdsmError;
 use crate::params::Params;
-pub use crate::solution::Optimum;
 use crate::solution::Solution;
 use crate::solve::solve;
 use crate::sqp::Settings;
 use crate::starts::{StartFamily, StartKind};
+use crate::summary::Summary;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// One distinct local optimum of a problem (see the module's doc for what counts as
+/// distinct). Its JSON has the summary's fields at the top level.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Optimum {
+    /// J, J_w, J_f, T_DS, T_stance, peak vGRF and peaks of its lowest-J solve.
+    #[serde(flatten)]
+    pub summary: Summary,
+    /// The start of its lowest-J solve (the first of equals; e.g. `default`,
+    /// `shaped(…)`, `neighbour`).
+    pub start: String,
+    /// How many of the tried starts reached it.
+    pub found: usize,
+}
 
 /// Relative J difference above which two optima are distinct.
 pub const DISTINCT_REL: f64 = 1e-6;
@@ -43,13 +58,7 @@ pub fn record(optima: &mut Vec<Optimum>, sol: &Solution, start: &str) {
         return;
     }
     let new = Optimum {
-        j: sol.j,
-        j_w: sol.j_w,
-        j_f: sol.j_f,
-        t_ds: sol.t_ds,
-        t_stance: sol.t_stance,
-        peak_vgrf: sol.peak_vgrf,
-        n_peaks: sol.n_peaks,
+        summary: sol.summary(),
         start: start.to_string(),
         found: 1,
     };
@@ -60,14 +69,17 @@ pub fn record(optima: &mut Vec<Optimum>, sol: &Solution, start: &str) {
 /// entry, with both counts, described by the lower-J one (the earlier on a tie).
 pub fn merge(optima: &mut Vec<Optimum>, other: &[Optimum]) {
     for o in other {
-        if let Some(p) = optima.iter_mut().find(|p| same_optimum(p.j, o.j)) {
+        if let Some(p) = optima
+            .iter_mut()
+            .find(|p| same_optimum(p.summary.j, o.summary.j))
+        {
             let found = p.found + o.found;
-            if o.j < p.j {
+            if o.summary.j < p.summary.j {
                 *p = o.clone();
             }
             p.found = found;
         } else {
-            let at = optima.partition_point(|p| p.j < o.j);
+            let at = optima.partition_point(|p| p.summary.j < o.summary.j);
             optima.insert(at, o.clone());
         }
     }
@@ -195,13 +207,15 @@ mod tests {
 
     fn optimum(j: f64, start: &str, found: usize) -> Optimum {
         Optimum {
-            j,
-            j_w: j,
-            j_f: 0.0,
-            t_ds: 0.1,
-            t_stance: 0.6,
-            peak_vgrf: 1.0,
-            n_peaks: 2,
+            summary: Summary {
+                j,
+                j_w: j,
+                j_f: 0.0,
+                t_ds: 0.1,
+                t_stance: 0.6,
+                peak_vgrf: 1.0,
+                n_peaks: 2,
+            },
             start: start.into(),
             found,
         }
@@ -214,7 +228,7 @@ mod tests {
         let mut optima = vec![optimum(1.0, "default", 1), optimum(2.0, "shaped", 1)];
         merge(&mut optima, &[optimum(1.0 - 1e-10, "neighbour", 2)]);
         assert_eq!(optima.len(), 2);
-        assert_eq!(optima[0].j, 1.0 - 1e-10);
+        assert_eq!(optima[0].summary.j, 1.0 - 1e-10);
         assert_eq!(optima[0].start, "neighbour");
         assert_eq!(optima[0].found, 3);
         merge(
@@ -223,7 +237,7 @@ mod tests {
         );
         assert_eq!(optima[2].start, "shaped", "a tie keeps the earlier");
         assert_eq!(optima[2].found, 2);
-        let js: Vec<f64> = optima.iter().map(|o| o.j).collect();
+        let js: Vec<f64> = optima.iter().map(|o| o.summary.j).collect();
         assert_eq!(js, vec![1.0 - 1e-10, 1.5, 2.0]);
     }
 }

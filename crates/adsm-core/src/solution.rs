@@ -98,30 +98,7 @@ pub struct Solution {
     pub sensitivities: Option<crate::sensitivity::Sensitivities>,
 }
 
-/// One distinct local optimum of a problem (see [`crate::multistart`] for what
-/// counts as distinct).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Optimum {
-    /// Objective J.
-    pub j: f64,
-    /// J_w (J).
-    pub j_w: f64,
-    /// J_f (N/s^1.5).
-    pub j_f: f64,
-    /// T_DS (s).
-    pub t_ds: f64,
-    /// T_stance (s).
-    pub t_stance: f64,
-    /// Peak per-leg vGRF (BW).
-    pub peak_vgrf: f64,
-    /// Number of vGRF peaks.
-    pub n_peaks: usize,
-    /// The start of its lowest-J solve (the first of equals; e.g. `default`,
-    /// `shaped(…)`, `neighbour`).
-    pub start: String,
-    /// How many of the tried starts reached it.
-    pub found: usize,
-}
+pub use crate::multistart::Optimum;
 
 fn unit_factor() -> f64 {
     1.0
@@ -315,6 +292,20 @@ fn work_from_trajectory(tr: &Transcription, x: &[f64]) -> f64 {
 }
 
 impl Solution {
+    /// Its summary (J, J_w, J_f, T_DS, T_stance, peak vGRF, peaks): what a row of a
+    /// sweep or a grid, or an optimum, keeps of it.
+    pub fn summary(&self) -> crate::summary::Summary {
+        crate::summary::Summary {
+            j: self.j,
+            j_w: self.j_w,
+            j_f: self.j_f,
+            t_ds: self.t_ds,
+            t_stance: self.t_stance,
+            peak_vgrf: self.peak_vgrf,
+            n_peaks: self.n_peaks,
+        }
+    }
+
     /// Pretty JSON of the whole solution.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("solution serializes")

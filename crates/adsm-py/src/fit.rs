@@ -198,7 +198,7 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
 /// Fit k, c and alpha so that the optimal gait's vGRF matches a reference curve.
 ///
 /// All numerics are the core's (the same as ``adsm fit``): Nelder–Mead over the
-/// bounded log-transformed parameters from ``starts`` fixed starts, warm-started inner
+/// bounded log-transformed parameters from ``fit_starts`` fixed starts, warm-started inner
 /// solves, a cold check at the best point, and the uncertainty from finite differences
 /// and from the fitted optimum's sensitivities. The GIL is released while fitting.
 ///
@@ -213,8 +213,11 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
 /// bounds : dict, optional
 ///     ``{"k": (lo, hi), ...}`` over the defaults k 1e3..2e5, c 0..1e5, alpha 0..1e-2.
 /// metric : {"r", "rmse"}
-/// starts : int, default 3
-///     Starts of the outer loop (1..=8).
+/// fit_starts : int, default 3
+///     Starts of the fit's outer (Nelder–Mead) loop (1..=8; called ``starts`` before).
+/// starts : None
+///     Refused: the inner solves have no multi-start, and the fit's own starts,
+///     once ``starts``, are ``fit_starts``.
 /// iters_per_start : int, default 40
 /// k, c, alpha : float
 ///     Values of the parameters not fitted (and the base point).
@@ -238,8 +241,9 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
 #[pyfunction]
 #[pyo3(signature = (
     reference = None, *, speed = 1.25, fit = None, bounds = None, metric = "r",
-    starts = 3, iters_per_start = 40, k = 5e4, c = 2e4, alpha = 2.2e-4,
-    step_length = None, n_ds = 20, n_ss = 40, max_iter = None, tol = None, method = "interior-point"
+    fit_starts = 3, iters_per_start = 40, k = 5e4, c = 2e4, alpha = 2.2e-4,
+    step_length = None, n_ds = 20, n_ss = 40, max_iter = None, tol = None, method = "interior-point",
+    starts = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
@@ -249,7 +253,7 @@ pub fn fit(
     fit: Option<Vec<String>>,
     bounds: Option<std::collections::BTreeMap<String, (f64, f64)>>,
     metric: &str,
-    starts: i64,
+    fit_starts: i64,
     iters_per_start: i64,
     k: f64,
     c: f64,
@@ -260,7 +264,21 @@ pub fn fit(
     max_iter: Option<i64>,
     tol: Option<f64>,
     method: &str,
+    starts: Option<i64>,
 ) -> PyResult<FitResult> {
+    if let Some(n) = starts {
+        return Err(error::invalid_parameter(
+            py,
+            format!(
+                "invalid starts = {n}: adsm.fit has no multi-start of its inner solves; \
+                 the fit's outer (Nelder–Mead) starts are fit_starts= (formerly \
+                 starts=), e.g. fit_starts={n}"
+            ),
+            "starts",
+            Some(n as f64),
+            "not given (use fit_starts)",
+        ));
+    }
     let (n_ds, n_ss) = (Count::new("n_ds", n_ds), Count::new("n_ss", n_ss));
     let base = Params::builder()
         .speed(speed)
@@ -300,7 +318,7 @@ pub fn fit(
     spec.fit = fitted;
     spec.bounds = b;
     spec.metric = metric;
-    let starts_c = Count::new("starts", starts);
+    let starts_c = Count::new("fit_starts", fit_starts);
     let iters = Count::new("iters_per_start", iters_per_start);
     spec.starts = starts_c.get_or_invalid();
     spec.iters_per_start = iters.get() as u64;

@@ -4,7 +4,10 @@
 
 use crate::sweep::{reference_arg, run_settings};
 use crate::{error, Count};
-use adsm_core::grid::{run_chain, run_chains, ChainResult, GridManifest, GridSpec, COLUMNS};
+use adsm_core::grid::{
+    run_chain, run_chains, ChainResult, GridManifest, GridRow, GridSpec, COLUMNS,
+};
+use adsm_core::summary::{Summary, Value};
 use adsm_core::sweep::{with_threads, Guard, PointEvent};
 use adsm_core::Mesh;
 use pyo3::exceptions::PyValueError;
@@ -38,13 +41,7 @@ fn columns<'py>(py: Python<'py>, c: &ChainResult) -> PyResult<Bound<'py, PyDict>
             "status" => PyList::new(py, rows.iter().map(|r| r.status.to_string()))?,
             "iterations" => PyList::new(py, rows.iter().map(|r| r.iterations))?,
             "total_iterations" => PyList::new(py, rows.iter().map(|r| r.total_iterations))?,
-            "J" => PyList::new(py, rows.iter().map(|r| r.j))?,
-            "J_w" => PyList::new(py, rows.iter().map(|r| r.j_w))?,
-            "J_f" => PyList::new(py, rows.iter().map(|r| r.j_f))?,
-            "T_DS" => PyList::new(py, rows.iter().map(|r| r.t_ds))?,
-            "T_stance" => PyList::new(py, rows.iter().map(|r| r.t_stance))?,
-            "peak_vgrf" => PyList::new(py, rows.iter().map(|r| r.peak_vgrf))?,
-            "n_peaks" => PyList::new(py, rows.iter().map(|r| r.n_peaks))?,
+            n if Summary::COLUMNS.contains(&n) => summary_column(py, rows, n)?,
             "r" => PyList::new(py, rows.iter().map(|r| r.r))?,
             "rmse" => PyList::new(py, rows.iter().map(|r| r.rmse))?,
             "time" => PyList::new(py, rows.iter().map(|r| r.time))?,
@@ -59,6 +56,27 @@ fn columns<'py>(py: Python<'py>, c: &ChainResult) -> PyResult<Bound<'py, PyDict>
         d.set_item(name, list)?;
     }
     Ok(d)
+}
+
+/// Summary column `name` of `rows`: floats, counts as ints.
+fn summary_column<'py>(
+    py: Python<'py>,
+    rows: &[GridRow],
+    name: &str,
+) -> PyResult<Bound<'py, PyList>> {
+    let list = PyList::empty(py);
+    for r in rows {
+        match r.summary.get(name) {
+            Some(Value::Real(x)) => list.append(x)?,
+            Some(Value::Count(n)) => list.append(n)?,
+            None => {
+                return Err(PyValueError::new_err(format!(
+                    "{name} is no summary column"
+                )))
+            }
+        }
+    }
+    Ok(list)
 }
 
 fn run_error(e: adsm_core::AdsmError, threads: &Option<Count>) -> PyErr {

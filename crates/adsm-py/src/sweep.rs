@@ -3,6 +3,7 @@
 
 use crate::reference::Reference;
 use crate::{error, vector, Count, Solution};
+use adsm_core::summary::{Summary, Value};
 use adsm_core::sweep::{
     run_sweep, table1_held, table1_values, with_threads, PointEvent, Retry, SweepParam, SweepSpec,
     TABLE1_SPEED, TABLE1_STEP_LENGTH,
@@ -34,6 +35,17 @@ fn retry_text(r: &Retry) -> Option<String> {
         Retry::Jump(what) => Some(format!("jump: {what}")),
         Retry::Always => Some("always".into()),
     }
+}
+
+/// The summary's columns into `d` ([`Summary::COLUMNS`]: floats, ``n_peaks`` an int).
+pub(crate) fn set_summary(d: &Bound<'_, PyDict>, s: &Summary) -> PyResult<()> {
+    for (name, v) in Summary::COLUMNS.iter().zip(s.values()) {
+        match v {
+            Value::Real(x) => d.set_item(name, x)?,
+            Value::Count(n) => d.set_item(name, n)?,
+        }
+    }
+    Ok(())
 }
 
 #[pymethods]
@@ -98,13 +110,7 @@ impl SweepResult {
             d.set_item("status", r.status.to_string())?;
             d.set_item("iterations", r.iterations)?;
             d.set_item("total_iterations", r.total_iterations)?;
-            d.set_item("J", r.j)?;
-            d.set_item("J_w", r.j_w)?;
-            d.set_item("J_f", r.j_f)?;
-            d.set_item("T_DS", r.t_ds)?;
-            d.set_item("T_stance", r.t_stance)?;
-            d.set_item("peak_vgrf", r.peak_vgrf)?;
-            d.set_item("n_peaks", r.n_peaks)?;
+            set_summary(&d, &r.summary)?;
             d.set_item("r", r.r)?;
             d.set_item("rmse", r.rmse)?;
             d.set_item("time", r.time)?;

@@ -51,7 +51,7 @@ def test_solve_with_sensitivities() -> None:
 
 def test_fit_recovers_a_generated_curve() -> None:
     ref = generated(4.5e4, 2e3, 4e-4)
-    res = adsm.fit(ref, speed=1.25, fit=("k", "alpha"), c=2e3, starts=1, iters_per_start=30, **SMALL)
+    res = adsm.fit(ref, speed=1.25, fit=("k", "alpha"), c=2e3, fit_starts=1, iters_per_start=30, **SMALL)
     assert isinstance(res, adsm.FitResult)
     assert res.status in ("converged", "max_iterations")
     assert res.r > 0.9999
@@ -79,7 +79,7 @@ def test_fit_method_choice() -> None:
     """The inner solves by the NLP interior point (the default) or the SQP recover
     the same generated curve."""
     ref = generated(4.5e4, 2e3, 4e-4)
-    kw: Dict[str, Any] = dict(speed=1.25, fit=("k",), c=2e3, alpha=4e-4, starts=1, iters_per_start=12, **SMALL)
+    kw: Dict[str, Any] = dict(speed=1.25, fit=("k",), c=2e3, alpha=4e-4, fit_starts=1, iters_per_start=12, **SMALL)
     for method, name in [(None, "InteriorPoint"), ("sqp", "Sqp")]:
         extra: Dict[str, Any] = {} if method is None else dict(method=method)
         res = adsm.fit(ref, **extra, **kw)
@@ -93,7 +93,7 @@ def test_fit_method_choice() -> None:
 
 def test_fit_reads_the_reference_stance_time(tmp_path: Path) -> None:
     """The reference's header stance time, read by the same core function as the CLI."""
-    quick: Dict[str, Any] = dict(fit=("k",), starts=1, iters_per_start=2, **SMALL)
+    quick: Dict[str, Any] = dict(fit=("k",), fit_starts=1, iters_per_start=2, **SMALL)
     res = adsm.fit("wbds:1.25", speed=1.25, **quick)
     assert res.t_stance_reference == pytest.approx(0.595)
     assert np.isfinite(res.t_stance_model)
@@ -117,7 +117,8 @@ def test_fit_reads_the_reference_stance_time(tmp_path: Path) -> None:
         (dict(bounds={"q": (0.0, 1.0)}), "bounds"),
         (dict(bounds={"k": (2e5, 1e3)}), "upper bound of k"),
         (dict(metric="mae"), "metric"),
-        (dict(starts=0), "starts"),
+        (dict(fit_starts=0), "fit_starts"),
+        (dict(starts=3), "starts"),
         (dict(iters_per_start=0), "iters_per_start"),
     ],
 )
@@ -125,6 +126,13 @@ def test_fit_bad_input_names_it(kwargs: Dict[str, Any], field: str) -> None:
     with pytest.raises(adsm.InvalidParameterError) as e:
         adsm.fit("wbds:1.25", speed=1.25, **SMALL, **kwargs)
     assert field in e.value.field or field in str(e.value)
+
+
+def test_fit_starts_is_the_outer_loop_and_starts_is_refused() -> None:
+    with pytest.raises(adsm.InvalidParameterError) as e:
+        adsm.fit("wbds:1.25", speed=1.25, starts=3, **SMALL)  # type: ignore[arg-type]
+    assert e.value.field == "starts"
+    assert "fit_starts=3" in str(e.value), str(e.value)
 
 
 def test_fit_rejects_a_short_reference(tmp_path: Path) -> None:
@@ -148,7 +156,7 @@ def test_fit_releases_the_gil() -> None:
     t = threading.Thread(target=tick)
     t.start()
     t0 = time.perf_counter()
-    adsm.fit(ref, speed=1.25, fit=("k",), c=100.0, alpha=5e-4, starts=1, iters_per_start=5, **SMALL)
+    adsm.fit(ref, speed=1.25, fit=("k",), c=100.0, alpha=5e-4, fit_starts=1, iters_per_start=5, **SMALL)
     wall = time.perf_counter() - t0
     stop.set()
     t.join()

@@ -161,7 +161,8 @@ pub struct FitSpec {
     pub bounds: Bounds,
     /// The match.
     pub metric: Metric,
-    /// Starts of the outer loop, from a fixed deterministic list (1..=8).
+    /// Starts of the outer loop, from a fixed deterministic list (1..=8): `adsm fit
+    /// --fit-starts`, Python `fit_starts=`; its error names the field `fit_starts`.
     pub starts: usize,
     /// Nelder–Mead iterations per start at most.
     pub iters_per_start: u64,
@@ -230,7 +231,7 @@ impl FitSpec {
         }
         if !(1..=START_FRACTIONS.len()).contains(&self.starts) {
             return Err(inv(
-                "starts".into(),
+                "fit_starts".into(),
                 self.starts as f64,
                 Range::IntClosed(1, START_FRACTIONS.len()),
             ));

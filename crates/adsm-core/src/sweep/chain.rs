@@ -1,53 +1,27 @@
 //! One chain of the continuation: the forward pass with its jump test and cold
 //! retries, and the backward pass.
 
+use super::bookkeeping::{attempt, make_row, take_resolve, timed_solve};
 use super::checkpoint::Checkpoint;
 use super::gate::{Gate, Kind, Priority};
 use super::rows::{Attempt, PointEvent, Progress, Retry, Start, SweepRow};
 use super::single_start::{merge_single_start, DefaultSolves};
 use super::smooth::smooth_pass;
-use super::spec::{Guard, SweepParam, SweepSpec};
+use super::spec::{Guard, SweepSpec};
 use crate::error::AdsmError;
-use crate::multistart::{better, record, solve_family_with};
+use crate::multistart::{better, record, solve_family_with, Optimum};
 use crate::params::Params;
-use crate::reference::{pearson_r, rmse, Reference};
-use crate::solution::Optimum;
+use crate::reference::Reference;
 use crate::solution::Solution;
-use crate::solve::solve;
 use crate::sqp::Settings;
 use crate::starts::StartKind;
 use rayon::prelude::*;
-use std::time::Instant;
 
 /// Relative change of J against the previous converged point that counts as a jump.
 pub const J_JUMP_REL: f64 = 0.5;
 /// Change of T_DS or T_stance (s) against the previous converged point that counts
 /// as a jump.
 pub const TIME_JUMP_S: f64 = 0.05;
-
-/// Relative J decrease that makes a backward (next-neighbour) re-solve replace a
-/// point's solution.
-pub const BACKWARD_GAIN: f64 = 1e-9;
-
-pub(super) fn timed_solve(
-    p: &Params,
-    settings: &Settings,
-    init: Option<&Solution>,
-) -> Result<(Solution, f64), AdsmError> {
-    let t0 = Instant::now();
-    let s = solve(p, settings, init)?;
-    Ok((s, t0.elapsed().as_secs_f64()))
-}
-
-pub(super) fn attempt(start: Start, s: &Solution, time: f64) -> Attempt {
-    Attempt {
-        start,
-        status: s.status,
-        iterations: s.info.iterations,
-        j: s.j,
-        time,
-    }
-}
 
 /// What jumped between `prev` and `s` (None: no jump), per [`J_JUMP_REL`] and
 /// [`TIME_JUMP_S`].
@@ -66,42 +40,6 @@ pub fn jump(prev: &Solution, s: &Solution) -> Option<String> {
         ));
     }
     None
-}
-
-pub(super) fn make_row(
-    param: SweepParam,
-    value: f64,
-    sol: Solution,
-    start: Start,
-    retry: Retry,
-    attempts: Vec<Attempt>,
-    reference: Option<&Reference>,
-) -> SweepRow {
-    let finite = |v: f64| v.is_finite().then_some(v);
-    let r = reference.and_then(|rf| finite(pearson_r(&sol.vgrf_101, rf)));
-    let e = reference.and_then(|rf| finite(rmse(&sol.vgrf_101, rf)));
-    SweepRow {
-        param,
-        value,
-        status: sol.status,
-        iterations: sol.info.iterations,
-        total_iterations: attempts.iter().map(|a| a.iterations).sum(),
-        j: sol.j,
-        j_w: sol.j_w,
-        j_f: sol.j_f,
-        t_ds: sol.t_ds,
-        t_stance: sol.t_stance,
-        peak_vgrf: sol.peak_vgrf,
-        n_peaks: sol.n_peaks,
-        r,
-        rmse: e,
-        time: attempts.iter().map(|a| a.time).sum(),
-        start,
-        retry,
-        attempts,
-        solution: sol,
-        optima: Vec::new(),
-    }
 }
 
 /// A point's cold solve: the best of its `starts` start family (start 0, the default
@@ -421,87 +359,23 @@ fn forward_pass(
         let p = spec.point_params(i)?;
         let cell = shared.map(|d| (d, i - first));
         let neighbour = if spec.warm { last_good.as_ref() } else { None };
-        let row = if let Some(row) = saved {
-            row
-        } else {
-            match neighbour {
-                None => {
-                    let (s, start, a, optima) = cold_solve(ctx, &p, cell)?;
-                    let mut row = make_row(
-                        spec.param,
-                        spec.values[i],
-                        s,
-                        start,
-                        Retry::None,
-                        a,
-                        reference,
-                    );
-                    row.optima = optima;
-                    row
-                }
-                Some(prev) => {
-                    // Guard::Always needs the cold solve at every point: run it beside
-                    // the warm one (rayon::join; the same results on one thread), or
-                    // after it in a scheduled run (whose helpers solve it ahead).
-                    let (warm, cold) = if spec.guard != Guard::Always {
-                        (ctx.solve(&p, Some(prev)), None)
-                    } else if ctx.gate.is_some() {
-                        let w = ctx.solve(&p, Some(prev));
-                        (w, Some(cold_solve(ctx, &p, cell)))
-                    } else {
-                        let (w, c) =
-                            rayon::join(|| ctx.solve(&p, Some(prev)), || cold_solve(ctx, &p, cell));
-                        (w, Some(c))
-                    };
-                    let (w, tw) = warm?;
-                    let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
-                    let mut optima = Vec::new();
-                    record(&mut optima, &w, &Start::Neighbour.to_string());
-                    let retry = if !w.status.is_success() {
-                        Retry::WarmFailed
-                    } else if let Some(what) = jump(prev, &w) {
-                        Retry::Jump(what)
-                    } else if spec.guard == Guard::Always {
-                        Retry::Always
-                    } else {
-                        Retry::None
-                    };
-                    let mut row = if retry == Retry::None {
-                        make_row(
-                            spec.param,
-                            spec.values[i],
-                            w,
-                            Start::Neighbour,
-                            retry,
-                            attempts,
-                            reference,
-                        )
-                    } else {
-                        let (c, cold_start, cold_attempts, cold_optima) = match cold {
-                            Some(c) => c?,
-                            None => cold_solve(ctx, &p, cell)?,
-                        };
-                        attempts.extend(cold_attempts);
-                        crate::multistart::merge(&mut optima, &cold_optima);
-                        let (s, start) = if better(&c, &w) {
-                            (c, cold_start)
-                        } else {
-                            (w, Start::Neighbour)
-                        };
-                        make_row(
-                            spec.param,
-                            spec.values[i],
-                            s,
-                            start,
-                            retry,
-                            attempts,
-                            reference,
-                        )
-                    };
-                    row.optima = optima;
-                    row
-                }
+        let row = match (saved, neighbour) {
+            (Some(row), _) => row,
+            (None, None) => {
+                let (s, start, a, optima) = cold_solve(ctx, &p, cell)?;
+                let mut row = make_row(
+                    spec.param,
+                    spec.values[i],
+                    s,
+                    start,
+                    Retry::None,
+                    a,
+                    reference,
+                );
+                row.optima = optima;
+                row
             }
+            (None, Some(prev)) => warm_point(ctx, i, &p, prev, cell)?,
         };
         if row.is_success() {
             last_good = Some(row.solution.clone());
@@ -520,37 +394,68 @@ fn forward_pass(
     Ok(rows)
 }
 
-/// Whether a neighbour's re-solve `b` replaces the kept solution of `cur` (backward
-/// and smoothing passes): it succeeds, and `cur` failed or `b`'s J is lower by more
-/// than [`BACKWARD_GAIN`] relative.
-pub(super) fn replaces(b: &Solution, cur: &SweepRow) -> bool {
-    b.status.is_success() && (!cur.is_success() || b.j < cur.j - BACKWARD_GAIN * cur.j.abs())
-}
-
-/// Take the re-solve `b` of `row` (from `start`, `tb` s) into it: one more attempt,
-/// its optimum recorded, and its solution where it [`replaces`] the row's (the row's
-/// retry, attempts and optima kept); whether it did. The backward pass, the
-/// smoothing pass and the spread of shared points all take their re-solves so.
-pub(super) fn take_resolve(
-    row: &mut SweepRow,
-    b: Solution,
-    tb: f64,
-    start: Start,
-    reference: Option<&Reference>,
-) -> bool {
-    record(&mut row.optima, &b, &start.to_string());
-    row.attempts.push(attempt(start, &b, tb));
-    if !replaces(&b, row) {
-        row.total_iterations += b.info.iterations;
-        row.time += tb;
-        return false;
-    }
-    let optima = std::mem::take(&mut row.optima);
-    let attempts = std::mem::take(&mut row.attempts);
-    let retry = row.retry.clone();
-    *row = make_row(row.param, row.value, b, start, retry, attempts, reference);
+/// Point `i` (parameters `p`) of the forward pass solved warm from `prev`, the
+/// chain's last good solution, with the guard's cold solve (from `cell` where given)
+/// where the guard asks for it or the warm solve failed or jumped.
+fn warm_point(
+    ctx: Ctx,
+    i: usize,
+    p: &Params,
+    prev: &Solution,
+    cell: Option<(&DefaultSolves, usize)>,
+) -> Result<SweepRow, AdsmError> {
+    let spec = ctx.spec;
+    // Guard::Always needs the cold solve at every point: run it beside the warm one
+    // (rayon::join; the same results on one thread), or after it in a scheduled run
+    // (whose helpers solve it ahead).
+    let (warm, cold) = if spec.guard != Guard::Always {
+        (ctx.solve(p, Some(prev)), None)
+    } else if ctx.gate.is_some() {
+        let w = ctx.solve(p, Some(prev));
+        (w, Some(cold_solve(ctx, p, cell)))
+    } else {
+        let (w, c) = rayon::join(|| ctx.solve(p, Some(prev)), || cold_solve(ctx, p, cell));
+        (w, Some(c))
+    };
+    let (w, tw) = warm?;
+    let mut attempts = vec![attempt(Start::Neighbour, &w, tw)];
+    let mut optima = Vec::new();
+    record(&mut optima, &w, &Start::Neighbour.to_string());
+    let retry = if !w.status.is_success() {
+        Retry::WarmFailed
+    } else if let Some(what) = jump(prev, &w) {
+        Retry::Jump(what)
+    } else if spec.guard == Guard::Always {
+        Retry::Always
+    } else {
+        Retry::None
+    };
+    let (s, start) = if retry == Retry::None {
+        (w, Start::Neighbour)
+    } else {
+        let (c, cold_start, cold_attempts, cold_optima) = match cold {
+            Some(c) => c?,
+            None => cold_solve(ctx, p, cell)?,
+        };
+        attempts.extend(cold_attempts);
+        crate::multistart::merge(&mut optima, &cold_optima);
+        if better(&c, &w) {
+            (c, cold_start)
+        } else {
+            (w, Start::Neighbour)
+        }
+    };
+    let mut row = make_row(
+        spec.param,
+        spec.values[i],
+        s,
+        start,
+        retry,
+        attempts,
+        ctx.reference,
+    );
     row.optima = optima;
-    true
+    Ok(row)
 }
 
 /// The backward (next-neighbour) pass of the continuation policy, in place.

@@ -58,14 +58,17 @@
 //! (all but wall times) are the same whatever the number of threads; chains run on
 //! the current rayon pool. Without continuation every point is a chain of its own.
 //!
-//! Files: `spec.rs` (what to sweep), `rows.rs` (what a sweep returns), `chain.rs` (the
-//! continuation of one chain), `smooth.rs` (the smoothing pass of a multi-start
+//! Files: `spec.rs` (what to sweep), `rows.rs` (what a sweep returns), `bookkeeping.rs`
+//! (a row from its kept solution, and a re-solve taken into it), `chain.rs` (the
+//! continuation of one chain), `single_start.rs` (the single-start chains beside a
+//! multi-start one), `smooth.rs` (the smoothing pass of a multi-start
 //! sweep), `checkpoint.rs`, `run.rs` (chains in parallel), `shared.rs` (points
 //! several sweeps of a run share), `spread.rs` (a shared solution re-solved along its
 //! sweep), `output.rs` (the files of a run).
 //!
 //! The policies measured against each other: `docs/solver.md`, section Sweeps.
 
+mod bookkeeping;
 mod chain;
 mod checkpoint;
 mod gate;
@@ -78,7 +81,8 @@ mod smooth;
 mod spec;
 mod spread;
 
-pub use chain::{jump, BACKWARD_GAIN, J_JUMP_REL, TIME_JUMP_S};
+pub use bookkeeping::BACKWARD_GAIN;
+pub use chain::{jump, J_JUMP_REL, TIME_JUMP_S};
 pub use checkpoint::Checkpoint;
 pub use output::{
     curves_csv, results_json, summary_csv, timings_csv, write_outputs, SUMMARY_HEADER,

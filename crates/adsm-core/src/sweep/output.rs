@@ -7,6 +7,8 @@ use super::rows::{Retry, SweepResult};
 use crate::error::AdsmError;
 use crate::io::write_atomic;
 use crate::sqp::Settings;
+#[cfg(doc)]
+use crate::summary::Summary;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -14,7 +16,7 @@ pub(super) fn opt(v: Option<f64>) -> String {
     v.map(|x| x.to_string()).unwrap_or_default()
 }
 
-/// Header of `summary.csv`.
+/// Header of `summary.csv` (the summary's columns are [`Summary::csv_header`]).
 pub const SUMMARY_HEADER: &str = "param,value,speed,step_length,k,c,alpha,status,iterations,\
 total_iterations,j,j_w,j_f,t_ds,t_stance,peak_vgrf,n_peaks,r,rmse,start,retry";
 
@@ -35,7 +37,7 @@ pub fn summary_csv(results: &[SweepResult]) -> String {
                 Retry::Always => "always".into(),
             };
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 r.param,
                 r.value,
                 p.speed,
@@ -46,13 +48,7 @@ pub fn summary_csv(results: &[SweepResult]) -> String {
                 r.status,
                 r.iterations,
                 r.total_iterations,
-                r.j,
-                r.j_w,
-                r.j_f,
-                r.t_ds,
-                r.t_stance,
-                r.peak_vgrf,
-                r.n_peaks,
+                r.summary.csv(),
                 opt(r.r),
                 opt(r.rmse),
                 r.start,
@@ -139,4 +135,17 @@ pub fn write_outputs(
         out.push(p);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::summary::Summary;
+
+    /// The header's summary columns are the summary's own, where its values go.
+    #[test]
+    fn the_header_holds_the_summary_columns() {
+        let at = format!(",total_iterations,{},r,", Summary::csv_header());
+        assert!(SUMMARY_HEADER.contains(&at), "{SUMMARY_HEADER}");
+    }
 }

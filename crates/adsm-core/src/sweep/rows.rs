@@ -2,8 +2,10 @@
 //! the progress events.
 
 use super::spec::{SweepParam, SweepSpec};
-use crate::solution::{Optimum, Solution};
+use crate::multistart::Optimum;
+use crate::solution::Solution;
 use crate::sqp::Status;
+use crate::summary::Summary;
 use serde::{Deserialize, Serialize};
 
 /// Where a solve started.
@@ -93,20 +95,10 @@ pub struct SweepRow {
     pub iterations: usize,
     /// SQP iterations of all attempts.
     pub total_iterations: usize,
-    /// J.
-    pub j: f64,
-    /// J_w (J).
-    pub j_w: f64,
-    /// J_f.
-    pub j_f: f64,
-    /// T_DS (s).
-    pub t_ds: f64,
-    /// T_stance (s).
-    pub t_stance: f64,
-    /// Peak per-leg vertical GRF (BW).
-    pub peak_vgrf: f64,
-    /// Number of vGRF peaks.
-    pub n_peaks: usize,
+    /// The kept solution's J, J_w, J_f, T_DS, T_stance, peak vGRF and peaks (its
+    /// fields at the top level of the row's JSON).
+    #[serde(flatten)]
+    pub summary: Summary,
     /// Pearson r against the reference (None without reference or if undefined).
     pub r: Option<f64>,
     /// RMSE (BW) against the reference.

@@ -8,7 +8,7 @@
 //! [`Start::SharedPoint`] naming the sweep it came from; every sweep's optima at the
 //! point are listed at each. Its attempts, iterations and time stay the sweep's own.
 
-use super::chain::{make_row, replaces};
+use super::bookkeeping::{make_row, replaces};
 use super::rows::{Start, SweepResult};
 use crate::multistart::merge;
 use crate::reference::Reference;
@@ -164,9 +164,9 @@ mod tests {
         let changed = share_identical_points(&mut results, &[None, None]);
         assert_eq!(changed, vec![(1, 0), (1, 1)]);
         let (k, a) = (&results[0].rows, &results[1].rows);
-        assert_eq!(k[0].j, good.j);
+        assert_eq!(k[0].summary.j, good.j);
         assert_eq!(k[0].start, Start::Neighbour);
-        assert_eq!(a[0].j, good.j);
+        assert_eq!(a[0].summary.j, good.j);
         assert_eq!(a[0].start, Start::SharedPoint(SweepParam::K));
         assert_eq!(a[0].start.to_string(), "shared_k");
         assert_eq!(a[0].param, SweepParam::Alpha);
@@ -174,8 +174,8 @@ mod tests {
         assert_eq!(a[0].time, 0.5);
         // the failed row takes the converged best as well
         assert_eq!(a[1].status, good.status);
-        assert_eq!(a[1].j, good.j);
-        assert_eq!(k[1].j, other.j);
+        assert_eq!(a[1].summary.j, good.j);
+        assert_eq!(k[1].summary.j, other.j);
         assert_eq!(k[1].start, Start::Neighbour);
     }
 }

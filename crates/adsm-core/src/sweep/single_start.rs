@@ -3,7 +3,7 @@
 //! solves a chain shares with the forward pass, and the merge of its rows, so that no
 //! point of a multi-start sweep ends above the `--starts 1` sweep's.
 
-use super::chain::replaces;
+use super::bookkeeping::replaces;
 use super::rows::SweepRow;
 use crate::solution::Solution;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -32,8 +32,8 @@
 //! 18.4441 and 10195.6086 for 36 % more.
 
 #[cfg(doc)]
-use super::chain::BACKWARD_GAIN;
-use super::chain::{take_resolve, timed_solve};
+use super::bookkeeping::BACKWARD_GAIN;
+use super::bookkeeping::{take_resolve, timed_solve};
 use super::rows::{Start, SweepRow};
 use crate::error::AdsmError;
 use crate::multistart::same_optimum;

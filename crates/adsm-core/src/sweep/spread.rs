@@ -14,8 +14,8 @@
 //! alpha = 1e-6, 5e-6, … then start from that optimum too.
 
 #[cfg(doc)]
-use super::chain::replaces;
-use super::chain::{take_resolve, timed_solve};
+use super::bookkeeping::replaces;
+use super::bookkeeping::{take_resolve, timed_solve};
 use super::rows::{Start, SweepResult, SweepRow};
 use crate::error::AdsmError;
 use crate::reference::Reference;
@@ -82,7 +82,7 @@ pub(super) fn spread_shared(
 mod tests {
     use super::*;
     use crate::params::{Mesh, Params};
-    use crate::sweep::chain::make_row;
+    use crate::sweep::bookkeeping::make_row;
     use crate::sweep::rows::{Attempt, Retry};
     use crate::sweep::spec::{SweepParam, SweepSpec};
 
@@ -146,7 +146,11 @@ mod tests {
         assert_eq!(r[0].attempts.len(), 1, "the shared point is not re-solved");
         for i in [1, 2] {
             assert_eq!(r[i].start, Start::Neighbour);
-            assert!(r[i].j < sols[i].j + 1.0, "row {i}: J {}", r[i].j);
+            assert!(
+                r[i].summary.j < sols[i].j + 1.0,
+                "row {i}: J {}",
+                r[i].summary.j
+            );
             assert!(r[i].status.is_success());
             assert_eq!(r[i].attempts.len(), 2);
             assert_eq!(r[i].attempts[1].start, Start::Neighbour);
@@ -154,7 +158,7 @@ mod tests {
         }
         // the walk stopped at row 3: tried once, kept
         assert_eq!(r[3].start, Start::Cold);
-        assert_eq!(r[3].j, sols[3].j - 1.0);
+        assert_eq!(r[3].summary.j, sols[3].j - 1.0);
         assert_eq!(r[3].attempts.len(), 2);
         assert_eq!(r[3].time, 0.5 + r[3].attempts[1].time);
         // from the last point the walk goes down
@@ -162,12 +166,12 @@ mod tests {
         down[0].rows[3] = row(alphas[3], &sols[3], 0.0);
         spread_shared(&mut down, &[(0, 3)], &st, &[None]).unwrap();
         assert_eq!(down[0].rows[2].start, Start::NextNeighbour);
-        assert!(down[0].rows[2].j < sols[2].j + 1.0);
+        assert!(down[0].rows[2].summary.j < sols[2].j + 1.0);
         // no continuation: untouched
         let mut cold = vec![result];
         cold[0].spec.warm = false;
         spread_shared(&mut cold, &[(0, 0)], &st, &[None]).unwrap();
-        assert_eq!(cold[0].rows[1].j, sols[1].j + 1.0);
+        assert_eq!(cold[0].rows[1].summary.j, sols[1].j + 1.0);
         assert_eq!(cold[0].rows[1].attempts.len(), 1);
     }
 }

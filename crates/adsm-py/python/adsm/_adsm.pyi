@@ -220,7 +220,7 @@ def fit(
     fit: Optional[Sequence[str]] = None,
     bounds: Optional[Dict[str, tuple[float, float]]] = None,
     metric: Literal["r", "rmse"] = "r",
-    starts: int = 3,
+    fit_starts: int = 3,
     iters_per_start: int = 40,
     k: float = 5e4,
     c: float = 2e4,
@@ -231,6 +231,7 @@ def fit(
     max_iter: Optional[int] = None,
     tol: Optional[float] = None,
     method: Literal["sqp", "interior-point"] = "interior-point",
+    starts: None = None,
 ) -> FitResult:
     """Fit k, c, alpha to a vGRF curve; releases the GIL while fitting."""
 
