@@ -68,7 +68,10 @@ fn rows() -> Vec<Row> {
 #[test]
 fn table_covers_fig4_and_the_weight_sweep_from_alpha_1e_4() {
     let rows = rows();
-    assert_eq!(rows.iter().filter(|r| r.case.starts_with("fig4")).count(), 3);
+    assert_eq!(
+        rows.iter().filter(|r| r.case.starts_with("fig4")).count(),
+        3
+    );
     // alpha = 1e-4, 2.5e-4, 5e-4, 7.5e-4, 1e-3, ..., 0.5, 1
     let weight = rows.iter().filter(|r| r.case.starts_with("alpha=")).count();
     assert_eq!(weight, 13);
