@@ -51,7 +51,7 @@ import re
 import statistics
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
 # Both solvers single-threaded (an adsm solve is): BLAS threads inside MUMPS only
@@ -823,7 +823,7 @@ def print_summary(rows: List[dict], modes: List[str]) -> None:
                      f", whole process {med('t_adsm_fresh_process'):.4f} s)")
         vs = COLD_VARIANTS if mode == "cold" else WARM_VARIANTS
         line += "; per IPOPT variant " + ", ".join(f"{v} {med('ratio_' + v):.2f}" for v in vs)
-        line += (f"; fastest variant: " + ", ".join(f"{v} {sum(r['ipopt_best'] == v for r in rs)}" for v in vs))
+        line += ("; fastest variant: " + ", ".join(f"{v} {sum(r['ipopt_best'] == v for r in rs)}" for v in vs))
         line += (f"; converged adsm {conv_a}, IPOPT (best variant) {conv_i}; lower J against the "
                  f"fastest variant: adsm {wins['adsm']}, IPOPT {wins['ipopt']}, tie {wins['tie']}, "
                  f"none {wins['none']} (adsm equal or lower {wins['adsm'] + wins['tie']}/{len(rs)}; "
