@@ -334,3 +334,90 @@ fn parameter_derivatives_match_finite_differences_for_each_model() {
         assert!(worst.0 <= PARAM_TOL, "{:?}: {} at {}", p.model, worst.0, worst.1);
     }
 }
+
+// ---------------------------------------------------------------------------------
+// The re-check and the re-integration of each model's converged solution.
+
+use adsm::check::{energy_balance, recheck, reintegrate};
+use adsm::{solve, Settings, Solution, Status};
+
+/// The family's cases at 1.25 m/s (those of tests/model_family.rs).
+fn family_case(m: ModelKind, mesh: (usize, usize)) -> Params {
+    let (k, c) = match m {
+        ModelKind::Slip { .. } => (2e4, 0.0),
+        ModelKind::MinimalBiped => (5e4, 0.0),
+        _ => (5e4, 2e4),
+    };
+    Params::builder()
+        .speed(1.25)
+        .k(k)
+        .c(c)
+        .alpha(2.2e-4)
+        .mesh(mesh.0, mesh.1)
+        .model(m)
+        .build()
+        .unwrap()
+}
+
+fn converged(p: &Params) -> Solution {
+    let s = solve(p, &Settings::default(), None).unwrap();
+    assert_eq!(s.status, Status::Converged, "{:?}: {:?}", p.model, s.info);
+    s
+}
+
+/// Largest scaled violation the re-check finds at a converged optimum of each model
+/// (measured at most 7.3e-12 over the four models and two meshes; the solver's own
+/// tolerance on the scaled constraints is 1e-8).
+const RECHECK_TOL: f64 = 1e-8;
+
+/// Each model's optimum passes its own re-check, and fails the ADSM's (the check reads
+/// the model); re-integrating its CoM from the initial state with its own leg forces
+/// stays within the integration error, which shrinks with the mesh at second order.
+#[test]
+fn each_models_optimum_rechecks_and_reintegrates() {
+    for m in [KV, KV_FREE, ModelKind::MinimalBiped, SLIP] {
+        let mut errs = Vec::new();
+        for mesh in [(10, 20), (20, 40)] {
+            let s = converged(&family_case(m, mesh));
+            let rep = recheck(&s);
+            // RK4 with 50 sub-steps per interval is far more accurate than the mesh
+            let (e, e_fine) = (reintegrate(&s, 50), reintegrate(&s, 100));
+            let (w, d) = energy_balance(&s, 64);
+            eprintln!(
+                "{} {mesh:?}: re-check {:.2e} at {}; re-integration {e:.3e} m (RK4 \
+                 resolved to {:.1e}); work {w:.4e} J, dissipation {d:.4e} J, J_w {:.4}",
+                m.name(),
+                rep.max_scaled,
+                rep.worst,
+                (e - e_fine).abs() / e,
+                s.j_w
+            );
+            assert!(rep.max_scaled <= RECHECK_TOL, "{}: {} at {}", m.name(), rep.max_scaled, rep.worst);
+            assert!((e - e_fine).abs() < 1e-3 * e, "RK4 not resolved: {e} vs {e_fine}");
+            errs.push(e);
+            // energy: net actuator work is what the legs dissipate over a periodic step
+            match m {
+                ModelKind::KelvinVoigt { .. } => {
+                    assert!(d > 0.0);
+                    // measured 1.5e-3 relative at (10, 20), 3.8e-4 at (20, 40)
+                    assert!((w - d).abs() <= 0.01 * d, "work {w} vs dissipation {d}");
+                }
+                ModelKind::MinimalBiped => {
+                    // measured −2.6e-5 J at (10, 20), −1.8e-6 J at (20, 40)
+                    assert!(w.abs() <= 1e-5 * s.j_w, "net work {w} of a periodic step")
+                }
+                _ => assert_eq!((w, d), (0.0, 0.0)),
+            }
+            // the ADSM's formulas on this solution find it infeasible
+            let mut as_adsm = s.clone();
+            as_adsm.params.model = ModelKind::Adsm;
+            let wrong = recheck(&as_adsm);
+            eprintln!("  read as the ADSM: {:.2e} at {}", wrong.max_scaled, wrong.worst);
+            assert!(wrong.max_scaled > 1e3 * RECHECK_TOL);
+        }
+        let rate = (errs[0] / errs[1]).log2();
+        eprintln!("{}: re-integration errors {errs:?}, order {rate:.2}", m.name());
+        assert!(errs[1] < 0.01, "CoM path off by {} m", errs[1]);
+        assert!(rate > 1.5, "{}: errors {errs:?} shrink at order {rate}", m.name());
+    }
+}
