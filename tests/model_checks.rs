@@ -421,3 +421,317 @@ fn each_models_optimum_rechecks_and_reintegrates() {
         assert!(rate > 1.5, "{}: errors {errs:?} shrink at order {rate}", m.name());
     }
 }
+
+// ---------------------------------------------------------------------------------
+// The SLIP: its mechanical energy, and its exact periodic orbit.
+
+use adsm::check::mechanical_energy;
+
+fn slip_gait(mesh: (usize, usize)) -> Solution {
+    converged(&family_case(SLIP, mesh))
+}
+
+/// Max − min of the mechanical energy over the nodes (J).
+fn energy_spread(s: &Solution) -> f64 {
+    let e = mechanical_energy(s);
+    let (lo, hi) = e.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    hi - lo
+}
+
+/// The SLIP conserves its mechanical energy (kinetic + M·g·y + ½·k·(L₀ − L)² of the
+/// legs on the ground): at the nodes of the converged gait (k = 2e4, alpha = 2.2e-4,
+/// 1.25 m/s) it is constant to the trapezoidal rule's integration error, which falls
+/// at second order with the mesh.
+#[test]
+fn slip_energy_is_constant_to_the_integration_error() {
+    let meshes = [(10, 20), (20, 40), (40, 80), (80, 160)];
+    let spreads: Vec<f64> = meshes.iter().map(|&m| energy_spread(&slip_gait(m))).collect();
+    let total = mechanical_energy(&slip_gait((20, 40)))[0];
+    for (m, e) in meshes.iter().zip(&spreads) {
+        eprintln!("slip {m:?}: energy spread {e:.3e} J ({:.2e} of {total:.1} J)", e / total);
+    }
+    let orders: Vec<f64> = spreads.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    eprintln!("orders {orders:.3?}");
+    // measured: 5.79e-2, 1.43e-2, 3.56e-3, 8.89e-4 J (6.7e-5 … 1.0e-6 of the 864 J);
+    // orders 2.02, 2.01, 2.00
+    assert!(spreads[1] <= 2e-2, "spread {} J at (20, 40)", spreads[1]);
+    for o in orders {
+        assert!((1.8..2.3).contains(&o), "order {o}");
+    }
+}
+
+use ode_solvers::{Dop853, System, Vector4};
+
+/// The continuous SLIP: the CoM (x, y, ẋ, ẏ) on one leg (foot at 0) or two (the
+/// trailing foot at −L_step), each a linear spring k·(L₀ − L); optionally stopping the
+/// integration at the first accepted step where the trailing leg is at its rest length.
+#[derive(Clone, Copy)]
+struct SlipOde {
+    mass: f64,
+    gravity: f64,
+    k: f64,
+    l0: f64,
+    step_length: f64,
+    double: bool,
+    stop_at_toe_off: bool,
+}
+
+impl SlipOde {
+    fn leg2(&self, y: &Vector4<f64>) -> f64 {
+        ((y[0] + self.step_length).powi(2) + y[1] * y[1]).sqrt()
+    }
+    fn leg2_rate(&self, y: &Vector4<f64>) -> f64 {
+        ((y[0] + self.step_length) * y[2] + y[1] * y[3]) / self.leg2(y)
+    }
+    /// Per-leg vertical GRF (N) of leg 1 (foot 0) and leg 2 (foot −L_step).
+    fn vgrf(&self, y: &Vector4<f64>, foot: f64) -> f64 {
+        let l = ((y[0] - foot).powi(2) + y[1] * y[1]).sqrt();
+        self.k * (self.l0 - l) * y[1] / l
+    }
+}
+
+impl System<f64, Vector4<f64>> for SlipOde {
+    fn system(&self, _t: f64, y: &Vector4<f64>, dy: &mut Vector4<f64>) {
+        let (mut fx, mut fy) = (0.0, -self.mass * self.gravity);
+        let feet: &[f64] = if self.double { &[0.0, -self.step_length] } else { &[0.0] };
+        for &foot in feet {
+            let dx = y[0] - foot;
+            let l = (dx * dx + y[1] * y[1]).sqrt();
+            let f = self.k * (self.l0 - l);
+            fx += f * dx / l;
+            fy += f * y[1] / l;
+        }
+        dy[0] = y[2];
+        dy[1] = y[3];
+        dy[2] = fx / self.mass;
+        dy[3] = fy / self.mass;
+    }
+    fn solout(&mut self, _t: f64, y: &Vector4<f64>, _dy: &Vector4<f64>) -> bool {
+        self.stop_at_toe_off && self.leg2(y) >= self.l0
+    }
+}
+
+/// Integrator tolerances (relative and absolute) of the shooting.
+const ODE_TOL: f64 = 1e-12;
+
+impl SlipOde {
+    /// The state at `t1` from `y` at `t0`, on one or two legs.
+    fn flow(&self, y: Vector4<f64>, t0: f64, t1: f64, double: bool) -> Vector4<f64> {
+        if t1 <= t0 {
+            return y;
+        }
+        let sys = SlipOde { double, stop_at_toe_off: false, ..*self };
+        let mut st = Dop853::new(sys, t0, t1, t1 - t0, y, ODE_TOL, ODE_TOL);
+        st.set_output(ode_solvers::OutputType::Sparse);
+        st.integrate().expect("integrates");
+        *st.y_out().last().unwrap()
+    }
+
+    /// Double support from `y0` at t = 0 until the trailing leg reaches L₀: (T_DS, state).
+    /// The integrator stops at the first step past the event; Newton's method on the
+    /// time from the step before, with L̇₂ as the derivative, locates it.
+    fn toe_off(&self, y0: Vector4<f64>, t_max: f64) -> (f64, Vector4<f64>) {
+        assert!(self.leg2(&y0) < self.l0, "trailing leg not loaded at touchdown");
+        let sys = SlipOde { double: true, stop_at_toe_off: true, ..*self };
+        let mut st = Dop853::new(sys, 0.0, t_max, t_max, y0, ODE_TOL, ODE_TOL);
+        st.set_output(ode_solvers::OutputType::Sparse);
+        st.integrate().expect("integrates");
+        let (ts, ys) = (st.x_out(), st.y_out());
+        let n = ts.len();
+        assert!(n >= 2 && self.leg2(&ys[n - 1]) >= self.l0, "no toe-off before {t_max} s");
+        let (ta, ya) = (ts[n - 2], ys[n - 2]);
+        let mut tau = 0.0;
+        let mut y = ya;
+        for _ in 0..20 {
+            let g = self.leg2(&y) - self.l0;
+            if g.abs() < 1e-15 {
+                break;
+            }
+            tau -= g / self.leg2_rate(&y);
+            y = self.flow(ya, ta, ta + tau, true);
+        }
+        (ta + tau, y)
+    }
+
+    /// One step from the touchdown state `y0`: (T_DS, state at T).
+    fn step(&self, y0: Vector4<f64>, t_step: f64) -> (f64, Vector4<f64>) {
+        let (tds, y) = self.toe_off(y0, 0.9 * t_step);
+        (tds, self.flow(y, tds, t_step, false))
+    }
+}
+
+/// The exact periodic orbit: touchdown at L₁(0) = L₀ (so y₀ = sqrt(L₀² − x₀²)) and
+/// periodicity of x (shifted by the step), y and ẏ after the step time T. Newton's
+/// method on (x₀, ẋ₀, ẏ₀) with a finite-difference Jacobian, from `guess`. Returns the
+/// initial state, T_DS and the residual's norm.
+fn periodic_orbit(ode: &SlipOde, guess: [f64; 3], t_step: f64) -> (Vector4<f64>, f64, f64) {
+    let init = |u: &[f64; 3]| Vector4::new(u[0], (ode.l0 * ode.l0 - u[0] * u[0]).sqrt(), u[1], u[2]);
+    let residual = |u: &[f64; 3]| -> [f64; 3] {
+        let y0 = init(u);
+        let (_, y) = ode.step(y0, t_step);
+        [y[0] - y0[0] - ode.step_length, y[1] - y0[1], y[3] - y0[3]]
+    };
+    let mut u = guess;
+    let mut r = residual(&u);
+    let norm = |r: &[f64; 3]| r.iter().map(|v| v * v).sum::<f64>().sqrt();
+    for _ in 0..12 {
+        if norm(&r) < 1e-12 {
+            break;
+        }
+        let mut jac = nalgebra::Matrix3::zeros();
+        for c in 0..3 {
+            let h = 1e-7 * u[c].abs().max(1e-2);
+            let (mut up, mut um) = (u, u);
+            up[c] += h;
+            um[c] -= h;
+            let (rp, rm) = (residual(&up), residual(&um));
+            for r in 0..3 {
+                jac[(r, c)] = (rp[r] - rm[r]) / (2.0 * h);
+            }
+        }
+        let d = jac.lu().solve(&nalgebra::Vector3::from(r)).expect("regular Jacobian");
+        for c in 0..3 {
+            u[c] -= d[c];
+        }
+        r = residual(&u);
+    }
+    let y0 = init(&u);
+    let (tds, _) = ode.step(y0, t_step);
+    (y0, tds, norm(&r))
+}
+
+/// The exact orbit's state at the (ascending) times `ts`, and its per-leg vGRF (BW) at
+/// 0, 1, …, 100 % of its stance T + T_DS (leg 1 over [0, T], then leg 2 over its double
+/// support, which by symmetry is the next one).
+fn orbit_samples(
+    ode: &SlipOde,
+    y0: Vector4<f64>,
+    tds: f64,
+    t_step: f64,
+    ts: &[f64],
+) -> (Vec<Vector4<f64>>, Vec<f64>) {
+    let at = |t: f64| -> Vector4<f64> {
+        if t <= tds {
+            ode.flow(y0, 0.0, t, true)
+        } else {
+            let y = ode.flow(y0, 0.0, tds, true);
+            ode.flow(y, tds, t, false)
+        }
+    };
+    let states = ts.iter().map(|&t| at(t)).collect();
+    let bw = ode.mass * ode.gravity;
+    let stance = t_step + tds;
+    let vgrf = (0..101)
+        .map(|i| {
+            let t = i as f64 / 100.0 * stance;
+            if t <= t_step {
+                ode.vgrf(&at(t), 0.0) / bw
+            } else {
+                ode.vgrf(&at(t - t_step), -ode.step_length) / bw
+            }
+        })
+        .collect();
+    (states, vgrf)
+}
+
+/// The SLIP gait of the collocation against the exact periodic orbit of the continuous
+/// SLIP equations (found by shooting with Dormand–Prince 8(5,3) and an event at toe-off,
+/// from the finest gait's touchdown state): T_DS, the vGRF curve and the node states
+/// agree to the collocation's error, which falls at second order with the mesh.
+#[test]
+fn slip_gait_converges_to_the_exact_periodic_orbit() {
+    let meshes = [(10, 20), (20, 40), (40, 80), (80, 160)];
+    let gaits: Vec<Solution> = meshes.iter().map(|&m| slip_gait(m)).collect();
+    let p = &gaits[0].params;
+    let ModelKind::Slip { l0 } = p.model else { unreachable!() };
+    let ode = SlipOde {
+        mass: p.mass,
+        gravity: p.gravity,
+        k: p.k,
+        l0,
+        step_length: p.step_length,
+        double: true,
+        stop_at_toe_off: false,
+    };
+    let t_step = p.step_time();
+    let fine = gaits.last().unwrap();
+    let z = fine.states[0];
+    let (y0, tds, res) = periodic_orbit(&ode, [z[0], z[2], z[3]], t_step);
+    // the orbit's horizontal speed is periodic too, by its energy (docs/formulation.md §8.3)
+    let (_, y_end) = ode.step(y0, t_step);
+    eprintln!(
+        "exact orbit: x0 {:.9} y0 {:.9} xdot0 {:.9} ydot0 {:.9}, T_DS {tds:.9} s, residual \
+         {res:.1e}, xdot(T) - xdot(0) = {:.1e}",
+        y0[0],
+        y0[1],
+        y0[2],
+        y0[3],
+        y_end[2] - y0[2]
+    );
+    assert!(res < 1e-10, "shooting residual {res}");
+    assert!((y_end[2] - y0[2]).abs() < 1e-9);
+    let mut errs = Vec::new();
+    for (m, s) in meshes.iter().zip(&gaits) {
+        let (states, vgrf) = orbit_samples(&ode, y0, tds, t_step, &s.t);
+        let d_tds = (s.t_ds - tds).abs();
+        let d_pos = states
+            .iter()
+            .zip(&s.states)
+            .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+            .fold(0.0, f64::max);
+        let d_vel = states
+            .iter()
+            .zip(&s.states)
+            .map(|(a, b)| ((a[2] - b[2]).powi(2) + (a[3] - b[3]).powi(2)).sqrt())
+            .fold(0.0, f64::max);
+        let d_vgrf = vgrf
+            .iter()
+            .zip(&s.vgrf_101)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "slip {m:?}: |T_DS - exact| {d_tds:.3e} s, CoM position {d_pos:.3e} m, velocity \
+             {d_vel:.3e} m/s, vGRF {d_vgrf:.3e} BW"
+        );
+        errs.push([d_tds, d_pos, d_vel, d_vgrf]);
+    }
+    // measured at (80, 160): T_DS 8.05e-6 s, position 7.18e-6 m, velocity 8.07e-5 m/s,
+    // vGRF 7.89e-5 BW; each error 4.0× smaller per halving of the intervals (orders
+    // 1.98 to 2.00)
+    let last = errs.last().unwrap();
+    for (q, bound) in [2e-5, 2e-5, 2e-4, 2e-4].into_iter().enumerate() {
+        let what = ["T_DS", "position", "velocity", "vGRF"][q];
+        let orders: Vec<f64> = errs.windows(2).map(|w| (w[0][q] / w[1][q]).log2()).collect();
+        eprintln!("{what}: orders {orders:.2?}");
+        assert!(last[q] <= bound, "{what}: {} at (80, 160)", last[q]);
+        for o in orders {
+            assert!((1.8..2.3).contains(&o), "{what}: order {o}");
+        }
+    }
+    if let Some(dir) = figure_dir() {
+        let mut csv = String::from("stance_pct,exact");
+        for m in &meshes {
+            csv.push_str(&format!(",mesh_{}_{}", m.0, m.1));
+        }
+        csv.push('\n');
+        let (_, exact) = orbit_samples(&ode, y0, tds, t_step, &[]);
+        for i in 0..101 {
+            csv.push_str(&format!("{i},{:.9}", exact[i]));
+            for s in &gaits {
+                csv.push_str(&format!(",{:.9}", s.vgrf_101[i]));
+            }
+            csv.push('\n');
+        }
+        std::fs::write(dir.join("slip_orbit_vgrf.csv"), csv).unwrap();
+        let mut csv = String::from("n_ds,n_ss,t_ds_err_s,position_err_m,velocity_err_mps,vgrf_err_bw\n");
+        for (m, e) in meshes.iter().zip(&errs) {
+            csv.push_str(&format!("{},{},{:.6e},{:.6e},{:.6e},{:.6e}\n", m.0, m.1, e[0], e[1], e[2], e[3]));
+        }
+        std::fs::write(dir.join("slip_orbit_errors.csv"), csv).unwrap();
+    }
+}
+
+/// Where to write the figures' data (docs/figures/), when `ADSM_FIGURES` names it.
+fn figure_dir() -> Option<std::path::PathBuf> {
+    std::env::var_os("ADSM_FIGURES").map(std::path::PathBuf::from)
+}
