@@ -145,7 +145,13 @@ fn constraint_jacobian_matches_finite_differences_for_each_model() {
             worst.err,
             worst.at
         );
-        assert!(worst.err <= JAC_TOL, "{:?}: {} at {}", p.model, worst.err, worst.at);
+        assert!(
+            worst.err <= JAC_TOL,
+            "{:?}: {} at {}",
+            p.model,
+            worst.err,
+            worst.at
+        );
     }
 }
 
@@ -180,7 +186,13 @@ fn objective_gradient_matches_finite_differences_for_each_model() {
             worst.err,
             worst.at
         );
-        assert!(worst.err <= GRAD_TOL, "{:?}: {} at {}", p.model, worst.err, worst.at);
+        assert!(
+            worst.err <= GRAD_TOL,
+            "{:?}: {} at {}",
+            p.model,
+            worst.err,
+            worst.at
+        );
     }
 }
 
@@ -251,7 +263,13 @@ fn lagrangian_hessian_matches_finite_differences_for_each_model() {
             worst.err,
             worst.at
         );
-        assert!(worst.err <= HESS_TOL, "{:?}: {} at {}", p.model, worst.err, worst.at);
+        assert!(
+            worst.err <= HESS_TOL,
+            "{:?}: {} at {}",
+            p.model,
+            worst.err,
+            worst.at
+        );
     }
 }
 
@@ -320,7 +338,11 @@ fn parameter_derivatives_match_finite_differences_for_each_model() {
                 let fd = (cp[r] - cm[r]) / (2.0 * h);
                 see(
                     (fd - pd.dc[r][j]).abs() / cscale,
-                    format!("θ{j} dc[{}] {fd:e} vs {:e}", tr.rows[r].describe(), pd.dc[r][j]),
+                    format!(
+                        "θ{j} dc[{}] {fd:e} vs {:e}",
+                        tr.rows[r].describe(),
+                        pd.dc[r][j]
+                    ),
                 );
             }
         }
@@ -331,7 +353,13 @@ fn parameter_derivatives_match_finite_differences_for_each_model() {
             worst.0,
             worst.1
         );
-        assert!(worst.0 <= PARAM_TOL, "{:?}: {} at {}", p.model, worst.0, worst.1);
+        assert!(
+            worst.0 <= PARAM_TOL,
+            "{:?}: {} at {}",
+            p.model,
+            worst.0,
+            worst.1
+        );
     }
 }
 
@@ -392,8 +420,17 @@ fn each_models_optimum_rechecks_and_reintegrates() {
                 (e - e_fine).abs() / e,
                 s.j_w
             );
-            assert!(rep.max_scaled <= RECHECK_TOL, "{}: {} at {}", m.name(), rep.max_scaled, rep.worst);
-            assert!((e - e_fine).abs() < 1e-3 * e, "RK4 not resolved: {e} vs {e_fine}");
+            assert!(
+                rep.max_scaled <= RECHECK_TOL,
+                "{}: {} at {}",
+                m.name(),
+                rep.max_scaled,
+                rep.worst
+            );
+            assert!(
+                (e - e_fine).abs() < 1e-3 * e,
+                "RK4 not resolved: {e} vs {e_fine}"
+            );
             errs.push(e);
             // energy: net actuator work is what the legs dissipate over a periodic step
             match m {
@@ -412,13 +449,23 @@ fn each_models_optimum_rechecks_and_reintegrates() {
             let mut as_adsm = s.clone();
             as_adsm.params.model = ModelKind::Adsm;
             let wrong = recheck(&as_adsm);
-            eprintln!("  read as the ADSM: {:.2e} at {}", wrong.max_scaled, wrong.worst);
+            eprintln!(
+                "  read as the ADSM: {:.2e} at {}",
+                wrong.max_scaled, wrong.worst
+            );
             assert!(wrong.max_scaled > 1e3 * RECHECK_TOL);
         }
         let rate = (errs[0] / errs[1]).log2();
-        eprintln!("{}: re-integration errors {errs:?}, order {rate:.2}", m.name());
+        eprintln!(
+            "{}: re-integration errors {errs:?}, order {rate:.2}",
+            m.name()
+        );
         assert!(errs[1] < 0.01, "CoM path off by {} m", errs[1]);
-        assert!(rate > 1.5, "{}: errors {errs:?} shrink at order {rate}", m.name());
+        assert!(
+            rate > 1.5,
+            "{}: errors {errs:?} shrink at order {rate}",
+            m.name()
+        );
     }
 }
 
@@ -434,7 +481,11 @@ fn slip_gait(mesh: (usize, usize)) -> Solution {
 /// Max − min of the mechanical energy over the nodes (J).
 fn energy_spread(s: &Solution) -> f64 {
     let e = mechanical_energy(s);
-    let (lo, hi) = e.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) = e
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     hi - lo
 }
 
@@ -445,10 +496,16 @@ fn energy_spread(s: &Solution) -> f64 {
 #[test]
 fn slip_energy_is_constant_to_the_integration_error() {
     let meshes = [(10, 20), (20, 40), (40, 80), (80, 160)];
-    let spreads: Vec<f64> = meshes.iter().map(|&m| energy_spread(&slip_gait(m))).collect();
+    let spreads: Vec<f64> = meshes
+        .iter()
+        .map(|&m| energy_spread(&slip_gait(m)))
+        .collect();
     let total = mechanical_energy(&slip_gait((20, 40)))[0];
     for (m, e) in meshes.iter().zip(&spreads) {
-        eprintln!("slip {m:?}: energy spread {e:.3e} J ({:.2e} of {total:.1} J)", e / total);
+        eprintln!(
+            "slip {m:?}: energy spread {e:.3e} J ({:.2e} of {total:.1} J)",
+            e / total
+        );
     }
     let orders: Vec<f64> = spreads.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
     eprintln!("orders {orders:.3?}");
@@ -493,7 +550,11 @@ impl SlipOde {
 impl System<f64, Vector4<f64>> for SlipOde {
     fn system(&self, _t: f64, y: &Vector4<f64>, dy: &mut Vector4<f64>) {
         let (mut fx, mut fy) = (0.0, -self.mass * self.gravity);
-        let feet: &[f64] = if self.double { &[0.0, -self.step_length] } else { &[0.0] };
+        let feet: &[f64] = if self.double {
+            &[0.0, -self.step_length]
+        } else {
+            &[0.0]
+        };
         for &foot in feet {
             let dx = y[0] - foot;
             let l = (dx * dx + y[1] * y[1]).sqrt();
@@ -520,7 +581,11 @@ impl SlipOde {
         if t1 <= t0 {
             return y;
         }
-        let sys = SlipOde { double, stop_at_toe_off: false, ..*self };
+        let sys = SlipOde {
+            double,
+            stop_at_toe_off: false,
+            ..*self
+        };
         let mut st = Dop853::new(sys, t0, t1, t1 - t0, y, ODE_TOL, ODE_TOL);
         st.set_output(ode_solvers::OutputType::Sparse);
         st.integrate().expect("integrates");
@@ -531,14 +596,24 @@ impl SlipOde {
     /// The integrator stops at the first step past the event; Newton's method on the
     /// time from the step before, with L̇₂ as the derivative, locates it.
     fn toe_off(&self, y0: Vector4<f64>, t_max: f64) -> (f64, Vector4<f64>) {
-        assert!(self.leg2(&y0) < self.l0, "trailing leg not loaded at touchdown");
-        let sys = SlipOde { double: true, stop_at_toe_off: true, ..*self };
+        assert!(
+            self.leg2(&y0) < self.l0,
+            "trailing leg not loaded at touchdown"
+        );
+        let sys = SlipOde {
+            double: true,
+            stop_at_toe_off: true,
+            ..*self
+        };
         let mut st = Dop853::new(sys, 0.0, t_max, t_max, y0, ODE_TOL, ODE_TOL);
         st.set_output(ode_solvers::OutputType::Sparse);
         st.integrate().expect("integrates");
         let (ts, ys) = (st.x_out(), st.y_out());
         let n = ts.len();
-        assert!(n >= 2 && self.leg2(&ys[n - 1]) >= self.l0, "no toe-off before {t_max} s");
+        assert!(
+            n >= 2 && self.leg2(&ys[n - 1]) >= self.l0,
+            "no toe-off before {t_max} s"
+        );
         let (ta, ya) = (ts[n - 2], ys[n - 2]);
         let mut tau = 0.0;
         let mut y = ya;
@@ -565,7 +640,8 @@ impl SlipOde {
 /// method on (x₀, ẋ₀, ẏ₀) with a finite-difference Jacobian, from `guess`. Returns the
 /// initial state, T_DS and the residual's norm.
 fn periodic_orbit(ode: &SlipOde, guess: [f64; 3], t_step: f64) -> (Vector4<f64>, f64, f64) {
-    let init = |u: &[f64; 3]| Vector4::new(u[0], (ode.l0 * ode.l0 - u[0] * u[0]).sqrt(), u[1], u[2]);
+    let init =
+        |u: &[f64; 3]| Vector4::new(u[0], (ode.l0 * ode.l0 - u[0] * u[0]).sqrt(), u[1], u[2]);
     let residual = |u: &[f64; 3]| -> [f64; 3] {
         let y0 = init(u);
         let (_, y) = ode.step(y0, t_step);
@@ -589,7 +665,10 @@ fn periodic_orbit(ode: &SlipOde, guess: [f64; 3], t_step: f64) -> (Vector4<f64>,
                 jac[(r, c)] = (rp[r] - rm[r]) / (2.0 * h);
             }
         }
-        let d = jac.lu().solve(&nalgebra::Vector3::from(r)).expect("regular Jacobian");
+        let d = jac
+            .lu()
+            .solve(&nalgebra::Vector3::from(r))
+            .expect("regular Jacobian");
         for c in 0..3 {
             u[c] -= d[c];
         }
@@ -643,7 +722,9 @@ fn slip_gait_converges_to_the_exact_periodic_orbit() {
     let meshes = [(10, 20), (20, 40), (40, 80), (80, 160)];
     let gaits: Vec<Solution> = meshes.iter().map(|&m| slip_gait(m)).collect();
     let p = &gaits[0].params;
-    let ModelKind::Slip { l0 } = p.model else { unreachable!() };
+    let ModelKind::Slip { l0 } = p.model else {
+        unreachable!()
+    };
     let ode = SlipOde {
         mass: p.mass,
         gravity: p.gravity,
@@ -701,7 +782,10 @@ fn slip_gait_converges_to_the_exact_periodic_orbit() {
     let last = errs.last().unwrap();
     for (q, bound) in [2e-5, 2e-5, 2e-4, 2e-4].into_iter().enumerate() {
         let what = ["T_DS", "position", "velocity", "vGRF"][q];
-        let orders: Vec<f64> = errs.windows(2).map(|w| (w[0][q] / w[1][q]).log2()).collect();
+        let orders: Vec<f64> = errs
+            .windows(2)
+            .map(|w| (w[0][q] / w[1][q]).log2())
+            .collect();
         eprintln!("{what}: orders {orders:.2?}");
         assert!(last[q] <= bound, "{what}: {} at (80, 160)", last[q]);
         for o in orders {
@@ -723,9 +807,13 @@ fn slip_gait_converges_to_the_exact_periodic_orbit() {
             csv.push('\n');
         }
         std::fs::write(dir.join("slip_orbit_vgrf.csv"), csv).unwrap();
-        let mut csv = String::from("n_ds,n_ss,t_ds_err_s,position_err_m,velocity_err_mps,vgrf_err_bw\n");
+        let mut csv =
+            String::from("n_ds,n_ss,t_ds_err_s,position_err_m,velocity_err_mps,vgrf_err_bw\n");
         for (m, e) in meshes.iter().zip(&errs) {
-            csv.push_str(&format!("{},{},{:.6e},{:.6e},{:.6e},{:.6e}\n", m.0, m.1, e[0], e[1], e[2], e[3]));
+            csv.push_str(&format!(
+                "{},{},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+                m.0, m.1, e[0], e[1], e[2], e[3]
+            ));
         }
         std::fs::write(dir.join("slip_orbit_errors.csv"), csv).unwrap();
     }

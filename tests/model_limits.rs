@@ -39,7 +39,13 @@ fn tight() -> Settings {
 }
 
 fn converged(s: Solution) -> Solution {
-    assert_eq!(s.status, Status::Converged, "{:?}: {:?}", s.params.model, s.info);
+    assert_eq!(
+        s.status,
+        Status::Converged,
+        "{:?}: {:?}",
+        s.params.model,
+        s.info
+    );
     s
 }
 
@@ -48,7 +54,10 @@ fn solved(p: &Params, st: &Settings, init: Option<&Solution>) -> Solution {
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 fn figure(name: &str, csv: &str) {
@@ -106,12 +115,21 @@ fn kelvin_voigt_at_c0_is_the_adsm_up_to_the_toe_off_rate() {
     let st = tight();
     let mut csv = String::from("stance_pct,adsm,kelvin_voigt,kelvin_voigt_toe_off_at_rest\n");
     for alpha in [0.0, 2.2e-4] {
-        let adsm = solved(&params(ModelKind::Adsm, 2e4, 0.0, alpha, (20, 40)), &st, None);
+        let adsm = solved(
+            &params(ModelKind::Adsm, 2e4, 0.0, alpha, (20, 40)),
+            &st,
+            None,
+        );
         let kvp = params(KV, 2e4, 0.0, alpha, (20, 40));
         let kv = solved(&kvp, &st, None);
         let twin = converged(
-            solve_model(&kvp, Arc::new(KvToeOffAtRest(KelvinVoigt::default())), &st, None)
-                .unwrap(),
+            solve_model(
+                &kvp,
+                Arc::new(KvToeOffAtRest(KelvinVoigt::default())),
+                &st,
+                None,
+            )
+            .unwrap(),
         );
         let rel = |s: &Solution| (s.j - adsm.j) / adsm.j;
         eprintln!(
@@ -130,11 +148,19 @@ fn kelvin_voigt_at_c0_is_the_adsm_up_to_the_toe_off_rate() {
         assert!(rel(&twin).abs() <= 1e-10, "J {} vs {}", twin.j, adsm.j);
         assert!(max_diff(&twin.vgrf_101, &adsm.vgrf_101) <= 1e-9);
         if alpha == 0.0 {
-            assert!(toe_off_rate(&kv).abs() <= 1e-9, "toe-off rate {}", toe_off_rate(&kv));
+            assert!(
+                toe_off_rate(&kv).abs() <= 1e-9,
+                "toe-off rate {}",
+                toe_off_rate(&kv)
+            );
             assert!(rel(&kv).abs() <= 1e-10, "J {} vs {}", kv.j, adsm.j);
             assert!(max_diff(&kv.vgrf_101, &adsm.vgrf_101) <= 1e-9);
         } else {
-            assert!(toe_off_rate(&kv) > 0.1, "toe-off rate {}", toe_off_rate(&kv));
+            assert!(
+                toe_off_rate(&kv) > 0.1,
+                "toe-off rate {}",
+                toe_off_rate(&kv)
+            );
             assert!(rel(&kv) < -0.05, "J {} vs {}", kv.j, adsm.j);
             for i in 0..101 {
                 writeln!(
@@ -183,7 +209,11 @@ fn stiff_adsm_and_the_minimal_biped() {
     let st = Settings::default();
     let alpha = 2.2e-4;
     let mesh = (20, 40);
-    let biped = solved(&params(ModelKind::MinimalBiped, 5e4, 0.0, alpha, mesh), &st, None);
+    let biped = solved(
+        &params(ModelKind::MinimalBiped, 5e4, 0.0, alpha, mesh),
+        &st,
+        None,
+    );
     let ks = [1e5, 3e5, 1e6, 3e6, 1e7];
     let chain = |m: ModelKind, mesh| -> Vec<Solution> {
         let mut out: Vec<Solution> = Vec::new();
@@ -234,9 +264,18 @@ fn stiff_adsm_and_the_minimal_biped() {
     let (ej, ev): (Vec<f64>, Vec<f64>) = free.iter().map(|s| (rel_j(s).abs(), dv(s))).unzip();
     let (sj, sv) = (slopes(&ks, &ej), slopes(&ks, &ev));
     eprintln!("free contact rate → biped: slopes J {sj:.2?}, vGRF {sv:.2?}");
-    assert!(ej[4] <= 1.5e-3 && ev[4] <= 2e-3, "at k = 1e7: J {:e}, vGRF {:e}", ej[4], ev[4]);
+    assert!(
+        ej[4] <= 1.5e-3 && ev[4] <= 2e-3,
+        "at k = 1e7: J {:e}, vGRF {:e}",
+        ej[4],
+        ev[4]
+    );
     let overall = |e: &[f64]| (e[4] / e[0]).ln() / (ks[4] / ks[0]).ln();
-    eprintln!("overall slopes J {:.2}, vGRF {:.2}", overall(&ej), overall(&ev));
+    eprintln!(
+        "overall slopes J {:.2}, vGRF {:.2}",
+        overall(&ej),
+        overall(&ev)
+    );
     assert!(overall(&ej) < -0.9 && overall(&ev) < -0.9);
     // the ADSM converges, to a limit above the biped's
     let steps: Vec<f64> = adsm.windows(2).map(|w| (w[1].j - w[0].j).abs()).collect();
@@ -251,9 +290,17 @@ fn stiff_adsm_and_the_minimal_biped() {
     // the gap is not the mesh's
     let mut gaps = Vec::new();
     for mesh in [(10, 20), (40, 80)] {
-        let b = solved(&params(ModelKind::MinimalBiped, 5e4, 0.0, alpha, mesh), &st, None);
+        let b = solved(
+            &params(ModelKind::MinimalBiped, 5e4, 0.0, alpha, mesh),
+            &st,
+            None,
+        );
         let init = adsm[4].clone();
-        let a = solved(&params(ModelKind::Adsm, 1e7, 0.0, alpha, mesh), &st, Some(&init));
+        let a = solved(
+            &params(ModelKind::Adsm, 1e7, 0.0, alpha, mesh),
+            &st,
+            Some(&init),
+        );
         gaps.push((mesh, (a.j - b.j) / b.j));
     }
     eprintln!("adsm k = 1e7 above the biped by {gaps:?} (and {gap:.3e} at (20, 40))");
@@ -293,8 +340,12 @@ fn slip_as_adsm(slip: &Solution, tr: &Transcription, l0: f64) -> (Vec<f64>, [f64
         n_ds: l.n_ds,
         n_ss: l.n_ss,
         t_ds: slip.t_ds,
-        u1: (0..l.n()).map(|j| (z1[j + 1][5] - z1[j][5]) / dt(j)).collect(),
-        u2: (0..l.n_ds).map(|j| (z2[j + 1][1] - z2[j][1]) / dt(j)).collect(),
+        u1: (0..l.n())
+            .map(|j| (z1[j + 1][5] - z1[j][5]) / dt(j))
+            .collect(),
+        u2: (0..l.n_ds)
+            .map(|j| (z2[j + 1][1] - z2[j][1]) / dt(j))
+            .collect(),
         z1,
         z2,
     };
@@ -345,7 +396,11 @@ fn adsm_with_an_idle_actuator_is_the_slip() {
     let mut opt_rows = Vec::new();
     let mut curves = String::new();
     for (i, &mesh) in meshes.iter().enumerate() {
-        let slip = solved(&params(ModelKind::Slip { l0 }, 2e4, 0.0, 2.2e-4, mesh), &st, None);
+        let slip = solved(
+            &params(ModelKind::Slip { l0 }, 2e4, 0.0, 2.2e-4, mesh),
+            &st,
+            None,
+        );
         let ap = params(ModelKind::Adsm, 2e4, 0.0, 0.0, mesh);
         let tr = Transcription::new(&ap);
         let l = &tr.layout;
@@ -390,7 +445,9 @@ fn adsm_with_an_idle_actuator_is_the_slip() {
             let a = solved(&ap, &st, Some(&as_solution(&slip, &ap, &tr, &x)));
             let dv = max_diff(&a.vgrf_101, &slip.vgrf_101);
             let act = a.actuator_length.iter().map(|v| v[0]);
-            let (amin, amax) = act.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            let (amin, amax) = act.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
             eprintln!(
                 "   ADSM alpha = 0 from it: J_w {:.4e} J, vGRF {dv:.3e} BW, T_DS {:+.3e} s, actuator \
                  length {amin:.5} … {amax:.5} m",
@@ -417,18 +474,31 @@ fn adsm_with_an_idle_actuator_is_the_slip() {
         .collect();
     eprintln!("orders: mapping (s defect, midpoint power, J_w) {map_orders:.2?}; ADSM optimum (J_w, vGRF, T_DS) {opt_orders:.2?}");
     for o in &map_orders {
-        assert!(o[0] > 2.5 && o[1] > 1.7 && o[2] > 1.7, "mapping orders {o:?}");
+        assert!(
+            o[0] > 2.5 && o[1] > 1.7 && o[2] > 1.7,
+            "mapping orders {o:?}"
+        );
     }
     for o in &opt_orders {
-        assert!(o[0] > 1.7 && o[1] > 0.8 && o[2] > 0.8, "optimum orders {o:?}");
+        assert!(
+            o[0] > 1.7 && o[1] > 0.8 && o[2] > 0.8,
+            "optimum orders {o:?}"
+        );
     }
     // the idle actuator: within 3 mm of L₀ over the whole stance at (40, 80)
     assert!(opt_rows[2][3] > l0 - 3e-3 && opt_rows[2][4] <= l0 + 1e-9);
     let mut csv = String::from("n_ds,n_ss,map_s_defect,map_midpoint_power,map_j_w,adsm_j_w,adsm_vgrf_err_bw,adsm_tds_err_s\n");
     for (i, m) in meshes.iter().enumerate() {
         let r = map_rows[i];
-        let (a, b, c) = opt_rows.get(i).map_or((f64::NAN, f64::NAN, f64::NAN), |o| (o[0], o[1], o[2]));
-        writeln!(csv, "{},{},{:.6e},{:.6e},{:.6e},{a:.6e},{b:.6e},{c:.6e}", m.0, m.1, r[0], r[1], r[2]).unwrap();
+        let (a, b, c) = opt_rows
+            .get(i)
+            .map_or((f64::NAN, f64::NAN, f64::NAN), |o| (o[0], o[1], o[2]));
+        writeln!(
+            csv,
+            "{},{},{:.6e},{:.6e},{:.6e},{a:.6e},{b:.6e},{c:.6e}",
+            m.0, m.1, r[0], r[1], r[2]
+        )
+        .unwrap();
     }
     figure("limits_slip.csv", &csv);
     figure("limits_slip_vgrf.csv", &curves);

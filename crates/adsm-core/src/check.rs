@@ -214,7 +214,11 @@ fn rigid_forces(sol: &Solution, j: usize) -> [f64; 2] {
             let l1 = (z[0] * z[0] + z[1] * z[1]).sqrt();
             let dx = z[0] + p.step_length;
             let l2 = (dx * dx + z[1] * z[1]).sqrt();
-            let f2 = if j <= p.mesh.n_ds { p.k * (l0 - l2) } else { 0.0 };
+            let f2 = if j <= p.mesh.n_ds {
+                p.k * (l0 - l2)
+            } else {
+                0.0
+            };
             [p.k * (l0 - l1), f2]
         }
         _ => sol.leg_forces[j],
@@ -280,7 +284,11 @@ fn recheck_rigid(sol: &Solution) -> CheckReport {
             note(v.abs() / 0.1, format!("periodicity {q}"));
         }
     }
-    let (f0, fn_, ft) = (rigid_forces(sol, 0), rigid_forces(sol, n), rigid_forces(sol, n_ds));
+    let (f0, fn_, ft) = (
+        rigid_forces(sol, 0),
+        rigid_forces(sol, n),
+        rigid_forces(sol, n_ds),
+    );
     match slip {
         Some(l0) => {
             note((len(&z0, 0.0) - l0).abs() / 0.1, "L1(0) = L0".into());
@@ -290,7 +298,10 @@ fn recheck_rigid(sol: &Solution) -> CheckReport {
             );
         }
         None => {
-            note((fn_[0] - f0[1]).abs() / bw, "periodicity F1(T) = F2(0)".into());
+            note(
+                (fn_[0] - f0[1]).abs() / bw,
+                "periodicity F1(T) = F2(0)".into(),
+            );
             note(f0[0].abs() / bw, "F1(0) = 0".into());
             note(ft[1].abs() / bw, "F2(T_DS) = 0".into());
         }
@@ -299,7 +310,10 @@ fn recheck_rigid(sol: &Solution) -> CheckReport {
     for j in 0..=n {
         let z = com(j);
         let f = rigid_forces(sol, j);
-        note((len(&z, 0.0) - p.l_max) / 0.1, format!("leg 1 length at node {j}"));
+        note(
+            (len(&z, 0.0) - p.l_max) / 0.1,
+            format!("leg 1 length at node {j}"),
+        );
         note(-f[0] / bw, format!("F1 >= 0 at node {j}"));
         if j <= n_ds {
             note(
