@@ -63,6 +63,30 @@ pub const R_LOSS: f64 = 1e-3;
 /// Relative eigenvalue of GᵀG below which a direction counts as undetermined.
 const EIG_FLOOR: f64 = 1e-12;
 
+/// (GᵀG)⁻¹ by its eigenvectors, over the determined directions (eigenvalues above
+/// [`EIG_FLOOR`] relative), and which parameters an undetermined direction involves
+/// (their entries are not meaningful).
+fn inverse_on_determined(gtg: &DMatrix<f64>) -> (DMatrix<f64>, Vec<bool>) {
+    let nf = gtg.nrows();
+    let eig = SymmetricEigen::new(gtg.clone());
+    let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
+    let mut cov = DMatrix::<f64>::zeros(nf, nf);
+    let mut undetermined = vec![false; nf];
+    for (k, &lam) in eig.eigenvalues.iter().enumerate() {
+        let v = eig.eigenvectors.column(k);
+        if lam <= EIG_FLOOR * lmax || lam <= 0.0 {
+            for i in 0..nf {
+                if v[i].abs() > 1e-3 {
+                    undetermined[i] = true;
+                }
+            }
+            continue;
+        }
+        cov += v * v.transpose() / lam;
+    }
+    (cov, undetermined)
+}
+
 /// The linearized uncertainty of the fitted solution whose 101-point vGRF is
 /// `model_101` and whose sensitivities are `sens`; None where the sensitivities have
 /// no values.
@@ -105,23 +129,7 @@ pub fn linearized_uncertainty(
         g.set_column(col, &du);
     }
     let gtg = g.transpose() * &g;
-    let eig = SymmetricEigen::new(gtg.clone());
-    let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
-    // (GᵀG)⁻¹ by its eigenvectors; an undetermined direction makes its parameters' entries infinite
-    let mut cov = DMatrix::<f64>::zeros(nf, nf);
-    let mut undetermined = vec![false; nf];
-    for (k, &lam) in eig.eigenvalues.iter().enumerate() {
-        let v = eig.eigenvectors.column(k);
-        if lam <= EIG_FLOOR * lmax || lam <= 0.0 {
-            for i in 0..nf {
-                if v[i].abs() > 1e-3 {
-                    undetermined[i] = true;
-                }
-            }
-            continue;
-        }
-        cov += v * v.transpose() / lam;
-    }
+    let (cov, undetermined) = inverse_on_determined(&gtg);
     let params = fit
         .iter()
         .enumerate()
