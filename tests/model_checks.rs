@@ -29,7 +29,11 @@ const KV: ModelKind = ModelKind::KelvinVoigt {
 const KV_FREE: ModelKind = ModelKind::KelvinVoigt {
     contact_rate_free: true,
 };
-const SLIP: ModelKind = ModelKind::Slip { l0: 1.21 };
+const SLIP: ModelKind = ModelKind::Slip {
+    l0: 1.21,
+    free_k: false,
+    free_l0: false,
+};
 
 /// The generic models at small meshes, with alpha > 0 so that J_f enters (one at
 /// alpha = 1, where there are no power slacks).
@@ -722,7 +726,7 @@ fn slip_gait_converges_to_the_exact_periodic_orbit() {
     let meshes = [(10, 20), (20, 40), (40, 80), (80, 160)];
     let gaits: Vec<Solution> = meshes.iter().map(|&m| slip_gait(m)).collect();
     let p = &gaits[0].params;
-    let ModelKind::Slip { l0 } = p.model else {
+    let ModelKind::Slip { l0, .. } = p.model else {
         unreachable!()
     };
     let ode = SlipOde {

@@ -151,6 +151,7 @@ fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
     let mut spec = GridSpec::new(k, c, alpha, speed, step_length, a.solver.mesh())?;
     spec.warm = !a.chain.cold;
     spec.guard = a.chain.guard.into();
+    spec.model = a.solver.model.kind()?;
     let settings = a.solver.settings(false)?;
     let reference = a.reference.as_deref().map(load_spec).transpose()?;
     Ok(GridManifest::new(&spec, &settings, reference.as_ref()))

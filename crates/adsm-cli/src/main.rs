@@ -8,6 +8,7 @@
 mod fit_cmd;
 mod grid_cmd;
 mod grid_parquet;
+mod models_cmd;
 mod out;
 mod plot_cmd;
 mod problem;
@@ -57,6 +58,9 @@ enum Command {
     Grid(grid_cmd::GridArgs),
     /// Check that a sharded grid run is complete and write it as one Parquet file.
     Merge(grid_cmd::MergeArgs),
+    /// Solve (or fit) every model of the family at one speed, side by side against a
+    /// measured curve: models.csv and a figure.
+    Models(models_cmd::ModelsArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -134,6 +138,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot_cmd::run_plot_cmd(&args),
         Command::Grid(args) => grid_cmd::run_grid_cmd(&args),
         Command::Merge(args) => grid_cmd::run_merge_cmd(&args),
+        Command::Models(args) => models_cmd::run_models_cmd(&args),
     };
     match result {
         Ok(code) => out::status(code),
@@ -227,25 +232,84 @@ fn sensitivity_summary(s: &adsm_core::sensitivity::Sensitivities) -> String {
     o
 }
 
+/// A model of the family and its parameters, each one it reads.
+fn model_line(p: &adsm_core::Params) -> String {
+    use adsm_core::ModelKind;
+    let (uses_k, uses_c) = p.model.uses();
+    let mut o = format!(
+        "{}: speed {} m/s, step length {} m",
+        p.model.name(),
+        p.speed,
+        p.step_length
+    );
+    if uses_k {
+        o.push_str(&format!(", k {} N/m", p.k));
+    }
+    if uses_c {
+        o.push_str(&format!(", c {} N·s/m²", p.c));
+    }
+    match p.model {
+        ModelKind::KelvinVoigt { contact_rate_free } => o.push_str(if contact_rate_free {
+            ", contact rate free"
+        } else {
+            ", contact rate fixed"
+        }),
+        ModelKind::Slip {
+            l0,
+            free_k,
+            free_l0,
+        } => {
+            o.push_str(&format!(", l0 {l0} m"));
+            if free_k || free_l0 {
+                let free: Vec<&str> = [(free_k, "k"), (free_l0, "l0")]
+                    .iter()
+                    .filter(|f| f.0)
+                    .map(|f| f.1)
+                    .collect();
+                o.push_str(&format!(" (free: {})", free.join(", ")));
+            }
+        }
+        _ => {}
+    }
+    o.push_str(&format!(
+        ", alpha {}, mesh ({}, {})",
+        p.alpha, p.mesh.n_ds, p.mesh.n_ss
+    ));
+    o
+}
+
 /// The readable summary printed to stdout.
 fn summary(s: &Solution) -> String {
     let i = &s.info;
     let p = &s.params;
     let mut o = String::new();
     let mut line = |k: &str, v: String| o.push_str(&format!("{k:<12} {v}\n"));
-    line(
-        "problem",
-        format!(
-            "speed {} m/s, step length {} m, k {} N/m, c {} N·s/m², alpha {}, mesh ({}, {})",
-            p.speed, p.step_length, p.k, p.c, p.alpha, p.mesh.n_ds, p.mesh.n_ss
-        ),
-    );
+    if p.model.is_adsm() {
+        line(
+            "problem",
+            format!(
+                "speed {} m/s, step length {} m, k {} N/m, c {} N·s/m², alpha {}, mesh ({}, {})",
+                p.speed, p.step_length, p.k, p.c, p.alpha, p.mesh.n_ds, p.mesh.n_ss
+            ),
+        );
+    } else {
+        line("model", model_line(p));
+    }
     let verdict = if s.status.is_success() {
         ""
     } else {
         " (not converged)"
     };
     line("status", format!("{}{verdict}", s.status));
+    if s.status == adsm_core::Status::Infeasible {
+        line(
+            "smallest",
+            format!(
+                "violation reached {:.3e} scaled: no feasible point found",
+                i.smallest_violation
+            ),
+        );
+    }
     line(
         "solved by",
         match i.solved_by {

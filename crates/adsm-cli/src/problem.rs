@@ -10,6 +10,7 @@
 //! values of each sweep), a help text, whether the flag is required.
 
 use crate::sweep_cmd::MethodArg;
+use adsm_core::model::{ModelChoice, ModelKind, MODEL_NAMES};
 use adsm_core::{AdsmError, Globalization, Mesh, Params, ParamsBuilder, Settings};
 
 /// `--speed` of `solve` and `sweep` (m/s).
@@ -77,7 +78,55 @@ pub struct SolverArgs {
     /// only.
     #[arg(long, default_value = "1")]
     starts: Option<usize>,
+    #[command(flatten)]
+    pub(crate) model: ModelArgs,
 }
+
+/// The walking model and its own options (docs/formulation.md §8).
+#[derive(clap::Args, Debug, Default)]
+pub struct ModelArgs {
+    /// The walking model: the paper's ADSM (Hunt–Crossley leg in series with an
+    /// actuator), a Kelvin–Voigt leg, the rigid-leg minimal biped (no k, no c) or the
+    /// passive SLIP (no c).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(MODEL_NAMES))]
+    pub(crate) model: Option<String>,
+    /// kelvin-voigt: the spring's rate at heel strike, fixed at rest (default) or free
+    /// (a force jump at heel strike may be chosen).
+    #[arg(long, value_parser = ["fixed", "free"])]
+    pub(crate) contact_rate: Option<String>,
+    /// slip: the leg's rest length L0 (m; default l_max = 1.21).
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) l0: Option<f64>,
+    /// slip: parameters the optimizer chooses within bounds, `k`, `l0` or `k,l0`.
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) free: Vec<String>,
+}
+
+/// Whether `--flag` appears on the command line (a flag with a clap default cannot
+/// tell otherwise).
+fn given(flag: &str) -> bool {
+    let eq = format!("{flag}=");
+    std::env::args().any(|a| a == flag || a.starts_with(&eq))
+}
+
+impl ModelArgs {
+    /// The model, or an error naming a flag the model does not read (`--k` for the
+    /// minimal biped, `--c` for it and the SLIP, a model option of another model).
+    pub(crate) fn kind(&self) -> Result<ModelKind, AdsmError> {
+        ModelChoice {
+            name: self.model.clone(),
+            contact_rate: self.contact_rate.clone(),
+            l0: self.l0,
+            free: self.free.clone(),
+            k_given: given("--k"),
+            c_given: given("--c"),
+        }
+        .resolve(L_MAX_DEFAULT)
+    }
+}
+
+/// The default maximal leg length (m), the SLIP's default rest length.
+const L_MAX_DEFAULT: f64 = 1.21;
 
 /// `--globalization` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -128,22 +177,27 @@ impl ProblemArgs {
     /// The parameters, with `held` = (k, c, alpha) where a flag has no value (the
     /// subcommands with clap defaults always have one) and `step_length` where
     /// `--step-length` is not given (None: the builder fills in the paper's or refuses).
-    pub(crate) fn builder(&self, held: (f64, f64, f64), step_length: Option<f64>) -> ParamsBuilder {
+    pub(crate) fn builder(
+        &self,
+        held: (f64, f64, f64),
+        step_length: Option<f64>,
+    ) -> Result<ParamsBuilder, AdsmError> {
         let speed = self.speed.expect("--speed has a default or is required");
-        Params::builder()
+        Ok(Params::builder()
+            .model(self.solver.model.kind()?)
             .speed(speed)
             .step_length_opt(self.step_length.or(step_length))
             .k(self.k.unwrap_or(held.0))
             .c(self.c.unwrap_or(held.1))
             .alpha(self.alpha.unwrap_or(held.2))
-            .mesh(self.solver.n_ds, self.solver.n_ss)
+            .mesh(self.solver.n_ds, self.solver.n_ss))
     }
 
     /// The parameters of a subcommand whose k, c, alpha and speed have clap defaults
     /// or are required (`solve`, `fit`).
     pub(crate) fn params(&self) -> Result<Params, AdsmError> {
         let given = |v: Option<f64>| v.expect("the flag has a default");
-        self.builder((given(self.k), given(self.c), given(self.alpha)), None)
+        self.builder((given(self.k), given(self.c), given(self.alpha)), None)?
             .build()
     }
 }

@@ -252,8 +252,15 @@ fn sweep_spec(a: &SweepArgs, param: SweepParam) -> Result<SweepSpec, Failure> {
     }
     let speed = pr.speed.expect("--speed has a default");
     let base: Params = pr
-        .builder(table1_held(param), table1_step_length(speed))
+        .builder(table1_held(param), table1_step_length(speed))?
         .build()?;
+    let (uses_k, uses_c) = base.model.uses();
+    if (param == SweepParam::K && !uses_k) || (param == SweepParam::C && !uses_c) {
+        return Err(usage(format!(
+            "--param {param}: the {} model has no {param}",
+            base.model.name()
+        )));
+    }
     let values = match (&a.values, &a.range) {
         (Some(v), _) => parse_values(v)?,
         (None, Some(r)) => parse_range(r, a.log)?,
@@ -316,7 +323,9 @@ pub fn run_sweep_cmd(a: &SweepArgs) -> Result<u8, Failure> {
 pub fn run_bestfit_cmd(a: &BestfitArgs) -> Result<u8, Failure> {
     let settings = a.solver.settings(false)?;
     let mut jobs = Vec::new();
+    let model = a.solver.model.kind()?;
     for mut spec in SweepSpec::bestfit(a.solver.mesh())? {
+        spec.base.model = model;
         a.run.chain.apply(&mut spec, &a.solver);
         let v = spec.base.speed;
         let reference = match &a.reference_dir {

@@ -209,7 +209,7 @@ fn recheck_spring(sol: &Solution, law: SpringLaw) -> CheckReport {
 fn rigid_forces(sol: &Solution, j: usize) -> [f64; 2] {
     let p = &sol.params;
     match p.model {
-        ModelKind::Slip { l0 } => {
+        ModelKind::Slip { l0, .. } => {
             let z = sol.states[j];
             let l1 = (z[0] * z[0] + z[1] * z[1]).sqrt();
             let dx = z[0] + p.step_length;
@@ -232,7 +232,7 @@ fn recheck_rigid(sol: &Solution) -> CheckReport {
     let bw = m * g;
     let t_step = p.step_length / p.speed;
     let slip = match p.model {
-        ModelKind::Slip { l0 } => Some(l0),
+        ModelKind::Slip { l0, .. } => Some(l0),
         _ => None,
     };
     let mut worst = (0.0f64, String::from("none"));
@@ -496,7 +496,7 @@ pub fn mechanical_energy(sol: &Solution) -> Vec<f64> {
                     let s2 = sol.leg2_states[j][0];
                     e += 0.5 * k * s2 * s2;
                 }
-            } else if let ModelKind::Slip { l0 } = p.model {
+            } else if let ModelKind::Slip { l0, .. } = p.model {
                 let l1 = (z[0] * z[0] + z[1] * z[1]).sqrt();
                 e += 0.5 * k * (l0 - l1).powi(2);
                 if ds {
@@ -555,7 +555,7 @@ pub fn reintegrate(sol: &Solution, sub: usize) -> f64 {
                 }
                 v
             }
-            (None, ModelKind::Slip { l0 }) => {
+            (None, ModelKind::Slip { l0, .. }) => {
                 let spring = |foot: f64| {
                     let dx = q[0] - foot;
                     (k * (l0 - (dx * dx + q[1] * q[1]).sqrt()), foot)

@@ -29,6 +29,7 @@
 //! identical whichever way the grid is run.
 
 use crate::error::{AdsmError, Range};
+use crate::model::ModelKind;
 use crate::params::{paper_step_length, Mesh, Params};
 use crate::reference::{Reference, TEMPLATE_LABEL};
 use crate::sqp::{Settings, Status};
@@ -100,6 +101,10 @@ pub struct GridSpec {
     pub warm: bool,
     /// When a warm point is also solved cold ([`crate::sweep::Guard`]).
     pub guard: Guard,
+    /// The walking model of every point (manifests written before the model family
+    /// read as the ADSM).
+    #[serde(default)]
+    pub model: ModelKind,
 }
 
 fn count_error(field: &str, n: usize, range: Range) -> AdsmError {
@@ -158,6 +163,7 @@ impl GridSpec {
             mesh,
             warm: true,
             guard: Guard::Always,
+            model: ModelKind::Adsm,
         };
         spec.validate()?;
         Ok(spec)
@@ -225,6 +231,7 @@ impl GridSpec {
             .c(c)
             .alpha(alpha)
             .mesh(self.mesh.n_ds, self.mesh.n_ss)
+            .model(self.model)
             .build()
     }
 

@@ -165,7 +165,11 @@ pub fn run_models(
             t_stance: sol.t_stance,
             peak_vgrf: sol.peak_vgrf,
             n_peaks: sol.n_peaks,
-            heel_strike_vgrf: sol.vgrf.first().copied().unwrap_or(f64::NAN),
+            // exactly 0 where the leg lands at rest (rounding's ±1e-12 shown as 0)
+            heel_strike_vgrf: sol
+                .vgrf
+                .first()
+                .map_or(f64::NAN, |&v| if v.abs() < 1e-9 { 0.0 } else { v }),
             r: pearson_r(&sol.vgrf_101, &spec.reference),
             rmse: rmse(&sol.vgrf_101, &spec.reference),
             wall_s: t0.elapsed().as_secs_f64(),

@@ -96,8 +96,8 @@ pub struct ModelRows {
     pub periodic: Vec<(usize, f64)>,
     /// Whether leg-force rows are imposed.
     pub force_rows: bool,
-    /// Boundary rows: (id, leg, equality, scale), equalities first.
-    pub boundary: Vec<(usize, usize, bool, f64)>,
+    /// Boundary rows: (id, leg, equality, scale, a force (N) else a length (m)).
+    pub boundary: Vec<(usize, usize, bool, f64, bool)>,
 }
 
 impl ModelRows {
@@ -166,12 +166,18 @@ impl Element {
                 (vec![RowKind::LegForce { leg, node }], vec![sc.force], false)
             }
             Element::Boundary { id, leg } => {
-                let &(_, _, eq, s) = m
+                let &(_, _, equality, s, force) = m
                     .boundary
                     .iter()
                     .find(|b| b.0 == id)
                     .expect("a listed boundary row");
-                (vec![RowKind::Boundary { id, leg, equality: eq }], vec![s], eq)
+                let kind = RowKind::Boundary {
+                    id,
+                    leg,
+                    equality,
+                    force,
+                };
+                (vec![kind], vec![s], equality)
             }
         }
     }
@@ -220,7 +226,7 @@ pub fn element_list(l: &Layout, m: &ModelRows, sc: &Scales) -> Vec<Placed> {
             }
         }
     }
-    for &(id, leg, _, _) in m.boundary.iter().filter(|b| b.2) {
+    for &(id, leg, ..) in m.boundary.iter().filter(|b| b.2) {
         put(Element::Boundary { id, leg });
     }
     for (leg, nodes) in [(1, 0..=n), (2, 1..=l.n_ds)] {
@@ -235,7 +241,7 @@ pub fn element_list(l: &Layout, m: &ModelRows, sc: &Scales) -> Vec<Placed> {
             }
         }
     }
-    for &(id, leg, _, _) in m.boundary.iter().filter(|b| !b.2) {
+    for &(id, leg, ..) in m.boundary.iter().filter(|b| !b.2) {
         put(Element::Boundary { id, leg });
     }
     list

@@ -313,6 +313,8 @@ pub enum RowKind {
         leg: usize,
         /// `= 0` (else `≤ 0`).
         equality: bool,
+        /// A force (N), else a length (m).
+        force: bool,
     },
 }
 
@@ -342,7 +344,9 @@ impl RowKind {
             ),
             RowKind::LegLength { leg, node } => format!("leg {leg} length <= Lmax at node {node}"),
             RowKind::LegForce { leg, node } => format!("leg {leg} force >= 0 at node {node}"),
-            RowKind::Boundary { id, leg, equality } => format!(
+            RowKind::Boundary {
+                id, leg, equality, ..
+            } => format!(
                 "leg {leg} {} condition {id} ({})",
                 if leg == 1 { "touchdown" } else { "toe-off" },
                 if equality { "= 0" } else { "<= 0" }
@@ -358,7 +362,8 @@ impl RowKind {
             RowKind::Power { .. } => "W",
             RowKind::LegLength { .. } => "m",
             RowKind::LegForce { .. } => "N",
-            RowKind::Boundary { .. } => "model units (scaled by the row's scale)",
+            RowKind::Boundary { force: true, .. } => "N",
+            RowKind::Boundary { .. } => "m",
         }
     }
 }

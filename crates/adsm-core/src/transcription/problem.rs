@@ -295,7 +295,7 @@ impl Transcription {
                 .iter()
                 .map(|b| {
                     let leg = if b.at == Contact::Touchdown { 1 } else { 2 };
-                    (b.id, leg, b.equality, b.scale)
+                    (b.id, leg, b.equality, b.scale, b.unit == "N")
                 })
                 .collect(),
         }
