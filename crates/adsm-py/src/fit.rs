@@ -243,7 +243,7 @@ fn bad_name(py: Python<'_>, field: &str, message: String, allowed: &str) -> PyEr
     reference = None, *, speed = 1.25, fit = None, bounds = None, metric = "r",
     fit_starts = 3, iters_per_start = 40, k = 5e4, c = 2e4, alpha = 2.2e-4,
     step_length = None, n_ds = 20, n_ss = 40, max_iter = None, tol = None, method = "interior-point",
-    starts = None
+    starts = None, model = "adsm", contact_rate = None, l0 = None, free = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit(
@@ -265,7 +265,12 @@ pub fn fit(
     tol: Option<f64>,
     method: &str,
     starts: Option<i64>,
+    model: &str,
+    contact_rate: Option<String>,
+    l0: Option<f64>,
+    free: Option<Vec<String>>,
 ) -> PyResult<FitResult> {
+    let model = crate::model::model_kind(model, contact_rate, l0, free, false, false)?;
     if let Some(n) = starts {
         return Err(error::invalid_parameter(
             py,
@@ -287,6 +292,7 @@ pub fn fit(
         .alpha(alpha)
         .step_length_opt(step_length)
         .mesh(n_ds.get(), n_ss.get())
+        .model(model)
         .build()
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
     let names = fit.unwrap_or_else(|| vec!["k".into(), "c".into(), "alpha".into()]);

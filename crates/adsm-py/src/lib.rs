@@ -15,6 +15,7 @@ use pyo3::types::{PyDict, PyTuple, PyType};
 mod error;
 mod fit;
 mod grid;
+mod model;
 mod reference;
 mod sweep;
 
@@ -513,6 +514,15 @@ impl Count {
 ///     The NLP solver: the primal–dual interior point on the NLP (one Newton step
 ///     per iteration; where it fails, the SQP from the same start), or the SQP.
 ///     ``solution.info["solved_by"]`` says which solver's result it is.
+/// model : {"adsm", "kelvin-voigt", "minimal-biped", "slip"}, default "adsm"
+///     The walking model (docs/formulation.md §8). ``k`` (default 5e4) is refused for
+///     the minimal biped, ``c`` (default 2e4) for it and the SLIP.
+/// contact_rate : {"fixed", "free"}, optional
+///     kelvin-voigt only: the spring's rate at heel strike at rest (default) or free.
+/// l0 : float, optional
+///     slip only: the rest length (m, default 1.21).
+/// free : list of {"k", "l0"}, optional
+///     slip only: parameters the optimizer chooses within bounds.
 ///
 /// Returns
 /// -------
@@ -547,18 +557,18 @@ pub(crate) fn method_arg(method: &str) -> PyResult<adsm_core::Method> {
 
 #[pyfunction]
 #[pyo3(signature = (
-    speed = 1.25, k = 5e4, c = 2e4, alpha = 2.2e-4, step_length = None,
+    speed = 1.25, k = None, c = None, alpha = 2.2e-4, step_length = None,
     n_ds = 20, n_ss = 40, init = None, *, max_iter = None, tol = None,
     acceptable_tol = None, max_time = None, globalization = "filter", verbose = false,
     raise_on_failure = false, active_set_rounds = None, starts = 1, sensitivities = false,
-    method = "interior-point"
+    method = "interior-point", model = "adsm", contact_rate = None, l0 = None, free = None
 ))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
     speed: f64,
-    k: f64,
-    c: f64,
+    k: Option<f64>,
+    c: Option<f64>,
     alpha: f64,
     step_length: Option<f64>,
     n_ds: i64,
@@ -575,8 +585,13 @@ fn solve(
     starts: i64,
     sensitivities: bool,
     method: &str,
+    model: &str,
+    contact_rate: Option<String>,
+    l0: Option<f64>,
+    free: Option<Vec<String>>,
 ) -> PyResult<Py<Solution>> {
     let method = method_arg(method)?;
+    let model = model::model_kind(model, contact_rate, l0, free, k.is_some(), c.is_some())?;
     let globalization = match globalization {
         "filter" => adsm_core::Globalization::Filter,
         "merit" => adsm_core::Globalization::Merit,
@@ -589,9 +604,10 @@ fn solve(
     let (n_ds, n_ss) = (Count::new("n_ds", n_ds), Count::new("n_ss", n_ss));
     let params = Params::builder()
         .speed(speed)
-        .k(k)
-        .c(c)
+        .k(k.unwrap_or(5e4))
+        .c(c.unwrap_or(2e4))
         .alpha(alpha)
+        .model(model)
         .step_length_opt(step_length)
         .mesh(n_ds.get(), n_ss.get())
         .build()

@@ -423,7 +423,8 @@ pub(crate) fn run_settings(
     param = "k", values = None, reference = None, warm = true, threads = None,
     progress = false, speed = 1.25, step_length = None, k = None, c = None,
     alpha = None, n_ds = 20, n_ss = 40, max_iter = None, *, segments = 1, tol = None,
-    guard = "always", active_set_rounds = None, starts = 1, method = "interior-point"
+    guard = "always", active_set_rounds = None, starts = 1, method = "interior-point",
+    model = "adsm", contact_rate = None, l0 = None, free = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
@@ -448,6 +449,10 @@ pub fn sweep(
     active_set_rounds: Option<i64>,
     starts: i64,
     method: &str,
+    model: &str,
+    contact_rate: Option<String>,
+    l0: Option<f64>,
+    free: Option<Vec<String>>,
 ) -> PyResult<SweepResult> {
     let guard = match guard {
         "jumps" => adsm_core::sweep::Guard::Jumps,
@@ -477,6 +482,15 @@ pub fn sweep(
             "not given when it is the swept parameter",
         ));
     }
+    let (pk, pc) = (p == SweepParam::K, p == SweepParam::C);
+    let model = crate::model::model_kind(
+        model,
+        contact_rate,
+        l0,
+        free,
+        k.is_some() || pk,
+        c.is_some() || pc,
+    )?;
     let (hk, hc, ha) = table1_held(p);
     let (n_ds, n_ss) = (Count::new("n_ds", n_ds), Count::new("n_ss", n_ss));
     let step_length =
@@ -488,6 +502,7 @@ pub fn sweep(
         .c(c.unwrap_or(hc))
         .alpha(alpha.unwrap_or(ha))
         .mesh(n_ds.get(), n_ss.get())
+        .model(model)
         .build()
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
     let settings = run_settings(max_iter, tol, active_set_rounds, method)?;

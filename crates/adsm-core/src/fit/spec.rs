@@ -205,6 +205,17 @@ impl FitSpec {
                 Range::IntClosed(1, 3),
             ));
         }
+        let (uses_k, uses_c) = self.base.model.uses();
+        for p in &self.fit {
+            if (*p == FitParam::K && !uses_k) || (*p == FitParam::C && !uses_c) {
+                return Err(AdsmError::Model(format!(
+                    "fit {}: the {} model has no {}",
+                    p.name(),
+                    self.base.model.name(),
+                    p.name()
+                )));
+            }
+        }
         for (i, p) in self.fit.iter().enumerate() {
             if self.fit[..i].contains(p) {
                 return Err(inv(

@@ -151,8 +151,8 @@ class Solution:
 
 def solve(
     speed: float = 1.25,
-    k: float = 5e4,
-    c: float = 2e4,
+    k: Optional[float] = None,
+    c: Optional[float] = None,
     alpha: float = 2.2e-4,
     step_length: Optional[float] = None,
     n_ds: int = 20,
@@ -170,6 +170,10 @@ def solve(
     starts: int = 1,
     sensitivities: bool = False,
     method: Literal["sqp", "interior-point"] = "interior-point",
+    model: Literal["adsm", "kelvin-voigt", "minimal-biped", "slip"] = "adsm",
+    contact_rate: Optional[Literal["fixed", "free"]] = None,
+    l0: Optional[float] = None,
+    free: Optional[Sequence[str]] = None,
 ) -> Solution:
     """Solve one ADSM walking problem; releases the GIL while solving."""
 
@@ -232,6 +236,10 @@ def fit(
     tol: Optional[float] = None,
     method: Literal["sqp", "interior-point"] = "interior-point",
     starts: None = None,
+    model: Literal["adsm", "kelvin-voigt", "minimal-biped", "slip"] = "adsm",
+    contact_rate: Optional[Literal["fixed", "free"]] = None,
+    l0: Optional[float] = None,
+    free: Optional[Sequence[str]] = None,
 ) -> FitResult:
     """Fit k, c, alpha to a vGRF curve; releases the GIL while fitting."""
 
@@ -359,6 +367,10 @@ def sweep(
     active_set_rounds: Optional[int] = None,
     starts: int = 1,
     method: Literal["sqp", "interior-point"] = "interior-point",
+    model: Literal["adsm", "kelvin-voigt", "minimal-biped", "slip"] = "adsm",
+    contact_rate: Optional[Literal["fixed", "free"]] = None,
+    l0: Optional[float] = None,
+    free: Optional[Sequence[str]] = None,
 ) -> SweepResult:
     """Sweep k, c or alpha with continuation; releases the GIL while solving."""
 
