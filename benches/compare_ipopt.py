@@ -65,7 +65,7 @@ import numpy as np  # noqa: E402
 
 import adsm
 
-# ----- constants (params.rs defaults, SPEC §1) -----
+# ----- constants (params.rs defaults, docs/formulation.md §1) -----
 MASS, GRAV, LMAX = 69.7, 9.81, 1.21
 B_POS, B_NEG = 0.25, 1.20
 JF_EPS = 1.0
@@ -76,7 +76,7 @@ TIE_REL = 1e-6
 FEAS_TOL = 1e-6  # scaled constraint violation for a solution to count as feasible
 
 
-# ----- cases (SPEC §7; sweep.rs table1_values / FIG4_CASES) -----
+# ----- cases (docs/formulation.md §7; sweep.rs table1_values / FIG4_CASES) -----
 @dataclass
 class Case:
     name: str

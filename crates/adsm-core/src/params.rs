@@ -1,4 +1,4 @@
-//! Model and mesh parameters (SPEC §1, §5), validated when built.
+//! Model and mesh parameters (docs/formulation.md §1, §5), validated when built.
 
 use crate::error::{AdsmError, Range};
 use crate::model::ModelKind;

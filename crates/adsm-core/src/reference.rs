@@ -1,5 +1,5 @@
 //! Measured (or template) per-leg vertical GRF over stance, and the comparison of a
-//! model curve with it (SPEC §6): Pearson r and RMSE over 101 points of % stance.
+//! model curve with it (docs/formulation.md §6): Pearson r and RMSE over 101 points of % stance.
 //!
 //! A reference file is CSV: lines starting with `#` are comments, blank lines are
 //! skipped, the first other line is the header, which must name the columns

@@ -1,4 +1,4 @@
-//! Results a biomechanist compares with experiments (SPEC §6), recomputed from the
+//! Results a biomechanist compares with experiments (docs/formulation.md §6), recomputed from the
 //! optimized trajectory (never read off slack variables).
 
 use crate::error::AdsmError;

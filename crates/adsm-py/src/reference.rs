@@ -215,7 +215,7 @@ fn template(speed: f64) -> Reference {
     }
 }
 
-/// Pearson correlation of a solution's vGRF with a reference (SPEC §6).
+/// Pearson correlation of a solution's vGRF with a reference (docs/formulation.md §6).
 ///
 /// Compares ``solution.vgrf_101`` with ``reference.resampled_101()``: 101 points at
 /// 0, 1, ..., 100 % stance.

@@ -336,7 +336,7 @@ pub(crate) fn run_settings(
         .map_err(|e| error::to_py(rounds.fix(max_iter.fix(e))))
 }
 
-/// Sweep one parameter with continuation (the paper's Table 1 sweeps, SPEC §7).
+/// Sweep one parameter with continuation (the paper's Table 1 sweeps, docs/formulation.md §7).
 ///
 /// Each point is a full solve; with ``warm=True`` a point starts from the previous
 /// converged point and is re-solved cold when that fails or jumps (the core's

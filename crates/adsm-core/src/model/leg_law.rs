@@ -1,5 +1,5 @@
 //! The leg's force law: the force along the leg from the spring deflection s and its
-//! rate ṡ. Hunt–Crossley (SPEC §1) is the model's; another law is one more variant
+//! rate ṡ. Hunt–Crossley (docs/formulation.md §1) is the model's; another law is one more variant
 //! here, written once, generic over the scalar like the rest of the model.
 
 use super::scalar::{Param, ScalarOver};

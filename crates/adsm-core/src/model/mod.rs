@@ -1,4 +1,4 @@
-//! The ADSM model (SPEC §1), written once, generic over the scalar so that the same
+//! The ADSM model (docs/formulation.md §1), written once, generic over the scalar so that the same
 //! code gives values (`f64`) and exact first and second derivatives (num-dual). The
 //! leg's force law is [`LegLaw`] (`leg_law.rs`).
 
@@ -136,7 +136,7 @@ pub fn leg_state(leg: usize) -> (usize, usize) {
     }
 }
 
-/// Collocation-interpolant midpoint of an interval of length h (SPEC §4): for
+/// Collocation-interpolant midpoint of an interval of length h (docs/formulation.md §4): for
 /// positions and velocities `(z_j + z_{j+1})/2 + h/8·(ż_j − ż_{j+1})`.
 pub fn hermite_mid<D: Scalar>(a: D, b: D, da: D, db: D, h: D) -> D {
     (a + b) * 0.5 + h * (da - db) * 0.125

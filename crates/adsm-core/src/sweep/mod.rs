@@ -1,4 +1,4 @@
-//! Parameter sweeps (SPEC §7, the paper's Table 1) with continuation, run as
+//! Parameter sweeps (docs/formulation.md §7, the paper's Table 1) with continuation, run as
 //! independent deterministic chains in parallel, and their output files.
 //!
 //! # Continuation policy

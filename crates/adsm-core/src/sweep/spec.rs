@@ -90,7 +90,7 @@ impl std::str::FromStr for SweepParam {
     }
 }
 
-/// The 20 values of a Table 1 sweep (SPEC §7).
+/// The 20 values of a Table 1 sweep (docs/formulation.md §7).
 pub fn table1_values(param: SweepParam) -> Vec<f64> {
     match param {
         SweepParam::K => (1..=20).map(|i| 5e3 * i as f64).collect(),
@@ -131,7 +131,7 @@ pub fn table1_base(param: SweepParam, mesh: Mesh) -> Result<Params, AdsmError> {
         .build()
 }
 
-/// The paper's best fits (Fig. 4, SPEC §7): (speed m/s, k, c, alpha, the paper's r).
+/// The paper's best fits (Fig. 4, docs/formulation.md §7): (speed m/s, k, c, alpha, the paper's r).
 pub const FIG4_CASES: [(f64, f64, f64, f64, f64); 3] = [
     (1.00, 4e4, 1e4, 2.2e-4, 0.983),
     (1.25, 5e4, 2e4, 2.2e-4, 0.982),

@@ -1,4 +1,4 @@
-//! Two-phase trapezoidal collocation of the ADSM optimal-control problem (SPEC §2–5).
+//! Two-phase trapezoidal collocation of the ADSM optimal-control problem (docs/formulation.md §2–5).
 //!
 //! # Variables (one vector, this order)
 //! - node states of the CoM and leg 1, `(x, y, ẋ, ẏ, s1, ṡ1)` at nodes `0..=N`,

@@ -23,7 +23,7 @@ pub const DEFAULT_TDS_FRACTION: f64 = 0.2;
 /// controls' scale. T_DS at its 0.005 s bound is 1/20 of the default guess's ~0.1 s.
 pub const DS_CONTROL_FACTOR_MAX: f64 = 30.0;
 
-/// Regularization of J_f = sqrt(Σ w·D2² + ε) (N²/s³), SPEC §4.
+/// Regularization of J_f = sqrt(Σ w·D2² + ε) (N²/s³), docs/formulation.md §4.
 pub const JF_EPS: f64 = 1.0;
 
 /// The discretized problem: layout, scales, bounds and exact derivatives.
@@ -112,7 +112,7 @@ impl Transcription {
             lo[layout.z2(node, 0)] = -0.5 * p.l_max;
             hi[layout.z2(node, 0)] = 0.0;
         }
-        // Heel strike of leg 1 and toe-off of leg 2 at rest (SPEC §3).
+        // Heel strike of leg 1 and toe-off of leg 2 at rest (docs/formulation.md §3).
         for i in [
             layout.z1(0, 4),
             layout.z1(0, 5),
