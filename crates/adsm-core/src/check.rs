@@ -77,6 +77,40 @@ pub fn recheck(sol: &Solution) -> CheckReport {
     }
 }
 
+/// The contact conditions of a spring-damper model at touchdown (`z0`, node 0) and
+/// toe-off (`zt`, node N_DS), each noted with its scaled violation; `sc` = (σ_s, σ_ṡ,
+/// M·g).
+fn spring_contacts(
+    law: SpringLaw,
+    z0: &[f64; 8],
+    zt: &[f64; 8],
+    force: &dyn Fn(f64, f64) -> f64,
+    sc: (f64, f64, f64),
+    note: &mut dyn FnMut(f64, String),
+) {
+    let (s_sc, sd_sc, mg) = sc;
+    match law {
+        // contact and lift-off at rest
+        SpringLaw::HuntCrossley => {
+            note(z0[4].abs() / s_sc, "s1(0) = 0".into());
+            note(z0[5].abs() / sd_sc, "s1dot(0) = 0".into());
+            note(zt[6].abs() / s_sc, "s2(T_DS) = 0".into());
+            note(zt[7].abs() / sd_sc, "s2dot(T_DS) = 0".into());
+        }
+        // touchdown at rest (the rate free in the variant, pushing), lift-off where
+        // the trailing leg's force has vanished
+        SpringLaw::KelvinVoigt { contact_rate_free } => {
+            note(z0[4].abs() / s_sc, "s1(0) = 0".into());
+            if contact_rate_free {
+                note(-force(z0[4], z0[5]) / mg, "F1(0) >= 0".into());
+            } else {
+                note(z0[5].abs() / sd_sc, "s1dot(0) = 0".into());
+            }
+            note(force(zt[6], zt[7]).abs() / mg, "F2(T_DS) = 0".into());
+        }
+    }
+}
+
 /// [`recheck`] of a model with spring-damper legs (adsm, kelvin-voigt).
 fn recheck_spring(sol: &Solution, law: SpringLaw) -> CheckReport {
     let p = &sol.params;
@@ -155,26 +189,7 @@ fn recheck_spring(sol: &Solution, law: SpringLaw) -> CheckReport {
         note(v.abs() / sc[q], format!("periodicity {q}"));
     }
     let zt = full(n_ds);
-    match law {
-        // contact and lift-off at rest
-        SpringLaw::HuntCrossley => {
-            note(z0[4].abs() / s_sc, "s1(0) = 0".into());
-            note(z0[5].abs() / sd_sc, "s1dot(0) = 0".into());
-            note(zt[6].abs() / s_sc, "s2(T_DS) = 0".into());
-            note(zt[7].abs() / sd_sc, "s2dot(T_DS) = 0".into());
-        }
-        // touchdown at rest (the rate free in the variant, pushing), lift-off where
-        // the trailing leg's force has vanished
-        SpringLaw::KelvinVoigt { contact_rate_free } => {
-            note(z0[4].abs() / s_sc, "s1(0) = 0".into());
-            if contact_rate_free {
-                note(-force(z0[4], z0[5]) / (m * g), "F1(0) >= 0".into());
-            } else {
-                note(z0[5].abs() / sd_sc, "s1dot(0) = 0".into());
-            }
-            note(force(zt[6], zt[7]).abs() / (m * g), "F2(T_DS) = 0".into());
-        }
-    }
+    spring_contacts(law, &z0, &zt, &force, (s_sc, sd_sc, m * g), &mut note);
     // path constraints
     for j in 0..=n {
         let z = full(j);

@@ -43,6 +43,7 @@ pub mod reference;
 #[cfg(test)]
 mod seams;
 pub mod sensitivity;
+pub mod sensitivity_report;
 pub mod signal;
 pub mod solution;
 pub mod solve;

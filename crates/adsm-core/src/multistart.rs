@@ -18,23 +18,9 @@ use crate::solution::Solution;
 use crate::solve::solve;
 use crate::sqp::Settings;
 use crate::starts::{StartFamily, StartKind};
-use crate::summary::Summary;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
-/// One distinct local optimum of a problem (see the module's doc for what counts as
-/// distinct). Its JSON has the summary's fields at the top level.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Optimum {
-    /// J, J_w, J_f, T_DS, T_stance, peak vGRF and peaks of its lowest-J solve.
-    #[serde(flatten)]
-    pub summary: Summary,
-    /// The start of its lowest-J solve (the first of equals; e.g. `default`,
-    /// `shaped(…)`, `neighbour`).
-    pub start: String,
-    /// How many of the tried starts reached it.
-    pub found: usize,
-}
+pub use crate::summary::Optimum;
 
 /// Relative J difference above which two optima are distinct.
 pub const DISTINCT_REL: f64 = 1e-6;
@@ -204,6 +190,7 @@ pub fn solve_starts(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::summary::Summary;
 
     fn optimum(j: f64, start: &str, found: usize) -> Optimum {
         Optimum {

@@ -95,10 +95,10 @@ pub struct Solution {
     /// Parametric sensitivities of the optimum ([`crate::sensitivity::sensitivities`]),
     /// where asked for; absent otherwise and in files written before they existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sensitivities: Option<crate::sensitivity::report::Sensitivities>,
+    pub sensitivities: Option<crate::sensitivity_report::Sensitivities>,
 }
 
-pub use crate::multistart::Optimum;
+pub use crate::summary::Optimum;
 
 fn unit_factor() -> f64 {
     1.0

@@ -169,3 +169,18 @@ mod tests {
         assert_eq!(s.get("r"), None);
     }
 }
+
+/// One distinct local optimum of a problem (see [`crate::multistart`] for what counts
+/// as distinct). Its JSON has the summary's fields at the top level.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Optimum {
+    /// J, J_w, J_f, T_DS, T_stance, peak vGRF and peaks of its lowest-J solve.
+    #[serde(flatten)]
+    pub summary: Summary,
+    /// The start of its lowest-J solve (the first of equals; e.g. `default`,
+    /// `shaped(…)`, `neighbour`).
+    pub start: String,
+    /// How many of the tried starts reached it.
+    pub found: usize,
+}
+

@@ -15,15 +15,14 @@
 //! until a point makes progress again.
 
 use super::iterate::{Point, Step};
-use super::state::{Measures, State};
 use super::Ipm;
-use crate::nlp::{ConstraintEval, Filter};
+use crate::nlp::ConstraintEval;
 
 /// The barrier problem counts as solved at error κ_ε·μ (fixed mode).
-const KAPPA_EPS: f64 = 10.0;
+pub(super) const KAPPA_EPS: f64 = 10.0;
 /// μ ← min(κ_μ·μ, μ^θ_μ) (fixed mode).
-const KAPPA_MU: f64 = 0.2;
-const THETA_MU: f64 = 1.5;
+pub(super) const KAPPA_MU: f64 = 0.2;
+pub(super) const THETA_MU: f64 = 1.5;
 /// In the fixed mode μ is also lowered after this many iterations at one μ, where the
 /// constraints hold to [`MU_STALL_FEAS`]: along J_f's flat direction (its norm is linear along the
 /// residual) the barrier problem's Newton steps grow like 1/δ_w and it is solved
@@ -31,8 +30,8 @@ const THETA_MU: f64 = 1.5;
 /// μ = 0.1; 50 with this rule; measured with the monotone rule alone, before the
 /// adaptive one). Cost-model set then: 1445 iterations without the rule, 1061 after
 /// 15 iterations, 897 after 30.
-const MU_STALL_ITER: usize = 30;
-const MU_STALL_FEAS: f64 = 1e-3;
+pub(super) const MU_STALL_ITER: usize = 30;
+pub(super) const MU_STALL_FEAS: f64 = 1e-3;
 
 /// μ ≤ this times the first mean complementarity (IPOPT's `mu_max_fact`).
 const MU_MAX_FACT: f64 = 1e3;
@@ -208,41 +207,6 @@ impl BarrierUpdate {
     }
 }
 
-impl Ipm<'_> {
-    /// The barrier parameter's rule at the measured iterate: the mode (free or
-    /// fixed), and in the fixed mode μ lowered while the barrier problem is solved;
-    /// each new μ starts a new filter.
-    pub(super) fn update_mu(&self, s: &mut State, at: &Measures) -> Rule {
-        let (p, ev, grad_l) = (&s.p, &s.ev, &at.grad_l);
-        let f = self.nlp.objective_uncounted(&p.x);
-        let error = self.barrier_error(p, grad_l, ev, 0.0);
-        let avg = self.avg_compl(p);
-        let quality = Quality::new(self, p, grad_l, ev);
-        let pd = quality.pd_error(self, p);
-        if let Some(m) = s.bu.update_mode(f, self.theta(&ev.c, &p.s), error, avg, pd) {
-            (s.mu, s.mu_since) = (m, s.iter);
-            s.filter = Filter::new(self.theta(&ev.c, &p.s));
-        }
-        let fixed = s.bu.mode == Mode::Fixed;
-        let mu_min = s.bu.mu_min;
-        while fixed
-            && s.mu > mu_min
-            && (self.barrier_error(p, grad_l, ev, s.mu) <= KAPPA_EPS * s.mu
-                || (s.iter - s.mu_since >= MU_STALL_ITER && s.kkt.feas < MU_STALL_FEAS))
-        {
-            s.mu = mu_min.max((KAPPA_MU * s.mu).min(s.mu.powf(THETA_MU)));
-            s.filter = Filter::new(self.theta(&ev.c, &p.s));
-            s.mu_since = s.iter;
-        }
-        Rule {
-            f,
-            error,
-            avg,
-            quality,
-            fixed,
-        }
-    }
-}
 
 /// The squared complementarity products at `p`, or at `p` moved by `d` with the step
 /// lengths (α_p, α_d).

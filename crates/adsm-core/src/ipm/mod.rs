@@ -22,6 +22,7 @@
 //! `iterate.rs` holds the iterate's own measures, `newton.rs` the Newton system.
 
 mod barrier_update;
+mod mu_rule;
 mod direction;
 mod iterate;
 mod iteration;

@@ -24,7 +24,6 @@ pub use walking::{
     Role, Theta, WalkingModel, MAX_ELEMENT,
 };
 
-use crate::params::Params;
 
 /// Physical constants of one problem, copied out of [`Params`] for the hot loops.
 /// `P` is the type of the parameters a sensitivity differentiates by (the force law's
@@ -44,14 +43,15 @@ pub struct Model<P = f64> {
 }
 
 impl Model {
-    /// Constants of `p`.
-    pub fn new(p: &Params) -> Model {
+    /// The paper's model's constants: body mass (kg), gravity (m/s²), the
+    /// Hunt–Crossley law's k and c, the step length and L_max (m).
+    pub fn new(mass: f64, gravity: f64, k: f64, c: f64, step_length: f64, l_max: f64) -> Model {
         Model {
-            mass: p.mass,
-            gravity: p.gravity,
-            law: LegLaw::HuntCrossley { k: p.k, c: p.c },
-            step_length: p.step_length,
-            l_max: p.l_max,
+            mass,
+            gravity,
+            law: LegLaw::HuntCrossley { k, c },
+            step_length,
+            l_max,
         }
     }
 }

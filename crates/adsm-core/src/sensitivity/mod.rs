@@ -9,10 +9,9 @@
 //! ([`Transcription::parameter_derivatives`]). dJ*/dp is the envelope theorem's ∂L/∂p;
 //! the chain rule ∂J/∂p + ∇J·dx*/dp is reported beside it as a check of the linear
 //! solve. Design and measurements: `docs/fit.md`, section Sensitivities. The report
-//! types are `report.rs`'s (a [`Solution`] stores them).
+//! types are `crate::sensitivity_report`'s (a [`Solution`] stores them).
 
 mod kkt;
-pub(crate) mod report;
 mod stance;
 
 use crate::error::AdsmError;
@@ -26,7 +25,9 @@ use nalgebra::DMatrix;
 use num_dual::Dual64;
 
 pub use kkt::{BOUND_NEAR, MULT_ACTIVE, SINGULAR_PIVOT_RATIO};
-pub use report::{ParamSensitivity, Sensitivities, SensitivityStatus, SENSITIVITY_PARAMS};
+pub use crate::sensitivity_report::{
+    ParamSensitivity, Sensitivities, SensitivityStatus, SENSITIVITY_PARAMS,
+};
 
 /// A weakly active constraint moving by more than this (scaled units per relative
 /// change of a parameter) makes the sensitivities [`SensitivityStatus::Degenerate`].

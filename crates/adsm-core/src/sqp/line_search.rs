@@ -3,8 +3,7 @@
 
 use super::acceptance::Acceptance;
 use super::solver::Sqp;
-use super::state::{Evaluation, Iterate};
-use super::step::note_qp;
+use super::state::{note_qp, Evaluation, Iterate};
 use crate::nlp::{ConstraintEval, Kkt};
 use crate::qp::{QpData, QpResult, Subproblem};
 use std::time::Instant;

@@ -148,3 +148,13 @@ impl Sqp<'_> {
         }
     }
 }
+
+/// Count one subproblem solve.
+pub(super) fn note_qp(info: &mut crate::nlp::SolveInfo, qp: &crate::qp::QpResult) {
+    info.qp_solves += 1;
+    info.qp_iterations += qp.iterations as u64;
+    info.active_set_solves += qp.on_active_set as usize;
+    info.kkt_factorizations += qp.kkt_factorizations as u64;
+    info.times.active_set += qp.active_set_time;
+}
+

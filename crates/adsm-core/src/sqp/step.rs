@@ -5,9 +5,9 @@
 use super::line_search::Trial;
 use super::model::QuadModel;
 use super::solver::Sqp;
-use super::state::{Evaluation, Iterate, QpKind, Subproblems, Workspace};
+use super::state::{note_qp, Evaluation, Iterate, QpKind, Subproblems, Workspace};
 use crate::convexify::Model as HessModel;
-use crate::nlp::{SolveInfo, Status, Stop};
+use crate::nlp::{Status, Stop};
 use crate::qp::{ConeData, QpData, QpResult, Subproblem};
 use std::time::Instant;
 
@@ -242,15 +242,6 @@ impl Sqp<'_> {
         }
         None
     }
-}
-
-/// Count one subproblem solve.
-pub(super) fn note_qp(info: &mut SolveInfo, qp: &QpResult) {
-    info.qp_solves += 1;
-    info.qp_iterations += qp.iterations as u64;
-    info.active_set_solves += qp.on_active_set as usize;
-    info.kkt_factorizations += qp.kkt_factorizations as u64;
-    info.times.active_set += qp.active_set_time;
 }
 
 /// Raise the merit penalty ν above the largest multiplier.

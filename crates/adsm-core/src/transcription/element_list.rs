@@ -197,7 +197,7 @@ pub fn element_list(l: &Layout, m: &ModelRows, sc: &Scales) -> Vec<Placed> {
         let vars = if m.fast {
             element.vars(l)
         } else {
-            super::generic::vars(l, &element)
+            generic_vars(l, &element)
         };
         let (kinds, scales, equality) = element.rows(l, m, sc);
         let n_rows = kinds.len();
@@ -246,6 +246,99 @@ pub fn element_list(l: &Layout, m: &ModelRows, sc: &Scales) -> Vec<Placed> {
     }
     list
 }
+
+/// The generic path's variable lists of an element ("node state" is the CoM's
+/// (x, y, ẋ, ẏ) followed by leg 1's variables, then leg 2's where it is on the
+/// ground): defects: both nodes' states, the legs' controls, T_DS; periodicity: node
+/// 0's CoM and leg 2's variables, node N's CoM and leg 1's; power at a node, leg
+/// force, boundary row: the CoM and that leg's variables; power at a midpoint: both
+/// nodes' states and T_DS; leg length: x, y; then the free parameters, then a power
+/// element's P⁺, P⁻.
+pub fn generic_vars(l: &Layout, e: &Element) -> Vec<usize> {
+    let mut v = own_vars(l, e);
+    let free = (0..l.n_free).map(|k| l.free(k));
+    if let Element::Power { leg, point } = *e {
+        let (pp, pm) = l.power_slacks(leg, point);
+        v.truncate(v.len() - 2);
+        v.extend(free);
+        v.extend([pp, pm]);
+    } else {
+        v.extend(free);
+    }
+    v
+}
+
+/// An element's own variables (without the free parameters).
+fn own_vars(l: &Layout, e: &Element) -> Vec<usize> {
+    let nl = l.leg_vars;
+    let node = |n: usize, legs: usize| -> Vec<usize> {
+        let mut v: Vec<usize> = (0..4 + nl).map(|k| l.z1(n, k)).collect();
+        if legs == 2 {
+            v.extend((0..nl).map(|k| l.z2(n, k)));
+        }
+        v
+    };
+    let leg_at = |leg: usize, n: usize| -> Vec<usize> {
+        let mut v: Vec<usize> = (0..4).map(|k| l.z1(n, k)).collect();
+        v.extend((0..nl).map(|k| l.leg_var(leg, n, k)));
+        v
+    };
+    let interval = |j: usize, legs: usize| -> Vec<usize> {
+        let mut v = node(j, legs);
+        v.extend(node(j + 1, legs));
+        v
+    };
+    match *e {
+        Element::DefectDs { interval: j } | Element::DefectSs { interval: j } => {
+            let legs = if j < l.n_ds { 2 } else { 1 };
+            let mut v = interval(j, legs);
+            for leg in 1..=legs {
+                v.extend((0..l.leg_controls).map(|k| l.control(leg, j, k)));
+            }
+            v.push(l.tds);
+            v
+        }
+        Element::Periodic => {
+            let mut v = leg_at(2, 0);
+            v.extend(leg_at(1, l.n()));
+            v
+        }
+        Element::Power { leg, point } => {
+            let mut v = if point % 2 == 0 {
+                leg_at(leg, point / 2)
+            } else {
+                let j = point / 2;
+                let mut v = interval(j, if j < l.n_ds { 2 } else { 1 });
+                v.push(l.tds);
+                v
+            };
+            let (pp, pm) = l.power_slacks(leg, point);
+            v.extend([pp, pm]);
+            v
+        }
+        Element::LegLength { node, .. } => vec![l.z1(node, 0), l.z1(node, 1)],
+        Element::LegForce { leg, node } => leg_at(leg, node),
+        Element::Boundary { leg, .. } => leg_at(leg, if leg == 1 { 0 } else { l.n_ds }),
+    }
+}
+
+/// The generic J_f residual `i`'s variables: samples i − 1, i, i + 1 and T_DS, with the
+/// leg of each sample.
+pub fn jf_vars(l: &Layout, i: usize) -> (Vec<usize>, [usize; 3]) {
+    let n = l.n();
+    let mut v = Vec::new();
+    let mut legs = [1; 3];
+    for (q, s) in [i - 1, i, i + 1].into_iter().enumerate() {
+        let (leg, node) = if s <= n { (1, s) } else { (2, s - n) };
+        legs[q] = leg;
+        v.extend((0..4).map(|k| l.z1(node, k)));
+        v.extend((0..l.leg_vars).map(|k| l.leg_var(leg, node, k)));
+    }
+    v.push(l.tds);
+    v.extend((0..l.n_free).map(|k| l.free(k)));
+    (v, legs)
+}
+
 
 #[cfg(test)]
 mod tests {

@@ -82,13 +82,14 @@ mod objective;
 mod parametric;
 mod problem;
 mod scaling;
+mod shape;
 #[cfg(test)]
 mod testing;
 
 pub use crate::linalg::Entries;
 pub use constraints::ConstraintEval;
 pub use element_list::{Element, ModelRows, Placed};
-pub use generic::{theta_of, Shape};
+pub use shape::{theta_of, Shape};
 pub(crate) use elements::Physics;
 pub use hessian::{clip_psd, clip_psd_dyn};
 pub use layout::{Layout, Phase, RowKind};

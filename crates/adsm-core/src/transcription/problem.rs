@@ -2,7 +2,7 @@
 //! double-support controls' scale factor.
 
 use super::element_list::{element_list, ModelRows, Placed};
-use super::generic::Shape;
+use super::shape::Shape;
 use crate::model::{Contact, Free, LegVar, ModelScales, Role, WalkingModel, FREE_K_RANGE};
 use std::sync::Arc;
 use super::layout::{Layout, Phase, RowKind};
@@ -66,6 +66,11 @@ pub struct Transcription {
     pub(super) ds_factor: f64,
 }
 
+/// The paper's model's constants of `p` (its fast path's).
+fn adsm_model(p: &Params) -> Model {
+    Model::new(p.mass, p.gravity, p.k, p.c, p.step_length, p.l_max)
+}
+
 impl Transcription {
     /// Transcribe the problem `p` (assumed validated) for its model.
     pub fn new(p: &Params) -> Transcription {
@@ -86,7 +91,7 @@ impl Transcription {
     fn new_fast(p: &Params, walking: Arc<dyn WalkingModel>) -> Transcription {
         let layout = Layout::new(p.mesh.n_ds, p.mesh.n_ss, p.alpha < 1.0);
         let scales = Scales::new(p);
-        let model = Model::new(p);
+        let model = adsm_model(p);
         let step_time = p.step_time();
         let nv = layout.n_var;
         let (n, n_ds) = (layout.n(), layout.n_ds);
@@ -237,7 +242,7 @@ impl Transcription {
         let rows = Self::generic_rows(w, &msc, &scales, &vars);
         let mut t = Transcription {
             params: p.clone(),
-            model: Model::new(p),
+            model: adsm_model(p),
             layout,
             scales,
             step_time,

@@ -1,4 +1,4 @@
-//! The sensitivities' report types: what [`super::sensitivities`] returns and a
+//! The sensitivities' report types: what [`crate::sensitivity::sensitivities`] returns and a
 //! [`Solution`](crate::solution::Solution) stores. They import nothing of the solution,
 //! so the solution's module depends on this one alone, not on the computation.
 
