@@ -372,11 +372,26 @@ fn files_written_before_the_summary_struct_read_and_write_the_same() {
         row.optima[0].summary.t_ds,
         v["sweeps"][0]["rows"][0]["optima"][0]["t_ds"]
     );
-    assert_eq!(
-        results_json(&sweeps, &settings),
-        text,
-        "results.json byte for byte"
-    );
+    // written again byte for byte, but for what files now record beside: the model
+    // of every problem's parameters (`"model": {"name": "adsm"}` after the mesh; read
+    // as the ADSM) and each solve's smallest violation (read as 0)
+    let written = results_json(&sweeps, &settings);
+    let written: String = written
+        .split_inclusive('\n')
+        .filter(|l| !l.trim_start().starts_with("\"smallest_violation\": "))
+        .collect();
+    let model = |indent: &str| {
+        format!(",\n{indent}\"model\": {{\n{indent}  \"name\": \"adsm\"\n{indent}}}")
+    };
+    let mut stripped = written.clone();
+    let mut n_models = 0;
+    for depth in 1..40 {
+        let m = model(&" ".repeat(2 * depth));
+        n_models += stripped.matches(&m).count();
+        stripped = stripped.replace(&m, "");
+    }
+    assert_eq!(stripped, text, "results.json byte for byte, but for the model");
+    assert!(n_models > 0 && n_models == written.matches("\"mesh\"").count());
     let csv = std::fs::read_to_string(format!("{dir}/summary-before-summary.csv")).unwrap();
     assert_eq!(summary_csv(&sweeps), csv, "summary.csv byte for byte");
 
