@@ -253,6 +253,33 @@ def hermite_mid(a, b, da, db, h):
     return (a + b) * 0.5 + h * (da - db) * 0.125
 
 
+def default_guess_samples(case, n_ds: int, n_ss: int) -> dict:
+    """guess.rs default_guess's node trajectory (physical, mesh (n_ds, n_ss)): z1 rows
+    (x, y, ẋ, ẏ, s1, ṡ1) at nodes 0..N, z2 rows (s2, ṡ2) at nodes 0..N_DS, the controls
+    s̈1 per interval and s̈2 per DS interval, and T_DS. ``case`` needs speed, step, k."""
+    t = case.step / case.speed
+    tds = TDS_FRACTION * t
+    v = case.speed
+    s_static = -MASS * GRAV / case.k
+    x_at = lambda tm: -0.5 * case.step + v * (tm - 0.5 * tds)  # noqa: E731
+    x0 = x_at(0.0)
+    y0 = (0.99 * LMAX) ** 2 - x0 * x0
+    y0 = math.sqrt(y0) if y0 > 0.0 else 0.5 * LMAX
+    w = math.pi / tds
+    s1 = lambda tm: 0.5 * s_static * (1.0 - math.cos(w * tm)) if tm < tds else s_static  # noqa: E731
+    sd1 = lambda tm: 0.5 * s_static * w * math.sin(w * tm) if tm < tds else 0.0  # noqa: E731
+    u1 = lambda tm: 0.5 * s_static * w * w * math.cos(w * tm) if tm < tds else 0.0  # noqa: E731
+    h_ds = tds / n_ds
+    h_ss = (t - tds) / n_ss
+    n = n_ds + n_ss
+    t_node = lambda nd: nd * h_ds if nd <= n_ds else tds + (nd - n_ds) * h_ss  # noqa: E731
+    t_mid = lambda j: 0.5 * (t_node(j) + t_node(j + 1))  # noqa: E731
+    z1 = [[x_at(t_node(nd)), y0, v, 0.0, s1(t_node(nd)), sd1(t_node(nd))] for nd in range(n + 1)]
+    z2 = [[s_static - s1(t_node(nd)), -sd1(t_node(nd))] for nd in range(n_ds + 1)]
+    return dict(z1=z1, z2=z2, u1=[u1(t_mid(j)) for j in range(n)],
+                u2=[-u1(t_mid(j)) for j in range(n_ds)], tds=tds, s_static=s_static)
+
+
 class Structure:
     """One NLP (mesh and slack structure) with parameters p = (k, c, alpha, speed, step)."""
 
@@ -406,36 +433,18 @@ class Structure:
     def default_guess(self, case: Case) -> np.ndarray:
         """guess.rs default_guess, physical."""
         lay = self.lay
-        t = case.step / case.speed
-        tds = TDS_FRACTION * t
-        v = case.speed
-        s_static = -MASS * GRAV / case.k
-        x_at = lambda tm: -0.5 * case.step + v * (tm - 0.5 * tds)  # noqa: E731
-        x0 = x_at(0.0)
-        y0 = (0.99 * LMAX) ** 2 - x0 * x0
-        y0 = math.sqrt(y0) if y0 > 0.0 else 0.5 * LMAX
-        w = math.pi / tds
-        s1 = lambda tm: 0.5 * s_static * (1.0 - math.cos(w * tm)) if tm < tds else s_static  # noqa: E731
-        sd1 = lambda tm: 0.5 * s_static * w * math.sin(w * tm) if tm < tds else 0.0  # noqa: E731
-        u1 = lambda tm: 0.5 * s_static * w * w * math.cos(w * tm) if tm < tds else 0.0  # noqa: E731
-        h_ds = tds / lay.n_ds
-        h_ss = (t - tds) / lay.n_ss
-        t_node = lambda nd: nd * h_ds if nd <= lay.n_ds else tds + (nd - lay.n_ds) * h_ss  # noqa: E731
-        t_mid = lambda j: 0.5 * (t_node(j) + t_node(j + 1))  # noqa: E731
+        g = default_guess_samples(case, lay.n_ds, lay.n_ss)
         x = np.zeros(lay.n_var)
         for nd in range(lay.n + 1):
-            tm = t_node(nd)
-            for q, val in enumerate([x_at(tm), y0, v, 0.0, s1(tm), sd1(tm)]):
+            for q, val in enumerate(g["z1"][nd]):
                 x[lay.z1(nd, q)] = val
         for nd in range(lay.n_ds + 1):
-            tm = t_node(nd)
-            x[lay.z2(nd, 0)] = s_static - s1(tm)
-            x[lay.z2(nd, 1)] = -sd1(tm)
+            x[lay.z2(nd, 0)], x[lay.z2(nd, 1)] = g["z2"][nd]
         for j in range(lay.n):
-            x[lay.u1(j)] = u1(t_mid(j))
+            x[lay.u1(j)] = g["u1"][j]
         for j in range(lay.n_ds):
-            x[lay.u2(j)] = -u1(t_mid(j))
-        x[lay.tds] = tds
+            x[lay.u2(j)] = g["u2"][j]
+        x[lay.tds] = g["tds"]
         return self.fill_slacks(x, case)
 
     def warm_guess(self, core_phys: np.ndarray, case: Case) -> np.ndarray:
@@ -464,6 +473,10 @@ class Structure:
         p = sol.params
         case = Case("", "", p["speed"], p["step_length"], p["k"], p["c"], p["alpha"])
         return self.fill_slacks(x, case)
+
+    def var_bounds(self, case: Case) -> Tuple[np.ndarray, np.ndarray]:
+        """Physical variable bounds of ``case`` (a subclass's NLP has its own)."""
+        return bounds(self.lay, case.step, case.speed)
 
     def evaluate(self, x_phys: np.ndarray, case: Case) -> Dict[str, float]:
         """Scaled max violation (rows and bounds), J from the slacks and from the trajectory."""
@@ -499,7 +512,7 @@ class Structure:
         multiplier warm start."""
         solver = self.solver(variant, opts if opts is not None else VARIANT_OPTS[variant])
         vs = self.scale_vec(case)
-        lo, hi = bounds(self.lay, case.step, case.speed)
+        lo, hi = self.var_bounds(case)
         kw = dict(x0=x0_phys / vs, p=self.pvec(case), lbx=lo / vs, ubx=hi / vs,
                   lbg=self.lbg, ubg=self.ubg)
         if lam is not None:
@@ -560,13 +573,18 @@ def warm_solver_variant(v: str) -> str:
     return mu if how == "primal" else v
 
 
+def ipopt_options(max_wall: float, extra: Optional[dict] = None) -> dict:
+    """Every IPOPT solve's options: MUMPS, exact Hessian, tol 1e-8, quiet, timed."""
+    return {"ipopt.tol": 1e-8, "ipopt.print_level": 0, "print_time": False,
+            "record_time": True, "ipopt.sb": "yes",
+            "ipopt.linear_solver": "mumps", "ipopt.max_wall_time": max_wall,
+            **(extra or {})}
+
+
 class Ipopt:
     def __init__(self, n_ds: int, n_ss: int, max_wall: float, extra: Optional[dict] = None):
         self.n_ds, self.n_ss = n_ds, n_ss
-        self.opts = {"ipopt.tol": 1e-8, "ipopt.print_level": 0, "print_time": False,
-                     "record_time": True, "ipopt.sb": "yes",
-                     "ipopt.linear_solver": "mumps", "ipopt.max_wall_time": max_wall,
-                     **(extra or {})}
+        self.opts = ipopt_options(max_wall, extra)
         self.structs: Dict[bool, Structure] = {}
 
     def get(self, alpha: float) -> Structure:
