@@ -773,7 +773,7 @@ class Nlps:
 
 # ----- adsm by the example -----
 def adsm_cli(binary: str, case: ModelCase, n_ds: int, n_ss: int, out: Optional[str],
-             repeat: int = 1, max_time: float = 300.0) -> dict:
+             repeat: int = 1, max_time: float = 300.0, init: Optional[str] = None) -> dict:
     m = model_of(case.model)
     model_arg = {"slip-free-k": "slip", "slip-free-k-l0": "slip"}.get(case.model, case.model)
     cmd = [binary, "--model", model_arg, "--alpha", repr(case.alpha), "--speed", repr(case.speed),
@@ -785,6 +785,10 @@ def adsm_cli(binary: str, case: ModelCase, n_ds: int, n_ss: int, out: Optional[s
         cmd += ["--c", repr(case.c)]
     if m.free:
         cmd += ["--free", ",".join(m.free)]
+    if isinstance(m, Slip) and case.l0 != LMAX:
+        cmd += ["--l0", repr(case.l0)]
+    if init:
+        cmd += ["--init", init]
     if out:
         cmd += ["--out", out]
     t0 = time.perf_counter()
@@ -802,6 +806,43 @@ def adsm_cli(binary: str, case: ModelCase, n_ds: int, n_ss: int, out: Optional[s
     return res
 
 
+def write_init(sol: dict, st: ModelNLP, x: np.ndarray, path: str) -> None:
+    """An adsm solution file whose trajectory is the point ``x`` (physical) of ``st``
+    (NodeTrajectory::from_vars's layout), without multipliers: adsm's warm start."""
+    lay = st.lay
+    d = json.loads(json.dumps(sol))
+    var = lambda leg, nd, q: float(x[lay.leg_var(leg, nd, q)]) if q < lay.nl else 0.0  # noqa: E731
+    ctl = lambda leg, j: float(x[lay.control(leg, j, 0)]) if lay.nc else 0.0  # noqa: E731
+    tr = d["trajectory"]
+    tr["z1"] = [[float(x[lay.z1(nd, q)]) for q in range(4)] + [var(1, nd, 0), var(1, nd, 1)]
+                for nd in range(lay.n + 1)]
+    tr["z2"] = [[var(2, nd, 0), var(2, nd, 1)] for nd in range(lay.n_ds + 1)]
+    tr["u1"] = [ctl(1, j) for j in range(lay.n)]
+    tr["u2"] = [ctl(2, j) for j in range(lay.n_ds)]
+    tr["t_ds"] = float(x[lay.tds])
+    d["multipliers"], d["bound_multipliers"] = [], []
+    with open(path, "w") as fh:
+        json.dump(d, fh)
+
+
+def adsm_from_point(args, st: ModelNLP, case: ModelCase, sol: dict, x: np.ndarray,
+                    tmpdir: str) -> Tuple[dict, dict, float]:
+    """adsm warm-started at the point ``x`` of ``st`` (a free parameter starting at its
+    value there): its solution, that solution evaluated in CasADi, and how far it moved
+    (max scaled change of the node variables, T_DS and the free parameters)."""
+    init = os.path.join(tmpdir, "init.json")
+    write_init(sol, st, x, init)
+    c2 = ModelCase(**{**case.__dict__})
+    for q, w in enumerate(st.model.free):
+        setattr(c2, w, float(x[st.lay.free(q)]))
+    out = os.path.join(tmpdir, "from_point.json")
+    a = adsm_cli(args.bin, c2, args.n_ds, args.n_ss, out, max_time=args.max_wall, init=init)
+    xa = st.from_adsm(a["sol"], c2)
+    n = st.lay.n_core
+    move = float(np.max(np.abs((xa - x)[:n] / st.scale_vec(c2)[:n])))
+    return a["sol"], st.evaluate(xa, c2), move
+
+
 def ok(r: dict) -> bool:
     return r["status"] in CONVERGED and r["ev"]["viol"] <= FEAS_TOL
 
@@ -810,6 +851,8 @@ def ok(r: dict) -> bool:
 def run_agreement(args, nlps: Nlps, tmpdir: str) -> List[dict]:
     rows = []
     for case in agreement_cases():
+        if args.only and args.only not in case.name:
+            continue
         st = nlps.get(case)
         out = os.path.join(tmpdir, "sol.json")
         a = adsm_cli(args.bin, case, args.n_ds, args.n_ss, out, max_time=args.max_wall)
@@ -859,6 +902,18 @@ def run_agreement(args, nlps: Nlps, tmpdir: str) -> List[dict]:
             if ad_ok:
                 row["rel_gap"] = rel_gap(sol["j"], b["ev"]["J"])  # (J_adsm − J_ipopt)/J_ipopt
                 row["agree"] = abs(row["rel_gap"]) <= AGREE_REL
+                if row["rel_gap"] > AGREE_REL:
+                    # IPOPT lower: is its point a KKT point of adsm's NLP too (adsm stays)?
+                    s2, ev2, move = adsm_from_point(args, st, case, sol, b["x"], tmpdir)
+                    row.update(status_adsm_from_ipopt=s2["status"],
+                               iter_adsm_from_ipopt=s2["info"]["iterations"],
+                               J_adsm_from_ipopt=s2["j"], move_adsm_from_ipopt=move,
+                               viol_adsm_from_ipopt_casadi=ev2["viol"],
+                               rel_gap_adsm_from_ipopt=rel_gap(s2["j"], b["ev"]["J"]))
+                    print(f"   adsm from IPOPT's optimum: {s2['status']} after "
+                          f"{s2['info']['iterations']} iterations, J {s2['j']:.10g} (rel "
+                          f"{row['rel_gap_adsm_from_ipopt']:+.2e} to IPOPT's), moved {move:.1e} "
+                          f"scaled, viol in CasADi {ev2['viol']:.1e}", flush=True)
         else:
             row.update(ipopt_best="none", status_ipopt="/".join(sorted({r["status"] for r in runs.values()})))
         print(f"== {case.name}: adsm {sol['status']} J {sol['j']:.10g} (viol in CasADi {ev_a['viol']:.1e}, "
@@ -870,7 +925,7 @@ def run_agreement(args, nlps: Nlps, tmpdir: str) -> List[dict]:
 
 # ----- part 2: speed -----
 def run_speed(args, nlps: Nlps) -> List[dict]:
-    cases = speed_cases()
+    cases = [c for c in speed_cases() if not args.only or args.only in c.name]
     for case in cases:
         st = nlps.get(case)
         for mu in MU:
@@ -971,6 +1026,7 @@ def main() -> int:
     ap.add_argument("--check", action="store_true", help="only check the generic builder (ADSM) "
                     "against compare_ipopt.py's ADSM NLP")
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--only", default=None, help="only the cases whose name contains this")
     ap.add_argument("--out", default=None, help="CSV of both parts")
     ap.add_argument("--n-ds", type=int, default=N_DS)
     ap.add_argument("--n-ss", type=int, default=N_SS)

@@ -5,7 +5,7 @@
 //!
 //! Run: `cargo run --release --example solve_model -- --model MODEL [--k K] [--c C]
 //! [--alpha A] [--speed V] [--step-length L] [--l0 L0] [--free k,l0] [--n-ds N]
-//! [--n-ss N] [--method interior-point|sqp] [--repeat R] [--out FILE.json]`
+//! [--n-ss N] [--method interior-point|sqp] [--repeat R] [--init FILE.json] [--out FILE.json]`
 //!
 //! MODEL is `adsm`, `kelvin-voigt` (contact rate fixed), `kelvin-voigt-free` (contact
 //! rate free), `minimal-biped` or `slip`. Options a model does not read are refused
@@ -13,18 +13,22 @@
 //! SLIP, `--free`/`--l0` for all but the SLIP). `--repeat R` solves the same problem
 //! R times in this process (default 1) and prints each solve's wall time: the first
 //! is the solve of a fresh process, the later ones reuse what the library keeps
-//! between solves. The JSON is the last solve's. The last line of the output,
+//! between solves. `--init` warm-starts every solve from a solution file of the same
+//! model (its trajectory; its multipliers where they fit the problem); a free
+//! parameter starts at the problem's value (`--k`, `--l0`), not the file's. The JSON
+//! is the last solve's. The last line of the output,
 //! `RESULT {...}`, is one JSON object for scripts.
 
 use adsm::model::ModelChoice;
-use adsm::{solve, Method, Params, Settings};
+use adsm::{solve, Method, Params, Settings, Solution};
 use std::time::Instant;
 
 fn usage() -> ! {
     eprintln!(
         "usage: solve_model --model adsm|kelvin-voigt|kelvin-voigt-free|minimal-biped|slip \
          [--k K] [--c C] [--alpha A] [--speed V] [--step-length L] [--l0 L0] [--free k,l0] \
-         [--n-ds N] [--n-ss N] [--method interior-point|sqp] [--repeat R] [--out FILE.json]"
+         [--n-ds N] [--n-ss N] [--method interior-point|sqp] [--repeat R] [--init FILE.json] \
+         [--out FILE.json]"
     );
     std::process::exit(64)
 }
@@ -46,9 +50,9 @@ fn main() {
             eprintln!("--{name} needs a value");
             usage()
         };
-        const KNOWN: [&str; 14] = [
+        const KNOWN: [&str; 15] = [
             "model", "k", "c", "alpha", "speed", "step-length", "l0", "free", "n-ds", "n-ss",
-            "method", "repeat", "out", "max-time",
+            "method", "repeat", "out", "max-time", "init",
         ];
         if !KNOWN.contains(&name) {
             eprintln!("unknown option --{name}");
@@ -135,12 +139,22 @@ fn main() {
         st.max_time = v;
     }
 
+    let init = opt.get("init").map(|path| {
+        let text = std::fs::read_to_string(path).unwrap_or_else(|e| {
+            eprintln!("{path}: {e}");
+            std::process::exit(1)
+        });
+        Solution::from_json(&text).unwrap_or_else(|e| {
+            eprintln!("{path}: {e}");
+            std::process::exit(1)
+        })
+    });
     let repeat = count("repeat", 1).max(1);
     let mut walls = Vec::with_capacity(repeat);
     let mut last = None;
     for _ in 0..repeat {
         let t0 = Instant::now();
-        let s = solve(&p, &st, None).unwrap_or_else(|e| {
+        let s = solve(&p, &st, init.as_ref()).unwrap_or_else(|e| {
             eprintln!("{e}");
             std::process::exit(1)
         });
