@@ -1017,7 +1017,31 @@ def run_check(args) -> int:
     print(f"generic builder (ADSM) against compare_ipopt.py's ADSM NLP: {mine.lay.n_var} variables, "
           f"{mine.n_g} rows; same guess, scales and bounds; largest relative difference of f and g at "
           f"random points {worst:.1e}")
-    return 0 if worst < 1e-12 else 1
+    bad = worst >= 1e-12
+    # every model: the scaled objective and the max scaled violation at the default
+    # guess against adsm's own (its SQP's first line, 9 significant digits)
+    if os.path.exists(args.bin):
+        import re
+        for case in [c for c in agreement_cases()]:
+            st = ModelNLP(model_of(case.model), args.n_ds, args.n_ss, case.alpha < 1.0, opts)
+            x0 = st.default_guess(case)
+            f = float(st.f_fn(x0 / st.scale_vec(case), st.pvec(case)))
+            viol = st.evaluate(x0, case)["viol"]
+            m = model_of(case.model)
+            cmd = [args.bin, "--model", "slip" if case.model.startswith("slip") else case.model,
+                   "--alpha", repr(case.alpha), "--method", "sqp", "--verbose", "1",
+                   "--n-ds", str(args.n_ds), "--n-ss", str(args.n_ss)]
+            cmd += ["--k", repr(case.k)] if m.uses_k else []
+            cmd += ["--c", repr(case.c)] if m.uses_c else []
+            cmd += ["--free", ",".join(m.free)] if m.free else []
+            cp = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            line = re.search(r"iter +0 +f (\S+) +feas (\S+)", cp.stderr)
+            fa, va = float(line.group(1)), float(line.group(2))
+            df, dv = abs(f - fa) / abs(fa), abs(viol - va) / max(va, 1e-300)
+            bad |= df > 1e-8 or dv > 1e-2
+            print(f"{case.name:46} default guess: f {f:.8e} (adsm {fa:.8e}, rel {df:.0e}), "
+                  f"max scaled violation {viol:.3e} (adsm {va:.2e})")
+    return 1 if bad else 0
 
 
 def main() -> int:

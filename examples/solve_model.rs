@@ -5,7 +5,7 @@
 //!
 //! Run: `cargo run --release --example solve_model -- --model MODEL [--k K] [--c C]
 //! [--alpha A] [--speed V] [--step-length L] [--l0 L0] [--free k,l0] [--n-ds N]
-//! [--n-ss N] [--method interior-point|sqp] [--repeat R] [--init FILE.json] [--out FILE.json]`
+//! [--n-ss N] [--method interior-point|sqp] [--repeat R] [--init FILE.json] [--out FILE.json] [--verbose 1]`
 //!
 //! MODEL is `adsm`, `kelvin-voigt` (contact rate fixed), `kelvin-voigt-free` (contact
 //! rate free), `minimal-biped` or `slip`. Options a model does not read are refused
@@ -28,7 +28,7 @@ fn usage() -> ! {
         "usage: solve_model --model adsm|kelvin-voigt|kelvin-voigt-free|minimal-biped|slip \
          [--k K] [--c C] [--alpha A] [--speed V] [--step-length L] [--l0 L0] [--free k,l0] \
          [--n-ds N] [--n-ss N] [--method interior-point|sqp] [--repeat R] [--init FILE.json] \
-         [--out FILE.json]"
+         [--out FILE.json] [--verbose 1]"
     );
     std::process::exit(64)
 }
@@ -50,9 +50,9 @@ fn main() {
             eprintln!("--{name} needs a value");
             usage()
         };
-        const KNOWN: [&str; 15] = [
+        const KNOWN: [&str; 16] = [
             "model", "k", "c", "alpha", "speed", "step-length", "l0", "free", "n-ds", "n-ss",
-            "method", "repeat", "out", "max-time", "init",
+            "method", "repeat", "out", "max-time", "init", "verbose",
         ];
         if !KNOWN.contains(&name) {
             eprintln!("unknown option --{name}");
@@ -138,6 +138,7 @@ fn main() {
     if let Some(v) = num("max-time") {
         st.max_time = v;
     }
+    st.verbose = num("verbose").is_some_and(|v| v != 0.0);
 
     let init = opt.get("init").map(|path| {
         let text = std::fs::read_to_string(path).unwrap_or_else(|e| {
