@@ -75,6 +75,7 @@ import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 
 WEIGHT = MASS * GRAV
+COM_NAMES = ("x", "y", "xdot", "ydot")
 FREE_K_RANGE = (1e3, 2e5)  # walking.rs FREE_K_RANGE
 PEAK_PROMINENCE = 0.02  # solution.rs
 AGREE_REL = 1e-6
@@ -451,7 +452,9 @@ class ModelNLP(ci.Structure):
                 mid[i] = hermite_mid(za[i], zb[i], fa[r], fb[r], h)
             return mid
 
-        g, rs = [], []
+        g, rs, names = [], [], []
+        var_name = lambda i: COM_NAMES[i] if i < 4 else \
+            f"{lv[(i - 4) % nl].name}{1 + (i - 4) // nl}"  # noqa: E731
         com_sc = [sc["pos"], sc["pos"], sc["vel"], sc["vel"]]
         # collocation defects
         for j in range(n):
@@ -462,6 +465,7 @@ class ModelNLP(ci.Structure):
             h = hj(j)
             for r, i in enumerate(positions(legs)):
                 g.append(zb[i] - za[i] - h * 0.5 * (fa[r] + fb[r]))
+                names.append(f"defect of {var_name(i)} on interval {j}")
             rs += com_sc + [lv[q].scale for _ in range(legs) for q in states]
         # periodicity
         a0 = [X[lay.z1(0, q)] for q in range(4)] + [X[lay.z2(0, q)] for q in range(nl)]
@@ -470,9 +474,11 @@ class ModelNLP(ci.Structure):
             if m.periodic_com[q]:
                 g.append(aN[q] - a0[q] - (step if q == 0 else 0.0))
                 rs.append(com_sc[q])
+                names.append(f"periodicity of {COM_NAMES[q]}")
         for q in range(nl):
             g.append(aN[4 + q] - a0[4 + q])
             rs.append(lv[q].scale)
+            names.append(f"periodicity of {lv[q].name}")
         # powers at nodes and midpoints
         powers = []
         if m.has_power:
@@ -491,26 +497,32 @@ class ModelNLP(ci.Structure):
             for leg, pt, pw in powers:
                 g.append(pw - X[lay.p(leg, pt, False)] + X[lay.p(leg, pt, True)])
                 rs.append(sc["power"])
+                names.append(f"power of leg {leg} at point {pt}")
         bnd = m.boundary_rows(msc_sym)
         contact_node = lambda leg: 0 if leg == 1 else n_ds  # noqa: E731
         for b in (b for b in bnd if b.equality):
             g.append(m.boundary(b.id, th, leg_at(b.leg, contact_node(b.leg))))
             rs.append(b.scale)
+            names.append(f"boundary row {b.id} of leg {b.leg}")
         self.n_eq = len(g)
         # inequalities: leg lengths, leg forces, the model's boundary inequalities
         for leg, nodes in [(1, range(n + 1)), (2, range(1, n_ds + 1))]:
             for nd in nodes:
                 g.append(leg_at(leg, nd).length() - LMAX)
                 rs.append(sc["pos"])
+                names.append(f"leg {leg} length at node {nd}")
         if m.force_row:
             for leg, nodes in [(1, range(1, n + 1)), (2, range(1, n_ds))]:
                 for nd in nodes:
                     g.append(-m.force(th, leg_at(leg, nd)))
                     rs.append(sc["force"])
+                    names.append(f"leg {leg} force at node {nd}")
         for b in (b for b in bnd if not b.equality):
             g.append(m.boundary(b.id, th, leg_at(b.leg, contact_node(b.leg))))
             rs.append(b.scale)
+            names.append(f"boundary row {b.id} of leg {b.leg} (<= 0)")
         self.n_g = len(g)
+        self.row_names = names
         gs = ca.vertcat(*g) / ca.vertcat(*rs)
 
         # J_w (Simpson) and J_f (second divided differences)
@@ -686,6 +698,8 @@ class ModelNLP(ci.Structure):
         gv = np.array(self.g_fn(xs, pv)).ravel()
         viol_eq = float(np.max(np.abs(gv[: self.n_eq]))) if self.n_eq else 0.0
         viol_in = float(max(0.0, np.max(gv[self.n_eq:]))) if self.n_g > self.n_eq else 0.0
+        rv = np.concatenate([np.abs(gv[: self.n_eq]), np.maximum(gv[self.n_eq:], 0.0)])
+        worst = self.row_names[int(np.argmax(rv))] if rv.size else ""
         lo, hi = self.var_bounds(case)
         with np.errstate(invalid="ignore"):
             viol_b = float(max(0.0, np.nanmax((lo - x_phys) / vs), np.nanmax((x_phys - hi) / vs)))
@@ -703,7 +717,7 @@ class ModelNLP(ci.Structure):
         v101 = resample(pct, list(vg), [float(i) for i in range(101)])
         free = {w: float(x_phys[lay.free(q)]) for q, w in enumerate(self.model.free)}
         return dict(viol=max(viol_eq, viol_in, viol_b), viol_eq=viol_eq, viol_ineq=viol_in,
-                    viol_bounds=viol_b, J=j, J_w=jw, J_f=jf, T_DS=tds, peak=float(np.max(vg)),
+                    viol_bounds=viol_b, worst_row=worst, J=j, J_w=jw, J_f=jf, T_DS=tds, peak=float(np.max(vg)),
                     n_peaks=count_peaks(v101, PEAK_PROMINENCE), free=free)
 
 
@@ -773,7 +787,8 @@ class Nlps:
 
 # ----- adsm by the example -----
 def adsm_cli(binary: str, case: ModelCase, n_ds: int, n_ss: int, out: Optional[str],
-             repeat: int = 1, max_time: float = 300.0, init: Optional[str] = None) -> dict:
+             repeat: int = 1, max_time: float = 300.0, init: Optional[str] = None,
+             method: Optional[str] = None) -> dict:
     m = model_of(case.model)
     model_arg = {"slip-free-k": "slip", "slip-free-k-l0": "slip"}.get(case.model, case.model)
     cmd = [binary, "--model", model_arg, "--alpha", repr(case.alpha), "--speed", repr(case.speed),
@@ -789,6 +804,8 @@ def adsm_cli(binary: str, case: ModelCase, n_ds: int, n_ss: int, out: Optional[s
         cmd += ["--l0", repr(case.l0)]
     if init:
         cmd += ["--init", init]
+    if method:
+        cmd += ["--method", method]
     if out:
         cmd += ["--out", out]
     t0 = time.perf_counter()
@@ -882,6 +899,7 @@ def run_agreement(args, nlps: Nlps, tmpdir: str) -> List[dict]:
                    n_peaks_adsm=sol["n_peaks"], viol_adsm_casadi=ev_a["viol"],
                    J_adsm_casadi=ev_a["J"], peak_adsm_casadi=ev_a["peak"],
                    n_peaks_adsm_casadi=ev_a["n_peaks"],
+                   worst_row_adsm_casadi=ev_a["worst_row"],
                    smallest_violation_adsm=sol["info"].get("smallest_violation", ""))
         if model_of(case.model).free:
             row["free_adsm"] = ";".join(f"{w}={ev_a['free'][w]:.6g}" for w in model_of(case.model).free)
@@ -892,6 +910,7 @@ def run_agreement(args, nlps: Nlps, tmpdir: str) -> List[dict]:
             row[f"iter_ipopt_{tag}"] = r["iters"]
             row[f"viol_ipopt_{tag}"] = r["ev"]["viol"]
             row[f"move_ipopt_{tag}"] = r["move"]
+            row[f"worst_row_ipopt_{tag}"] = r["ev"]["worst_row"]
         if good:
             (sname, mu), b = min(good, key=lambda kr: kr[1]["ev"]["J"])
             row.update(ipopt_best=f"{sname}/{mu}", status_ipopt=b["status"], iter_ipopt=b["iters"],
@@ -900,19 +919,19 @@ def run_agreement(args, nlps: Nlps, tmpdir: str) -> List[dict]:
             if b["ev"]["free"]:
                 row["free_ipopt"] = ";".join(f"{w}={v:.6g}" for w, v in b["ev"]["free"].items())
             if ad_ok:
-                row["rel_gap"] = rel_gap(sol["j"], b["ev"]["J"])  # (J_adsm − J_ipopt)/J_ipopt
+                row["rel_gap"] = rel_gap(b["ev"]["J"], sol["j"])  # (J_IPOPT − J_adsm)/J_adsm
                 row["agree"] = abs(row["rel_gap"]) <= AGREE_REL
-                if row["rel_gap"] > AGREE_REL:
+                if row["rel_gap"] < -AGREE_REL:
                     # IPOPT lower: is its point a KKT point of adsm's NLP too (adsm stays)?
                     s2, ev2, move = adsm_from_point(args, st, case, sol, b["x"], tmpdir)
                     row.update(status_adsm_from_ipopt=s2["status"],
                                iter_adsm_from_ipopt=s2["info"]["iterations"],
                                J_adsm_from_ipopt=s2["j"], move_adsm_from_ipopt=move,
                                viol_adsm_from_ipopt_casadi=ev2["viol"],
-                               rel_gap_adsm_from_ipopt=rel_gap(s2["j"], b["ev"]["J"]))
+                               rel_gap_adsm_from_ipopt=rel_gap(b["ev"]["J"], s2["j"]))
                     print(f"   adsm from IPOPT's optimum: {s2['status']} after "
-                          f"{s2['info']['iterations']} iterations, J {s2['j']:.10g} (rel "
-                          f"{row['rel_gap_adsm_from_ipopt']:+.2e} to IPOPT's), moved {move:.1e} "
+                          f"{s2['info']['iterations']} iterations, J {s2['j']:.10g} (IPOPT's rel. "
+                          f"to it {row['rel_gap_adsm_from_ipopt']:+.2e}), moved {move:.1e} "
                           f"scaled, viol in CasADi {ev2['viol']:.1e}", flush=True)
         else:
             row.update(ipopt_best="none", status_ipopt="/".join(sorted({r["status"] for r in runs.values()})))
@@ -930,7 +949,8 @@ def run_speed(args, nlps: Nlps) -> List[dict]:
         st = nlps.get(case)
         for mu in MU:
             st.solver(mu, {"ipopt.mu_strategy": mu})
-    res: Dict[str, Dict[str, list]] = {c.name: {"adsm": [], **{mu: [] for mu in MU}} for c in cases}
+    res: Dict[str, Dict[str, list]] = {c.name: {"adsm": [], "sqp": [], **{mu: [] for mu in MU}}
+                                       for c in cases}
     for rnd in range(args.rounds):
         print(f"\n## speed round {rnd + 1} of {args.rounds}", flush=True)
         for ci_, case in enumerate(cases):
@@ -939,6 +959,9 @@ def run_speed(args, nlps: Nlps) -> List[dict]:
             def adsm_block():
                 res[case.name]["adsm"].append(
                     adsm_cli(args.bin, case, args.n_ds, args.n_ss, None, repeat=2, max_time=args.max_wall))
+                res[case.name]["sqp"].append(
+                    adsm_cli(args.bin, case, args.n_ds, args.n_ss, None, max_time=args.max_wall,
+                             method="sqp"))
 
             def ipopt_block():
                 for mu in MU:
@@ -967,7 +990,10 @@ def run_speed(args, nlps: Nlps) -> List[dict]:
                    c=case.c if model_of(case.model).uses_c else "", alpha=case.alpha, rounds=len(a),
                    status_adsm=a[0]["status"], iter_adsm=a[0]["iterations"], J_adsm=a[0]["j"],
                    t_adsm_ms=1e3 * t_first, t_adsm_again_ms=1e3 * t_again,
-                   t_adsm_rounds_ms=";".join(f"{1e3 * x['wall_s'][0]:.1f}" for x in a))
+                   t_adsm_rounds_ms=";".join(f"{1e3 * x['wall_s'][0]:.1f}" for x in a),
+                   t_adsm_sqp_ms=1e3 * min(x["wall_s"][0] for x in rr["sqp"]),
+                   iter_adsm_sqp=rr["sqp"][0]["iterations"], status_adsm_sqp=rr["sqp"][0]["status"],
+                   J_adsm_sqp=rr["sqp"][0]["j"])
         best, best_t = None, math.inf
         for mu in MU:
             t = min(x["t_wall"] for x in rr[mu])
@@ -1044,6 +1070,46 @@ def run_check(args) -> int:
     return 1 if bad else 0
 
 
+def fmt(v, spec: str) -> str:
+    try:
+        return format(float(v), spec)
+    except (TypeError, ValueError):
+        return str(v) if v not in (None, "") else ""
+
+
+def print_tables(path: str) -> int:
+    """The two tables of docs/benchmarks/models.md from the CSV."""
+    import csv
+    rows = list(csv.DictReader(open(path)))
+    short = {"Solve_Succeeded": "Succeeded", "Solved_To_Acceptable_Level": "Acceptable",
+             "Infeasible_Problem_Detected": "Infeasible_Problem_Detected"}
+    print("| case | J adsm | J IPOPT | rel. gap | T_DS adsm / IPOPT (s) | peak vGRF adsm / IPOPT (BW) "
+          "| peaks adsm / IPOPT | iter adsm / IPOPT | IPOPT best (start/μ) | adsm viol. in CasADi "
+          "| status adsm / IPOPT |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in (r for r in rows if r["part"] == "agreement"):
+        name = r["case"] + (f" → {r['free_adsm']}" if r.get("free_adsm") else "")
+        if r.get("free_ipopt") and r.get("free_ipopt") != r.get("free_adsm"):
+            name += f" (IPOPT {r['free_ipopt']})"
+        st_i = r["status_ipopt"] if r["ipopt_best"] == "none" else short.get(r["status_ipopt"], r["status_ipopt"])
+        print(f"| {name} | {fmt(r['J_adsm'], '.9g')} | {fmt(r.get('J_ipopt'), '.9g')} "
+              f"| {fmt(r.get('rel_gap'), '+.1e')} | {fmt(r['T_DS_adsm'], '.5f')} / {fmt(r.get('T_DS_ipopt'), '.5f')} "
+              f"| {fmt(r['peak_adsm'], '.4f')} / {fmt(r.get('peak_ipopt'), '.4f')} "
+              f"| {r['n_peaks_adsm']} / {r.get('n_peaks_ipopt', '')} | {r['iter_adsm']} / {r.get('iter_ipopt', '')} "
+              f"| {r['ipopt_best']} | {fmt(r['viol_adsm_casadi'], '.1e')} | {r['status_adsm']} / {st_i} |")
+    print()
+    print("| case | t adsm (ms) | t adsm, 2nd solve in process (ms) | iter adsm | t IPOPT (ms) "
+          "| iter IPOPT | IPOPT best | t IPOPT other μ (ms) / iter | ratio IPOPT/adsm | ratio (2nd solve) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in (r for r in rows if r["part"] == "speed"):
+        other = [mu for mu in MU if mu != r["ipopt_best"]][0]
+        print(f"| {r['case']} | {fmt(r['t_adsm_ms'], '.1f')} | {fmt(r['t_adsm_again_ms'], '.1f')} "
+              f"| {r['iter_adsm']} | {fmt(r['t_ipopt_ms'], '.1f')} | {r['iter_ipopt']} | {r['ipopt_best']} "
+              f"| {fmt(r[f't_ipopt_{other}_ms'], '.1f')} / {r[f'iter_ipopt_{other}']} ({other}) "
+              f"| {fmt(r['ratio'], '.2f')} | {fmt(r['ratio_again'], '.2f')} |")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--part", default="agreement,speed", help="agreement, speed (comma-separated)")
@@ -1057,7 +1123,11 @@ def main() -> int:
     ap.add_argument("--max-wall", type=float, default=300.0)
     ap.add_argument("--bin", default=os.path.join(REPO, "target", "release", "examples", "solve_model"),
                     help="examples/solve_model (cargo build --release --example solve_model)")
+    ap.add_argument("--table", default=None, metavar="CSV",
+                    help="instead: print the markdown tables of a CSV this script wrote")
     args = ap.parse_args()
+    if args.table:
+        return print_tables(args.table)
     if args.check:
         return run_check(args)
     parts = [p.strip() for p in args.part.split(",") if p.strip()]
