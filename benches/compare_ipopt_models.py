@@ -985,12 +985,16 @@ def run_speed(args, nlps: Nlps) -> List[dict]:
         rr = res[case.name]
         a = rr["adsm"]
         t_first = min(x["wall_s"][0] for x in a)
+        a_best = min(a, key=lambda x: x["wall_s"][0])
         t_again = min(x["wall_s"][1] for x in a)
         row = dict(part="speed", case=case.name, model=case.model, k=case.k if model_of(case.model).uses_k else "",
                    c=case.c if model_of(case.model).uses_c else "", alpha=case.alpha, rounds=len(a),
                    status_adsm=a[0]["status"], iter_adsm=a[0]["iterations"], J_adsm=a[0]["j"],
                    t_adsm_ms=1e3 * t_first, t_adsm_again_ms=1e3 * t_again,
                    t_adsm_rounds_ms=";".join(f"{1e3 * x['wall_s'][0]:.1f}" for x in a),
+                   solved_by_adsm=a[0]["solved_by"],
+                   t_adsm_hessian_ms=1e3 * a_best["hessian_s"],  # the last solve of that process
+                   t_adsm_total_ms=1e3 * a_best["solve_time_s"],
                    t_adsm_sqp_ms=1e3 * min(x["wall_s"][0] for x in rr["sqp"]),
                    iter_adsm_sqp=rr["sqp"][0]["iterations"], status_adsm_sqp=rr["sqp"][0]["status"],
                    J_adsm_sqp=rr["sqp"][0]["j"])
@@ -1077,6 +1081,18 @@ def fmt(v, spec: str) -> str:
         return str(v) if v not in (None, "") else ""
 
 
+def cold_gaps(r: dict) -> str:
+    """IPOPT's J from the default guess, each μ, relative to adsm's (or its status)."""
+    out = []
+    for mu in MU:
+        st = r.get(f"status_ipopt_default_{mu}", "")
+        if st in CONVERGED and float(r[f"viol_ipopt_default_{mu}"]) <= FEAS_TOL:
+            out.append(format(rel_gap(float(r[f"J_ipopt_default_{mu}"]), float(r["J_adsm"])), "+.1e"))
+        else:
+            out.append(st.split("_")[0] if st else "")
+    return " / ".join(out)
+
+
 def print_tables(path: str) -> int:
     """The two tables of docs/benchmarks/models.md from the CSV."""
     import csv
@@ -1084,9 +1100,9 @@ def print_tables(path: str) -> int:
     short = {"Solve_Succeeded": "Succeeded", "Solved_To_Acceptable_Level": "Acceptable",
              "Infeasible_Problem_Detected": "Infeasible_Problem_Detected"}
     print("| case | J adsm | J IPOPT | rel. gap | T_DS adsm / IPOPT (s) | peak vGRF adsm / IPOPT (BW) "
-          "| peaks adsm / IPOPT | iter adsm / IPOPT | IPOPT best (start/μ) | adsm viol. in CasADi "
-          "| status adsm / IPOPT |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| peaks adsm / IPOPT | iter adsm / IPOPT | IPOPT best (start/μ) | IPOPT from the default "
+          "guess: rel. gap adaptive / monotone | adsm viol. in CasADi | status adsm / IPOPT |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in (r for r in rows if r["part"] == "agreement"):
         name = r["case"] + (f" → {r['free_adsm']}" if r.get("free_adsm") else "")
         if r.get("free_ipopt") and r.get("free_ipopt") != r.get("free_adsm"):
@@ -1096,17 +1112,21 @@ def print_tables(path: str) -> int:
               f"| {fmt(r.get('rel_gap'), '+.1e')} | {fmt(r['T_DS_adsm'], '.5f')} / {fmt(r.get('T_DS_ipopt'), '.5f')} "
               f"| {fmt(r['peak_adsm'], '.4f')} / {fmt(r.get('peak_ipopt'), '.4f')} "
               f"| {r['n_peaks_adsm']} / {r.get('n_peaks_ipopt', '')} | {r['iter_adsm']} / {r.get('iter_ipopt', '')} "
-              f"| {r['ipopt_best']} | {fmt(r['viol_adsm_casadi'], '.1e')} | {r['status_adsm']} / {st_i} |")
+              f"| {r['ipopt_best']} | {cold_gaps(r)} | {fmt(r['viol_adsm_casadi'], '.1e')} "
+              f"| {r['status_adsm']} / {st_i} |")
     print()
-    print("| case | t adsm (ms) | t adsm, 2nd solve in process (ms) | iter adsm | t IPOPT (ms) "
-          "| iter IPOPT | IPOPT best | t IPOPT other μ (ms) / iter | ratio IPOPT/adsm | ratio (2nd solve) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| case | t adsm (ms) | iter adsm (solved by) | adsm's Hessian share | t adsm, 2nd solve in "
+          "process (ms) | t IPOPT (ms) | iter IPOPT | IPOPT best | t IPOPT other μ (ms) / iter "
+          "| ratio IPOPT/adsm | ratio (2nd solve) | adsm `--method sqp`: t (ms) / iter |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in (r for r in rows if r["part"] == "speed"):
         other = [mu for mu in MU if mu != r["ipopt_best"]][0]
-        print(f"| {r['case']} | {fmt(r['t_adsm_ms'], '.1f')} | {fmt(r['t_adsm_again_ms'], '.1f')} "
-              f"| {r['iter_adsm']} | {fmt(r['t_ipopt_ms'], '.1f')} | {r['iter_ipopt']} | {r['ipopt_best']} "
-              f"| {fmt(r[f't_ipopt_{other}_ms'], '.1f')} / {r[f'iter_ipopt_{other}']} ({other}) "
-              f"| {fmt(r['ratio'], '.2f')} | {fmt(r['ratio_again'], '.2f')} |")
+        print(f"| {r['case']} | {fmt(r['t_adsm_ms'], '.1f')} | {r['iter_adsm']} ({r['solved_by_adsm']}) "
+              f"| {fmt(100 * float(r['t_adsm_hessian_ms']) / float(r['t_adsm_total_ms']), '.0f')} % "
+              f"| {fmt(r['t_adsm_again_ms'], '.1f')} | {fmt(r['t_ipopt_ms'], '.1f')} | {r['iter_ipopt']} "
+              f"| {r['ipopt_best']} | {fmt(r[f't_ipopt_{other}_ms'], '.1f')} / {r[f'iter_ipopt_{other}']} "
+              f"({other}) | {fmt(r['ratio'], '.2f')} | {fmt(r['ratio_again'], '.2f')} "
+              f"| {fmt(r['t_adsm_sqp_ms'], '.1f')} / {r['iter_adsm_sqp']} |")
     return 0
 
 

@@ -51,8 +51,22 @@ fn main() {
             usage()
         };
         const KNOWN: [&str; 16] = [
-            "model", "k", "c", "alpha", "speed", "step-length", "l0", "free", "n-ds", "n-ss",
-            "method", "repeat", "out", "max-time", "init", "verbose",
+            "model",
+            "k",
+            "c",
+            "alpha",
+            "speed",
+            "step-length",
+            "l0",
+            "free",
+            "n-ds",
+            "n-ss",
+            "method",
+            "repeat",
+            "out",
+            "max-time",
+            "init",
+            "verbose",
         ];
         if !KNOWN.contains(&name) {
             eprintln!("unknown option --{name}");
@@ -166,7 +180,13 @@ fn main() {
     }
     let s = last.expect("at least one solve");
     let (uses_k, uses_c) = p.model.uses();
-    let shown = |uses: bool, v: f64| if uses { format!("{v}") } else { "-".to_string() };
+    let shown = |uses: bool, v: f64| {
+        if uses {
+            format!("{v}")
+        } else {
+            "-".to_string()
+        }
+    };
     println!(
         "{} k {} c {} alpha {} speed {} step {}: {:?} after {} iterations (solved by {:?}); \
          J {:.12e}, J_w {:.9e} J, J_f {:.9e} N/s^1.5, T_DS {:.6} s, peak vGRF {:.4} BW, {} peaks; \
@@ -199,7 +219,7 @@ fn main() {
     println!(
         "RESULT {{\"model\": \"{}\", \"status\": \"{:?}\", \"iterations\": {}, \"j\": {:e}, \
          \"t_ds\": {:e}, \"peak_vgrf\": {:e}, \"n_peaks\": {}, \"wall_s\": [{}], \
-         \"solve_time_s\": {:e}}}",
+         \"solve_time_s\": {:e}, \"hessian_s\": {:e}, \"solved_by\": \"{:?}\"}}",
         model_arg,
         s.status,
         s.info.iterations,
@@ -208,6 +228,8 @@ fn main() {
         s.peak_vgrf,
         s.n_peaks,
         walls_json.join(", "),
-        s.info.times.total
+        s.info.times.total,
+        s.info.times.hessian,
+        s.info.solved_by
     );
 }
