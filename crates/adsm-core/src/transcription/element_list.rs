@@ -9,7 +9,7 @@
 //! derivatives (`parametric.rs`) and the row kinds and scales (`problem.rs`) all walk
 //! it. A new row is one new entry here and one arm in each evaluation mode.
 
-use super::layout::{Layout, RowKind};
+use super::layout::{Layout, Phase, RowKind};
 use super::scaling::Scales;
 
 /// What an element computes.
@@ -320,6 +320,41 @@ fn own_vars(l: &Layout, e: &Element) -> Vec<usize> {
         Element::LegForce { leg, node } => leg_at(leg, node),
         Element::Boundary { leg, .. } => leg_at(leg, if leg == 1 { 0 } else { l.n_ds }),
     }
+}
+
+/// One residual of J_f = sqrt(Σ r² + ε) (docs/formulation.md §4): the weighted second
+/// divided difference of the leg force at stance sample `row + 1`.
+#[derive(Clone, Debug)]
+pub struct JfElement {
+    /// Its index in the residual vector r.
+    pub row: usize,
+    /// The variables it reads (the paper's model: each sample's (s, ṡ), then T_DS; a
+    /// generic model: see [`jf_vars`]).
+    pub vars: Vec<usize>,
+    /// The phases of the gaps before and after its middle sample.
+    pub gaps: (Phase, Phase),
+    /// The leg of each of its three samples.
+    pub legs: [usize; 3],
+}
+
+/// J_f's residuals, declared once: samples 1 .. (force samples − 2), each with the
+/// variables it reads on the paper's model's path (`fast`) or the generic one.
+pub fn jf_list(l: &Layout, fast: bool) -> Vec<JfElement> {
+    (1..l.n_force_samples() - 1)
+        .map(|i| {
+            let (generic, legs) = jf_vars(l, i);
+            JfElement {
+                row: i - 1,
+                vars: if fast {
+                    l.jf_residual_vars(i).to_vec()
+                } else {
+                    generic
+                },
+                gaps: (l.gap_phase(i - 1), l.gap_phase(i)),
+                legs,
+            }
+        })
+        .collect()
 }
 
 /// The generic J_f residual `i`'s variables: samples i − 1, i, i + 1 and T_DS, with the

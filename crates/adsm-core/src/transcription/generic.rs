@@ -3,7 +3,7 @@
 //! `shape.rs`), by num-dual at the fixed widths of [`crate::model::dual`]
 //! (docs/formulation.md §5 and §8).
 
-use super::element_list::{generic_vars as vars, jf_vars, Element, Placed};
+use super::element_list::{generic_vars as vars, Element, JfElement, Placed};
 use super::layout::Phase;
 use super::problem::Transcription;
 use super::shape::{theta_of, Shape};
@@ -191,13 +191,11 @@ impl Transcription {
     pub(super) fn generic_jf_residual(
         &self,
         x: &[f64],
-        i: usize,
+        el: &JfElement,
         want_grad: bool,
-    ) -> (Vec<usize>, f64, Option<Vec<f64>>) {
-        let l = &self.layout;
-        let (idx, legs) = jf_vars(l, i);
-        let gaps = (l.gap_phase(i - 1), l.gap_phase(i));
-        let xl: Vec<f64> = idx.iter().map(|&j| x[j]).collect();
+    ) -> (f64, Option<Vec<f64>>) {
+        let (legs, gaps) = (el.legs, el.gaps);
+        let xl: Vec<f64> = el.vars.iter().map(|&j| x[j]).collect();
         let eq = self.walking.equations();
         let th = self.generic_theta();
         let sh = &self.shape;
@@ -207,19 +205,16 @@ impl Transcription {
             |v| vec![sh.jf_residual(eq.f64(), &theta_of(th, self.walking.rest_length()), v, legs, gaps)],
             |v| vec![sh.jf_residual(eq.dual(), &theta_of(th.map(D1::from), self.walking.rest_length()), v, legs, gaps)],
         );
-        (idx, val[0], jac.map(|j| j.row(0).iter().copied().collect()))
+        (val[0], jac.map(|j| j.row(0).iter().copied().collect()))
     }
 
     /// J_f residual `i`'s Hessian, times `wgt`.
-    pub(super) fn generic_jf_hessian(&self, x: &[f64], i: usize, wgt: f64) -> (Vec<usize>, DMatrix<f64>) {
-        let l = &self.layout;
-        let (idx, legs) = jf_vars(l, i);
-        let gaps = (l.gap_phase(i - 1), l.gap_phase(i));
-        let xl: Vec<f64> = idx.iter().map(|&j| x[j]).collect();
+    pub(super) fn generic_jf_hessian(&self, x: &[f64], el: &JfElement, wgt: f64) -> DMatrix<f64> {
+        let (legs, gaps) = (el.legs, el.gaps);
+        let xl: Vec<f64> = el.vars.iter().map(|&j| x[j]).collect();
         let eq = self.walking.equations();
         let th = theta_of(self.generic_theta().map(D2::from), self.walking.rest_length());
-        let h = scalar_hessian(&xl, |v| self.shape.jf_residual(eq.dual2(), &th, v, legs, gaps) * wgt);
-        (idx, h)
+        scalar_hessian(&xl, |v| self.shape.jf_residual(eq.dual2(), &th, v, legs, gaps) * wgt)
     }
 
     /// J_f residual `i` with θ: (variables, value, ∂/∂θ, gradient, mixed ∂²/∂v∂θ).
@@ -227,11 +222,10 @@ impl Transcription {
     pub(super) fn generic_jf_param(
         &self,
         x: &[f64],
-        i: usize,
+        el: &JfElement,
     ) -> (Vec<usize>, f64, [f64; 4], Vec<f64>, Vec<[f64; 4]>) {
-        let l = &self.layout;
-        let (idx, legs) = jf_vars(l, i);
-        let gaps = (l.gap_phase(i - 1), l.gap_phase(i));
+        let (legs, gaps) = (el.legs, el.gaps);
+        let idx = el.vars.clone();
         let m = idx.len();
         let mut xe: Vec<f64> = idx.iter().map(|&j| x[j]).collect();
         xe.extend(self.generic_theta());

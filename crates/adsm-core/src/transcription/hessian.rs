@@ -172,20 +172,18 @@ impl Transcription {
 
     /// J_f's curvature through its residuals' second derivatives, weighted by r/J_f.
     fn jf_hessian(&self, xs: &[f64], x: &[f64], out: &mut HessianOuts) {
-        let l = &self.layout;
         let r = self.jf_residuals(xs, None);
         let jf = Self::jf_from_residuals(&r);
-        let k = l.n_force_samples();
-        for i in 1..k - 1 {
-            let idx = l.jf_residual_vars(i);
-            let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
-            let wgt = self.params.alpha / self.scales.obj * r[i - 1] / jf;
+        for el in &self.jf_elements {
+            let wgt = self.params.alpha / self.scales.obj * r[el.row] / jf;
             if self.fast {
+                let idx: [usize; 7] = el.vars[..].try_into().expect("J_f residual arity");
+                let (g0, g1) = el.gaps;
                 let (idx, h) = element_hessian!(x, idx, |v| self.jf_residual(v, g0, g1) * wgt);
                 self.push_psd(out, &idx, h);
             } else {
-                let (idx, h) = self.generic_jf_hessian(x, i, wgt);
-                self.push_psd_dyn(out, &idx, h);
+                let h = self.generic_jf_hessian(x, el, wgt);
+                self.push_psd_dyn(out, &el.vars, h);
             }
         }
     }

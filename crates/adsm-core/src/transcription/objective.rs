@@ -88,24 +88,19 @@ impl Transcription {
             e.start();
         }
         let mut r = Vec::with_capacity(k - 2);
-        for i in 1..k - 1 {
-            if !self.fast {
-                let (idx, val, j) = self.generic_jf_residual(&x, i, want);
-                r.push(val);
-                if let (Some(e), Some(j)) = (entries.as_deref_mut(), j) {
-                    for (a, &col) in idx.iter().enumerate() {
-                        e.push(i - 1, col, j[a] * self.var_scale[col]);
-                    }
-                }
-                continue;
-            }
-            let idx = l.jf_residual_vars(i);
-            let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
-            let (idx, val, j) = element!(x, idx, want, |v| [self.jf_residual(v, g0, g1)]);
-            r.push(val[0]);
+        for el in &self.jf_elements {
+            let (val, j) = if self.fast {
+                let idx: [usize; 7] = el.vars[..].try_into().expect("J_f residual arity");
+                let (g0, g1) = el.gaps;
+                let (_, val, j) = element!(x, idx, want, |v| [self.jf_residual(v, g0, g1)]);
+                (val[0], j.map(|m| m.as_slice().to_vec()))
+            } else {
+                self.generic_jf_residual(&x, el, want)
+            };
+            r.push(val);
             if let (Some(e), Some(j)) = (entries.as_deref_mut(), j) {
-                for (a, &col) in idx.iter().enumerate() {
-                    e.push(i - 1, col, j[a] * self.var_scale[col]);
+                for (a, &col) in el.vars.iter().enumerate() {
+                    e.push(el.row, col, j[a] * self.var_scale[col]);
                 }
             }
         }

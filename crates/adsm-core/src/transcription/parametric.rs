@@ -314,17 +314,17 @@ impl Transcription {
         // Σ r_i ∇r_i and Σ (∂θ r_i ∇r_i + r_i ∂θ∇r_i)
         let mut s = vec![0.0; nv];
         let mut s_th = vec![[0.0; 4]; nv];
-        for i in 1..k - 1 {
+        for el in &self.jf_elements {
             let (idx, ri, dth, grad, mixed) = if self.fast {
-                let idx = l.jf_residual_vars(i);
-                let (g0, g1) = (l.gap_phase(i - 1), l.gap_phase(i));
+                let idx: [usize; 7] = el.vars[..].try_into().expect("J_f residual arity");
+                let (g0, g1) = el.gaps;
                 let (idx, vals, dth, grad, mixed) =
                     param_element!(*base, x, idx, th4, [1.0], 11, |ph, v| [
                         ph.jf_residual(v, g0, g1)
                     ]);
                 (idx.to_vec(), vals[0], dth, grad, mixed)
             } else {
-                let (idx, r, dth, grad, mixed) = self.generic_jf_param(x, i);
+                let (idx, r, dth, grad, mixed) = self.generic_jf_param(x, el);
                 (idx, r, vec![dth], vec![grad], mixed)
             };
             for (a, &col) in idx.iter().enumerate() {

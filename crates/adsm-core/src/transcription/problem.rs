@@ -1,7 +1,7 @@
 //! The discretized problem: parameters, layout, scales and bounds, and the
 //! double-support controls' scale factor.
 
-use super::element_list::{element_list, ModelRows, Placed};
+use super::element_list::{element_list, jf_list, JfElement, ModelRows, Placed};
 use super::shape::Shape;
 use crate::model::{Contact, Free, LegVar, ModelScales, Role, WalkingModel, FREE_K_RANGE};
 use std::sync::Arc;
@@ -53,6 +53,8 @@ pub struct Transcription {
     pub n_eq: usize,
     /// The constraint elements in row order (`element_list.rs`).
     pub elements: Vec<Placed>,
+    /// J_f's residuals (`element_list.rs`).
+    pub jf_elements: Vec<JfElement>,
     /// The walking model.
     pub walking: Arc<dyn WalkingModel>,
     /// Whether the elements are the paper's model's hand-written ones (else the
@@ -157,6 +159,7 @@ impl Transcription {
             row_scale: Vec::new(),
             n_eq: 0,
             elements: Vec::new(),
+            jf_elements: Vec::new(),
             model_kc: walking.theta(p.k, p.c),
             walking,
             fast: true,
@@ -253,6 +256,7 @@ impl Transcription {
             row_scale: Vec::new(),
             n_eq: 0,
             elements: Vec::new(),
+            jf_elements: Vec::new(),
             model_kc: w.theta(p.k, p.c),
             shape: Shape::of(p, w),
             walking,
@@ -321,6 +325,7 @@ impl Transcription {
             .map(|p| p.n_rows())
             .sum();
         self.elements = list;
+        self.jf_elements = jf_list(&self.layout, model_rows.fast);
     }
 
     /// Number of constraint rows.
