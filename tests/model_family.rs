@@ -43,7 +43,11 @@ fn solved(m: ModelKind, k: f64, c: f64, alpha: f64) -> Solution {
 
 fn assert_converged(s: &Solution) {
     assert_eq!(s.status, Status::Converged, "{:?}", s.info.worst_constraint);
-    assert!(s.info.constraint_violation <= 1e-6, "{}", s.info.constraint_violation);
+    assert!(
+        s.info.constraint_violation <= 1e-6,
+        "{}",
+        s.info.constraint_violation
+    );
     assert!(s.info.stationarity <= 1e-6, "{}", s.info.stationarity);
     assert!(s.vgrf.iter().all(|v| v.is_finite() && *v >= -1e-6));
 }
@@ -69,7 +73,12 @@ fn a_free_contact_rate_lets_the_kelvin_voigt_leg_land_with_a_force_jump() {
     assert!(fixed.vgrf[0].abs() <= 1e-9, "{}", fixed.vgrf[0]);
     assert!(free.vgrf[0] >= 0.5, "heel-strike vGRF {} BW", free.vgrf[0]);
     // freeing a bound can only lower the optimum found from the same start
-    assert!(free.j <= fixed.j * (1.0 + 1e-9), "{} vs {}", free.j, fixed.j);
+    assert!(
+        free.j <= fixed.j * (1.0 + 1e-9),
+        "{} vs {}",
+        free.j,
+        fixed.j
+    );
 }
 
 /// Outside its walking range the SLIP has no periodic gait: the solve says so, with
@@ -78,7 +87,11 @@ fn a_free_contact_rate_lets_the_kelvin_voigt_leg_land_with_a_force_jump() {
 fn a_slip_without_a_periodic_gait_ends_infeasible() {
     let s = solved(slip(false, false), 5e4, 0.0, 2.2e-4);
     assert_eq!(s.status, Status::Infeasible);
-    assert!(s.info.smallest_violation > 1e-3, "{}", s.info.smallest_violation);
+    assert!(
+        s.info.smallest_violation > 1e-3,
+        "{}",
+        s.info.smallest_violation
+    );
 }
 
 /// With k free the SLIP finds a smoother gait than at its start's stiffness, at a k
@@ -115,7 +128,11 @@ fn models_probe() {
         let t = std::time::Instant::now();
         let rows = run_models(&spec, &default_cases(1.25, 1.21)).unwrap();
         let rows: Vec<_> = rows.into_iter().map(|r| r.0).collect();
-        eprintln!("fit {fit} ({:.1} s):\n{}", t.elapsed().as_secs_f64(), models_csv(&rows));
+        eprintln!(
+            "fit {fit} ({:.1} s):\n{}",
+            t.elapsed().as_secs_f64(),
+            models_csv(&rows)
+        );
     }
 }
 
@@ -141,6 +158,9 @@ fn check_cases_probe() {
     ];
     for (m, k, c, a) in cases {
         let s = solved(m, k, c, a);
-        eprintln!("  r = {:.4}", adsm::reference::pearson_r(&s.vgrf_101, &reference));
+        eprintln!(
+            "  r = {:.4}",
+            adsm::reference::pearson_r(&s.vgrf_101, &reference)
+        );
     }
 }

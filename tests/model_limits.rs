@@ -397,7 +397,17 @@ fn adsm_with_an_idle_actuator_is_the_slip() {
     let mut curves = String::new();
     for (i, &mesh) in meshes.iter().enumerate() {
         let slip = solved(
-            &params(ModelKind::Slip { l0, free_k: false, free_l0: false }, 2e4, 0.0, 2.2e-4, mesh),
+            &params(
+                ModelKind::Slip {
+                    l0,
+                    free_k: false,
+                    free_l0: false,
+                },
+                2e4,
+                0.0,
+                2.2e-4,
+                mesh,
+            ),
             &st,
             None,
         );

@@ -89,7 +89,12 @@ fn a_second_implementation_reaches_the_papers_optimum() {
             speed, fast.j, fast.info.iterations, twin.j, twin.info.iterations
         );
         assert!(rel <= 1e-9, "J {} vs {}: {rel:.2e}", twin.j, fast.j);
-        assert!((twin.t_ds - fast.t_ds).abs() <= 1e-6, "T_DS {} vs {}", twin.t_ds, fast.t_ds);
+        assert!(
+            (twin.t_ds - fast.t_ds).abs() <= 1e-6,
+            "T_DS {} vs {}",
+            twin.t_ds,
+            fast.t_ds
+        );
         let dv = twin
             .vgrf_101
             .iter()

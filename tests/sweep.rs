@@ -390,7 +390,10 @@ fn files_written_before_the_summary_struct_read_and_write_the_same() {
         n_models += stripped.matches(&m).count();
         stripped = stripped.replace(&m, "");
     }
-    assert_eq!(stripped, text, "results.json byte for byte, but for the model");
+    assert_eq!(
+        stripped, text,
+        "results.json byte for byte, but for the model"
+    );
     assert!(n_models > 0 && n_models == written.matches("\"mesh\"").count());
     let csv = std::fs::read_to_string(format!("{dir}/summary-before-summary.csv")).unwrap();
     assert_eq!(summary_csv(&sweeps), csv, "summary.csv byte for byte");

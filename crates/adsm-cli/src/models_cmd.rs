@@ -3,10 +3,10 @@
 //! vGRF over the reference.
 
 use crate::out::outln;
-use adsm_cli::plot::{write_figure, FamilyFigure};
 use crate::problem::SolverArgs;
 use crate::sweep_cmd::load_spec;
 use crate::{Failure, EXIT_NOT_CONVERGED};
+use adsm_cli::plot::{write_figure, FamilyFigure};
 use adsm_core::datasets;
 use adsm_core::io::write_atomic;
 use adsm_core::models::{default_cases, models_csv, run_models, ModelsSpec};
@@ -69,16 +69,23 @@ pub fn run_models_cmd(a: &ModelsArgs) -> Result<u8, Failure> {
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let path = dir.join("models.csv");
-        write_atomic(&path, csv.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
-        let json = serde_json::to_string_pretty(&results.iter().map(|(r, s)| (r, s)).collect::<Vec<_>>())
-            .context("serializing the models")?;
+        write_atomic(&path, csv.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        let json =
+            serde_json::to_string_pretty(&results.iter().map(|(r, s)| (r, s)).collect::<Vec<_>>())
+                .context("serializing the models")?;
         let jpath = dir.join("models.json");
-        write_atomic(&jpath, json.as_bytes()).with_context(|| format!("writing {}", jpath.display()))?;
+        write_atomic(&jpath, json.as_bytes())
+            .with_context(|| format!("writing {}", jpath.display()))?;
         let fig = FamilyFigure {
             title: format!(
                 "vGRF per leg, the model family at {} m/s{}",
                 a.speed,
-                if a.fit { ", each fitted to the reference" } else { "" }
+                if a.fit {
+                    ", each fitted to the reference"
+                } else {
+                    ""
+                }
             ),
             curves: rows
                 .iter()

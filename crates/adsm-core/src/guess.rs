@@ -383,7 +383,10 @@ fn to_model_guess(tr: &Transcription, traj: NodeTrajectory) -> NodeTrajectory {
     let s_static = -p.weight() / p.k;
     let pack = |s: f64, sd: f64| -> [f64; 2] {
         let v = w.guess_leg_vars([s, sd], p.weight() * s / s_static);
-        [v.first().copied().unwrap_or(0.0), v.get(1).copied().unwrap_or(0.0)]
+        [
+            v.first().copied().unwrap_or(0.0),
+            v.get(1).copied().unwrap_or(0.0),
+        ]
     };
     let control = |u: f64| w.guess_controls(u).first().copied().unwrap_or(0.0);
     NodeTrajectory {

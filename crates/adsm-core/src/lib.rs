@@ -48,8 +48,8 @@ pub mod signal;
 pub mod solution;
 pub mod solve;
 pub mod sqp;
-pub mod summary;
 pub mod starts;
+pub mod summary;
 pub mod sweep;
 #[cfg(test)]
 mod testing;
@@ -61,5 +61,5 @@ pub use multistart::solve_starts;
 pub use params::{Mesh, Params, ParamsBuilder};
 pub use solution::Solution;
 pub use solve::{solve, solve_model};
-pub use summary::Summary;
 pub use sqp::{Globalization, IterTrace, Method, Settings, SolveInfo, Status};
+pub use summary::Summary;

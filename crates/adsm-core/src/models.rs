@@ -166,10 +166,13 @@ pub fn run_models(
             peak_vgrf: sol.peak_vgrf,
             n_peaks: sol.n_peaks,
             // exactly 0 where the leg lands at rest (rounding's ±1e-12 shown as 0)
-            heel_strike_vgrf: sol
-                .vgrf
-                .first()
-                .map_or(f64::NAN, |&v| if v.abs() < 1e-9 { 0.0 } else { v }),
+            heel_strike_vgrf: sol.vgrf.first().map_or(f64::NAN, |&v| {
+                if v.abs() < 1e-9 {
+                    0.0
+                } else {
+                    v
+                }
+            }),
             r: pearson_r(&sol.vgrf_101, &spec.reference),
             rmse: rmse(&sol.vgrf_101, &spec.reference),
             wall_s: t0.elapsed().as_secs_f64(),
@@ -186,7 +189,13 @@ pub fn models_csv(rows: &[ModelRow]) -> String {
     );
     for r in rows {
         let (uk, uc) = r.params.model.uses();
-        let opt = |used: bool, v: f64| if used { format!("{v:e}") } else { String::new() };
+        let opt = |used: bool, v: f64| {
+            if used {
+                format!("{v:e}")
+            } else {
+                String::new()
+            }
+        };
         let l0 = match r.params.model {
             ModelKind::Slip { l0, .. } => format!("{l0}"),
             _ => String::new(),

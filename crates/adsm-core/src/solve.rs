@@ -6,15 +6,15 @@
 //! Rescaling restarts.
 
 use crate::error::AdsmError;
-use crate::model::WalkingModel;
-use std::sync::Arc;
 use crate::guess::{default_guess, warm_start};
 use crate::ipm::Ipm;
+use crate::model::WalkingModel;
 use crate::nlp::{Method, Settings, SolveInfo, Status, Stop};
 use crate::params::Params;
 use crate::solution::{build_solution, Solution};
 use crate::sqp::Sqp;
 use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX};
+use std::sync::Arc;
 
 /// Solve the problem `p` from the default guess, or warm-started from `init`.
 pub fn solve(

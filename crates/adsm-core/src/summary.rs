@@ -183,4 +183,3 @@ pub struct Optimum {
     /// How many of the tried starts reached it.
     pub found: usize,
 }
-

@@ -207,7 +207,6 @@ impl BarrierUpdate {
     }
 }
 
-
 /// The squared complementarity products at `p`, or at `p` moved by `d` with the step
 /// lengths (α_p, α_d).
 fn compl_sq(ipm: &Ipm, p: &Point, d: Option<(&Step, f64, f64)>) -> f64 {

@@ -22,11 +22,11 @@
 //! `iterate.rs` holds the iterate's own measures, `newton.rs` the Newton system.
 
 mod barrier_update;
-mod mu_rule;
 mod direction;
 mod iterate;
 mod iteration;
 mod line_search;
+mod mu_rule;
 mod newton;
 mod state;
 

@@ -3,8 +3,8 @@
 //! implementing [`WalkingModel`] and one variant here.
 
 use super::walking::WalkingModel;
-use crate::error::AdsmError;
 use super::{Adsm, KelvinVoigt, MinimalBiped, Slip};
+use crate::error::AdsmError;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 

@@ -20,10 +20,9 @@ pub use minimal_biped::MinimalBiped;
 pub use scalar::{Param, Scalar, ScalarOver};
 pub use slip::Slip;
 pub use walking::{
-    BoundaryRow, Contact, Equations, Free, FREE_K_RANGE, EquationsIn, GenericEquations, LegAt, LegVar, ModelScales,
-    Role, Theta, WalkingModel, MAX_ELEMENT,
+    BoundaryRow, Contact, Equations, EquationsIn, Free, GenericEquations, LegAt, LegVar,
+    ModelScales, Role, Theta, WalkingModel, FREE_K_RANGE, MAX_ELEMENT,
 };
-
 
 /// Physical constants of one problem, copied out of [`Params`] for the hot loops.
 /// `P` is the type of the parameters a sensitivity differentiates by (the force law's

@@ -54,8 +54,16 @@ impl WalkingModel for Slip {
             scale: 0.1,
         };
         vec![
-            row(TOUCHDOWN_LENGTH, Contact::Touchdown, "leg 1 length = L0 at touchdown"),
-            row(TOE_OFF_LENGTH, Contact::ToeOff, "leg 2 length = L0 at toe-off"),
+            row(
+                TOUCHDOWN_LENGTH,
+                Contact::Touchdown,
+                "leg 1 length = L0 at touchdown",
+            ),
+            row(
+                TOE_OFF_LENGTH,
+                Contact::ToeOff,
+                "leg 2 length = L0 at toe-off",
+            ),
         ]
     }
     fn theta(&self, k: f64, _c: f64) -> (f64, f64) {

@@ -24,10 +24,10 @@ use crate::transcription::{
 use nalgebra::DMatrix;
 use num_dual::Dual64;
 
-pub use kkt::{BOUND_NEAR, MULT_ACTIVE, SINGULAR_PIVOT_RATIO};
 pub use crate::sensitivity_report::{
     ParamSensitivity, Sensitivities, SensitivityStatus, SENSITIVITY_PARAMS,
 };
+pub use kkt::{BOUND_NEAR, MULT_ACTIVE, SINGULAR_PIVOT_RATIO};
 
 /// A weakly active constraint moving by more than this (scaled units per relative
 /// change of a parameter) makes the sensitivities [`SensitivityStatus::Degenerate`].

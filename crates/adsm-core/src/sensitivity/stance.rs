@@ -9,10 +9,10 @@
 //! [`Solution::vgrf_101`]: crate::Solution::vgrf_101
 
 use crate::model::{LegAt, Scalar};
-use crate::transcription::{theta_of, Transcription};
-use num_dual::Dual64;
 use crate::solution::STANCE_POINTS;
+use crate::transcription::{theta_of, Transcription};
 use crate::transcription::{Layout, Phase, Physics};
+use num_dual::Dual64;
 
 /// vGRF (BW) at 0, 1, …, 100 % stance and T_stance from the physical point `x`.
 pub(crate) fn vgrf_101<D: Scalar>(

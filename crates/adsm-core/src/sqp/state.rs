@@ -157,4 +157,3 @@ pub(super) fn note_qp(info: &mut crate::nlp::SolveInfo, qp: &crate::qp::QpResult
     info.kkt_factorizations += qp.kkt_factorizations as u64;
     info.times.active_set += qp.active_set_time;
 }
-

@@ -158,7 +158,9 @@ impl Element {
                 m.periodic.iter().map(|&(_, s)| s).collect(),
                 true,
             ),
-            Element::Power { leg, point } => (vec![RowKind::Power { leg, point }], vec![sc.power], true),
+            Element::Power { leg, point } => {
+                (vec![RowKind::Power { leg, point }], vec![sc.power], true)
+            }
             Element::LegLength { leg, node } => {
                 (vec![RowKind::LegLength { leg, node }], vec![sc.pos], false)
             }
@@ -373,7 +375,6 @@ pub fn jf_vars(l: &Layout, i: usize) -> (Vec<usize>, [usize; 3]) {
     v.extend((0..l.n_free).map(|k| l.free(k)));
     (v, legs)
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -72,8 +72,24 @@ impl Transcription {
         values_jacobian(
             &xl,
             want_jac,
-            |v| sh.element(eq.f64(), &theta_of(th, self.walking.rest_length()), &p.element, v, ds),
-            |v| sh.element(eq.dual(), &theta_of(th.map(D1::from), self.walking.rest_length()), &p.element, v, ds),
+            |v| {
+                sh.element(
+                    eq.f64(),
+                    &theta_of(th, self.walking.rest_length()),
+                    &p.element,
+                    v,
+                    ds,
+                )
+            },
+            |v| {
+                sh.element(
+                    eq.dual(),
+                    &theta_of(th.map(D1::from), self.walking.rest_length()),
+                    &p.element,
+                    v,
+                    ds,
+                )
+            },
         )
     }
 
@@ -88,11 +104,18 @@ impl Transcription {
         if let Some(terms) = self.defect_node_hessians(x, p, w) {
             return terms;
         }
-        let linear_tail = if matches!(p.element, Element::Power { .. }) { 2 } else { 0 };
+        let linear_tail = if matches!(p.element, Element::Power { .. }) {
+            2
+        } else {
+            0
+        };
         let idx: Vec<usize> = p.vars[..p.vars.len() - linear_tail].to_vec();
         let xl: Vec<f64> = idx.iter().map(|&i| x[i]).collect();
         let eq = self.walking.equations();
-        let th = theta_of(self.generic_theta().map(D2::from), self.walking.rest_length());
+        let th = theta_of(
+            self.generic_theta().map(D2::from),
+            self.walking.rest_length(),
+        );
         let ds = self.is_ds_point(&p.element);
         let h = scalar_hessian(&xl, |v| {
             let mut full = v.to_vec();
@@ -127,13 +150,17 @@ impl Transcription {
             return None;
         }
         let eq = self.walking.equations().dual2_small();
-        let th = theta_of(self.generic_theta().map(D2Small::from), self.walking.rest_length());
+        let th = theta_of(
+            self.generic_theta().map(D2Small::from),
+            self.walking.rest_length(),
+        );
         let terms = [&p.vars[..width], &p.vars[width..2 * width]]
             .into_iter()
             .map(|state| {
                 let idx: Vec<usize> = state.iter().chain(shared).copied().collect();
                 let m = idx.len();
-                let xe = SVector::<f64, N_SMALL>::from_fn(|i, _| if i < m { x[idx[i]] } else { 0.0 });
+                let xe =
+                    SVector::<f64, N_SMALL>::from_fn(|i, _| if i < m { x[idx[i]] } else { 0.0 });
                 let (_, _, h) = hessian(
                     |sv: SVector<D2Small, N_SMALL>| {
                         self.shape
@@ -161,7 +188,12 @@ impl Transcription {
         let eq = self.walking.equations();
         let ds = self.is_ds_point(&p.element);
         let sh = &self.shape;
-        let th_of = |v: &[D1]| theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
+        let th_of = |v: &[D1]| {
+            theta_of(
+                [v[m], v[m + 1], v[m + 2], v[m + 3]],
+                self.walking.rest_length(),
+            )
+        };
         let (_, jac) = values_jacobian(
             &xe,
             true,
@@ -170,7 +202,10 @@ impl Transcription {
         );
         let jac = jac.expect("Jacobian mode");
         let h = scalar_hessian(&xe, |v| {
-            let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
+            let th = theta_of(
+                [v[m], v[m + 1], v[m + 2], v[m + 3]],
+                self.walking.rest_length(),
+            );
             let out = sh.element(eq.dual2(), &th, &p.element, &v[..m], ds);
             let mut acc = D2::from(0.0);
             for (o, wk) in out.iter().zip(w) {
@@ -202,8 +237,24 @@ impl Transcription {
         let (val, jac) = values_jacobian(
             &xl,
             want_grad,
-            |v| vec![sh.jf_residual(eq.f64(), &theta_of(th, self.walking.rest_length()), v, legs, gaps)],
-            |v| vec![sh.jf_residual(eq.dual(), &theta_of(th.map(D1::from), self.walking.rest_length()), v, legs, gaps)],
+            |v| {
+                vec![sh.jf_residual(
+                    eq.f64(),
+                    &theta_of(th, self.walking.rest_length()),
+                    v,
+                    legs,
+                    gaps,
+                )]
+            },
+            |v| {
+                vec![sh.jf_residual(
+                    eq.dual(),
+                    &theta_of(th.map(D1::from), self.walking.rest_length()),
+                    v,
+                    legs,
+                    gaps,
+                )]
+            },
         );
         (val[0], jac.map(|j| j.row(0).iter().copied().collect()))
     }
@@ -213,8 +264,13 @@ impl Transcription {
         let (legs, gaps) = (el.legs, el.gaps);
         let xl: Vec<f64> = el.vars.iter().map(|&j| x[j]).collect();
         let eq = self.walking.equations();
-        let th = theta_of(self.generic_theta().map(D2::from), self.walking.rest_length());
-        scalar_hessian(&xl, |v| self.shape.jf_residual(eq.dual2(), &th, v, legs, gaps) * wgt)
+        let th = theta_of(
+            self.generic_theta().map(D2::from),
+            self.walking.rest_length(),
+        );
+        scalar_hessian(&xl, |v| {
+            self.shape.jf_residual(eq.dual2(), &th, v, legs, gaps) * wgt
+        })
     }
 
     /// J_f residual `i` with θ: (variables, value, ∂/∂θ, gradient, mixed ∂²/∂v∂θ).
@@ -236,18 +292,26 @@ impl Transcription {
             true,
             |_| unreachable!(),
             |v| {
-                let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
+                let th = theta_of(
+                    [v[m], v[m + 1], v[m + 2], v[m + 3]],
+                    self.walking.rest_length(),
+                );
                 vec![sh.jf_residual(eq.dual(), &th, &v[..m], legs, gaps)]
             },
         );
         let jac = jac.expect("Jacobian mode");
         let h = scalar_hessian(&xe, |v| {
-            let th = theta_of([v[m], v[m + 1], v[m + 2], v[m + 3]], self.walking.rest_length());
+            let th = theta_of(
+                [v[m], v[m + 1], v[m + 2], v[m + 3]],
+                self.walking.rest_length(),
+            );
             sh.jf_residual(eq.dual2(), &th, &v[..m], legs, gaps)
         });
         let dth = std::array::from_fn(|j| jac[(0, m + j)]);
         let grad = (0..m).map(|a| jac[(0, a)]).collect();
-        let mixed = (0..m).map(|a| std::array::from_fn(|j| h[(a, m + j)])).collect();
+        let mixed = (0..m)
+            .map(|a| std::array::from_fn(|j| h[(a, m + j)]))
+            .collect();
         (idx, val[0], dth, grad, mixed)
     }
 
@@ -282,7 +346,9 @@ impl Transcription {
     pub fn leg_force_at(&self, x: &[f64], leg: usize, node: usize) -> f64 {
         let l = &self.layout;
         let com: Vec<f64> = (0..4).map(|k| x[l.z1(node, k)]).collect();
-        let vars: Vec<f64> = (0..l.leg_vars).map(|k| x[l.leg_var(leg, node, k)]).collect();
+        let vars: Vec<f64> = (0..l.leg_vars)
+            .map(|k| x[l.leg_var(leg, node, k)])
+            .collect();
         let th = theta_of(self.generic_theta(), self.walking.rest_length());
         let free: Vec<f64> = (0..l.n_free).map(|k| x[l.free(k)]).collect();
         let th = self.shape.with_free(&th, &free);
@@ -299,7 +365,12 @@ impl Transcription {
         let mut v: Vec<f64> = idx[..idx.len() - 2].iter().map(|&i| x[i]).collect();
         v.extend([0.0, 0.0]);
         let th = theta_of(self.generic_theta(), self.walking.rest_length());
-        self.shape
-            .element(self.walking.equations().f64(), &th, &e, &v, self.is_ds_point(&e))[0]
+        self.shape.element(
+            self.walking.equations().f64(),
+            &th,
+            &e,
+            &v,
+            self.is_ds_point(&e),
+        )[0]
     }
 }

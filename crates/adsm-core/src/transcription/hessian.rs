@@ -240,7 +240,9 @@ impl Transcription {
     /// negative eigenvalues clipped, convexified.
     fn push_psd_dyn(&self, out: &mut HessianOuts, idx: &[usize], h: DMatrix<f64>) {
         let m = idx.len();
-        let hs = DMatrix::from_fn(m, m, |a, b| h[(a, b)] * self.var_scale[idx[a]] * self.var_scale[idx[b]]);
+        let hs = DMatrix::from_fn(m, m, |a, b| {
+            h[(a, b)] * self.var_scale[idx[a]] * self.var_scale[idx[b]]
+        });
         let clipped = if out.clipped.is_none() {
             hs.clone()
         } else {

@@ -89,7 +89,6 @@ mod testing;
 pub use crate::linalg::Entries;
 pub use constraints::ConstraintEval;
 pub use element_list::{Element, ModelRows, Placed};
-pub use shape::{theta_of, Shape};
 pub(crate) use elements::Physics;
 pub use hessian::{clip_psd, clip_psd_dyn};
 pub use layout::{Layout, Phase, RowKind};
@@ -100,3 +99,4 @@ pub use problem::{
     Transcription, DEFAULT_TDS_FRACTION, DS_CONTROL_FACTOR_MAX, DS_CONTROL_FACTOR_MIN, JF_EPS,
 };
 pub use scaling::Scales;
+pub use shape::{theta_of, Shape};

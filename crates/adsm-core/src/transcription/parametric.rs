@@ -143,7 +143,9 @@ impl Transcription {
             if self.fast {
                 self.element_param_derivatives(&x, &base, th4, lam, p, &mut dc, &mut dgrad);
             } else {
-                let w: Vec<f64> = (0..p.n_rows()).map(|k| lam[p.row + k] / self.row_scale[p.row + k]).collect();
+                let w: Vec<f64> = (0..p.n_rows())
+                    .map(|k| lam[p.row + k] / self.row_scale[p.row + k])
+                    .collect();
                 let (dth, mixed) = self.generic_param(&x, p, &w);
                 for (k, d) in dth.iter().enumerate() {
                     for j in 0..4 {
@@ -220,10 +222,11 @@ impl Transcription {
                 let core: [_; 13] = std::array::from_fn(|i| v[i]);
                 [ph.power_mid_ss(&core) - v[13] + v[14]]
             }),
-            Element::LegLength { leg, .. } => rows!(2, 6, 1, |ph, v| [ph
-                .model
-                .leg_length(v[0], v[1], ph.model.foot_x(leg))
-                - lmax]),
+            Element::LegLength { leg, .. } => rows!(2, 6, 1, |ph, v| [ph.model.leg_length(
+                v[0],
+                v[1],
+                ph.model.foot_x(leg)
+            ) - lmax]),
             Element::LegForce { .. } => {
                 rows!(2, 6, 1, |ph, v| [-ph.model.leg_force(v[0], v[1])])
             }

@@ -2,13 +2,13 @@
 //! double-support controls' scale factor.
 
 use super::element_list::{element_list, jf_list, JfElement, ModelRows, Placed};
-use super::shape::Shape;
-use crate::model::{Contact, Free, LegVar, ModelScales, Role, WalkingModel, FREE_K_RANGE};
-use std::sync::Arc;
 use super::layout::{Layout, Phase, RowKind};
 use super::scaling::Scales;
+use super::shape::Shape;
+use crate::model::{Contact, Free, LegVar, ModelScales, Role, WalkingModel, FREE_K_RANGE};
 use crate::model::{Model, Scalar};
 use crate::params::Params;
+use std::sync::Arc;
 
 /// Smallest factor other than 1 that [`Transcription::ds_control_factor_for`] gives
 /// the double-support controls' scale. A factor of 1.3 (Fig. 4 at 1.5 m/s, T_DS
@@ -319,11 +319,7 @@ impl Transcription {
             self.rows.extend(&p.kinds);
             self.row_scale.extend(&p.scales);
         }
-        self.n_eq = list
-            .iter()
-            .filter(|p| p.equality)
-            .map(|p| p.n_rows())
-            .sum();
+        self.n_eq = list.iter().filter(|p| p.equality).map(|p| p.n_rows()).sum();
         self.elements = list;
         self.jf_elements = jf_list(&self.layout, model_rows.fast);
     }

@@ -4,7 +4,9 @@
 
 use super::element_list::Element;
 use super::layout::Phase;
-use crate::model::{hermite_mid, EquationsIn, Free, LegAt, ModelScales, Role, Scalar, Theta, WalkingModel};
+use crate::model::{
+    hermite_mid, EquationsIn, Free, LegAt, ModelScales, Role, Scalar, Theta, WalkingModel,
+};
 use crate::params::Params;
 
 /// What the generic elements read of the problem besides the equations and θ.
@@ -68,7 +70,11 @@ impl Shape {
         e: &Element,
         v: &'v [D],
     ) -> (&'v [D], Theta<D>, &'v [D]) {
-        let tail = if matches!(e, Element::Power { .. }) { 2 } else { 0 };
+        let tail = if matches!(e, Element::Power { .. }) {
+            2
+        } else {
+            0
+        };
         let (rest, slacks) = v.split_at(v.len() - tail);
         let (own, free) = rest.split_at(rest.len() - self.free.len());
         (own, self.with_free(th, free), slacks)
@@ -106,7 +112,12 @@ impl Shape {
     }
 
     /// A leg as the equations see it, from a CoM and its variables.
-    pub(super) fn leg<'a, D: Scalar>(th: &Theta<D>, leg: usize, com: &[D], vars: &'a [D]) -> LegAt<'a, D> {
+    pub(super) fn leg<'a, D: Scalar>(
+        th: &Theta<D>,
+        leg: usize,
+        com: &[D],
+        vars: &'a [D],
+    ) -> LegAt<'a, D> {
         LegAt {
             com: [com[0], com[1], com[2], com[3]],
             foot: Self::foot(th, leg),
@@ -352,4 +363,3 @@ pub fn theta_of<D: Scalar>(th: [D; 4], l0: f64) -> Theta<D> {
         l0: D::from(l0),
     }
 }
-
