@@ -330,13 +330,7 @@ fn generic_work(tr: &Transcription, x: &[f64]) -> f64 {
     if !tr.walking.has_power() {
         return 0.0;
     }
-    let cost = |pw: f64| {
-        if pw > 0.0 {
-            pw / p.b_pos
-        } else {
-            -pw / p.b_neg
-        }
-    };
+    let cost = |pw: f64| work_cost(p, pw);
     let t_ds = x[l.tds];
     let mut total = 0.0;
     for (leg, n_int) in [(1, l.n()), (2, l.n_ds)] {
@@ -347,6 +341,15 @@ fn generic_work(tr: &Transcription, x: &[f64]) -> f64 {
         }
     }
     total
+}
+
+/// |P|/b of a power P (W): b+ where the actuator does positive work, b− where negative.
+fn work_cost(p: &Params, pw: f64) -> f64 {
+    if pw > 0.0 {
+        pw / p.b_pos
+    } else {
+        -pw / p.b_neg
+    }
 }
 
 /// Time of node `k` for a given T_DS.
@@ -364,13 +367,7 @@ fn work_from_trajectory(tr: &Transcription, x: &[f64]) -> f64 {
     let p = &tr.params;
     let l = &tr.layout;
     let m = &tr.model;
-    let cost = |pw: f64| {
-        if pw > 0.0 {
-            pw / p.b_pos
-        } else {
-            -pw / p.b_neg
-        }
-    };
+    let cost = |pw: f64| work_cost(p, pw);
     let t_ds = x[l.tds];
     let mut total = 0.0;
     for leg in [1usize, 2] {

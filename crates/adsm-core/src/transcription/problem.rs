@@ -68,6 +68,13 @@ pub struct Transcription {
     pub(super) ds_factor: f64,
 }
 
+/// A transcription's variable scales and physical bounds, built with its layout.
+struct Bounds {
+    var_scale: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
 /// The paper's model's constants of `p` (its fast path's).
 fn adsm_model(p: &Params) -> Model {
     Model::new(p.mass, p.gravity, p.k, p.c, p.step_length, p.l_max)
@@ -93,7 +100,6 @@ impl Transcription {
     fn new_fast(p: &Params, walking: Arc<dyn WalkingModel>) -> Transcription {
         let layout = Layout::new(p.mesh.n_ds, p.mesh.n_ss, p.alpha < 1.0);
         let scales = Scales::new(p);
-        let model = adsm_model(p);
         let step_time = p.step_time();
         let nv = layout.n_var;
         let (n, n_ds) = (layout.n(), layout.n_ds);
@@ -144,30 +150,9 @@ impl Transcription {
                 lo[i] = 0.0;
             }
         }
-        let shape = Shape::of(p, walking.as_ref());
         let rows = ModelRows::adsm(&scales);
-        let mut t = Transcription {
-            params: p.clone(),
-            model,
-            layout,
-            scales,
-            step_time,
-            var_scale,
-            lo,
-            hi,
-            rows: Vec::new(),
-            row_scale: Vec::new(),
-            n_eq: 0,
-            elements: Vec::new(),
-            jf_elements: Vec::new(),
-            model_kc: walking.theta(p.k, p.c),
-            walking,
-            fast: true,
-            shape,
-            ds_factor: 1.0,
-        };
-        t.build_rows(&rows);
-        t
+        let bounds = Bounds { var_scale, lo, hi };
+        Self::assemble(p, walking, layout, scales, bounds, &rows, true)
     }
 
     /// A model on the generic path: the layout, scales and bounds from its variables.
@@ -243,27 +228,42 @@ impl Transcription {
             }
         }
         let rows = Self::generic_rows(w, &msc, &scales, &vars);
+        let bounds = Bounds { var_scale, lo, hi };
+        Self::assemble(p, walking, layout, scales, bounds, &rows, false)
+    }
+
+    /// The transcription of `p` from its layout, scales, variable bounds and rows, on
+    /// the fast path or the generic one.
+    fn assemble(
+        p: &Params,
+        walking: Arc<dyn WalkingModel>,
+        layout: Layout,
+        scales: Scales,
+        bounds: Bounds,
+        rows: &ModelRows,
+        fast: bool,
+    ) -> Transcription {
         let mut t = Transcription {
             params: p.clone(),
             model: adsm_model(p),
             layout,
             scales,
-            step_time,
-            var_scale,
-            lo,
-            hi,
+            step_time: p.step_time(),
+            var_scale: bounds.var_scale,
+            lo: bounds.lo,
+            hi: bounds.hi,
             rows: Vec::new(),
             row_scale: Vec::new(),
             n_eq: 0,
             elements: Vec::new(),
             jf_elements: Vec::new(),
-            model_kc: w.theta(p.k, p.c),
-            shape: Shape::of(p, w),
+            model_kc: walking.theta(p.k, p.c),
+            shape: Shape::of(p, walking.as_ref()),
             walking,
-            fast: false,
+            fast,
             ds_factor: 1.0,
         };
-        t.build_rows(&rows);
+        t.build_rows(rows);
         t
     }
 
