@@ -39,6 +39,11 @@ validates the CasADi transcription against adsm's on every case.
     python3 benches/compare_ipopt.py --cases fig4 --modes cold,warm --out fig4.csv
     python3 benches/compare_ipopt.py --cases all --modes cold,warm --out results.csv
     python3 benches/compare_ipopt.py --optima tests/data/ipopt_optima.csv
+    python3 benches/compare_ipopt.py --model family --rounds 3 --out models.csv
+
+``--model kelvin-voigt|minimal-biped|slip|family`` compares another model of the family
+(or each in turn), cold, on its Fig. 4-like case: ``compare_ipopt_models.py --part
+speed``, which builds that model's NLP in CasADi.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ import os
 import re
 import statistics
 import sys
+import subprocess
 import time
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
@@ -944,6 +950,20 @@ def run_optima(args) -> int:
     return 0
 
 
+def run_family_speed(args: argparse.Namespace) -> int:
+    """The model family's cold speed part (compare_ipopt_models.py, which builds each
+    model's NLP in CasADi), with this script's rounds, mesh, limit and output."""
+    cmd = [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                        "compare_ipopt_models.py"),
+           "--part", "speed", "--rounds", str(args.rounds), "--n-ds", str(args.n_ds),
+           "--n-ss", str(args.n_ss), "--max-wall", str(args.max_wall)]
+    if args.model != "family":
+        cmd += ["--only", args.model]
+    if args.out:
+        cmd += ["--out", args.out]
+    return subprocess.call(cmd)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cases", choices=["table1", "fig4", "all"], default="all")
@@ -969,7 +989,13 @@ def main() -> int:
                     help="IPOPT's tol for the optima, then the looser ones where none converges")
     ap.add_argument("--optima-acceptable-tol", type=float, default=1e-9)
     ap.add_argument("--optima-feas", type=float, default=1e-8)
+    ap.add_argument("--model", default="adsm",
+                    choices=["adsm", "kelvin-voigt", "minimal-biped", "slip", "family"],
+                    help="another model of the family (or all of them, 'family'): its cold "
+                         "speed comparison by compare_ipopt_models.py --part speed")
     args = ap.parse_args()
+    if args.model != "adsm":
+        return run_family_speed(args)
     if any(m.strip() not in ("cold", "warm") for m in args.modes.split(",") if m.strip()):
         ap.error("--modes: cold, warm")
     if args.optima:

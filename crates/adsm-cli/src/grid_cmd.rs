@@ -12,9 +12,11 @@ use crate::out::outln;
 use crate::problem::SolverArgs;
 use crate::sweep_cmd::{load_spec, parse_range, parse_values, points_bar, ChainOpts};
 use crate::Failure;
-use adsm_core::grid::{check_parts, run_chains, ChainResult, GridManifest, GridSpec, Part, Shard};
+use adsm_core::grid::{
+    check_parts, model_axis, run_chains, ChainResult, GridManifest, GridSpec, Part, Shard,
+};
 use adsm_core::io::write_atomic;
-use adsm_core::sweep::{with_threads, PointEvent};
+use adsm_core::sweep::{with_threads, PointEvent, SweepParam};
 use anyhow::Context;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -27,12 +29,14 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 )))]
 pub struct GridArgs {
     /// Leg stiffnesses k (N/m): a list `A,B,C` or a range `START:STOP:N` (N values,
-    /// ends included; `START:STOP:N:log` for geometric spacing).
+    /// ends included; `START:STOP:N:log` for geometric spacing). Required where the
+    /// model reads k (not for --model minimal-biped).
     #[arg(long, value_name = "LIST|RANGE", allow_hyphen_values = true)]
-    k: String,
-    /// Leg dampings c (N·s/m²): a list or a range, as --k.
+    k: Option<String>,
+    /// Leg dampings c (N·s/m²): a list or a range, as --k. Required where the model
+    /// reads c (not for --model minimal-biped or slip).
     #[arg(long, value_name = "LIST|RANGE", allow_hyphen_values = true)]
-    c: String,
+    c: Option<String>,
     /// Objective weights alpha in [0, 1], the chain axis: a list or a range, as --k.
     #[arg(long, value_name = "LIST|RANGE", allow_hyphen_values = true)]
     alpha: String,
@@ -139,8 +143,16 @@ fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
             a.solver.starts()
         )));
     }
-    let k = parse_axis("k", &a.k)?;
-    let c = parse_axis("c", &a.c)?;
+    let model = a.solver.model.kind()?;
+    let axis = |p: SweepParam, given: &Option<String>| -> Result<Vec<f64>, Failure> {
+        let values = given
+            .as_deref()
+            .map(|s| parse_axis(p.name(), s))
+            .transpose()?;
+        Ok(model_axis(&model, p, values).map_err(|e| usage(format!("--{e}")))?)
+    };
+    let k = axis(SweepParam::K, &a.k)?;
+    let c = axis(SweepParam::C, &a.c)?;
     let alpha = parse_axis("alpha", &a.alpha)?;
     let speed = parse_axis("speed", &a.speed)?;
     let step_length = a
@@ -151,7 +163,7 @@ fn manifest(a: &GridArgs) -> Result<GridManifest, Failure> {
     let mut spec = GridSpec::new(k, c, alpha, speed, step_length, a.solver.mesh())?;
     spec.warm = !a.chain.cold;
     spec.guard = a.chain.guard.into();
-    spec.model = a.solver.model.kind()?;
+    spec.model = model;
     let settings = a.solver.settings(false)?;
     let reference = a.reference.as_deref().map(load_spec).transpose()?;
     Ok(GridManifest::new(&spec, &settings, reference.as_ref()))

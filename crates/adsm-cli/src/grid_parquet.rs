@@ -28,7 +28,7 @@ fn data_type(name: &str) -> (DataType, bool) {
         "point" | "chain" | "iterations" | "total_iterations" | "n_peaks" => {
             (DataType::Int64, false)
         }
-        "status" | "start" => (DataType::Utf8, false),
+        "status" | "start" | "model" => (DataType::Utf8, false),
         "r" | "rmse" => (DataType::Float64, true),
         "vgrf_101" => (
             DataType::List(Arc::new(Field::new("item", DataType::Float64, true))),
@@ -89,6 +89,7 @@ pub fn batch(rows: &[GridRow], schema: SchemaRef) -> anyhow::Result<RecordBatch>
             "rmse" => opt(|r| r.rmse),
             "time" => float(|r| r.time),
             "start" => text(|r| r.start.to_string()),
+            "model" => text(|r| r.model.clone()),
             "vgrf_101" => Arc::new(curves.finish()) as ArrayRef,
             other => unreachable!("column {other} has no builder"),
         })

@@ -56,7 +56,7 @@ pub fn run_models_cmd(a: &ModelsArgs) -> Result<u8, Failure> {
         fit: a.fit,
         settings: a.solver.settings(false)?,
     };
-    let results = run_models(&spec, &default_cases(a.speed, 1.21))?;
+    let results = run_models(&spec, &default_cases(a.speed, adsm_core::L_MAX_DEFAULT))?;
     let rows: Vec<_> = results.iter().map(|(r, _)| r.clone()).collect();
     let csv = models_csv(&rows);
     for r in &rows {

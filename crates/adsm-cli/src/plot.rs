@@ -360,6 +360,33 @@ fn line<'a, DB: DrawingBackend + 'a>(
     Ok(())
 }
 
+/// The reference's mean ± 1 sd as a filled band (with its legend key), where the
+/// reference has an sd column.
+fn sd_band<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    rf: &Reference,
+    color: RGBColor,
+    keys: &mut Vec<Key>,
+) -> DrawResult<DB> {
+    let Some(sd) = rf.sd_bw.as_deref() else {
+        return Ok(());
+    };
+    let at = |sign: f64| move |((&x, &m), &s): ((&f64, &f64), &f64)| (x, m + sign * s);
+    let pairs = || rf.stance_pct.iter().zip(&rf.mean_bw).zip(sd);
+    let mut band: Vec<(f64, f64)> = pairs().map(at(1.0)).collect();
+    band.extend(pairs().rev().map(at(-1.0)));
+    chart.draw_series(std::iter::once(Polygon::new(
+        band,
+        color.mix(0.22).filled(),
+    )))?;
+    keys.push(Key {
+        label: "measured mean ± 1 sd".into(),
+        color: color.mix(0.22),
+        width: None,
+    });
+    Ok(())
+}
+
 fn status_note(sol: &Solution) -> String {
     if sol.status.is_success() {
         String::new()
@@ -451,29 +478,7 @@ impl Figure for GrfFigure {
         mesh(&mut chart, "stance (%)", "vertical GRF per leg (BW)", None)?;
         let grey = RGBColor(90, 90, 90);
         let mut keys = Vec::new();
-        if let Some(sd) = sd {
-            let mut band: Vec<(f64, f64)> = rf
-                .stance_pct
-                .iter()
-                .zip(&rf.mean_bw)
-                .zip(sd)
-                .map(|((&x, &m), &s)| (x, m + s))
-                .collect();
-            band.extend(
-                rf.stance_pct
-                    .iter()
-                    .zip(&rf.mean_bw)
-                    .zip(sd)
-                    .rev()
-                    .map(|((&x, &m), &s)| (x, m - s)),
-            );
-            chart.draw_series(std::iter::once(Polygon::new(band, grey.mix(0.22).filled())))?;
-            keys.push(Key {
-                label: "measured mean ± 1 sd".into(),
-                color: grey.mix(0.22),
-                width: None,
-            });
-        }
+        sd_band(&mut chart, rf, grey, &mut keys)?;
         line(
             &mut chart,
             finite_points(&rf.stance_pct, &rf.mean_bw),
@@ -544,7 +549,8 @@ pub struct FamilyFigure {
     pub title: String,
     /// (legend, vGRF at 0..=100 % stance) per curve.
     pub curves: Vec<(String, Vec<f64>)>,
-    /// A reference curve drawn thin and grey (label, curve).
+    /// A reference curve drawn thin and grey with its mean ± 1 sd band where the
+    /// reference has an sd column (label, curve).
     pub reference: Option<(String, Reference)>,
 }
 
@@ -701,11 +707,13 @@ impl Figure for FamilyFigure {
             .curves
             .iter()
             .flat_map(|(_, c)| c.iter().copied())
-            .chain(
-                self.reference
+            .chain(self.reference.iter().flat_map(|(_, r)| {
+                let sd = r.sd_bw.as_deref();
+                r.mean_bw
                     .iter()
-                    .flat_map(|(_, r)| r.mean_bw.iter().copied()),
-            )
+                    .enumerate()
+                    .map(move |(i, &m)| m + sd.map_or(0.0, |s| s[i]))
+            }))
             .chain([0.0]);
         let y = span(all, 0.05);
         let y = y.start.min(0.0)..y.end.max(1.2);
@@ -714,6 +722,7 @@ impl Figure for FamilyFigure {
         let mut keys = Vec::new();
         if let Some((label, rf)) = &self.reference {
             let c = RGBColor(60, 60, 60);
+            sd_band(&mut chart, rf, c, &mut keys)?;
             line(&mut chart, finite_points(&rf.stance_pct, &rf.mean_bw), c, 1)?;
             keys.push(Key::line(label, c, 1));
         }

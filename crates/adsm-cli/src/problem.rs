@@ -121,12 +121,9 @@ impl ModelArgs {
             k_given: given("--k"),
             c_given: given("--c"),
         }
-        .resolve(L_MAX_DEFAULT)
+        .resolve(adsm_core::L_MAX_DEFAULT)
     }
 }
-
-/// The default maximal leg length (m), the SLIP's default rest length.
-const L_MAX_DEFAULT: f64 = 1.21;
 
 /// `--globalization` values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -57,7 +57,7 @@ pub const SHARD_RULE: &str = "shard I/N holds the chains j (0-based) with j mod 
 /// Columns of a grid's table (Parquet dataset, `GridResult.to_pandas()`), in order.
 /// `vgrf_101` is a list of 101 floats (BW at 0, 1, ..., 100 % stance); `r` and `rmse`
 /// are null without a reference (or when undefined).
-pub const COLUMNS: [&str; 22] = [
+pub const COLUMNS: [&str; 23] = [
     "point",
     "chain",
     "speed",
@@ -65,6 +65,7 @@ pub const COLUMNS: [&str; 22] = [
     "k",
     "c",
     "alpha",
+    "model",
     "status",
     "iterations",
     "total_iterations",
@@ -105,6 +106,36 @@ pub struct GridSpec {
     /// read as the ADSM).
     #[serde(default)]
     pub model: ModelKind,
+}
+
+/// The k, c or alpha axis of a grid of `model`: the values given,
+/// required where the model reads the parameter; where it does not (k of the minimal
+/// biped, c of it and the SLIP) the axis must not be given and is the single value the
+/// point's parameters hold (k 5e4, c 0), so that every chain still has its (k, c).
+pub fn model_axis(
+    model: &ModelKind,
+    param: SweepParam,
+    given: Option<Vec<f64>>,
+) -> Result<Vec<f64>, AdsmError> {
+    let (uses_k, uses_c) = model.uses();
+    let (used, unused_value) = match param {
+        SweepParam::K => (uses_k, 5e4),
+        SweepParam::C => (uses_c, 0.0),
+        SweepParam::Alpha => (true, 0.0),
+    };
+    let name = param.name();
+    match (given, used) {
+        (Some(v), true) => Ok(v),
+        (None, false) => Ok(vec![unused_value]),
+        (None, true) => Err(AdsmError::Model(format!(
+            "{name} is required for the {} model (give its values)",
+            model.name()
+        ))),
+        (Some(_), false) => Err(AdsmError::Model(format!(
+            "{name} has no meaning for the {} model",
+            model.name()
+        ))),
+    }
 }
 
 fn count_error(field: &str, n: usize, range: Range) -> AdsmError {
@@ -366,6 +397,10 @@ pub struct GridRow {
     pub c: f64,
     /// Weight alpha.
     pub alpha: f64,
+    /// The walking model ([`ModelKind::label`]; rows written before the model family
+    /// read as the ADSM).
+    #[serde(default = "adsm_label")]
+    pub model: String,
     /// Status of the kept solution.
     pub status: Status,
     /// SQP iterations of the kept solution.
@@ -389,6 +424,10 @@ pub struct GridRow {
     pub vgrf_101: Vec<f64>,
 }
 
+fn adsm_label() -> String {
+    ModelKind::Adsm.label()
+}
+
 impl GridRow {
     fn of(point: usize, chain: usize, r: &SweepRow) -> GridRow {
         let p = &r.solution.params;
@@ -400,6 +439,7 @@ impl GridRow {
             k: p.k,
             c: p.c,
             alpha: p.alpha,
+            model: p.model.label(),
             status: r.status,
             iterations: r.iterations,
             total_iterations: r.total_iterations,
@@ -714,6 +754,31 @@ mod tests {
             Mesh { n_ds: 3, n_ss: 4 },
         )
         .unwrap()
+    }
+
+    /// k and c are required where the model reads them, refused where it does not,
+    /// and otherwise the one value the point's parameters hold.
+    #[test]
+    fn a_models_axes_are_its_own_parameters() {
+        let slip = ModelKind::Slip {
+            l0: 1.21,
+            free_k: false,
+            free_l0: false,
+        };
+        let mb = ModelKind::MinimalBiped;
+        let adsm = ModelKind::Adsm;
+        let v = Some(vec![1e4, 2e4]);
+        assert_eq!(
+            model_axis(&slip, SweepParam::K, v.clone()).unwrap(),
+            vec![1e4, 2e4]
+        );
+        assert_eq!(model_axis(&slip, SweepParam::C, None).unwrap(), vec![0.0]);
+        assert_eq!(model_axis(&mb, SweepParam::K, None).unwrap(), vec![5e4]);
+        let msg = |r: Result<Vec<f64>, AdsmError>| r.unwrap_err().to_string();
+        assert!(msg(model_axis(&mb, SweepParam::K, v.clone())).contains("minimal-biped"));
+        assert!(msg(model_axis(&slip, SweepParam::C, v)).contains("c has no meaning"));
+        assert!(msg(model_axis(&adsm, SweepParam::K, None)).contains("k is required"));
+        assert!(model_axis(&adsm, SweepParam::Alpha, None).is_err());
     }
 
     /// The grid's summary columns are the summary's, in its order.

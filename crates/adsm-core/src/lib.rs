@@ -58,7 +58,7 @@ pub mod transcription;
 pub use error::{AdsmError, Range};
 pub use model::{LegLaw, ModelKind, WalkingModel, MODEL_NAMES};
 pub use multistart::solve_starts;
-pub use params::{Mesh, Params, ParamsBuilder};
+pub use params::{Mesh, Params, ParamsBuilder, L_MAX_DEFAULT};
 pub use solution::Solution;
 pub use solve::{solve, solve_model};
 pub use sqp::{Globalization, IterTrace, Method, Settings, SolveInfo, Status};

@@ -156,12 +156,15 @@ pub struct ParamsBuilder {
     model: ModelKind,
 }
 
+/// The default maximal leg length L_max (m), also the SLIP's default rest length.
+pub const L_MAX_DEFAULT: f64 = 1.21;
+
 impl Default for ParamsBuilder {
     fn default() -> Self {
         ParamsBuilder {
             mass: 69.7,
             gravity: 9.81,
-            l_max: 1.21,
+            l_max: L_MAX_DEFAULT,
             speed: 1.25,
             step_length: None,
             k: 5e4,

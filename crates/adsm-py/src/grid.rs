@@ -5,10 +5,10 @@
 use crate::sweep::{reference_arg, run_settings};
 use crate::{error, Count};
 use adsm_core::grid::{
-    run_chain, run_chains, ChainResult, GridManifest, GridRow, GridSpec, COLUMNS,
+    model_axis, run_chain, run_chains, ChainResult, GridManifest, GridRow, GridSpec, COLUMNS,
 };
 use adsm_core::summary::{Summary, Value};
-use adsm_core::sweep::{with_threads, Guard, PointEvent};
+use adsm_core::sweep::{with_threads, Guard, PointEvent, SweepParam};
 use adsm_core::Mesh;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -38,6 +38,7 @@ fn columns<'py>(py: Python<'py>, c: &ChainResult) -> PyResult<Bound<'py, PyDict>
             "k" => PyList::new(py, rows.iter().map(|r| r.k))?,
             "c" => PyList::new(py, rows.iter().map(|r| r.c))?,
             "alpha" => PyList::new(py, rows.iter().map(|r| r.alpha))?,
+            "model" => PyList::new(py, rows.iter().map(|r| r.model.clone()))?,
             "status" => PyList::new(py, rows.iter().map(|r| r.status.to_string()))?,
             "iterations" => PyList::new(py, rows.iter().map(|r| r.iterations))?,
             "total_iterations" => PyList::new(py, rows.iter().map(|r| r.total_iterations))?,
@@ -215,13 +216,13 @@ impl GridPlan {
 #[pyo3(signature = (
     k, c, alpha, speed, step_length = None, reference = None, n_ds = 20, n_ss = 40,
     max_iter = None, tol = None, active_set_rounds = None, warm = true, guard = "always",
-    method = "interior-point"
+    method = "interior-point", model = "adsm", contact_rate = None, l0 = None, free = None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn grid_plan(
     py: Python<'_>,
-    k: Vec<f64>,
-    c: Vec<f64>,
+    k: Option<Vec<f64>>,
+    c: Option<Vec<f64>>,
     alpha: Vec<f64>,
     speed: Vec<f64>,
     step_length: Option<Vec<f64>>,
@@ -234,7 +235,21 @@ pub fn grid_plan(
     warm: bool,
     guard: &str,
     method: &str,
+    model: &str,
+    contact_rate: Option<String>,
+    l0: Option<f64>,
+    free: Option<Vec<String>>,
 ) -> PyResult<GridPlan> {
+    let model = crate::model::model_kind(
+        model,
+        contact_rate,
+        l0,
+        free,
+        k.is_some(),
+        c.is_some(),
+    )?;
+    let k = model_axis(&model, SweepParam::K, k).map_err(error::to_py)?;
+    let c = model_axis(&model, SweepParam::C, c).map_err(error::to_py)?;
     let guard = match guard {
         "jumps" => Guard::Jumps,
         "always" => Guard::Always,
@@ -253,6 +268,7 @@ pub fn grid_plan(
         .map_err(|e| error::to_py(n_ss.fix(n_ds.fix(e))))?;
     spec.warm = warm;
     spec.guard = guard;
+    spec.model = model;
     let settings = run_settings(max_iter, tol, active_set_rounds, method)?;
     let reference = match &reference {
         Some(r) if !r.is_none() => Some(reference_arg(py, Some(r), spec.speed[0])?),

@@ -16,6 +16,7 @@ mod error;
 mod fit;
 mod grid;
 mod model;
+mod models;
 mod reference;
 mod sweep;
 
@@ -670,6 +671,7 @@ fn _adsm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     reference::register(m)?;
     sweep::register(m)?;
     grid::register(m)?;
+    models::register(m)?;
     fit::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -24,7 +24,7 @@ pub(crate) fn model_kind(
         k_given,
         c_given,
     }
-    .resolve(1.21)
+    .resolve(adsm_core::L_MAX_DEFAULT)
     .map_err(|e| {
         // the keywords' names, not the command line's flags
         let m = e

@@ -99,8 +99,9 @@ impl SweepResult {
     /// multi-start sweep's smoothing pass; ``"shared_P"``: the same problem's solution
     /// in sweep P of the run), ``retry``
     /// (None, ``"warm_failed"``, ``"jump: ..."`` or ``"always"``: why a warm-started
-    /// point was also solved cold) and ``optima`` (the distinct local optima found at
-    /// the point, as in :attr:`Solution.optima`).
+    /// point was also solved cold), ``optima`` (the distinct local optima found at
+    /// the point, as in :attr:`Solution.optima`) and ``model`` (the walking model with
+    /// its options, e.g. ``"adsm"``, ``"slip l0=1.21"``).
     #[getter]
     fn rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
@@ -116,6 +117,7 @@ impl SweepResult {
             d.set_item("time", r.time)?;
             d.set_item("start", r.start.to_string())?;
             d.set_item("retry", retry_text(&r.retry))?;
+            d.set_item("model", r.solution.params.model.label())?;
             d.set_item("optima", crate::to_python(py, &r.optima)?)?;
             list.append(d)?;
         }

@@ -52,3 +52,39 @@ def test_a_slip_stiffness_sweep_delivers_every_point_with_its_status():
     statuses = [row["status"] for row in res.rows]
     assert statuses[0] == "Converged"
     assert statuses[1] == "Infeasible"
+    assert [row["model"] for row in res.rows] == ["slip l0=1.21"] * 2
+
+
+def test_a_grid_runs_each_model_over_its_own_parameters():
+    mb = adsm.grid(alpha=[2.2e-4, 1e-3], model="minimal-biped", threads=1)
+    assert [row["model"] for row in mb.rows] == ["minimal-biped"] * 2
+    assert mb.failed == 0
+    # the minimal biped's mid-stance peak goes as alpha grows (docs/models.md)
+    assert [row["n_peaks"] for row in mb.rows][0] > [row["n_peaks"] for row in mb.rows][1]
+    slip = adsm.grid(k=[2e4, 5e4], alpha=2.2e-4, model="slip", threads=1)
+    by_k = {row["k"]: row for row in slip.rows}
+    assert by_k[2e4]["status"] == "Converged" and by_k[2e4]["c"] == 0.0
+    assert by_k[5e4]["status"] == "Infeasible"
+    assert slip.manifest["spec"]["model"]["name"] == "slip"
+    with pytest.raises(ValueError, match=r"k=.*minimal-biped"):
+        adsm.grid(k=5e4, alpha=0.0, model="minimal-biped")
+    with pytest.raises(ValueError, match=r"k is required for the slip model"):
+        adsm.grid(alpha=0.0, model="slip")
+
+
+def test_models_puts_the_family_side_by_side_against_the_reference():
+    res = adsm.models(speed=1.25)
+    rows = res.rows
+    assert [r["model"] for r in rows] == ["adsm", "kelvin-voigt", "minimal-biped", "slip"]
+    assert all(r["status"] == "Converged" for r in rows)
+    # each row is its solution's summary and its match to the bundled curve
+    ref = adsm.load_reference("wbds:1.25")
+    for r, sol in zip(rows, res.solutions):
+        assert r["J"] == sol.J and r["T_DS"] == sol.T_DS
+        assert abs(r["r"] - adsm.correlation(sol, ref)) < 1e-12
+    assert res.curves.shape == (4, 101)
+    assert rows[0]["r"] > 0.95  # the ADSM at the paper's Fig. 4 best fit
+    assert rows[2]["k"] is None and rows[2]["c"] is None  # the minimal biped reads neither
+    assert rows[3]["l0"] == 1.21 and rows[3]["J_w"] == 0.0  # the passive SLIP
+    assert res.to_csv().splitlines()[0].startswith("model,k,c,alpha,l0,status")
+    assert len(res.to_csv().splitlines()) == 5

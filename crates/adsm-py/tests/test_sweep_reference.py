@@ -28,6 +28,7 @@ TINY: Dict[str, Any] = dict(n_ds=3, n_ss=4, max_iter=50)
 ROW_KEYS = {
     "value", "status", "iterations", "total_iterations", "J", "J_w", "J_f", "T_DS",
     "T_stance", "peak_vgrf", "n_peaks", "r", "rmse", "time", "start", "retry", "optima",
+    "model",
 }
 
 

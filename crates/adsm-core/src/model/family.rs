@@ -70,6 +70,34 @@ impl ModelKind {
         }
     }
 
+    /// Its name with the options that change its problem, as the output tables'
+    /// `model` column holds it (no commas): `adsm`, `kelvin-voigt`,
+    /// `kelvin-voigt contact-rate=free`, `minimal-biped`, `slip l0=1.21`,
+    /// `slip l0=1.21 free=k+l0` (L₀ the start where it is free).
+    pub fn label(&self) -> String {
+        match *self {
+            ModelKind::KelvinVoigt {
+                contact_rate_free: true,
+            } => format!("{} contact-rate=free", self.name()),
+            ModelKind::Slip {
+                l0,
+                free_k,
+                free_l0,
+            } => {
+                let free: Vec<&str> = [(free_k, "k"), (free_l0, "l0")]
+                    .iter()
+                    .filter_map(|&(f, n)| f.then_some(n))
+                    .collect();
+                let mut s = format!("{} l0={l0}", self.name());
+                if !free.is_empty() {
+                    s.push_str(&format!(" free={}", free.join("+")));
+                }
+                s
+            }
+            _ => self.name().to_string(),
+        }
+    }
+
     /// Whether the model reads the stiffness k and the damping c.
     pub fn uses(&self) -> (bool, bool) {
         match self {
@@ -172,6 +200,26 @@ impl ModelChoice {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The tables' model column: the name and the options that change the problem.
+    #[test]
+    fn a_label_names_the_model_and_its_options() {
+        assert_eq!(ModelKind::Adsm.label(), "adsm");
+        let kv = |f| ModelKind::KelvinVoigt {
+            contact_rate_free: f,
+        };
+        assert_eq!(kv(false).label(), "kelvin-voigt");
+        assert_eq!(kv(true).label(), "kelvin-voigt contact-rate=free");
+        let slip = |free_k, free_l0| ModelKind::Slip {
+            l0: 1.1,
+            free_k,
+            free_l0,
+        };
+        assert_eq!(slip(false, false).label(), "slip l0=1.1");
+        assert_eq!(slip(true, false).label(), "slip l0=1.1 free=k");
+        assert_eq!(slip(true, true).label(), "slip l0=1.1 free=k+l0");
+        assert!(MODEL_NAMES.iter().all(|n| !n.contains(',')));
+    }
 
     #[test]
     fn a_choice_resolves_or_names_the_bad_option() {

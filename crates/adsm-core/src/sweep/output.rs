@@ -18,7 +18,7 @@ pub(super) fn opt(v: Option<f64>) -> String {
 
 /// Header of `summary.csv` (the summary's columns are [`Summary::csv_header`]).
 pub const SUMMARY_HEADER: &str = "param,value,speed,step_length,k,c,alpha,status,iterations,\
-total_iterations,j,j_w,j_f,t_ds,t_stance,peak_vgrf,n_peaks,r,rmse,start,retry";
+total_iterations,j,j_w,j_f,t_ds,t_stance,peak_vgrf,n_peaks,r,rmse,start,retry,model";
 
 /// Header of `timings.csv`.
 pub const TIMINGS_HEADER: &str = "param,value,time_s";
@@ -37,7 +37,7 @@ pub fn summary_csv(results: &[SweepResult]) -> String {
                 Retry::Always => "always".into(),
             };
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 r.param,
                 r.value,
                 p.speed,
@@ -52,7 +52,8 @@ pub fn summary_csv(results: &[SweepResult]) -> String {
                 opt(r.r),
                 opt(r.rmse),
                 r.start,
-                retry
+                retry,
+                p.model.label()
             ));
         }
     }

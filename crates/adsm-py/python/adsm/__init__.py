@@ -20,6 +20,10 @@ grid
 sweep
     Sweep k, c or alpha with continuation (the paper's Table 1); returns a
     :class:`SweepResult`.
+models
+    Solve (or fit) every walking model of the family (adsm, kelvin-voigt,
+    minimal-biped, slip) at one speed against a measured curve; returns a
+    :class:`ModelsResult`.
 load_reference
     Read a measured vGRF CSV file (or ``"wbds:1.25"``, a bundled curve); returns a
     :class:`Reference`.
@@ -41,6 +45,8 @@ Solution
     Status, objective parts, timings, GRF curves and the trajectory as numpy arrays.
 Reference
     A vGRF curve over % stance (``stance_pct``, ``mean_bw``, ``sd_bw``, ``source``).
+ModelsResult
+    The model family's ``rows``, ``solutions``, ``curves``, ``to_pandas()``.
 GridResult
     A grid's table: ``rows``, ``curves``, ``to_pandas()``, ``to_parquet()``.
 SweepResult
@@ -63,6 +69,7 @@ SolveError
 
 from ._adsm import (
     FitResult,
+    ModelsResult,
     Reference,
     Solution,
     SweepResult,
@@ -70,6 +77,7 @@ from ._adsm import (
     correlation,
     fit,
     load_reference,
+    models,
     rmse,
     solve,
     sweep,
@@ -92,6 +100,7 @@ __all__ = [
     "GridResult",
     "InvalidGuessError",
     "InvalidParameterError",
+    "ModelsResult",
     "Reference",
     "ReferenceFileError",
     "Solution",
@@ -103,6 +112,7 @@ __all__ = [
     "fit",
     "grid",
     "load_reference",
+    "models",
     "plot_solution",
     "plot_sweep",
     "rmse",

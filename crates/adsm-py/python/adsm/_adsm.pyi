@@ -9,6 +9,7 @@ import numpy.typing as npt
 __all__ = [
     "FitResult",
     "GridPlan",
+    "ModelsResult",
     "Reference",
     "Solution",
     "SweepResult",
@@ -18,6 +19,7 @@ __all__ = [
     "fit",
     "grid_plan",
     "load_reference",
+    "models",
     "rmse",
     "solve",
     "sweep",
@@ -393,8 +395,8 @@ class GridPlan:
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def grid_plan(
-    k: Sequence[float],
-    c: Sequence[float],
+    k: Optional[Sequence[float]],
+    c: Optional[Sequence[float]],
     alpha: Sequence[float],
     speed: Sequence[float],
     step_length: Optional[Sequence[float]] = None,
@@ -407,5 +409,42 @@ def grid_plan(
     warm: bool = True,
     guard: str = "always",
     method: str = "interior-point",
+    model: Literal["adsm", "kelvin-voigt", "minimal-biped", "slip"] = "adsm",
+    contact_rate: Optional[Literal["fixed", "free"]] = None,
+    l0: Optional[float] = None,
+    free: Optional[Sequence[str]] = None,
 ) -> GridPlan:
     """Validate a grid; InvalidParameterError naming the bad value."""
+
+@final
+class ModelsResult:
+    """The model family solved (or fitted) at one speed; see :func:`models`."""
+
+    @property
+    def rows(self) -> List[Dict[str, Any]]: ...
+    @property
+    def solutions(self) -> List[Solution]: ...
+    @property
+    def curves(self) -> _F64: ...
+    @property
+    def reference_curve(self) -> tuple[_F64, _F64]: ...
+    @property
+    def reference(self) -> str: ...
+    def to_csv(self) -> str: ...
+    def to_pandas(self) -> Any: ...
+    def __len__(self) -> int: ...
+
+def models(
+    speed: float = 1.25,
+    reference: Union[Reference, str, "os.PathLike[str]", None] = None,
+    fit: bool = False,
+    step_length: Optional[float] = None,
+    n_ds: int = 20,
+    n_ss: int = 40,
+    max_iter: Optional[int] = None,
+    *,
+    tol: Optional[float] = None,
+    active_set_rounds: Optional[int] = None,
+    method: Literal["sqp", "interior-point"] = "interior-point",
+) -> ModelsResult:
+    """Solve (or fit) every model of the family at one speed against a measured curve."""

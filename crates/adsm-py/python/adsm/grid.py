@@ -31,7 +31,7 @@ Values = Union[Number, Sequence[Number]]
 META_GRID = "adsm.grid"
 
 _INT = {"point", "chain", "iterations", "total_iterations", "n_peaks"}
-_STR = {"status", "start"}
+_STR = {"status", "start", "model"}
 _NULLABLE = {"r", "rmse"}
 
 
@@ -177,9 +177,9 @@ def _run_chain(plan: Any, j: int, threads: int) -> Dict[str, List[Any]]:
 
 
 def grid(
-    k: Values,
-    c: Values,
-    alpha: Values,
+    k: Optional[Values] = None,
+    c: Optional[Values] = None,
+    alpha: Optional[Values] = None,
     speed: Values = 1.25,
     step_length: Optional[Values] = None,
     reference: Any = None,
@@ -195,6 +195,10 @@ def grid(
     threads: Optional[int] = None,
     client: Any = None,
     progress: bool = False,
+    model: str = "adsm",
+    contact_rate: Optional[str] = None,
+    l0: Optional[float] = None,
+    free: Optional[Sequence[str]] = None,
 ) -> GridResult:
     """Solve the product grid k × c × alpha × speed as chains along alpha.
 
@@ -203,7 +207,9 @@ def grid(
     k, c, alpha, speed : float or sequence of float
         The axes (N/m, N·s/m², -, m/s). One chain per (speed, k, c) runs through every
         alpha, warm-started from the previous point (``warm=False``: every point
-        cold). At 1.25 m/s the step length is 0.62 m (Table 1), at 1.0 and 1.5 m/s
+        cold). ``k`` and ``c`` are required where the model reads them and refused
+        where it does not (``k`` for ``"minimal-biped"``, ``c`` for it and
+        ``"slip"``). At 1.25 m/s the step length is 0.62 m (Table 1), at 1.0 and 1.5 m/s
         the paper's.
     step_length : float or sequence of float, optional
         One step length (m) for every speed, or one per speed; required at speeds
@@ -224,6 +230,9 @@ def grid(
     progress : bool
         Without ``client``: one line per point on stderr. With a ``client``: Dask's
         progress bar (``dask.distributed.progress``); the dashboard shows it too.
+    model, contact_rate, l0, free
+        The walking model of every point and its options, as in :func:`adsm.solve`;
+        the table's ``model`` column holds it.
 
     Returns
     -------
@@ -234,10 +243,12 @@ def grid(
     InvalidParameterError
         An empty axis, a bad value (naming it), a bad mesh or setting.
     """
+    if alpha is None:
+        raise TypeError("grid() needs alpha, the chain axis (a value or a sequence)")
     step = None if step_length is None else _listed("step_length", step_length)
     plan = _adsm.grid_plan(
-        _listed("k", k),
-        _listed("c", c),
+        None if k is None else _listed("k", k),
+        None if c is None else _listed("c", c),
         _listed("alpha", alpha),
         _listed("speed", speed),
         step,
@@ -250,6 +261,10 @@ def grid(
         warm,
         guard,
         method,
+        model,
+        contact_rate,
+        l0,
+        None if free is None else list(free),
     )
     if client is None:
         return GridResult(plan.manifest_json(), plan.run(threads, progress))
