@@ -244,6 +244,7 @@ fn outputs_are_written_atomically_and_parse_back() {
         assert_eq!(get("status"), row.status.to_string());
         assert_eq!(get("r").parse::<f64>().unwrap(), row.r.unwrap());
         assert_eq!(get("start"), row.start.to_string());
+        assert_eq!(get("model"), "adsm");
     }
 
     // timings.csv: one wall time per row, apart from the reproducible summary
