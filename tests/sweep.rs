@@ -397,17 +397,31 @@ fn files_written_before_the_summary_struct_read_and_write_the_same() {
     );
     assert!(n_models > 0 && n_models == written.matches("\"mesh\"").count());
     let csv = std::fs::read_to_string(format!("{dir}/summary-before-summary.csv")).unwrap();
-    assert_eq!(summary_csv(&sweeps), csv, "summary.csv byte for byte");
+    // summary.csv byte for byte, but for its last column, the model (read as the ADSM)
+    let written = summary_csv(&sweeps);
+    let (header, rows) = written.split_once('\n').unwrap();
+    let header = header
+        .strip_suffix(",model")
+        .expect("model is the last column");
+    let rows: String = rows
+        .lines()
+        .map(|l| format!("{}\n", l.strip_suffix(",adsm").expect("the model, adsm")))
+        .collect();
+    assert_eq!(
+        format!("{header}\n{rows}"),
+        csv,
+        "summary.csv byte for byte"
+    );
 
     let text = std::fs::read_to_string(format!("{dir}/grid-row-before-summary.json")).unwrap();
     let old: serde_json::Value = serde_json::from_str(&text).unwrap();
     let g: GridRow = serde_json::from_str(&text).unwrap();
     assert_eq!(g.summary, row.summary);
+    assert_eq!(g.model, "adsm", "a row without a model reads as the ADSM's");
     let again = serde_json::to_string(&g).unwrap();
-    assert_eq!(
-        serde_json::from_str::<serde_json::Value>(&again).unwrap(),
-        old
-    );
+    let mut again_v = serde_json::from_str::<serde_json::Value>(&again).unwrap();
+    again_v.as_object_mut().unwrap().remove("model");
+    assert_eq!(again_v, old);
     // the fields in the old order (the fixture's, as serde derived it)
     let order: Vec<usize> = text
         .split("\": ")

@@ -278,3 +278,65 @@ fn killed_shard_resumes_from_its_finished_chains() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// `--model`: a grid over the model's own parameters (the minimal biped without --k and
+/// --c, the SLIP without --c), its model in every row; axes the model does not read
+/// refused by name, axes it reads required.
+#[test]
+fn a_grid_of_another_model_is_over_its_own_parameters() {
+    let d = scratch("models");
+    let run = |args: &[&str]| {
+        let mut a = vec!["grid", "--n-ds", "3", "--n-ss", "4", "--max-iter", "60"];
+        a.extend_from_slice(args);
+        a.extend_from_slice(&["--out", d.to_str().unwrap()]);
+        let o = adsm(&a);
+        let _ = std::fs::remove_dir_all(&d);
+        o
+    };
+    let refused: &[(&[&str], &str)] = &[
+        (
+            &["--model", "minimal-biped", "--k", "5e4", "--alpha", "0"],
+            "--k has no meaning for the minimal-biped model",
+        ),
+        (
+            &["--model", "slip", "--k", "2e4", "--c", "10", "--alpha", "0"],
+            "--c has no meaning for the slip model",
+        ),
+        (
+            &["--model", "slip", "--alpha", "0"],
+            "--k is required for the slip model",
+        ),
+        (
+            &["--c", "2e4", "--alpha", "0"],
+            "--k is required for the adsm model",
+        ),
+    ];
+    for (args, needle) in refused {
+        let o = run(args);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: no {needle} in {err}");
+    }
+    let mut a = vec!["grid", "--model", "minimal-biped", "--alpha", "2.2e-4,1e-3"];
+    a.extend_from_slice(&["--n-ds", "3", "--n-ss", "4", "--max-iter", "60"]);
+    a.extend_from_slice(&["--out", d.to_str().unwrap()]);
+    let o = adsm(&a);
+    ok(&o);
+    let files = parts(&d);
+    assert_eq!(files.len(), 1, "one chain along alpha");
+    let batches = read(&files[0]);
+    let b = &batches[0];
+    let model = b.column_by_name("model").unwrap();
+    let model = model
+        .as_any()
+        .downcast_ref::<arrow_array::StringArray>()
+        .unwrap();
+    assert_eq!(model.len(), 2);
+    assert!((0..2).all(|i| model.value(i) == "minimal-biped"));
+    let c = b.column_by_name("c").unwrap();
+    let c = c.as_any().downcast_ref::<Float64Array>().unwrap();
+    assert_eq!(c.value(0), 0.0, "the minimal biped's rows hold c = 0");
+    let manifest = std::fs::read_to_string(d.join("grid.json")).unwrap();
+    assert!(manifest.contains("\"minimal-biped\""));
+    let _ = std::fs::remove_dir_all(&d);
+}
