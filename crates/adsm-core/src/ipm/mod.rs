@@ -28,6 +28,7 @@ mod iteration;
 mod line_search;
 mod mu_rule;
 mod newton;
+mod scatter;
 mod state;
 
 use crate::nlp::{ConstraintEval, Method, NlpOutput, ScaledProblem, Settings, Status, Stop};

@@ -18,6 +18,7 @@
 //! (Wächter & Biegler 2006, Algorithm IC). Fixed variables keep a unit row and no
 //! other entries, so their step is zero.
 
+use super::scatter::{Positions, Scatter};
 use crate::linalg::{factor_cached, pattern, sym_mul, Entries, Ldl};
 use crate::nlp::NormModel;
 use clarabel::algebra::CscMatrix;
@@ -47,6 +48,10 @@ pub(super) struct Newton {
     pos_lift: Vec<usize>,
     pos_diag: Vec<usize>,
     fact: Option<Ldl>,
+    /// The entries that reach the matrix (built at the first fill).
+    scatter: Option<Scatter>,
+    /// The matrix's values without its diagonal shifts, at the last iterate.
+    base: Vec<f64>,
     /// The δ_w of the last iteration that needed one (0 where none).
     pub delta_w_last: f64,
     /// Factorizations made.
@@ -111,6 +116,8 @@ impl Newton {
             pos_lift: pos[n_j..n_l].to_vec(),
             pos_diag: pos[n_l..].to_vec(),
             fact: None,
+            scatter: None,
+            base: Vec::new(),
             delta_w_last: 0.0,
             factorizations: 0,
         }
@@ -126,44 +133,27 @@ impl Newton {
         self.n + self.lift as usize + r
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn fill(
-        &mut self,
-        h: &Entries,
-        norm: Option<&NormModel>,
-        jac: &Entries,
-        fixed: &[bool],
-        diag: &Diagonals,
-        delta_w: f64,
-        delta_c: f64,
-    ) {
+    /// The base values (the derivatives, [`Scatter`]) at this iterate into `base`.
+    fn fill_base(&mut self, h: &Entries, norm: Option<&NormModel>, jac: &Entries, fixed: &[bool]) {
+        let pos = Positions {
+            h: &self.pos_h,
+            c: &self.pos_c,
+            lift: &self.pos_lift,
+            jac: &self.pos_j,
+        };
+        let sc = self
+            .scatter
+            .get_or_insert_with(|| Scatter::new(&pos, h, norm, jac, fixed));
+        let lift_one = norm.map(|nm| self.pos_lift[nm.lift_cols.len()]);
+        self.base.resize(self.mat.nzval.len(), 0.0);
+        sc.fill(&mut self.base, h, norm, jac, lift_one);
+    }
+
+    /// The matrix: the base plus the diagonal (Σ_x and δ_w on the variables, a fixed
+    /// one's 1; −D and −δ_c on the rows), added last.
+    fn fill_shifted(&mut self, fixed: &[bool], diag: &Diagonals, delta_w: f64, delta_c: f64) {
         let v = &mut self.mat.nzval;
-        v.iter_mut().for_each(|x| *x = 0.0);
-        let free = |i: usize| i >= fixed.len() || !fixed[i];
-        for (k, (&r, &c)) in h.rows.iter().zip(&h.cols).enumerate() {
-            if free(r) && free(c) {
-                v[self.pos_h[k]] += h.vals[k];
-            }
-        }
-        if let Some(nm) = norm {
-            let c = &nm.curvature;
-            for (k, (&r, &cc)) in c.rows.iter().zip(&c.cols).enumerate() {
-                if free(r) && free(cc) {
-                    v[self.pos_c[k]] += c.vals[k];
-                }
-            }
-            for (k, (&col, &coef)) in nm.lift_cols.iter().zip(&nm.lift_row).enumerate() {
-                if free(col) {
-                    v[self.pos_lift[k]] += coef;
-                }
-            }
-            v[self.pos_lift[nm.lift_cols.len()]] += 1.0;
-        }
-        for (k, &c) in jac.cols.iter().enumerate() {
-            if free(c) {
-                v[self.pos_j[k]] += jac.vals[k];
-            }
-        }
+        v.copy_from_slice(&self.base);
         for i in 0..self.n {
             v[self.pos_diag[i]] += if fixed[i] {
                 1.0
@@ -203,8 +193,9 @@ impl Newton {
             GROW
         };
         let (mut delta_w, mut delta_c) = (0.0, 0.0);
+        self.fill_base(h, norm, jac, fixed);
         loop {
-            let ok = self.factor_as_is(h, norm, jac, fixed, diag, delta_w, delta_c);
+            let ok = self.factor_shifted(fixed, diag, delta_w, delta_c);
             let count = match (&self.fact, ok) {
                 (Some(f), true) => f.d().iter().filter(|&&d| d < 0.0).count(),
                 _ => usize::MAX,
@@ -249,7 +240,19 @@ impl Newton {
         delta_w: f64,
         delta_c: f64,
     ) -> bool {
-        self.fill(h, norm, jac, fixed, diag, delta_w, delta_c);
+        self.fill_base(h, norm, jac, fixed);
+        self.factor_shifted(fixed, diag, delta_w, delta_c)
+    }
+
+    /// Factor the base with these shifts ([`Newton::fill_shifted`]).
+    fn factor_shifted(
+        &mut self,
+        fixed: &[bool],
+        diag: &Diagonals,
+        delta_w: f64,
+        delta_c: f64,
+    ) -> bool {
+        self.fill_shifted(fixed, diag, delta_w, delta_c);
         self.factorizations += 1;
         factor_cached(
             &mut self.fact,
