@@ -17,6 +17,7 @@
 use super::iterate::{Point, Step};
 use super::Ipm;
 use crate::nlp::ConstraintEval;
+use std::cell::RefCell;
 
 /// The barrier problem counts as solved at error κ_ε·μ (fixed mode).
 pub(super) const KAPPA_EPS: f64 = 10.0;
@@ -183,7 +184,13 @@ impl BarrierUpdate {
         avg_compl: f64,
         tau: f64,
     ) -> (f64, f64) {
-        let qf = |sigma: f64| q.eval(ipm, p, &aff.plus(sigma, cen), tau);
+        // one step d(σ) overwritten at each σ tried
+        let d = RefCell::new(aff.plus(0.0, cen));
+        let qf = |sigma: f64| {
+            let mut d = d.borrow_mut();
+            aff.plus_into(sigma, cen, &mut d);
+            q.eval(ipm, p, &d, tau)
+        };
         let q1 = qf(1.0);
         let sigma_1minus = 1.0 - SIGMA_TOL.max(1e-4);
         let q1m = qf(sigma_1minus);

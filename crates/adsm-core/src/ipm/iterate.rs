@@ -44,6 +44,21 @@ pub(super) struct Step {
 }
 
 impl Step {
+    /// self + t·other into `out` (of the same sizes), entry by entry as [`Step::plus`].
+    pub(super) fn plus_into(&self, t: f64, other: &Step, out: &mut Step) {
+        let f = |a: &[f64], b: &[f64], o: &mut [f64]| {
+            o.iter_mut()
+                .zip(a.iter().zip(b))
+                .for_each(|(o, (a, b))| *o = a + t * b)
+        };
+        f(&self.x, &other.x, &mut out.x);
+        f(&self.s, &other.s, &mut out.s);
+        f(&self.lam, &other.lam, &mut out.lam);
+        f(&self.zl, &other.zl, &mut out.zl);
+        f(&self.zu, &other.zu, &mut out.zu);
+        f(&self.v, &other.v, &mut out.v);
+    }
+
     /// self + t·other.
     pub(super) fn plus(&self, t: f64, other: &Step) -> Step {
         let f = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a + t * b).collect();
@@ -155,7 +170,13 @@ impl Ipm<'_> {
 
     /// The barrier objective φ_μ.
     pub(super) fn barrier(&mut self, x: &[f64], s: &[f64], mu: f64) -> f64 {
-        let mut phi = self.nlp.objective(x);
+        let f = self.nlp.objective(x);
+        self.barrier_at(f, x, s, mu)
+    }
+
+    /// φ_μ at `x` whose objective is `f`.
+    pub(super) fn barrier_at(&self, f: f64, x: &[f64], s: &[f64], mu: f64) -> f64 {
+        let mut phi = f;
         for (i, &xi) in x.iter().enumerate() {
             if self.finite_lo(i) {
                 phi -= mu * (xi - self.nlp.lo[i]).ln();

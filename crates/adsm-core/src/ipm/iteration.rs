@@ -83,6 +83,7 @@ impl Ipm<'_> {
 
     /// Take the accepted step `d` and evaluate the constraints at the new iterate.
     pub(super) fn advance(&mut self, s: &mut State, d: &Step, accepted: Accepted) {
+        s.f = Some(accepted.f);
         self.take_step(&mut s.p, d, accepted, s.mu);
         self.nlp.constraints(&s.p.x, true, &mut s.ev);
         s.iter += 1;

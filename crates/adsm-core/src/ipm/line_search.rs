@@ -16,6 +16,8 @@ const MAX_BACKTRACKS: usize = 40;
 pub(super) struct Accepted {
     x: Vec<f64>,
     s: Vec<f64>,
+    /// The objective f̃ at `x`.
+    pub f: f64,
     /// The primal step length.
     pub a: f64,
     /// The bound multipliers' step length.
@@ -55,7 +57,10 @@ impl Ipm<'_> {
         let (filter, trial) = (&mut state.filter, &mut state.trial);
         let a_z = self.max_step_dual(p, d, tau);
         let theta0 = self.theta(&ev.c, &p.s);
-        let phi0 = self.barrier(&p.x, &p.s, mu);
+        let phi0 = match state.f {
+            Some(f) => self.barrier_at(f, &p.x, &p.s, mu),
+            None => self.barrier(&p.x, &p.s, mu),
+        };
         let gd = self.barrier_slope(p, grad, d, mu);
         let a_max = self.max_step_primal(p, d, tau);
         let mut a = a_max;
@@ -64,7 +69,8 @@ impl Ipm<'_> {
             let s: Vec<f64> = p.s.iter().zip(&d.s).map(|(s, ds)| s + a * ds).collect();
             self.nlp.constraints(&x, false, trial);
             let theta = self.theta(&trial.c, &s);
-            let phi = self.barrier(&x, &s, mu);
+            let f = self.nlp.objective(&x);
+            let phi = self.barrier_at(f, &x, &s, mu);
             let verdict = filter.judge((theta0, phi0), gd, a, (theta, phi));
             if verdict != Verdict::Rejected {
                 if verdict == Verdict::HType {
@@ -73,6 +79,7 @@ impl Ipm<'_> {
                 return Some(Accepted {
                     x,
                     s,
+                    f,
                     a,
                     a_z,
                     a_max,

@@ -15,7 +15,7 @@ impl Ipm<'_> {
     /// each new μ starts a new filter.
     pub(super) fn update_mu(&self, s: &mut State, at: &Measures) -> Rule {
         let (p, ev, grad_l) = (&s.p, &s.ev, &at.grad_l);
-        let f = self.nlp.objective_uncounted(&p.x);
+        let f = s.f.unwrap_or_else(|| self.nlp.objective_uncounted(&p.x));
         let error = self.barrier_error(p, grad_l, ev, 0.0);
         let avg = self.avg_compl(p);
         let quality = Quality::new(self, p, grad_l, ev);

@@ -47,6 +47,8 @@ pub(super) struct State {
     pub best_at: usize,
     /// The KKT measures at `p`.
     pub kkt: Kkt,
+    /// The objective f̃ at `p.x`, where the line search evaluated it there.
+    pub f: Option<f64>,
 }
 
 /// The derivatives at the iterate, evaluated at the start of an iteration.
@@ -115,6 +117,7 @@ impl Ipm<'_> {
             best_error: f64::INFINITY,
             best_at: 0,
             kkt: Kkt::UNKNOWN,
+            f: None,
         }
     }
 
