@@ -52,6 +52,11 @@ pub(super) struct Newton {
     scatter: Option<Scatter>,
     /// The matrix's values without its diagonal shifts, at the last iterate.
     base: Vec<f64>,
+    /// The base is new since the last factorization (its off-diagonal values are
+    /// not yet in the matrix and its factors).
+    fresh: bool,
+    /// The diagonal's values of the last trial (the factors' update).
+    diag_vals: Vec<f64>,
     /// The δ_w of the last iteration that needed one (0 where none).
     pub delta_w_last: f64,
     /// Factorizations made.
@@ -118,6 +123,8 @@ impl Newton {
             fact: None,
             scatter: None,
             base: Vec::new(),
+            fresh: true,
+            diag_vals: Vec::new(),
             delta_w_last: 0.0,
             factorizations: 0,
         }
@@ -147,29 +154,38 @@ impl Newton {
         let lift_one = norm.map(|nm| self.pos_lift[nm.lift_cols.len()]);
         self.base.resize(self.mat.nzval.len(), 0.0);
         sc.fill(&mut self.base, h, norm, jac, lift_one);
+        self.fresh = true;
     }
 
     /// The matrix: the base plus the diagonal (Σ_x and δ_w on the variables, a fixed
-    /// one's 1; −D and −δ_c on the rows), added last.
+    /// one's 1; −D and −δ_c on the rows), added last. The off-diagonal values are
+    /// copied only where the base is new (`self.fresh`); another trial at the same
+    /// iterate rewrites the diagonal alone, each entry as its base plus its shift.
     fn fill_shifted(&mut self, fixed: &[bool], diag: &Diagonals, delta_w: f64, delta_c: f64) {
-        let v = &mut self.mat.nzval;
-        v.copy_from_slice(&self.base);
+        let (v, base, at) = (&mut self.mat.nzval, &self.base, &self.pos_diag);
+        if self.fresh {
+            v.copy_from_slice(base);
+        }
+        let mut set = |i: usize, shift: f64| v[at[i]] = base[at[i]] + shift;
         for i in 0..self.n {
-            v[self.pos_diag[i]] += if fixed[i] {
-                1.0
-            } else {
-                diag.sigma_x[i] + delta_w
-            };
+            set(
+                i,
+                if fixed[i] {
+                    1.0
+                } else {
+                    diag.sigma_x[i] + delta_w
+                },
+            );
         }
         let nl = self.lift as usize;
         if self.lift {
-            v[self.pos_diag[self.n]] += delta_w;
+            set(self.n, delta_w);
         }
         for r in 0..self.m {
-            v[self.pos_diag[self.n + nl + r]] -= diag.d_rows[r] + delta_c;
+            set(self.n + nl + r, -(diag.d_rows[r] + delta_c));
         }
         if self.lift {
-            v[self.pos_diag[self.dim - 1]] -= delta_c;
+            set(self.dim - 1, -delta_c);
         }
     }
 
@@ -252,8 +268,19 @@ impl Newton {
         delta_w: f64,
         delta_c: f64,
     ) -> bool {
+        let full = self.fresh || self.fact.is_none();
         self.fill_shifted(fixed, diag, delta_w, delta_c);
+        self.fresh = false;
         self.factorizations += 1;
+        if !full {
+            // the factors hold this iterate's off-diagonal values: the diagonal only
+            let f = self.fact.as_mut().expect("factored before");
+            let v = &self.mat.nzval;
+            self.diag_vals.clear();
+            self.diag_vals.extend(self.pos_diag.iter().map(|&k| v[k]));
+            f.update_values(&self.pos_diag, &self.diag_vals);
+            return f.refactor() && finite_pivots(f);
+        }
         factor_cached(
             &mut self.fact,
             &self.mat,
@@ -264,7 +291,7 @@ impl Newton {
                     .build()
                     .expect("valid QDLDL settings")
             },
-            |f| f.d().iter().all(|d| d.is_finite()),
+            finite_pivots,
         )
     }
 
@@ -281,6 +308,11 @@ impl Newton {
         x.iter_mut().zip(&r).for_each(|(xi, ri)| *xi += ri);
         x
     }
+}
+
+/// Every pivot finite (a usable step, the inertia aside).
+fn finite_pivots(f: &Ldl) -> bool {
+    f.d().iter().all(|d| d.is_finite())
 }
 
 #[cfg(test)]
