@@ -18,6 +18,7 @@
 //! (Wächter & Biegler 2006, Algorithm IC). Fixed variables keep a unit row and no
 //! other entries, so their step is zero.
 
+use super::scatter::{Positions, Scatter};
 use crate::linalg::{factor_cached, pattern, sym_mul, Entries, Ldl};
 use crate::nlp::NormModel;
 use clarabel::algebra::CscMatrix;
@@ -47,6 +48,15 @@ pub(super) struct Newton {
     pos_lift: Vec<usize>,
     pos_diag: Vec<usize>,
     fact: Option<Ldl>,
+    /// The entries that reach the matrix (built at the first fill).
+    scatter: Option<Scatter>,
+    /// The matrix's values without its diagonal shifts, at the last iterate.
+    base: Vec<f64>,
+    /// The base is new since the last factorization (its off-diagonal values are
+    /// not yet in the matrix and its factors).
+    fresh: bool,
+    /// The diagonal's values of the last trial (the factors' update).
+    diag_vals: Vec<f64>,
     /// The δ_w of the last iteration that needed one (0 where none).
     pub delta_w_last: f64,
     /// Factorizations made.
@@ -111,6 +121,10 @@ impl Newton {
             pos_lift: pos[n_j..n_l].to_vec(),
             pos_diag: pos[n_l..].to_vec(),
             fact: None,
+            scatter: None,
+            base: Vec::new(),
+            fresh: true,
+            diag_vals: Vec::new(),
             delta_w_last: 0.0,
             factorizations: 0,
         }
@@ -126,60 +140,52 @@ impl Newton {
         self.n + self.lift as usize + r
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn fill(
-        &mut self,
-        h: &Entries,
-        norm: Option<&NormModel>,
-        jac: &Entries,
-        fixed: &[bool],
-        diag: &Diagonals,
-        delta_w: f64,
-        delta_c: f64,
-    ) {
-        let v = &mut self.mat.nzval;
-        v.iter_mut().for_each(|x| *x = 0.0);
-        let free = |i: usize| i >= fixed.len() || !fixed[i];
-        for (k, (&r, &c)) in h.rows.iter().zip(&h.cols).enumerate() {
-            if free(r) && free(c) {
-                v[self.pos_h[k]] += h.vals[k];
-            }
+    /// The base values (the derivatives, [`Scatter`]) at this iterate into `base`.
+    fn fill_base(&mut self, h: &Entries, norm: Option<&NormModel>, jac: &Entries, fixed: &[bool]) {
+        let pos = Positions {
+            h: &self.pos_h,
+            c: &self.pos_c,
+            lift: &self.pos_lift,
+            jac: &self.pos_j,
+        };
+        let sc = self
+            .scatter
+            .get_or_insert_with(|| Scatter::new(&pos, h, norm, jac, fixed));
+        let lift_one = norm.map(|nm| self.pos_lift[nm.lift_cols.len()]);
+        self.base.resize(self.mat.nzval.len(), 0.0);
+        sc.fill(&mut self.base, h, norm, jac, lift_one);
+        self.fresh = true;
+    }
+
+    /// The matrix: the base plus the diagonal (Σ_x and δ_w on the variables, a fixed
+    /// one's 1; −D and −δ_c on the rows), added last. The off-diagonal values are
+    /// copied only where the base is new (`self.fresh`); another trial at the same
+    /// iterate rewrites the diagonal alone, each entry as its base plus its shift.
+    fn fill_shifted(&mut self, fixed: &[bool], diag: &Diagonals, delta_w: f64, delta_c: f64) {
+        let (v, base, at) = (&mut self.mat.nzval, &self.base, &self.pos_diag);
+        if self.fresh {
+            v.copy_from_slice(base);
         }
-        if let Some(nm) = norm {
-            let c = &nm.curvature;
-            for (k, (&r, &cc)) in c.rows.iter().zip(&c.cols).enumerate() {
-                if free(r) && free(cc) {
-                    v[self.pos_c[k]] += c.vals[k];
-                }
-            }
-            for (k, (&col, &coef)) in nm.lift_cols.iter().zip(&nm.lift_row).enumerate() {
-                if free(col) {
-                    v[self.pos_lift[k]] += coef;
-                }
-            }
-            v[self.pos_lift[nm.lift_cols.len()]] += 1.0;
-        }
-        for (k, &c) in jac.cols.iter().enumerate() {
-            if free(c) {
-                v[self.pos_j[k]] += jac.vals[k];
-            }
-        }
+        let mut set = |i: usize, shift: f64| v[at[i]] = base[at[i]] + shift;
         for i in 0..self.n {
-            v[self.pos_diag[i]] += if fixed[i] {
-                1.0
-            } else {
-                diag.sigma_x[i] + delta_w
-            };
+            set(
+                i,
+                if fixed[i] {
+                    1.0
+                } else {
+                    diag.sigma_x[i] + delta_w
+                },
+            );
         }
         let nl = self.lift as usize;
         if self.lift {
-            v[self.pos_diag[self.n]] += delta_w;
+            set(self.n, delta_w);
         }
         for r in 0..self.m {
-            v[self.pos_diag[self.n + nl + r]] -= diag.d_rows[r] + delta_c;
+            set(self.n + nl + r, -(diag.d_rows[r] + delta_c));
         }
         if self.lift {
-            v[self.pos_diag[self.dim - 1]] -= delta_c;
+            set(self.dim - 1, -delta_c);
         }
     }
 
@@ -203,8 +209,9 @@ impl Newton {
             GROW
         };
         let (mut delta_w, mut delta_c) = (0.0, 0.0);
+        self.fill_base(h, norm, jac, fixed);
         loop {
-            let ok = self.factor_as_is(h, norm, jac, fixed, diag, delta_w, delta_c);
+            let ok = self.factor_shifted(fixed, diag, delta_w, delta_c);
             let count = match (&self.fact, ok) {
                 (Some(f), true) => f.d().iter().filter(|&&d| d < 0.0).count(),
                 _ => usize::MAX,
@@ -249,8 +256,31 @@ impl Newton {
         delta_w: f64,
         delta_c: f64,
     ) -> bool {
-        self.fill(h, norm, jac, fixed, diag, delta_w, delta_c);
+        self.fill_base(h, norm, jac, fixed);
+        self.factor_shifted(fixed, diag, delta_w, delta_c)
+    }
+
+    /// Factor the base with these shifts ([`Newton::fill_shifted`]).
+    fn factor_shifted(
+        &mut self,
+        fixed: &[bool],
+        diag: &Diagonals,
+        delta_w: f64,
+        delta_c: f64,
+    ) -> bool {
+        let full = self.fresh || self.fact.is_none();
+        self.fill_shifted(fixed, diag, delta_w, delta_c);
+        self.fresh = false;
         self.factorizations += 1;
+        if !full {
+            // the factors hold this iterate's off-diagonal values: the diagonal only
+            let f = self.fact.as_mut().expect("factored before");
+            let v = &self.mat.nzval;
+            self.diag_vals.clear();
+            self.diag_vals.extend(self.pos_diag.iter().map(|&k| v[k]));
+            f.update_values(&self.pos_diag, &self.diag_vals);
+            return f.refactor() && finite_pivots(f);
+        }
         factor_cached(
             &mut self.fact,
             &self.mat,
@@ -261,7 +291,7 @@ impl Newton {
                     .build()
                     .expect("valid QDLDL settings")
             },
-            |f| f.d().iter().all(|d| d.is_finite()),
+            finite_pivots,
         )
     }
 
@@ -278,6 +308,11 @@ impl Newton {
         x.iter_mut().zip(&r).for_each(|(xi, ri)| *xi += ri);
         x
     }
+}
+
+/// Every pivot finite (a usable step, the inertia aside).
+fn finite_pivots(f: &Ldl) -> bool {
+    f.d().iter().all(|d| d.is_finite())
 }
 
 #[cfg(test)]
