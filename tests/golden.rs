@@ -3,7 +3,8 @@
 //! length, subproblem iterations) and of the final J, T_DS and iteration count, for
 //! the three Fig. 4 best fits and three alpha = 0 stiffness points (c = 100, 1.25 m/s,
 //! k = 1e4, 5e4, 1e5), each cold from the default guess and warm (k × 1.01 from the
-//! cold solution). The SQP's files are `tests/golden/<case>.json`, the interior
+//! cold solution, with the tangent predictor off: the warm-started solver itself, as
+//! every warm start that the predictor gives up falls back to). The SQP's files are `tests/golden/<case>.json`, the interior
 //! point's (the default method) `tests/golden/ipm_<case>.json`.
 //!
 //! Code that moves or restructures the solver must reproduce these bit for bit. A
@@ -58,7 +59,12 @@ fn cold_and_warm(p: &Params, method: Method) -> Value {
     let cold = solve(p, &st, None).unwrap();
     let mut p2 = p.clone();
     p2.k *= 1.01;
-    let warm = solve(&p2, &st, Some(&cold)).unwrap();
+    // the warm start itself, without the tangent predictor (tests/predictor.rs)
+    let plain = Settings {
+        predictor: false,
+        ..st.clone()
+    };
+    let warm = solve(&p2, &plain, Some(&cold)).unwrap();
     json!({ "cold": record(&cold), "warm": record(&warm) })
 }
 

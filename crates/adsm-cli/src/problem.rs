@@ -69,6 +69,11 @@ pub struct SolverArgs {
     /// this off.
     #[arg(long)]
     pub(crate) active_set_rounds: Option<usize>,
+    /// Warm re-solves (`--init`, the steps of sweeps, grids, fits and the smoothing
+    /// pass) first by the tangent predictor and Newton corrections on the start's
+    /// active set, falling back to the plain warm start (docs/fit.md, Sensitivities).
+    #[arg(long)]
+    pub(crate) predictor: bool,
     /// Step acceptance of the SQP line search.
     #[arg(long, value_enum, default_value_t = GlobalizationArg::Filter)]
     pub(crate) globalization: GlobalizationArg,
@@ -168,6 +173,7 @@ impl SolverArgs {
                 GlobalizationArg::Merit => Globalization::Merit,
             })
             .method(self.method.method())
+            .predictor(self.predictor)
             .verbose(verbose)
             .build()
     }

@@ -61,5 +61,5 @@ pub use multistart::solve_starts;
 pub use params::{Mesh, Params, ParamsBuilder};
 pub use solution::Solution;
 pub use solve::{solve, solve_model};
-pub use sqp::{Globalization, IterTrace, Method, Settings, SolveInfo, Status};
+pub use sqp::{Globalization, IterTrace, Method, Predictor, Settings, SolveInfo, Status};
 pub use summary::Summary;

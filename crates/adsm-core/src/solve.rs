@@ -9,14 +9,19 @@ use crate::error::AdsmError;
 use crate::guess::{default_guess, warm_start};
 use crate::ipm::Ipm;
 use crate::model::WalkingModel;
-use crate::nlp::{Method, Settings, SolveInfo, Status, Stop};
+use crate::nlp::{Method, Predictor, Settings, SolveInfo, Status, Stop};
 use crate::params::Params;
+use crate::sensitivity::predictor;
 use crate::solution::{build_solution, Solution};
 use crate::sqp::Sqp;
 use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX};
 use std::sync::Arc;
 
-/// Solve the problem `p` from the default guess, or warm-started from `init`.
+/// Solve the problem `p` from the default guess, or warm-started from `init`: by the
+/// tangent predictor and its corrector where `init` is a solution of the same model
+/// and mesh at parameters close to `p`'s ([`Settings::predictor`];
+/// [`crate::sensitivity::predictor`]), else (and where it gives up: the reason is in
+/// `info.predictor`) by the warm-started solver.
 pub fn solve(
     p: &Params,
     settings: &Settings,
@@ -44,7 +49,7 @@ pub fn solve_model(
             )));
         }
     }
-    let tr = Transcription::with_model(p, model);
+    let mut tr = Transcription::with_model(p, model);
     let x0 = match init {
         Some(s) => {
             s.trajectory.validate().map_err(AdsmError::InvalidGuess)?;
@@ -52,7 +57,53 @@ pub fn solve_model(
         }
         None => default_guess(&tr),
     };
-    run_from(tr, settings, &x0, init)
+    let fell_back = match init {
+        Some(s) if settings.predictor => match by_predictor(s, &mut tr, settings) {
+            Ok(sol) => return Ok(sol),
+            Err(why) => Some(why),
+        },
+        _ => None,
+    };
+    let mut sol = run_from(tr, settings, &x0, init)?;
+    if let Some((why, spent)) = fell_back {
+        sol.info.predictor = Predictor::FellBack(why);
+        sol.info.times.total += spent;
+    }
+    Ok(sol)
+}
+
+/// The warm re-solve of `tr` from `s` by the tangent predictor
+/// ([`crate::sensitivity::predictor`]) where `s` is eligible and the corrector
+/// converges; else why not, and the time the attempt took (s). `tr`'s
+/// double-support scale may be changed (the fallback sets its own).
+fn by_predictor(
+    s: &Solution,
+    tr: &mut Transcription,
+    settings: &Settings,
+) -> Result<Solution, (String, f64)> {
+    let t0 = std::time::Instant::now();
+    if let Some(why) = predictor::not_eligible(s, &tr.params.clone(), tr) {
+        return Err((why, t0.elapsed().as_secs_f64()));
+    }
+    match predictor::predict_correct(s, tr, settings) {
+        Ok((out, held_bounds)) => {
+            let mut info = out.info;
+            note_smallest_violation(&mut info);
+            info.predictor = Predictor::Used { held_bounds };
+            info.times.total = t0.elapsed().as_secs_f64();
+            let x = tr.unscale(&out.xs);
+            Ok(build_solution(
+                tr,
+                settings,
+                &x,
+                Status::Converged,
+                info,
+                out.lam,
+                out.zb,
+            ))
+        }
+        Err(why) => Err((why, t0.elapsed().as_secs_f64())),
+    }
 }
 
 /// The multipliers of `s` in the scaling of `tr`, where its mesh matches.
@@ -226,7 +277,12 @@ fn rescale_multipliers(tr: &Transcription, s: &Solution) -> Option<(Vec<f64>, Ve
 /// Scaled multipliers `vals` moved from one scaling to another, keeping their
 /// physical values (λ_r = obj·λ̃_r/σ_r, z_i = obj·z̃_i/σ_i): `obj_ratio` is
 /// obj_old/obj_new, `old_scale` and `new_scale` the row or variable scales.
-fn rescaled(vals: &[f64], obj_ratio: f64, old_scale: &[f64], new_scale: &[f64]) -> Vec<f64> {
+pub(crate) fn rescaled(
+    vals: &[f64],
+    obj_ratio: f64,
+    old_scale: &[f64],
+    new_scale: &[f64],
+) -> Vec<f64> {
     vals.iter()
         .zip(old_scale.iter().zip(new_scale))
         .map(|(v, (so, sn))| v * obj_ratio * sn / so)

@@ -30,6 +30,8 @@ mod mu_rule;
 mod newton;
 mod state;
 
+pub(crate) use newton::{Diagonals, Newton};
+
 use crate::nlp::{ConstraintEval, Method, NlpOutput, ScaledProblem, Settings, Status, Stop};
 use crate::transcription::Transcription;
 

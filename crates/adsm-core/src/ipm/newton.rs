@@ -17,6 +17,10 @@
 //! to descend on the barrier problem; where it is not, δ_w grows as in IPOPT
 //! (Wächter & Biegler 2006, Algorithm IC). Fixed variables keep a unit row and no
 //! other entries, so their step is zero.
+//!
+//! The tangent predictor of a warm re-solve (`crate::sensitivity::predictor`) factors
+//! the same system on an active set: no Σ_x, D or shifts, the variables on active
+//! bounds fixed, the active rows alone.
 
 use crate::linalg::{factor_cached, pattern, sym_mul, Entries, Ldl};
 use crate::nlp::NormModel;
@@ -34,7 +38,7 @@ const DELTA_W_MAX: f64 = 1e40;
 const DELTA_W_MIN: f64 = 1e-20;
 
 /// The Newton system's pattern, its values and factors.
-pub(super) struct Newton {
+pub(crate) struct Newton {
     n: usize,
     lift: bool,
     m: usize,
@@ -54,7 +58,7 @@ pub(super) struct Newton {
 }
 
 /// What the matrix holds besides its derivatives.
-pub(super) struct Diagonals<'a> {
+pub(crate) struct Diagonals<'a> {
     /// Σ_x per variable (unused for a fixed one, whose diagonal is 1).
     pub sigma_x: &'a [f64],
     /// D per row (0 on equalities, s/v on inequalities).
@@ -64,7 +68,7 @@ pub(super) struct Diagonals<'a> {
 impl Newton {
     /// The pattern for the Hessian `h`, the norm curvature `norm` (alpha > 0) and the
     /// Jacobian `jac` over `n` variables and `m` rows.
-    pub(super) fn new(
+    pub(crate) fn new(
         n: usize,
         m: usize,
         h: &Entries,
@@ -117,12 +121,12 @@ impl Newton {
     }
 
     /// Unknowns of the system.
-    pub(super) fn dim(&self) -> usize {
+    pub(crate) fn dim(&self) -> usize {
         self.dim
     }
 
     /// Index of row r's multiplier step among the unknowns.
-    pub(super) fn row_index(&self, r: usize) -> usize {
+    pub(crate) fn row_index(&self, r: usize) -> usize {
         self.n + self.lift as usize + r
     }
 
@@ -239,7 +243,7 @@ impl Newton {
     /// ([`Newton::factor`]'s trials, and the start's least-squares multipliers). False
     /// where a pivot is zero or not finite.
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn factor_as_is(
+    pub(crate) fn factor_as_is(
         &mut self,
         h: &Entries,
         norm: Option<&NormModel>,
@@ -265,9 +269,24 @@ impl Newton {
         )
     }
 
+    /// K·x for the matrix last filled (its upper triangle).
+    pub(crate) fn mul(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.dim];
+        sym_mul(&self.mat, x, &mut y);
+        y
+    }
+
+    /// The negative pivots of the last factorization (its inertia's second number),
+    /// None where it failed or none was made.
+    pub(crate) fn negative_pivots(&self) -> Option<usize> {
+        self.fact
+            .as_ref()
+            .map(|f| f.d().iter().filter(|&&d| d < 0.0).count())
+    }
+
     /// Solve with the last factors, with one step of iterative refinement on the
     /// matrix factored.
-    pub(super) fn solve(&mut self, rhs: &[f64]) -> Vec<f64> {
+    pub(crate) fn solve(&mut self, rhs: &[f64]) -> Vec<f64> {
         let f = self.fact.as_mut().expect("factored before solving");
         let mut x = rhs.to_vec();
         f.solve(&mut x);

@@ -133,10 +133,40 @@ pub struct SolveInfo {
     /// read as the SQP's.
     #[serde(default = "Method::before_field")]
     pub solved_by: Method,
+    /// Whether a warm start's tangent predictor gave the result, or why not
+    /// ([`Settings::predictor`](super::Settings::predictor)).
+    #[serde(default)]
+    pub predictor: Predictor,
     /// Per-iteration record of the accepted steps (not written to files; the golden
     /// traces of `tests/golden.rs` compare it bit for bit).
     #[serde(skip)]
     pub trace: Trace,
+}
+
+/// How the tangent predictor of a warm re-solve was used
+/// (`crate::sensitivity::predictor`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum Predictor {
+    /// Not tried: a cold start, or the predictor turned off.
+    #[default]
+    NotTried,
+    /// The result is the predictor's and its corrector's: `iterations` counts the
+    /// predictor's step and each corrector step. `held_bounds` bounds that the
+    /// predicted point crossed were added to the active set.
+    Used {
+        /// Bounds added to the predictor's active set.
+        held_bounds: usize,
+    },
+    /// Tried, or not eligible, for the reason given: the result is the warm-started
+    /// solver's.
+    FellBack(String),
+}
+
+impl Predictor {
+    /// Whether the predictor gave the result.
+    pub fn used(&self) -> bool {
+        matches!(self, Predictor::Used { .. })
+    }
 }
 
 /// The per-iteration records of a run: a diagnostic of how the run went, not part of

@@ -24,7 +24,7 @@ mod stop;
 /// The evaluations' output types (of the transcription), as the solvers name them.
 pub(crate) use crate::transcription::{ConstraintEval, NormModel};
 pub(crate) use filter::{Filter, Verdict};
-pub use info::{IterTrace, PhaseTimes, SolveInfo, Status, Trace};
+pub use info::{IterTrace, PhaseTimes, Predictor, SolveInfo, Status, Trace};
 pub(crate) use info::{NlpOutput, Stop};
 pub(crate) use kkt::Kkt;
 pub(crate) use problem::{JfScales, ScaledProblem};

@@ -82,6 +82,14 @@ pub struct Settings {
     /// The NLP solver: the interior point on the NLP (default) or the SQP.
     #[serde(default = "Method::before_field")]
     pub method: Method,
+    /// Warm re-solves by the tangent predictor: from a warm start at parameters
+    /// close to the problem's, a step along the optimum's tangent and Newton
+    /// corrections on its active set, before the warm-started solver
+    /// (`crate::sensitivity::predictor`). Off by default (at the Fig. 4 cases it
+    /// gives up on most small changes, see docs/fit.md); files written before the
+    /// field read as off.
+    #[serde(default = "default_predictor")]
+    pub predictor: bool,
     /// Print one line per iteration to stderr.
     pub verbose: bool,
 }
@@ -101,6 +109,7 @@ impl Default for Settings {
             armijo: 1e-4,
             globalization: Globalization::Filter,
             method: Method::InteriorPoint,
+            predictor: default_predictor(),
             verbose: false,
         }
     }
@@ -108,6 +117,10 @@ impl Default for Settings {
 
 fn default_active_set_rounds() -> usize {
     8
+}
+
+fn default_predictor() -> bool {
+    false
 }
 
 impl Settings {
@@ -217,6 +230,8 @@ impl SettingsBuilder {
         globalization: Globalization;
         /// NLP solver.
         method: Method;
+        /// Tangent predictor on warm re-solves.
+        predictor: bool;
         /// Per-iteration log on stderr.
         verbose: bool;
     }

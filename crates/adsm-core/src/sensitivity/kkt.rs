@@ -75,15 +75,77 @@ pub(super) struct Factored {
     pub pivot_ratio: f64,
 }
 
+/// The point an active set is read from, all scaled: constraint values, multipliers,
+/// the point and its bounds.
+pub(super) struct AtPoint<'a> {
+    /// Constraint values.
+    pub c: &'a [f64],
+    /// Row multipliers.
+    pub lam: &'a [f64],
+    /// Bound multipliers (net: upper minus lower).
+    pub zb: &'a [f64],
+    /// Scaled point and bounds.
+    pub xs: &'a [f64],
+    pub lo: &'a [f64],
+    pub hi: &'a [f64],
+    /// Number of equality rows (first).
+    pub n_eq: usize,
+    /// Read an interior point's solution: a bound or an inequality is active where
+    /// its multiplier also exceeds its distance (slack), as barrier complementarity
+    /// z·d ≈ μ makes it on active ones and not on the others (d < √μ < z there).
+    pub indicator: bool,
+}
+
+impl<'a> KktInput<'a> {
+    /// The point of the system.
+    fn at(&self) -> AtPoint<'a> {
+        AtPoint {
+            c: self.c,
+            lam: self.lam,
+            zb: self.zb,
+            xs: self.xs,
+            lo: self.lo,
+            hi: self.hi,
+            n_eq: self.n_eq,
+            indicator: false,
+        }
+    }
+}
+
+/// The active set of the system `inp` (dense Jacobian).
 pub(super) fn active_set(inp: &KktInput, tds: usize) -> ActiveSet {
     let n = inp.xs.len();
+    active_set_of(&inp.at(), tds, |r, free| {
+        (0..n).any(|i| free[i] && inp.jac[(r, i)].abs() > 1e-13)
+    })
+}
+
+/// The active set at `at`; `touches(r, free)` says whether row r has a coefficient
+/// on a variable that `free` marks (a row that has none is dropped).
+pub(super) fn active_set_of(
+    at: &AtPoint,
+    tds: usize,
+    touches: impl Fn(usize, &[bool]) -> bool,
+) -> ActiveSet {
+    let n = at.xs.len();
     let mut set = ActiveSet::default();
+    let mut is_free = vec![false; n];
     for i in 0..n {
-        let fixed = inp.lo[i] == inp.hi[i];
-        let near_lo = inp.lo[i].is_finite() && inp.xs[i] - inp.lo[i] < BOUND_NEAR;
-        let near_hi = inp.hi[i].is_finite() && inp.hi[i] - inp.xs[i] < BOUND_NEAR;
-        let on_lo = near_lo && inp.zb[i] < -MULT_ACTIVE;
-        let on_hi = near_hi && inp.zb[i] > MULT_ACTIVE;
+        let fixed = at.lo[i] == at.hi[i];
+        let (d_lo, d_hi) = (at.xs[i] - at.lo[i], at.hi[i] - at.xs[i]);
+        let near_lo = at.lo[i].is_finite() && d_lo < BOUND_NEAR;
+        let near_hi = at.hi[i].is_finite() && d_hi < BOUND_NEAR;
+        let (on_lo, on_hi) = if at.indicator {
+            (
+                at.lo[i].is_finite() && -at.zb[i] > MULT_ACTIVE.max(d_lo),
+                at.hi[i].is_finite() && at.zb[i] > MULT_ACTIVE.max(d_hi),
+            )
+        } else {
+            (
+                near_lo && at.zb[i] < -MULT_ACTIVE,
+                near_hi && at.zb[i] > MULT_ACTIVE,
+            )
+        };
         if fixed || on_lo || on_hi {
             set.bounds += 1;
             if on_hi && i == tds {
@@ -94,16 +156,17 @@ pub(super) fn active_set(inp: &KktInput, tds: usize) -> ActiveSet {
                 set.weak_bounds.push(i);
             }
             set.free.push(i);
+            is_free[i] = true;
         }
     }
-    for r in 0..inp.c.len() {
-        let keep = if r < inp.n_eq {
+    for r in 0..at.c.len() {
+        let keep = if r < at.n_eq {
             true
-        } else if inp.lam[r] > MULT_ACTIVE {
+        } else if at.lam[r] > MULT_ACTIVE && (!at.indicator || at.lam[r] > -at.c[r]) {
             set.active_ineq += 1;
             true
         } else {
-            if inp.c[r] > -BOUND_NEAR {
+            if at.c[r] > -BOUND_NEAR {
                 set.weak_rows.push(r);
             }
             false
@@ -111,8 +174,7 @@ pub(super) fn active_set(inp: &KktInput, tds: usize) -> ActiveSet {
         if !keep {
             continue;
         }
-        let nonzero = set.free.iter().any(|&i| inp.jac[(r, i)].abs() > 1e-13);
-        if nonzero {
+        if touches(r, &is_free) {
             set.rows.push(r);
         } else {
             set.dropped += 1;

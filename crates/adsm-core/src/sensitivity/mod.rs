@@ -12,6 +12,8 @@
 //! types are `crate::sensitivity_report`'s (a [`Solution`] stores them).
 
 mod kkt;
+pub mod predictor;
+mod sparse_kkt;
 mod stance;
 
 use crate::error::AdsmError;
@@ -28,6 +30,7 @@ pub use crate::sensitivity_report::{
     ParamSensitivity, Sensitivities, SensitivityStatus, SENSITIVITY_PARAMS,
 };
 pub use kkt::{BOUND_NEAR, MULT_ACTIVE, SINGULAR_PIVOT_RATIO};
+pub use predictor::{tangent_point, CORRECTOR_STEPS, PREDICTOR_REACH};
 
 /// A weakly active constraint moving by more than this (scaled units per relative
 /// change of a parameter) makes the sensitivities [`SensitivityStatus::Degenerate`].

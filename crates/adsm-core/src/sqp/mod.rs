@@ -27,8 +27,8 @@ mod step;
 mod termination;
 
 pub use crate::nlp::{
-    Globalization, IterTrace, Method, PhaseTimes, Settings, SettingsBuilder, SolveInfo, Status,
-    Trace,
+    Globalization, IterTrace, Method, PhaseTimes, Predictor, Settings, SettingsBuilder, SolveInfo,
+    Status, Trace,
 };
 pub(crate) use solver::Sqp;
 
