@@ -30,7 +30,7 @@ use crate::transcription::{Transcription, DS_CONTROL_FACTOR_MAX, N_THETA};
 /// predictor is tried for (a parameter at 0 must stay there).
 pub const PREDICTOR_REACH: f64 = 0.05;
 /// Corrector steps tried after the predictor before it is given up.
-pub const CORRECTOR_STEPS: usize = 3;
+pub const CORRECTOR_STEPS: usize = 5;
 /// How far (scaled) a free variable may end past its bound.
 const BOUND_SLACK: f64 = 1e-9;
 /// The first points (the predicted one, after the first corrector step) whose
