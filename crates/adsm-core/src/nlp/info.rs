@@ -134,8 +134,8 @@ pub struct SolveInfo {
     #[serde(default = "Method::before_field")]
     pub solved_by: Method,
     /// Whether a warm start's tangent predictor gave the result, or why not
-    /// ([`Settings::predictor`](super::Settings::predictor)).
-    #[serde(default)]
+    /// ([`Settings::predictor`](super::Settings::predictor); written only where tried).
+    #[serde(default, skip_serializing_if = "Predictor::not_tried")]
     pub predictor: Predictor,
     /// Per-iteration record of the accepted steps (not written to files; the golden
     /// traces of `tests/golden.rs` compare it bit for bit).
@@ -166,6 +166,11 @@ impl Predictor {
     /// Whether the predictor gave the result.
     pub fn used(&self) -> bool {
         matches!(self, Predictor::Used { .. })
+    }
+
+    /// Whether it was not tried.
+    pub fn not_tried(&self) -> bool {
+        matches!(self, Predictor::NotTried)
     }
 }
 

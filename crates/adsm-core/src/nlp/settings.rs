@@ -87,8 +87,8 @@ pub struct Settings {
     /// corrections on its active set, before the warm-started solver
     /// (`crate::sensitivity::predictor`). Off by default (at the Fig. 4 cases it
     /// gives up on most small changes, see docs/fit.md); files written before the
-    /// field read as off.
-    #[serde(default = "default_predictor")]
+    /// field read as off, and it is written only where on.
+    #[serde(default = "default_predictor", skip_serializing_if = "is_off")]
     pub predictor: bool,
     /// Print one line per iteration to stderr.
     pub verbose: bool,
@@ -121,6 +121,10 @@ fn default_active_set_rounds() -> usize {
 
 fn default_predictor() -> bool {
     false
+}
+
+fn is_off(on: &bool) -> bool {
+    !*on
 }
 
 impl Settings {

@@ -118,7 +118,11 @@ impl ActiveSystem {
         };
         let want = self.rows.len() + self.lift as usize;
         let mut last = String::from("the KKT matrix on the active set is singular");
+        // (a shift that was needed once is needed again: the same pattern and order)
         for delta in [0.0, SHIFT, 100.0 * SHIFT] {
+            if delta < self.delta {
+                continue;
+            }
             let ok = self
                 .newton
                 .factor_as_is(h, norm, &self.jac, &self.fixed, &diag, delta, delta);
