@@ -33,9 +33,9 @@ pub const PREDICTOR_REACH: f64 = 0.05;
 pub const CORRECTOR_STEPS: usize = 5;
 /// How far (scaled) a free variable may end past its bound.
 const BOUND_SLACK: f64 = 1e-9;
-/// The first points (the predicted one, after the first corrector step) whose
+/// The points (the predicted one, then after each corrector step but the last) whose
 /// crossed bounds are held rather than given up on.
-const BOUND_ROUNDS: usize = 2;
+const BOUND_ROUNDS: usize = CORRECTOR_STEPS;
 
 /// Why the predictor is not tried for `s` and `p`, if it is not: a failed solve, a
 /// model without sensitivities, another mesh or physical constant, a parameter moved
@@ -317,8 +317,8 @@ fn trace_of(f: f64, kkt: &Kkt) -> IterTrace {
 /// Newton's method on the KKT system of `nlp` with the tangent's active set and
 /// system, from the predicted point `start` (scaled in `nlp`'s problem): the output
 /// where the KKT test passes with the active set unchanged (inequalities violated
-/// by at most `tol`) but for the bounds that the predicted point and the first
-/// corrector step crossed, now held ([`OnSet::hold_crossed`]; their number is
+/// by at most `tol`) but for the bounds that the predicted point and the corrector
+/// steps crossed, now held ([`OnSet::hold_crossed`]; their number is
 /// returned), within [`CORRECTOR_STEPS`] steps.
 fn correct(
     mut nlp: ScaledProblem,
