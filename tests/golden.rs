@@ -4,8 +4,9 @@
 //! the three Fig. 4 best fits and three alpha = 0 stiffness points (c = 100, 1.25 m/s,
 //! k = 1e4, 5e4, 1e5), each cold from the default guess and warm (k × 1.01 from the
 //! cold solution, with the tangent predictor off: the warm-started solver itself, as
-//! every warm start that the predictor gives up falls back to). The SQP's files are `tests/golden/<case>.json`, the interior
-//! point's (the default method) `tests/golden/ipm_<case>.json`.
+//! every warm start that the predictor gives up falls back to). The SQP's files are
+//! `tests/golden/<case>.json`, the interior point's (the default method)
+//! `tests/golden/ipm_<case>.json`.
 //!
 //! Code that moves or restructures the solver must reproduce these bit for bit. A
 //! deliberate numerical change re-records them with
