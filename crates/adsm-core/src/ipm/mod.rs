@@ -31,6 +31,8 @@ mod newton;
 mod scatter;
 mod state;
 
+pub(crate) use newton::{Diagonals, Newton};
+
 use crate::nlp::{ConstraintEval, Method, NlpOutput, ScaledProblem, Settings, Status, Stop};
 use crate::transcription::Transcription;
 
