@@ -216,7 +216,7 @@ fn outputs_are_written_atomically_and_parse_back() {
     let dir = std::env::temp_dir().join(format!("adsm-sweep-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let files = write_outputs(&dir, std::slice::from_ref(&res), &settings).unwrap();
-    assert_eq!(files.len(), 4);
+    assert_eq!(files.len(), 5);
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -224,7 +224,13 @@ fn outputs_are_written_atomically_and_parse_back() {
     names.sort();
     assert_eq!(
         names,
-        ["curves.csv", "results.json", "summary.csv", "timings.csv"],
+        [
+            "curves.csv",
+            "optima.csv",
+            "results.json",
+            "summary.csv",
+            "timings.csv"
+        ],
         "no temp files left"
     );
 

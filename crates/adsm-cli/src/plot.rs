@@ -5,6 +5,8 @@
 //! * [`FamilyFigure`]: a sweep's vGRF curves for chosen points (Fig. 2);
 //! * [`SummaryFigure`]: r, J_w, T_stance and peak vGRF against the swept parameter,
 //!   alpha on a log axis (Fig. 3);
+//! * [`OptimaFigure`]: J of every distinct optimum of a multi-start sweep against the
+//!   swept parameter, the kept branch highlighted (`plot/optima.rs`);
 //! * [`TrajectoryFigure`]: CoM path, actuator length, spring deflection, leg forces and
 //!   leg power against time (Fig. 5).
 //!
@@ -32,6 +34,9 @@ use std::ffi::OsString;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+mod optima;
+pub use optima::OptimaFigure;
 
 /// Font family name the figures use (registered with plotters on first use).
 pub const FONT: &str = "sans-serif";

@@ -4,7 +4,8 @@ use crate::out::outln;
 use crate::sweep_cmd::load_spec;
 use crate::Failure;
 use adsm_cli::plot::{
-    write_figure, FamilyFigure, GrfFigure, SummaryFigure, TrajectoryFigure, MAX_CURVES,
+    write_figure, FamilyFigure, GrfFigure, OptimaFigure, SummaryFigure, TrajectoryFigure,
+    MAX_CURVES,
 };
 use adsm_core::sweep::{SweepParam, SweepResult};
 use adsm_core::{AdsmError, Solution};
@@ -22,11 +23,11 @@ pub struct PlotArgs {
     #[arg(long, value_name = "DIR", conflicts_with_all = ["solution", "sweep", "kind", "param", "values"])]
     fit: Option<PathBuf>,
     /// A sweep's results.json (or its directory; `adsm sweep --out DIR`): kinds
-    /// family and summary.
+    /// family, summary and optima.
     #[arg(long, value_name = "DIR/results.json", conflicts_with = "solution")]
     sweep: Option<PathBuf>,
     /// Which figure: grf (Fig. 4), trajectory (Fig. 5), family (Fig. 2), summary
-    /// (Fig. 3). Default: grf for --solution, family for --sweep.
+    /// (Fig. 3), optima (J of every distinct optimum per point). Default: grf for --solution, family for --sweep.
     #[arg(long, value_enum)]
     kind: Option<Kind>,
     /// Measured vGRF for grf and family: a CSV file (stance_pct,mean_bw[,sd_bw]) or a
@@ -58,6 +59,9 @@ pub enum Kind {
     Family,
     /// r, J_w, T_stance, peak vGRF against the swept parameter (Fig. 3), from --sweep.
     Summary,
+    /// J of every distinct optimum a multi-start sweep found at each point against the
+    /// swept parameter, the kept branch highlighted, from --sweep.
+    Optima,
 }
 
 fn parse_param(s: &str) -> Result<SweepParam, String> {
@@ -156,6 +160,14 @@ pub fn run_plot_cmd(a: &PlotArgs) -> Result<u8, Failure> {
                 write_figure(&TrajectoryFigure::new(&sol), &a.out)?
             }
         }
+        (Kind::Optima, _, Some(path)) => {
+            if a.values.is_some() || a.reference.is_some() {
+                return Err(usage("--values and --reference apply to --kind family"));
+            }
+            let f = OptimaFigure::new(&read_sweeps(path)?, a.param)
+                .map_err(|e| usage(format!("{}: {e}", path.display())))?;
+            write_figure(&f, &a.out)?
+        }
         (Kind::Family | Kind::Summary, _, Some(path)) => {
             let sweeps = read_sweeps(path)?;
             let fig = |e: anyhow::Error| usage(format!("{}: {e}", path.display()));
@@ -180,7 +192,7 @@ pub fn run_plot_cmd(a: &PlotArgs) -> Result<u8, Failure> {
                 kind.to_possible_value().expect("named").get_name()
             )))
         }
-        (Kind::Family | Kind::Summary, _, None) => {
+        (Kind::Family | Kind::Summary | Kind::Optima, _, None) => {
             return Err(usage(format!(
                 "--kind {}: needs --sweep DIR/results.json",
                 kind.to_possible_value().expect("named").get_name()

@@ -84,7 +84,8 @@ ends above --starts 1. 1: the default guess only";
 pub struct RunOpts {
     #[command(flatten)]
     chain: ChainOpts,
-    /// Write summary.csv, curves.csv, timings.csv and results.json into this directory (finished
+    /// Write summary.csv, curves.csv, timings.csv, results.json and optima.csv (every
+    /// point's distinct optima) into this directory (finished
     /// points are also kept in DIR/checkpoint as they complete).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,

@@ -1,5 +1,5 @@
 //! Seeded perturbations of a solution: its actuator controls (s̈1, s̈2 per interval)
-//! moved by noise, its states kept, as a start that leaves the solution's basin for a
+//! moved by noise, its states kept or moved by smooth bumps, as a start that leaves the solution's basin for a
 //! neighbouring one (basin hopping). A multi-start sweep's smoothing pass solves each
 //! point from perturbations of its kept solution (`sweep/smooth.rs`).
 //!
@@ -34,10 +34,73 @@ pub fn perturbed(traj: &NodeTrajectory, sigma: f64, seed: u64) -> NodeTrajectory
     out
 }
 
+/// Amplitude of a state perturbation ([`perturbed_states`]), relative to each
+/// state's range over the nodes.
+pub const STATE_SIGMA: f64 = 0.03;
+
+/// `traj` perturbed as [`perturbed`] (controls, `sigma`), and each state (x, y, ẋ,
+/// ẏ, s1, ṡ1 of leg 1 and s2, ṡ2 of leg 2) moved by a smooth bump: the sum of
+/// `a_m sin(m π τ)` over m = 1, 2, τ the node's place in the step (0 to 1, so the
+/// heel strike and toe-off nodes keep their values), each `a_m` uniform of standard
+/// deviation `sigma_z` times the state's range over the nodes. Seeded by `seed`.
+pub fn perturbed_states(
+    traj: &NodeTrajectory,
+    sigma: f64,
+    sigma_z: f64,
+    seed: u64,
+) -> NodeTrajectory {
+    let mut out = perturbed(traj, sigma, seed);
+    let mut state = splitmix(seed ^ 0x5eed_57a7e5);
+    for c in 0..6 {
+        let mut col: Vec<f64> = out.z1.iter().map(|z| z[c]).collect();
+        bump(&mut col, sigma_z, &mut state);
+        for (z, v) in out.z1.iter_mut().zip(col) {
+            z[c] = v;
+        }
+    }
+    for c in 0..2 {
+        let mut col: Vec<f64> = out.z2.iter().map(|z| z[c]).collect();
+        bump(&mut col, sigma_z, &mut state);
+        for (z, v) in out.z2.iter_mut().zip(col) {
+            z[c] = v;
+        }
+    }
+    out
+}
+
+/// Add to `col` (one state over the nodes) the smooth bump of [`perturbed_states`],
+/// its two amplitudes drawn from `state`.
+fn bump(col: &mut [f64], sigma_z: f64, state: &mut u64) {
+    let lo = col.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = col.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let range = if hi > lo { hi - lo } else { 0.0 };
+    let half = sigma_z * 3f64.sqrt() * range;
+    let mut a = [0.0; 2];
+    for am in a.iter_mut() {
+        *state = splitmix(*state);
+        *am = half * (2.0 * unit(*state) - 1.0);
+    }
+    let last = col.len().saturating_sub(1).max(1) as f64;
+    let pi = std::f64::consts::PI;
+    for (i, x) in col.iter_mut().enumerate() {
+        let tau = i as f64 / last;
+        *x += a[0] * (pi * tau).sin() + a[1] * (2.0 * pi * tau).sin();
+    }
+}
+
 /// The physical start for `tr` from the perturbation `seed` of `traj` (inside the
 /// bounds, slacks filled, as every warm start).
 pub fn perturbed_start(tr: &Transcription, traj: &NodeTrajectory, seed: u64) -> Vec<f64> {
     warm_start(tr, &perturbed(traj, PERTURB_SIGMA, seed))
+}
+
+/// [`perturbed_start`] with the states moved too ([`perturbed_states`],
+/// [`STATE_SIGMA`]).
+pub fn perturbed_states_start(tr: &Transcription, traj: &NodeTrajectory, seed: u64) -> Vec<f64> {
+    warm_start(
+        tr,
+        &perturbed_states(traj, PERTURB_SIGMA, STATE_SIGMA, seed),
+    )
 }
 
 #[cfg(test)]

@@ -62,16 +62,20 @@
 //! (a row from its kept solution, and a re-solve taken into it), `chain.rs` (the
 //! continuation of one chain), `single_start.rs` (the single-start chains beside a
 //! multi-start one), `smooth.rs` (the smoothing pass of a multi-start
-//! sweep), `checkpoint.rs`, `run.rs` (chains in parallel), `shared.rs` (points
+//! sweep), `far.rs` (its restarts from non-neighbour points), `checkpoint.rs`, `run.rs` (chains in parallel), `shared.rs` (points
 //! several sweeps of a run share), `spread.rs` (a shared solution re-solved along its
-//! sweep), `output.rs` (the files of a run).
+//! sweep), `output.rs` (the files of a run), `optima_report.rs` (`optima.csv`: the
+//! distinct optima of every point).
 //!
 //! The policies measured against each other: `docs/solver.md`, section Sweeps.
 
 mod bookkeeping;
 mod chain;
 mod checkpoint;
+mod far;
 mod gate;
+mod knobs;
+mod optima_report;
 mod output;
 mod rows;
 mod run;
@@ -84,6 +88,8 @@ mod spread;
 pub use bookkeeping::BACKWARD_GAIN;
 pub use chain::{jump, J_JUMP_REL, TIME_JUMP_S};
 pub use checkpoint::Checkpoint;
+pub use far::FAR_MIN_DISTANCE;
+pub use optima_report::{is_kept, optima_csv, optima_spread, OPTIMA_HEADER};
 pub use output::{
     curves_csv, results_json, summary_csv, timings_csv, write_outputs, SUMMARY_HEADER,
     TIMINGS_HEADER,
@@ -92,6 +98,7 @@ pub use rows::{no_progress, Attempt, PointEvent, Progress, Retry, Start, SweepRe
 pub use run::{run_sweep, run_sweeps, run_sweeps_checkpointed, with_threads};
 pub use smooth::{
     BEAM_WIDTH, MAX_SMOOTH_ROUNDS, PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
+    STATE_PERTURBATIONS,
 };
 pub use spec::{
     table1_base, table1_held, table1_values, Guard, SweepParam, SweepSpec, FIG4_CASES,

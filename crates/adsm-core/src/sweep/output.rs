@@ -1,8 +1,9 @@
-//! The output files of a run: `summary.csv`, `curves.csv`, `results.json` and
-//! `timings.csv`. Everything but `timings.csv` (wall times) and the timings inside
+//! The output files of a run: `summary.csv`, `curves.csv`, `results.json`,
+//! `timings.csv` and `optima.csv`. Everything but `timings.csv` (wall times) and the timings inside
 //! `results.json` is identical across runs and thread counts.
 
 use super::chain::{J_JUMP_REL, TIME_JUMP_S};
+use super::optima_report::optima_csv;
 use super::rows::{Retry, SweepResult};
 use crate::error::AdsmError;
 use crate::io::write_atomic;
@@ -115,7 +116,8 @@ pub fn results_json(results: &[SweepResult], settings: &Settings) -> String {
     .expect("results serialize")
 }
 
-/// Write `summary.csv`, `curves.csv`, `results.json` and `timings.csv` into `dir`
+/// Write `summary.csv`, `curves.csv`, `results.json`, `timings.csv` and
+/// `optima.csv` ([`optima_csv`]) into `dir`
 /// (created if needed), each atomically. Returns the paths written.
 pub fn write_outputs(
     dir: &Path,
@@ -127,6 +129,7 @@ pub fn write_outputs(
         ("curves.csv", curves_csv(results)),
         ("results.json", results_json(results, settings)),
         ("timings.csv", timings_csv(results)),
+        ("optima.csv", optima_csv(results)),
     ];
     let mut out = Vec::new();
     for (name, text) in files {

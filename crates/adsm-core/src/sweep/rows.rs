@@ -27,6 +27,9 @@ pub enum Start {
     /// A seeded perturbation of the point's own kept solution (the smoothing pass;
     /// [`crate::perturb`]).
     Perturbed,
+    /// The kept solution of a point of the chain that is not a neighbour (the
+    /// smoothing pass's far stage, `far.rs`).
+    Far,
 }
 
 impl Start {
@@ -47,6 +50,7 @@ impl std::fmt::Display for Start {
             Start::Neighbour => "neighbour",
             Start::NextNeighbour => "next_neighbour",
             Start::Perturbed => "perturbed",
+            Start::Far => "far",
             Start::Family(i) => return write!(f, "family_{i}"),
             Start::SharedPoint(p) => return write!(f, "shared_{p}"),
         })

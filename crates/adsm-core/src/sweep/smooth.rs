@@ -34,12 +34,14 @@
 #[cfg(doc)]
 use super::bookkeeping::BACKWARD_GAIN;
 use super::bookkeeping::{take_resolve, timed_solve};
+use super::far::far_stage;
+use super::knobs::knob;
 use super::rows::{Start, SweepRow};
 use crate::error::AdsmError;
 use crate::multistart::same_optimum;
 #[cfg(doc)]
 use crate::multistart::DISTINCT_REL;
-use crate::perturb::perturbed_start;
+use crate::perturb::{perturbed_start, perturbed_states_start};
 use crate::reference::Reference;
 use crate::solution::Solution;
 use crate::solve::solve_from_point;
@@ -64,15 +66,19 @@ pub const PERTURB_STAGES: usize = 1;
 /// Seeded perturbations per point and stage (each solved by both methods).
 pub const PERTURBATIONS: u64 = 6;
 
+/// Of a point's [`PERTURBATIONS`], how many (the last ones) move the states as well
+/// as the controls ([`crate::perturb::perturbed_states`]).
+pub const STATE_PERTURBATIONS: u64 = 2;
+
 /// Distinct optima a point must have shown (over all its solves so far) to be
 /// re-solved from perturbations: a point where the family and the neighbours found
 /// fewer is taken as unimodal enough.
 pub const PERTURB_MIN_OPTIMA: usize = 4;
 
 /// One solution of a point's beam, with an id unique within the pass.
-struct Member {
-    id: usize,
-    solution: Solution,
+pub(super) struct Member {
+    pub(super) id: usize,
+    pub(super) solution: Solution,
 }
 
 /// Insert `b` into `beam` (lowest J first, at most [`BEAM_WIDTH`], distinct by
@@ -101,9 +107,9 @@ fn enter(beam: &mut Vec<Member>, b: &Solution, next_id: &mut usize) -> bool {
 }
 
 /// The beams of a smoothing pass, and which (point, member) re-solves it has made.
-struct Beams {
-    beams: Vec<Vec<Member>>,
-    tried: HashSet<(usize, usize)>,
+pub(super) struct Beams {
+    pub(super) beams: Vec<Vec<Member>>,
+    pub(super) tried: HashSet<(usize, usize)>,
     next_id: usize,
 }
 
@@ -133,7 +139,7 @@ impl Beams {
 
     /// Take re-solve `b` of point `i` into its beam and its row; whether the beam
     /// changed.
-    fn take(
+    pub(super) fn take(
         &mut self,
         rows: &mut [SweepRow],
         i: usize,
@@ -157,10 +163,19 @@ pub(super) fn smooth_pass(
 ) -> Result<(), AdsmError> {
     let mut beams = Beams::new(rows);
     neighbour_rounds(rows, &mut beams, settings, reference)?;
-    for stage in 0..PERTURB_STAGES {
+    if knob("FAR_FIRST", 0) > 0 && far_stage(rows, &mut beams, settings, reference)? {
+        neighbour_rounds(rows, &mut beams, settings, reference)?;
+    }
+    for stage in 0..knob("STAGES", PERTURB_STAGES as u64) as usize {
         if !perturb_stage(rows, &mut beams, stage, settings, reference)? {
             break;
         }
+        neighbour_rounds(rows, &mut beams, settings, reference)?;
+    }
+    if knob("FAR_FIRST", 0) == 0
+        && knob("FAR", 1) > 0
+        && far_stage(rows, &mut beams, settings, reference)?
+    {
         neighbour_rounds(rows, &mut beams, settings, reference)?;
     }
     Ok(())
@@ -223,8 +238,13 @@ fn perturb_stage(
     let other = settings.with_other_method();
     let methods = [settings, &other];
     let jobs: Vec<(usize, u64, &Settings)> = (0..rows.len())
-        .filter(|&i| rows[i].is_success() && rows[i].optima.len() >= PERTURB_MIN_OPTIMA)
-        .flat_map(|i| (0..PERTURBATIONS).flat_map(move |k| methods.map(|st| (i, k, st))))
+        .filter(|&i| {
+            rows[i].is_success()
+                && rows[i].optima.len() >= knob("MIN_OPTIMA", PERTURB_MIN_OPTIMA as u64) as usize
+        })
+        .flat_map(|i| {
+            (0..knob("PERTS", PERTURBATIONS)).flat_map(move |k| methods.map(|st| (i, k, st)))
+        })
         .collect();
     let kept: &[SweepRow] = rows;
     let solved: Vec<Result<(Solution, f64), AdsmError>> = jobs
@@ -233,7 +253,13 @@ fn perturb_stage(
             let t0 = Instant::now();
             let p = &kept[i].solution.params;
             let seed = perturb_seed(stage, i, k);
-            let x0 = perturbed_start(&Transcription::new(p), &kept[i].solution.trajectory, seed);
+            let (tr, traj) = (Transcription::new(p), &kept[i].solution.trajectory);
+            let n = knob("PERTS", PERTURBATIONS);
+            let x0 = if k + knob("STATE_PERTS", STATE_PERTURBATIONS) >= n {
+                perturbed_states_start(&tr, traj, seed)
+            } else {
+                perturbed_start(&tr, traj, seed)
+            };
             let b = solve_from_point(p, st, &x0)?;
             Ok((b, t0.elapsed().as_secs_f64()))
         })
