@@ -3,7 +3,7 @@
 //! --table1 --starts N`, for measuring that search against.
 //!
 //! ```text
-//! cargo run --release --example best_known -- OUT.csv RUN1/results.json [RUN2/results.json ...]
+//! [BEST_KNOWN_SWEEPS=k,alpha] cargo run --release --example best_known -- OUT.csv RUN1/results.json [RUN2/results.json ...]
 //! ```
 //!
 //! The inputs are Table 1 runs (`adsm sweep --table1 --starts N --out RUN`). Per
@@ -14,7 +14,7 @@
 //!
 //! 1. **Cross restarts**: every point solved warm from every pool member (every other
 //!    point of the sweep, near or far, and its own solutions in the other runs), by
-//!    both methods (the interior point and the SQP);
+//!    the interior point;
 //! 2. **Basin hopping**: every point solved from `HOPS` seeded perturbations of its
 //!    best (controls σ 0.2 and 0.5, controls with smooth state bumps of 3 %;
 //!    `adsm_core::perturb`), by both methods, repeated while it improves (at most
@@ -23,7 +23,8 @@
 //!
 //! A solve counts where it succeeded and its independent re-check finds no scaled
 //! violation above `RECHECK_TOL` (as an optimum of the multi-start search). The output
-//! holds per point the best J and how it was found.
+//! holds per point the best J and how it was found; `OUT.results.json` holds the best
+//! solutions as sweeps' rows, an input of a later search.
 
 use adsm_core::check::recheck;
 use adsm_core::multistart::RECHECK_TOL;
@@ -34,7 +35,7 @@ use rayon::prelude::*;
 use std::fmt::Write as _;
 
 const PASSES: usize = 2;
-const HOPS: u64 = 9;
+const HOPS: u64 = 6;
 const HOP_ROUNDS: usize = 2;
 /// Distinct optima a point must have shown in some input run to be searched (the
 /// others keep the lowest input J: the runs found one optimum or very few there).
@@ -147,8 +148,12 @@ fn main() {
     let st = Settings::default();
     let methods = [st.clone(), st.with_other_method()];
     let mut csv = String::from("param,value,k,c,alpha,j_best,found_by\n");
+    let mut out_sweeps = runs[0].clone();
+    let only = std::env::var("BEST_KNOWN_SWEEPS").unwrap_or_else(|_| "k,c,alpha".into());
+    let out = std::path::Path::new(&args[0]);
     for (w, sweep) in runs[0].iter().enumerate() {
         let n = sweep.rows.len();
+        let searched = only.split(',').any(|p| p == sweep.spec.param.name());
         eprintln!("sweep {} ({n} points)", sweep.spec.param);
         let mut bests: Vec<Best> = (0..n)
             .map(|i| {
@@ -167,8 +172,10 @@ fn main() {
         let mut pool = first_pool(&runs, w);
         let targets: Vec<bool> = (0..n)
             .map(|i| {
-                runs.iter()
-                    .any(|run| run[w].rows[i].optima.len() >= MIN_OPTIMA)
+                searched
+                    && runs
+                        .iter()
+                        .any(|run| run[w].rows[i].optima.len() >= MIN_OPTIMA)
             })
             .collect();
         for pass in 0..PASSES {
@@ -182,7 +189,7 @@ fn main() {
                         .map(move |(l, s)| (i, s.clone(), format!("pass {pass}, from {l}")))
                 })
                 .collect();
-            let mut changed = improve(&mut bests, jobs, &methods);
+            let mut changed = improve(&mut bests, jobs, &methods[..1]);
             for round in 0..HOP_ROUNDS {
                 eprintln!(" pass {pass}: basin hopping, round {round}");
                 let jobs = (0..n)
@@ -203,6 +210,9 @@ fn main() {
                 .collect();
         }
         for (i, b) in bests.iter().enumerate() {
+            let row = &mut out_sweeps[w].rows[i];
+            row.summary = b.sol.summary();
+            row.solution = b.sol.clone();
             let p = &b.sol.params;
             writeln!(
                 csv,
@@ -217,6 +227,11 @@ fn main() {
             )
             .expect("a string");
         }
+        // what is found so far, after every sweep
+        adsm_core::io::write_atomic(out, csv.as_bytes()).expect("written");
     }
-    adsm_core::io::write_atomic(std::path::Path::new(&args[0]), csv.as_bytes()).expect("written");
+    // the best solutions as a results.json, an input of a later search
+    let json = serde_json::json!({ "sweeps": out_sweeps });
+    let path = out.with_extension("results.json");
+    adsm_core::io::write_atomic(&path, json.to_string().as_bytes()).expect("written");
 }

@@ -5,8 +5,9 @@
 use adsm::check::recheck;
 use adsm::multistart::{solve_starts, DISTINCT_REL, RECHECK_TOL};
 use adsm::sweep::{
-    no_progress, run_sweep, summary_csv, with_threads, Start, SweepParam, SweepResult, SweepSpec,
-    BACKWARD_GAIN, PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
+    no_progress, optima_csv, optima_spread, run_sweep, summary_csv, with_threads, Start,
+    SweepParam, SweepResult, SweepSpec, BACKWARD_GAIN, FAR_MIN_DISTANCE, OPTIMA_HEADER,
+    PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
 };
 use adsm::{AdsmError, Params, Settings, Solution};
 
@@ -205,4 +206,87 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
     assert_eq!(spec.starts, 1);
     let s: Solution = Solution::from_json(&a.rows[0].solution.to_json()).unwrap();
     assert_eq!(s.j, a.rows[0].summary.j);
+}
+
+/// The far stage re-solves each multimodal point from every non-neighbour point's
+/// kept solution, the kept solution is never above any of them, and `optima.csv`
+/// holds each row's distinct optima with their count, range and the kept one.
+#[test]
+fn the_far_stage_and_the_optima_report_agree_with_the_rows() {
+    let base = Params::builder()
+        .k(6e4)
+        .c(100.0)
+        .alpha(0.0)
+        .mesh(5, 10)
+        .build()
+        .unwrap();
+    let ks = vec![6e4, 7e4, 8e4, 9e4, 1e5];
+    let mut spec = SweepSpec::new(SweepParam::K, ks.clone(), base);
+    spec.starts = 3;
+    let res = run_sweep(&spec, &Settings::default(), None, &no_progress).unwrap();
+    let mut far_total = 0;
+    for (i, row) in res.rows.iter().enumerate() {
+        assert!(row.is_success());
+        let far: Vec<f64> = row
+            .attempts
+            .iter()
+            .filter(|t| t.start == Start::Far)
+            .map(|t| t.j)
+            .collect();
+        let sources = (0..ks.len())
+            .filter(|j| j.abs_diff(i) >= FAR_MIN_DISTANCE)
+            .count();
+        assert!(
+            far.is_empty() || far.len() % sources == 0,
+            "k = {}: {} far re-solves from {sources} points",
+            row.value,
+            far.len()
+        );
+        assert!(far.is_empty() || row.optima.len() >= PERTURB_MIN_OPTIMA);
+        for j in far {
+            assert!(
+                row.summary.j <= j * (1.0 + BACKWARD_GAIN),
+                "kept above a far solve"
+            );
+        }
+        far_total += row
+            .attempts
+            .iter()
+            .filter(|t| t.start == Start::Far)
+            .count();
+    }
+    assert!(far_total > 0, "no point was re-solved from far");
+    // optima.csv: per row its distinct optima, lowest first, one kept
+    let csv = optima_csv(std::slice::from_ref(&res));
+    let lines: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(csv.lines().next(), Some(OPTIMA_HEADER));
+    for row in &res.rows {
+        let mine: Vec<&Vec<&str>> = lines
+            .iter()
+            .filter(|l| l[1].parse::<f64>().unwrap() == row.value)
+            .collect();
+        let (n, lo, hi) = optima_spread(row);
+        assert_eq!(mine.len(), n);
+        assert!(n >= 1);
+        for (rank, l) in mine.iter().enumerate() {
+            assert_eq!(l[2].parse::<usize>().unwrap(), n);
+            assert_eq!(l[3].parse::<f64>().unwrap(), lo);
+            assert_eq!(l[4].parse::<f64>().unwrap(), hi);
+            assert_eq!(l[5].parse::<f64>().unwrap(), hi - lo);
+            assert_eq!(l[6].parse::<usize>().unwrap(), rank);
+            assert_eq!(l[7].parse::<f64>().unwrap(), row.optima[rank].summary.j);
+        }
+        assert_eq!(lo, row.optima[0].summary.j);
+        assert_eq!(
+            mine.iter().filter(|l| l[16] == "true").count(),
+            1,
+            "k = {}: one kept optimum",
+            row.value
+        );
+        assert_eq!(mine[0][16], "true", "the kept optimum is the lowest");
+    }
 }

@@ -3,8 +3,8 @@
 //! deterministic, and `adsm plot` writes PREFIX.svg and PREFIX.png.
 
 use adsm_cli::plot::{
-    render_png, render_svg, write_figure, FamilyFigure, Figure, GrfFigure, SummaryFigure,
-    TrajectoryFigure,
+    render_png, render_svg, write_figure, FamilyFigure, Figure, GrfFigure, OptimaFigure,
+    SummaryFigure, TrajectoryFigure,
 };
 use adsm_core::reference::{parse_reference, template};
 use adsm_core::sweep::{no_progress, run_sweep, write_outputs, SweepParam, SweepResult, SweepSpec};
@@ -158,6 +158,31 @@ fn sweep_summary_on_a_log_axis_with_alpha_zero() {
 }
 
 #[test]
+fn sweep_optima_every_distinct_optimum_and_the_kept_branch() {
+    let r = std::slice::from_ref(sweep());
+    let fig = OptimaFigure::new(r, None).unwrap();
+    assert_eq!(fig.values, vec![0.0, 1e-4, 1e-3]);
+    for (row, (js, kept)) in sweep().rows.iter().zip(fig.optima.iter().zip(&fig.kept)) {
+        let mine: Vec<f64> = row.optima.iter().map(|o| o.summary.j).collect();
+        assert_eq!(js, &mine);
+        assert_eq!(kept.is_finite(), row.is_success());
+    }
+    let svg = check(&fig, 1);
+    let circles = roxmltree::Document::parse(&svg)
+        .unwrap()
+        .descendants()
+        .filter(|n| n.tag_name().name() == "circle")
+        .count();
+    let distinct: usize = fig.optima.iter().map(Vec::len).sum();
+    let kept = fig.kept.iter().filter(|j| j.is_finite()).count();
+    assert_eq!(
+        circles,
+        distinct + kept,
+        "a circle per optimum and per kept point"
+    );
+}
+
+#[test]
 fn write_figure_writes_svg_and_png() {
     let d = scratch("write");
     let [svg, png] = write_figure(&GrfFigure::new(solution(), None), &d.join("fig.v1")).unwrap();
@@ -182,11 +207,12 @@ fn cli_plot_every_kind() {
     write_outputs(&d.join("sw"), std::slice::from_ref(sweep()), &settings()).unwrap();
     let results = d.join("sw").join("results.json");
     let s = |p: &PathBuf| p.to_str().unwrap().to_string();
-    let cases: [(&str, &str, usize); 4] = [
+    let cases: [(&str, &str, usize); 5] = [
         ("--solution", "grf", 2),
         ("--solution", "trajectory", 9),
         ("--sweep", "family", 4),
         ("--sweep", "summary", 4),
+        ("--sweep", "optima", 1),
     ];
     for (input, kind, n) in cases {
         let file = if input == "--solution" {

@@ -131,4 +131,34 @@ mod tests {
         }
         assert!(perturbed(&traj, 0.0, 3) == traj);
     }
+
+    #[test]
+    fn a_state_perturbation_is_smooth_keeps_the_end_nodes_and_is_seeded() {
+        let p = Params::builder().mesh(4, 8).build().unwrap();
+        let tr = Transcription::new(&p);
+        let x = crate::guess::default_guess(&tr);
+        let traj = NodeTrajectory::from_vars(&tr, &x);
+        let a = perturbed_states(&traj, 0.2, 0.03, 7);
+        assert_eq!(a, perturbed_states(&traj, 0.2, 0.03, 7));
+        let u = perturbed(&traj, 0.2, 7);
+        assert_eq!(
+            (&a.u1, &a.u2),
+            (&u.u1, &u.u2),
+            "the controls as `perturbed`"
+        );
+        let last = traj.z1.len() - 1;
+        for c in 0..6 {
+            assert!((a.z1[0][c] - traj.z1[0][c]).abs() < 1e-12);
+            assert!((a.z1[last][c] - traj.z1[last][c]).abs() < 1e-9);
+            let col: Vec<f64> = traj.z1.iter().map(|z| z[c]).collect();
+            let range = col.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - col.iter().copied().fold(f64::INFINITY, f64::min);
+            for (z, y) in a.z1.iter().zip(&traj.z1) {
+                // two bumps, each at most sqrt(3) sigma_z times the range
+                assert!((z[c] - y[c]).abs() <= 2.0 * 0.03 * 3f64.sqrt() * range + 1e-12);
+            }
+        }
+        assert!(a.z1.iter().zip(&traj.z1).any(|(z, y)| z != y));
+        assert!(perturbed_states(&traj, 0.0, 0.0, 3) == traj);
+    }
 }

@@ -24,7 +24,7 @@ pub struct OptimaFigure {
     pub optima: Vec<Vec<f64>>,
     /// Per point the kept J (NaN where the point failed).
     pub kept: Vec<f64>,
-    /// Whether J is drawn as log10 J (its range spans more than two decades).
+    /// Whether J is drawn as log10 J (its range spans more than a decade).
     pub log_j: bool,
 }
 
@@ -69,7 +69,7 @@ impl OptimaFigure {
             values: rows.iter().map(|r| r.value).collect(),
             optima,
             kept,
-            log_j: lo.is_finite() && hi > 100.0 * lo,
+            log_j: lo.is_finite() && hi > 10.0 * lo,
         })
     }
 

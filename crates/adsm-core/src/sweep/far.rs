@@ -4,10 +4,14 @@
 //!
 //! Why: at alpha = 0 a branch of optima can skip a point's neighbours (their beams
 //! hold other branches), so the neighbour rounds never carry it across; a point
-//! further along the sweep still holds it. See `docs/multistart.md` for what it found.
+//! further along the sweep still holds it. On `adsm sweep --table1 --starts 8` the
+//! stage found new best optima at k = 3e4, 6e4 and 9.5e4 (from k = 5e3's, 3e4's and
+//! 2e4's kept solutions), which the neighbour rounds then carried to 5e4 and 7.5e4 to
+//! 1e5 (stiffness sum 17.9954 to 17.5117). At alpha > 0 (the weight sweep's
+//! alpha ≤ 1e-4) it found nothing, for a third of that sweep's solve time; see
+//! `docs/multistart.md`.
 
 use super::bookkeeping::timed_solve;
-use super::knobs::knob;
 use super::rows::{Start, SweepRow};
 use super::smooth::{Beams, PERTURB_MIN_OPTIMA};
 use crate::error::AdsmError;
@@ -20,53 +24,57 @@ use rayon::prelude::*;
 /// 1) are the neighbour rounds' work.
 pub const FAR_MIN_DISTANCE: usize = 2;
 
-/// The far re-solves of `rows` not made yet: (point, source point, source member id),
-/// in point then source order. A point takes part (as target) when it converged and
-/// showed at least [`PERTURB_MIN_OPTIMA`] distinct optima.
+/// Iterations a far re-solve may take at most (a limit instead of the settings'):
+/// the re-solves that found a point's best took 34–75 on `adsm sweep --table1
+/// --starts 8`, the median one 67, the slowest 248.
+pub const FAR_MAX_ITER: usize = 100;
+
+/// Whether point `row` takes part in the far stage (as target): converged, with at
+/// least [`PERTURB_MIN_OPTIMA`] distinct optima shown.
+fn is_target(row: &SweepRow) -> bool {
+    row.is_success() && row.optima.len() >= PERTURB_MIN_OPTIMA
+}
+
+/// The far re-solves of `rows` not made yet: (point, source member id, source point),
+/// in point then source order.
 fn far_jobs(rows: &[SweepRow], beams: &Beams) -> Vec<(usize, usize, usize)> {
     let n = rows.len();
-    let multimodal = |i: usize| rows[i].is_success() && rows[i].optima.len() >= PERTURB_MIN_OPTIMA;
     (0..n)
-        .filter(|&i| multimodal(i))
+        .filter(|&i| is_target(&rows[i]))
         .flat_map(|i| {
             (0..n)
                 .filter(move |&j| j.abs_diff(i) >= FAR_MIN_DISTANCE)
-                .filter_map(move |j| beams.beams[j].first().map(|m| (i, j, m.id)))
+                .filter_map(move |j| beams.beams[j].first().map(|m| (i, m.id, j)))
         })
-        .filter(|&(i, _, id)| !beams.tried.contains(&(i, id)))
+        .filter(|&(i, id, _)| !beams.tried.contains(&(i, id)))
         .collect()
 }
 
-/// One far stage: each multimodal point re-solved by the settings' method from the
-/// kept solution of every non-neighbour point (each once over the pass), all in
-/// parallel and reduced in point then source order (row start `far`); whether a beam
-/// changed.
+/// One far stage: each target point re-solved by the settings' method (at most
+/// [`FAR_MAX_ITER`] iterations) from the kept solution of every non-neighbour point
+/// (each once over the pass), all in parallel and reduced in point then source order
+/// (row start `far`); whether a beam changed.
 pub(super) fn far_stage(
     rows: &mut [SweepRow],
     beams: &mut Beams,
     settings: &Settings,
     reference: Option<&Reference>,
 ) -> Result<bool, AdsmError> {
-    let other = settings.with_other_method();
-    let methods: Vec<&Settings> = match knob("FAR", 1) {
-        2 => vec![&other],
-        3 => vec![settings, &other],
-        _ => vec![settings],
+    let st = Settings {
+        max_iter: FAR_MAX_ITER.min(settings.max_iter),
+        ..settings.clone()
     };
-    let jobs: Vec<(usize, usize, usize, &Settings)> = far_jobs(rows, beams)
-        .into_iter()
-        .flat_map(|(i, j, id)| methods.iter().map(move |m| (i, j, id, *m)))
-        .collect();
+    let jobs = far_jobs(rows, beams);
     let kept: &[SweepRow] = rows;
     let solved: Vec<Result<(Solution, f64), AdsmError>> = jobs
         .par_iter()
-        .map(|&(i, j, _, st)| {
+        .map(|&(i, _, j)| {
             let from = &beams.beams[j][0].solution;
-            timed_solve(&kept[i].solution.params, st, Some(from))
+            timed_solve(&kept[i].solution.params, &st, Some(from))
         })
         .collect();
     let mut changed = false;
-    for ((i, _, id, _), r) in jobs.into_iter().zip(solved) {
+    for ((i, id, _), r) in jobs.into_iter().zip(solved) {
         beams.tried.insert((i, id));
         changed |= beams.take(rows, i, r?, Start::Far, reference);
     }

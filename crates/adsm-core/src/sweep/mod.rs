@@ -74,7 +74,6 @@ mod chain;
 mod checkpoint;
 mod far;
 mod gate;
-mod knobs;
 mod optima_report;
 mod output;
 mod rows;

@@ -35,7 +35,6 @@
 use super::bookkeeping::BACKWARD_GAIN;
 use super::bookkeeping::{take_resolve, timed_solve};
 use super::far::far_stage;
-use super::knobs::knob;
 use super::rows::{Start, SweepRow};
 use crate::error::AdsmError;
 use crate::multistart::same_optimum;
@@ -163,19 +162,13 @@ pub(super) fn smooth_pass(
 ) -> Result<(), AdsmError> {
     let mut beams = Beams::new(rows);
     neighbour_rounds(rows, &mut beams, settings, reference)?;
-    if knob("FAR_FIRST", 0) > 0 && far_stage(rows, &mut beams, settings, reference)? {
-        neighbour_rounds(rows, &mut beams, settings, reference)?;
-    }
-    for stage in 0..knob("STAGES", PERTURB_STAGES as u64) as usize {
+    for stage in 0..PERTURB_STAGES {
         if !perturb_stage(rows, &mut beams, stage, settings, reference)? {
             break;
         }
         neighbour_rounds(rows, &mut beams, settings, reference)?;
     }
-    if knob("FAR_FIRST", 0) == 0
-        && knob("FAR", 1) > 0
-        && far_stage(rows, &mut beams, settings, reference)?
-    {
+    if far_stage(rows, &mut beams, settings, reference)? {
         neighbour_rounds(rows, &mut beams, settings, reference)?;
     }
     Ok(())
@@ -238,13 +231,8 @@ fn perturb_stage(
     let other = settings.with_other_method();
     let methods = [settings, &other];
     let jobs: Vec<(usize, u64, &Settings)> = (0..rows.len())
-        .filter(|&i| {
-            rows[i].is_success()
-                && rows[i].optima.len() >= knob("MIN_OPTIMA", PERTURB_MIN_OPTIMA as u64) as usize
-        })
-        .flat_map(|i| {
-            (0..knob("PERTS", PERTURBATIONS)).flat_map(move |k| methods.map(|st| (i, k, st)))
-        })
+        .filter(|&i| rows[i].is_success() && rows[i].optima.len() >= PERTURB_MIN_OPTIMA)
+        .flat_map(|i| (0..PERTURBATIONS).flat_map(move |k| methods.map(|st| (i, k, st))))
         .collect();
     let kept: &[SweepRow] = rows;
     let solved: Vec<Result<(Solution, f64), AdsmError>> = jobs
@@ -254,8 +242,7 @@ fn perturb_stage(
             let p = &kept[i].solution.params;
             let seed = perturb_seed(stage, i, k);
             let (tr, traj) = (Transcription::new(p), &kept[i].solution.trajectory);
-            let n = knob("PERTS", PERTURBATIONS);
-            let x0 = if k + knob("STATE_PERTS", STATE_PERTURBATIONS) >= n {
+            let x0 = if k + STATE_PERTURBATIONS >= PERTURBATIONS {
                 perturbed_states_start(&tr, traj, seed)
             } else {
                 perturbed_start(&tr, traj, seed)
