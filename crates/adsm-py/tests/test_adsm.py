@@ -10,14 +10,13 @@ import copy
 import json
 import math
 import pickle
-import shutil
 import subprocess
 import sys
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Any, Dict
+from typing import Any, Dict, List
 
 import numpy as np
 import pytest
@@ -355,12 +354,10 @@ CLI_CASES = [
 ]
 
 
-@pytest.mark.skipif(shutil.which("cargo") is None, reason="needs cargo")
-@pytest.mark.skipif(not (REPO / "crates" / "adsm-cli").is_dir(), reason="needs the repository")
 @pytest.mark.parametrize("case", CLI_CASES, ids=["default", "custom"])
-def test_python_and_cli_agree(case: Dict[str, float], tmp_path: Path) -> None:
+def test_python_and_cli_agree(case: Dict[str, float], adsm_cli: List[str], tmp_path: Path) -> None:
     out = tmp_path / "sol.json"
-    args = ["cargo", "run", "--release", "-q", "-p", "adsm-cli", "--", "solve"]
+    args = [*adsm_cli, "solve"]
     for key, value in case.items():
         args += [f"--{key.replace('_', '-')}", repr(value)]
     args += ["--n-ds", "3", "--n-ss", "4", "--max-iter", "20", "--out", str(out)]

@@ -3,8 +3,8 @@ Fig. 4 point (small mesh) solved locally, on a two-worker Dask ``LocalCluster``,
 worker killed mid-run, and by the CLI as three shards merged: identical rows.
 
 Dask, pandas and pyarrow are optional extras of the package; without them the tests
-that need them are skipped. The CLI comparison needs the ``adsm`` binary
-(``cargo build --release``, or ``$ADSM_BIN``).
+that need them are skipped. The CLI comparison runs ``$ADSM_BIN``, or else the CLI
+by ``cargo run --release`` (fixture ``adsm_cli`` in ``conftest.py``).
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ import adsm
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
-ADSM_BIN = Path(os.environ.get("ADSM_BIN", REPO / "target" / "release" / "adsm"))
 
 # 4 × 4 × 4 around the Fig. 4 point (1.25 m/s: k = 5e4, c = 2e4, alpha = 2.2e-4).
 K = [4e4, 4.5e4, 5e4, 5.5e4]
@@ -178,8 +177,8 @@ def test_dask_killed_worker_every_point_once(local: adsm.GridResult) -> None:
     _same(res.columns, local.columns)
 
 
-@pytest.mark.skipif(not ADSM_BIN.is_file(), reason=f"no adsm binary at {ADSM_BIN}")
-def test_cli_shards_merged_identical(local: adsm.GridResult, tmp_path: Path) -> None:
+def test_cli_shards_merged_identical(local: adsm.GridResult, adsm_cli: List[str],
+                                    tmp_path: Path) -> None:
     pq = pytest.importorskip("pyarrow.parquet")
     out = tmp_path / "grid"
     flags = [
@@ -188,10 +187,10 @@ def test_cli_shards_merged_identical(local: adsm.GridResult, tmp_path: Path) -> 
         "--n-ds", "10", "--n-ss", "20", "--out", str(out),
     ]
     for s in ("1/3", "2/3", "3/3"):
-        r = subprocess.run([str(ADSM_BIN), "grid", *flags, "--shard", s],
+        r = subprocess.run([*adsm_cli, "grid", *flags, "--shard", s],
                            capture_output=True, text=True, timeout=600)
         assert r.returncode in (0, 3), r.stderr
-    r = subprocess.run([str(ADSM_BIN), "merge", str(out)], capture_output=True, text=True)
+    r = subprocess.run([*adsm_cli, "merge", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     table = pq.read_table(out / "grid.parquet")
     assert table.schema.remove_metadata() == local.to_arrow().schema.remove_metadata()
