@@ -187,8 +187,9 @@ def test_cli_shards_merged_identical(local: adsm.GridResult, adsm_cli: List[str]
         "--n-ds", "10", "--n-ss", "20", "--out", str(out),
     ]
     for s in ("1/3", "2/3", "3/3"):
+        # 900 s: without $ADSM_BIN the first shard may compile the CLI.
         r = subprocess.run([*adsm_cli, "grid", *flags, "--shard", s],
-                           capture_output=True, text=True, timeout=600)
+                           capture_output=True, text=True, timeout=900)
         assert r.returncode in (0, 3), r.stderr
     r = subprocess.run([*adsm_cli, "merge", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
