@@ -5,7 +5,6 @@ use crate::sweep::{reference_arg, run_settings};
 use crate::{error, vector, Count, Solution};
 use adsm_core::model::ModelKind;
 use adsm_core::models::{default_cases, models_csv, run_models, ModelRow, ModelsSpec};
-use adsm_core::sweep::TABLE1_SPEED;
 use adsm_core::{Mesh, L_MAX_DEFAULT};
 use numpy::{ndarray::Array2, IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyImportError;
@@ -171,7 +170,7 @@ impl ModelsResult {
 /// ['adsm', 'kelvin-voigt', 'minimal-biped', 'slip']
 #[pyfunction]
 #[pyo3(signature = (
-    speed = TABLE1_SPEED, reference = None, fit = false, step_length = None, n_ds = 20,
+    speed = 1.25, reference = None, fit = false, step_length = None, n_ds = 20,
     n_ss = 40, max_iter = None, *, tol = None, active_set_rounds = None,
     method = "interior-point"
 ))]

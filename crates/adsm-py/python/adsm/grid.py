@@ -16,7 +16,7 @@ import json
 import os
 import tempfile
 import uuid
-from typing import Any, Dict, List, Optional, Sequence, Union
+from typing import Any, Dict, List, Literal, Optional, Sequence, Union
 
 import numpy as np
 
@@ -195,8 +195,8 @@ def grid(
     threads: Optional[int] = None,
     client: Any = None,
     progress: bool = False,
-    model: str = "adsm",
-    contact_rate: Optional[str] = None,
+    model: Literal["adsm", "kelvin-voigt", "minimal-biped", "slip"] = "adsm",
+    contact_rate: Optional[Literal["fixed", "free"]] = None,
     l0: Optional[float] = None,
     free: Optional[Sequence[str]] = None,
 ) -> GridResult:
