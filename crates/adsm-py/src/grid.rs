@@ -240,14 +240,7 @@ pub fn grid_plan(
     l0: Option<f64>,
     free: Option<Vec<String>>,
 ) -> PyResult<GridPlan> {
-    let model = crate::model::model_kind(
-        model,
-        contact_rate,
-        l0,
-        free,
-        k.is_some(),
-        c.is_some(),
-    )?;
+    let model = crate::model::model_kind(model, contact_rate, l0, free, k.is_some(), c.is_some())?;
     let k = model_axis(&model, SweepParam::K, k).map_err(error::to_py)?;
     let c = model_axis(&model, SweepParam::C, c).map_err(error::to_py)?;
     let guard = match guard {

@@ -1,7 +1,7 @@
 //! `adsm.models`: the model family side by side at one speed (`adsm_core::models`,
 //! docs/formulation.md §8), and its result.
 
-use crate::sweep::{reference_arg, run_settings};
+use crate::sweep::{reference_arg, run_settings, set_summary};
 use crate::{error, vector, Count, Solution};
 use adsm_core::model::ModelKind;
 use adsm_core::models::{default_cases, models_csv, run_models, ModelRow, ModelsSpec};
@@ -22,7 +22,11 @@ pub struct ModelsResult {
     reference: adsm_core::reference::Reference,
 }
 
-fn row_dict<'py>(py: Python<'py>, r: &ModelRow) -> PyResult<Bound<'py, PyDict>> {
+fn row_dict<'py>(
+    py: Python<'py>,
+    r: &ModelRow,
+    sol: &adsm_core::Solution,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (uses_k, uses_c) = r.params.model.uses();
     let p = &r.params;
@@ -36,13 +40,8 @@ fn row_dict<'py>(py: Python<'py>, r: &ModelRow) -> PyResult<Bound<'py, PyDict>> 
     };
     d.set_item("l0", l0)?;
     d.set_item("status", r.status.to_string())?;
-    d.set_item("J", r.j)?;
-    d.set_item("J_w", r.j_w)?;
-    d.set_item("J_f", r.j_f)?;
-    d.set_item("T_DS", r.t_ds)?;
-    d.set_item("T_stance", r.t_stance)?;
-    d.set_item("peak_vgrf", r.peak_vgrf)?;
-    d.set_item("n_peaks", r.n_peaks)?;
+    // the row's J … n_peaks are its solution's summary, keyed as a sweep's rows are
+    set_summary(&d, &sol.summary())?;
     d.set_item("heel_strike_vgrf", r.heel_strike_vgrf)?;
     let finite = |v: f64| v.is_finite().then_some(v);
     d.set_item("r", finite(r.r))?;
@@ -61,8 +60,8 @@ impl ModelsResult {
     #[getter]
     fn rows<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
-        for r in &self.rows {
-            list.append(row_dict(py, r)?)?;
+        for (r, sol) in self.rows.iter().zip(&self.solutions) {
+            list.append(row_dict(py, r, sol)?)?;
         }
         Ok(list)
     }
