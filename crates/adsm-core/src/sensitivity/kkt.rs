@@ -30,18 +30,8 @@ pub(super) struct KktInput<'a> {
     pub hess: &'a DMatrix<f64>,
     /// Constraint Jacobian (rows × n), dense.
     pub jac: &'a DMatrix<f64>,
-    /// Constraint values.
-    pub c: &'a [f64],
-    /// Row multipliers.
-    pub lam: &'a [f64],
-    /// Bound multipliers.
-    pub zb: &'a [f64],
-    /// Scaled point and bounds.
-    pub xs: &'a [f64],
-    pub lo: &'a [f64],
-    pub hi: &'a [f64],
-    /// Number of equality rows (first).
-    pub n_eq: usize,
+    /// The point: constraint values, multipliers, the point and its bounds.
+    pub at: AtPoint<'a>,
 }
 
 /// What was found about the active set.
@@ -96,26 +86,10 @@ pub(super) struct AtPoint<'a> {
     pub indicator: bool,
 }
 
-impl<'a> KktInput<'a> {
-    /// The point of the system.
-    fn at(&self) -> AtPoint<'a> {
-        AtPoint {
-            c: self.c,
-            lam: self.lam,
-            zb: self.zb,
-            xs: self.xs,
-            lo: self.lo,
-            hi: self.hi,
-            n_eq: self.n_eq,
-            indicator: false,
-        }
-    }
-}
-
 /// The active set of the system `inp` (dense Jacobian).
 pub(super) fn active_set(inp: &KktInput, tds: usize) -> ActiveSet {
-    let n = inp.xs.len();
-    active_set_of(&inp.at(), tds, |r, free| {
+    let n = inp.at.xs.len();
+    active_set_of(&inp.at, tds, |r, free| {
         (0..n).any(|i| free[i] && inp.jac[(r, i)].abs() > 1e-13)
     })
 }
@@ -214,7 +188,7 @@ pub(super) fn factor(inp: &KktInput, set: ActiveSet) -> Result<Factored, Box<(Ac
         set,
         lu,
         k,
-        n: inp.xs.len(),
+        n: inp.at.xs.len(),
         pivot_ratio: ratio,
     })
 }

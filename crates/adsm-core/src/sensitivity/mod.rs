@@ -164,13 +164,16 @@ impl<'s> AtSolution<'s> {
         kkt::KktInput {
             hess: &self.hess,
             jac: &self.jac,
-            c: &self.ev.c,
-            lam: self.lam,
-            zb: self.zb,
-            xs: &self.xs,
-            lo: &self.lo,
-            hi: &self.hi,
-            n_eq: self.tr.n_eq,
+            at: kkt::AtPoint {
+                c: &self.ev.c,
+                lam: self.lam,
+                zb: self.zb,
+                xs: &self.xs,
+                lo: &self.lo,
+                hi: &self.hi,
+                n_eq: self.tr.n_eq,
+                indicator: false,
+            },
         }
     }
 
