@@ -6,7 +6,7 @@ use adsm::check::recheck;
 use adsm::multistart::{solve_starts, DISTINCT_REL, RECHECK_TOL};
 use adsm::sweep::{
     no_progress, optima_csv, optima_spread, run_sweep, summary_csv, with_threads, Start,
-    SweepParam, SweepResult, SweepSpec, BACKWARD_GAIN, FAR_MIN_DISTANCE, OPTIMA_HEADER,
+    SweepParam, SweepResult, SweepSpec, BACKWARD_GAIN, FAR_MIN_DISTANCE, FAR_STAGES, OPTIMA_HEADER,
     PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
 };
 use adsm::{AdsmError, Params, Settings, Solution};
@@ -236,8 +236,10 @@ fn the_far_stage_and_the_optima_report_agree_with_the_rows() {
         let sources = (0..ks.len())
             .filter(|j| j.abs_diff(i) >= FAR_MIN_DISTANCE)
             .count();
+        // each far stage solves a point once from each source whose kept solution
+        // it has not been solved from
         assert!(
-            far.is_empty() || far.len() % sources == 0,
+            far.is_empty() || (sources <= far.len() && far.len() <= FAR_STAGES * sources),
             "k = {}: {} far re-solves from {sources} points",
             row.value,
             far.len()

@@ -13,7 +13,9 @@
 
 use super::bookkeeping::timed_solve;
 use super::rows::{Start, SweepRow};
-use super::smooth::{Beams, PERTURB_MIN_OPTIMA};
+#[cfg(doc)]
+use super::smooth::PERTURB_MIN_OPTIMA;
+use super::smooth::{is_multimodal, Beams};
 use crate::error::AdsmError;
 use crate::reference::Reference;
 use crate::solution::Solution;
@@ -25,14 +27,20 @@ use rayon::prelude::*;
 pub const FAR_MIN_DISTANCE: usize = 2;
 
 /// Iterations a far re-solve may take at most (a limit instead of the settings'):
-/// the re-solves that found a point's best took 34–75 on `adsm sweep --table1
-/// --starts 8`, the median one 67, the slowest 248.
-pub const FAR_MAX_ITER: usize = 100;
+/// the re-solves that found a point's best took 28–75 on `adsm sweep --table1
+/// --starts 8`, the median one 62–67, the slowest 248. At 80 in place of 100 the
+/// run found the same optima at all 60 points.
+pub const FAR_MAX_ITER: usize = 80;
 
-/// Whether point `row` takes part in the far stage (as target): converged, with at
-/// least [`PERTURB_MIN_OPTIMA`] distinct optima shown.
+/// Largest alpha of a far stage's target point: at the weight sweep's multimodal
+/// points (alpha = 1e-6 … 1e-4) no far re-solve came below the point's J on `adsm
+/// sweep --table1 --starts 8`, for a third of that sweep's solve time.
+pub const FAR_MAX_ALPHA: f64 = 0.0;
+
+/// Whether point `row` takes part in the far stage (as target): multimodal
+/// ([`PERTURB_MIN_OPTIMA`] distinct optima shown) at alpha ≤ [`FAR_MAX_ALPHA`].
 fn is_target(row: &SweepRow) -> bool {
-    row.is_success() && row.optima.len() >= PERTURB_MIN_OPTIMA
+    is_multimodal(row) && row.solution.params.alpha <= FAR_MAX_ALPHA
 }
 
 /// The far re-solves of `rows` not made yet: (point, source member id, source point),

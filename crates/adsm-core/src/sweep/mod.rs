@@ -41,7 +41,8 @@
 //! chains by both methods run beside the forward pass, and the backward pass becomes
 //! the smoothing pass (`smooth.rs`): every point re-solved from both neighbours' best
 //! solutions until nothing improves, then from seeded perturbations of its own
-//! ([`crate::perturb`]), and from its neighbours again. Each row lists the distinct
+//! ([`crate::perturb`]), from the far points of its chain, from new perturbations
+//! where its solution changed, and from its neighbours after each. Each row lists the distinct
 //! optima found over all its attempts ([`SweepRow::optima`]).
 //!
 //! A point never aborts the sweep: a failed solve is a row with its status.
@@ -50,7 +51,8 @@
 //! k = 5e4, c = 100, alpha = 0 is in the stiffness and the weight sweep) give it the
 //! best solution any of them reached (`shared.rs`); in a continuation sweep its
 //! neighbours are then re-solved from it, outwards, while that lowers their J
-//! (`spread.rs`).
+//! (`spread.rs`), and with `starts` > 1 the rows that took a new solution are
+//! re-solved from perturbations of it, the improved ones spread again.
 //!
 //! # Determinism
 //!
@@ -87,7 +89,7 @@ mod spread;
 pub use bookkeeping::BACKWARD_GAIN;
 pub use chain::{jump, J_JUMP_REL, TIME_JUMP_S};
 pub use checkpoint::Checkpoint;
-pub use far::FAR_MIN_DISTANCE;
+pub use far::{FAR_MAX_ALPHA, FAR_MAX_ITER, FAR_MIN_DISTANCE};
 pub use optima_report::{is_kept, optima_csv, optima_spread, OPTIMA_HEADER};
 pub use output::{
     curves_csv, results_json, summary_csv, timings_csv, write_outputs, SUMMARY_HEADER,
@@ -96,8 +98,8 @@ pub use output::{
 pub use rows::{no_progress, Attempt, PointEvent, Progress, Retry, Start, SweepResult, SweepRow};
 pub use run::{run_sweep, run_sweeps, run_sweeps_checkpointed, with_threads};
 pub use smooth::{
-    BEAM_WIDTH, MAX_SMOOTH_ROUNDS, PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
-    STATE_PERTURBATIONS,
+    BEAM_WIDTH, FAR_STAGES, MAX_SMOOTH_ROUNDS, PERTURBATIONS, PERTURB_MAX_ALPHA,
+    PERTURB_MIN_OPTIMA, PERTURB_STAGES, STATE_PERTURBATIONS,
 };
 pub use spec::{
     table1_base, table1_held, table1_values, Guard, SweepParam, SweepSpec, FIG4_CASES,

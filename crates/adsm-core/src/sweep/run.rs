@@ -8,7 +8,7 @@ use super::shared::share_identical_points;
 use super::single_start::DefaultSolves;
 use super::spec::Guard;
 use super::spec::SweepSpec;
-use super::spread::spread_shared;
+use super::spread::{hop_spread, spread_shared};
 use crate::error::{AdsmError, Range};
 use crate::reference::Reference;
 use crate::sqp::Settings;
@@ -76,7 +76,8 @@ pub fn run_sweeps_checkpointed(
     }
     let refs: Vec<Option<&Reference>> = jobs.iter().map(|(_, r)| r.as_ref()).collect();
     let changed = share_identical_points(&mut results, &refs);
-    spread_shared(&mut results, &changed, settings, &refs)?;
+    let spread = spread_shared(&mut results, &changed, settings, &refs)?;
+    hop_spread(&mut results, spread, settings, &refs)?;
     Ok(results)
 }
 

@@ -23,7 +23,10 @@
 //! changed, the rounds run again. The interior point mostly returns to the optimum it
 //! starts near; the SQP's boxed steps leave its basin. On `adsm sweep --table1
 //! --starts 8` the stage lowered the stiffness sum from 18.3793 to 17.9954 (k = 1e5:
-//! 1.5247 to 1.3967).
+//! 1.5247 to 1.3967). The stages take the points at alpha ≤ [`PERTURB_MAX_ALPHA`].
+//! After the first stage (and [`FAR_STAGES`] after as many stages) a far stage
+//! (`far.rs`) and its rounds; each later stage perturbs only the points whose kept
+//! solution changed since they were last perturbed.
 //!
 //! Why a beam: at alpha = 0 a neighbour's second- or third-best optimum often leads to
 //! a point's best. On `adsm sweep --table1 --starts 8` a beam of 3 in place of the
@@ -59,8 +62,27 @@ pub const BEAM_WIDTH: usize = 3;
 
 /// Perturbation stages of the smoothing pass at most: after the neighbour rounds
 /// settle, every point is re-solved from perturbations of its kept solution, and the
-/// rounds run again from what that found.
-pub const PERTURB_STAGES: usize = 1;
+/// rounds run again from what that found. The first stage perturbs every multimodal
+/// point at alpha ≤ [`PERTURB_MAX_ALPHA`]; each later one (after a far stage,
+/// [`FAR_STAGES`]) only those whose kept solution changed since they were last
+/// perturbed (or that the first did not take), with new seeds. On `adsm sweep
+/// --table1 --starts 8` the second stage lowered the stiffness sum from 17.5117 to
+/// 16.8625 (k = 6e4 … 1e5; 7e4, 8e4 … 9.5e4 onto the best-known optima); see
+/// `docs/multistart.md`.
+pub const PERTURB_STAGES: usize = 2;
+
+/// Far stages ([`far_stage`]) of the smoothing pass: after perturbation stage s (s <
+/// `FAR_STAGES`) and its neighbour rounds, every multimodal point is re-solved from
+/// the kept solutions of the points of its chain that are not its neighbours (only
+/// the pairs not solved before).
+pub const FAR_STAGES: usize = 1;
+
+/// Largest alpha of a point that the perturbation stages take. At alpha = 0 the
+/// SQP's perturbation solves are cheap and find new optima; at the weight sweep's
+/// alpha = 1e-6 … 1e-4 one costs 0.24–3.4 s, and on `adsm sweep --table1 --starts
+/// 8` they found none of that sweep's final optima (the ones after the spread of the
+/// shared point, whose rows are re-solved from perturbations then, `spread.rs`).
+pub const PERTURB_MAX_ALPHA: f64 = 0.0;
 
 /// Seeded perturbations per point and stage (each solved by both methods).
 pub const PERTURBATIONS: u64 = 6;
@@ -162,14 +184,25 @@ pub(super) fn smooth_pass(
 ) -> Result<(), AdsmError> {
     let mut beams = Beams::new(rows);
     neighbour_rounds(rows, &mut beams, settings, reference)?;
+    // per point, the J (its bits) of the kept solution its last perturbation stage
+    // started from
+    let mut perturbed_at: Vec<Option<u64>> = vec![None; rows.len()];
     for stage in 0..PERTURB_STAGES {
-        if !perturb_stage(rows, &mut beams, stage, settings, reference)? {
-            break;
+        let targets: Vec<usize> = (0..rows.len())
+            .filter(|&i| {
+                is_multimodal(&rows[i]) && rows[i].solution.params.alpha <= PERTURB_MAX_ALPHA
+            })
+            .filter(|&i| stage == 0 || perturbed_at[i] != Some(rows[i].summary.j.to_bits()))
+            .collect();
+        for &i in &targets {
+            perturbed_at[i] = Some(rows[i].summary.j.to_bits());
         }
-        neighbour_rounds(rows, &mut beams, settings, reference)?;
-    }
-    if far_stage(rows, &mut beams, settings, reference)? {
-        neighbour_rounds(rows, &mut beams, settings, reference)?;
+        if perturb_stage(rows, &mut beams, &targets, stage, settings, reference)? {
+            neighbour_rounds(rows, &mut beams, settings, reference)?;
+        }
+        if stage < FAR_STAGES && far_stage(rows, &mut beams, settings, reference)? {
+            neighbour_rounds(rows, &mut beams, settings, reference)?;
+        }
     }
     Ok(())
 }
@@ -216,23 +249,44 @@ fn neighbour_rounds(
     Ok(())
 }
 
-/// One perturbation stage: every converged point with at least
-/// [`PERTURB_MIN_OPTIMA`] distinct optima found re-solved from [`PERTURBATIONS`]
-/// seeded perturbations of its kept solution ([`crate::perturb`]), each by both
-/// methods, all in parallel and reduced in point, seed and method order; whether a
-/// beam changed.
+/// Whether point `row` is multimodal enough for the perturbation and far stages:
+/// converged, with at least [`PERTURB_MIN_OPTIMA`] distinct optima shown.
+pub(super) fn is_multimodal(row: &SweepRow) -> bool {
+    row.is_success() && row.optima.len() >= PERTURB_MIN_OPTIMA
+}
+
+/// One perturbation stage: the points `targets` re-solved from their perturbations
+/// ([`perturbed_solves`]) and taken into their beams and rows; whether a beam
+/// changed.
 fn perturb_stage(
     rows: &mut [SweepRow],
     beams: &mut Beams,
+    targets: &[usize],
     stage: usize,
     settings: &Settings,
     reference: Option<&Reference>,
 ) -> Result<bool, AdsmError> {
+    let mut changed = false;
+    for (i, r) in perturbed_solves(rows, targets, stage, settings) {
+        changed |= beams.take(rows, i, r?, Start::Perturbed, reference);
+    }
+    Ok(changed)
+}
+
+/// The re-solves of the points `targets` of `rows` from [`PERTURBATIONS`] seeded
+/// perturbations of their kept solutions ([`crate::perturb`]) in `stage`, each by
+/// both methods, all in parallel, in point, seed and method order.
+pub(super) fn perturbed_solves(
+    rows: &[SweepRow],
+    targets: &[usize],
+    stage: usize,
+    settings: &Settings,
+) -> Vec<(usize, Result<(Solution, f64), AdsmError>)> {
     let other = settings.with_other_method();
     let methods = [settings, &other];
-    let jobs: Vec<(usize, u64, &Settings)> = (0..rows.len())
-        .filter(|&i| rows[i].is_success() && rows[i].optima.len() >= PERTURB_MIN_OPTIMA)
-        .flat_map(|i| (0..PERTURBATIONS).flat_map(move |k| methods.map(|st| (i, k, st))))
+    let jobs: Vec<(usize, u64, &Settings)> = targets
+        .iter()
+        .flat_map(|&i| (0..PERTURBATIONS).flat_map(move |k| methods.map(|st| (i, k, st))))
         .collect();
     let kept: &[SweepRow] = rows;
     let solved: Vec<Result<(Solution, f64), AdsmError>> = jobs
@@ -251,15 +305,11 @@ fn perturb_stage(
             Ok((b, t0.elapsed().as_secs_f64()))
         })
         .collect();
-    let mut changed = false;
-    for ((i, _, _), r) in jobs.into_iter().zip(solved) {
-        changed |= beams.take(rows, i, r?, Start::Perturbed, reference);
-    }
-    Ok(changed)
+    jobs.into_iter().map(|(i, _, _)| i).zip(solved).collect()
 }
 
 /// The seed of perturbation `k` of point `i` (its index in the chain) in `stage`.
-fn perturb_seed(stage: usize, i: usize, k: u64) -> u64 {
+pub(super) fn perturb_seed(stage: usize, i: usize, k: u64) -> u64 {
     ((stage as u64) << 40) | ((i as u64) << 20) | k
 }
 
