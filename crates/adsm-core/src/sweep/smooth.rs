@@ -71,7 +71,7 @@ pub const BEAM_WIDTH: usize = 3;
 /// `docs/multistart.md`.
 pub const PERTURB_STAGES: usize = 2;
 
-/// Far stages ([`far_stage`]) of the smoothing pass: after perturbation stage s (s <
+/// Far stages (`far.rs`) of the smoothing pass: after perturbation stage s (s <
 /// `FAR_STAGES`) and its neighbour rounds, every multimodal point is re-solved from
 /// the kept solutions of the points of its chain that are not its neighbours (only
 /// the pairs not solved before).
@@ -273,6 +273,9 @@ fn perturb_stage(
     Ok(changed)
 }
 
+/// A re-solve with its wall time (s), or the error of invalid input.
+pub(super) type TimedSolve = Result<(Solution, f64), AdsmError>;
+
 /// The re-solves of the points `targets` of `rows` from [`PERTURBATIONS`] seeded
 /// perturbations of their kept solutions ([`crate::perturb`]) in `stage`, each by
 /// both methods, all in parallel, in point, seed and method order.
@@ -281,7 +284,7 @@ pub(super) fn perturbed_solves(
     targets: &[usize],
     stage: usize,
     settings: &Settings,
-) -> Vec<(usize, Result<(Solution, f64), AdsmError>)> {
+) -> Vec<(usize, TimedSolve)> {
     let other = settings.with_other_method();
     let methods = [settings, &other];
     let jobs: Vec<(usize, u64, &Settings)> = targets
