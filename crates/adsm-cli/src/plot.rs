@@ -792,6 +792,35 @@ impl SummaryFigure {
         })
     }
 
+    /// The sweep's x axis.
+    pub fn axis(&self) -> SweepAxis<'_> {
+        SweepAxis {
+            param: self.param,
+            values: &self.values,
+        }
+    }
+
+    /// Whether the x axis is logarithmic ([`SweepAxis::log_x`]).
+    pub fn log_x(&self) -> bool {
+        self.axis().log_x()
+    }
+
+    /// Where each value is drawn ([`SweepAxis::x_positions`]).
+    pub fn x_positions(&self) -> (Vec<f64>, Option<f64>) {
+        self.axis().x_positions()
+    }
+}
+
+/// The x axis of a figure over a sweep's values: logarithmic for alpha (with 0 at a
+/// tick of its own), linear otherwise. Shared by the summary and optima figures.
+pub struct SweepAxis<'a> {
+    /// The swept parameter.
+    pub param: SweepParam,
+    /// Its values, in the sweep's order.
+    pub values: &'a [f64],
+}
+
+impl SweepAxis<'_> {
     /// Whether the x axis is logarithmic (alpha with two or more positive values).
     pub fn log_x(&self) -> bool {
         self.param == SweepParam::Alpha && self.values.iter().filter(|&&v| v > 0.0).count() >= 2
@@ -802,7 +831,7 @@ impl SummaryFigure {
     /// is drawn, if any.
     pub fn x_positions(&self) -> (Vec<f64>, Option<f64>) {
         if !self.log_x() {
-            return (self.values.clone(), None);
+            return (self.values.to_vec(), None);
         }
         let min_pos = self
             .values
@@ -819,6 +848,43 @@ impl SummaryFigure {
             .collect();
         (xs, has_zero.then_some(zero))
     }
+
+    /// The drawn x range for positions `xs`: whole decades and a margin on a log axis.
+    pub fn x_range(&self, xs: &[f64]) -> Range<f64> {
+        if self.log_x() {
+            let r = span(xs.iter().copied(), 0.0);
+            (r.start.floor() - 0.15)..(r.end.ceil() + 0.15)
+        } else {
+            span(xs.iter().copied(), 0.05)
+        }
+    }
+
+    /// The x axis's description, with where 0 is drawn (`zero`, from
+    /// [`Self::x_positions`]).
+    pub fn x_desc(&self, zero: Option<f64>) -> String {
+        match (self.log_x(), zero) {
+            (true, Some(_)) => "α (log scale; α = 0 drawn at the tick labelled 0)".to_string(),
+            (true, None) => "α (log scale)".to_string(),
+            _ => format!("{} ({})", param_label(self.param), self.param.unit()),
+        }
+    }
+
+    /// The tick labels: powers of ten on a log axis (0 at `zero`), numbers otherwise.
+    pub fn tick_format(&self, zero: Option<f64>) -> Box<dyn Fn(&f64) -> String> {
+        if !self.log_x() {
+            return Box::new(|v: &f64| num(*v));
+        }
+        Box::new(move |v: &f64| {
+            let rounded = v.round();
+            if (v - rounded).abs() > 1e-6 {
+                String::new()
+            } else if zero.is_some_and(|z| (z - rounded).abs() < 1e-6) {
+                "0".into()
+            } else {
+                format!("1e{}", rounded as i64)
+            }
+        })
+    }
 }
 
 impl Figure for SummaryFigure {
@@ -834,32 +900,11 @@ impl Figure for SummaryFigure {
         let (title_area, body) = root.split_vertically(44);
         title_area.titled(&clean(&self.title), (FONT, TITLE))?;
         let panels = body.split_evenly((2, 2));
-        let (xs, zero) = self.x_positions();
-        let log = self.log_x();
-        let x = if log {
-            let r = span(xs.iter().copied(), 0.0);
-            (r.start.floor() - 0.15)..(r.end.ceil() + 0.15)
-        } else {
-            span(xs.iter().copied(), 0.05)
-        };
-        let unit = self.param.unit();
-        let x_desc = match (log, zero) {
-            (true, Some(_)) => "α (log scale; α = 0 drawn at the tick labelled 0)".to_string(),
-            (true, None) => "α (log scale)".to_string(),
-            _ => format!("{} ({unit})", param_label(self.param)),
-        };
-        let fmt_log = move |v: &f64| -> String {
-            let rounded = v.round();
-            if (v - rounded).abs() > 1e-6 {
-                String::new()
-            } else if zero.is_some_and(|z| (z - rounded).abs() < 1e-6) {
-                "0".into()
-            } else {
-                format!("1e{}", rounded as i64)
-            }
-        };
-        let fmt_lin = |v: &f64| num(*v);
-        let fmt: &dyn Fn(&f64) -> String = if log { &fmt_log } else { &fmt_lin };
+        let axis = self.axis();
+        let (xs, zero) = axis.x_positions();
+        let x = axis.x_range(&xs);
+        let x_desc = axis.x_desc(zero);
+        let fmt = axis.tick_format(zero);
         let specs: [(&str, &str, &Vec<f64>); 4] = [
             ("Pearson r against the reference", "r (-)", &self.r),
             ("positive + negative work cost", "J_w (J)", &self.j_w),
@@ -869,7 +914,7 @@ impl Figure for SummaryFigure {
         for (i, (area, (caption, y_desc, ys))) in panels.iter().zip(specs).enumerate() {
             let y = span(ys.iter().copied(), 0.08);
             let mut chart = panel(area, caption, x.clone(), y)?;
-            mesh(&mut chart, &x_desc, y_desc, Some(fmt))?;
+            mesh(&mut chart, &x_desc, y_desc, Some(&*fmt))?;
             let color = PALETTE[i];
             line(&mut chart, finite_points(&xs, ys), color, 2)?;
             let pts = xs.iter().zip(ys.iter()).zip(&self.success);

@@ -2,8 +2,8 @@
 //! point (`adsm plot --sweep DIR --kind optima`), the kept branch highlighted.
 
 use super::{
-    clean, finite_points, line, mesh, num, panel, param_label, param_value, select_rows,
-    side_legend, span, DrawResult, Figure, Key, SummaryFigure, DESC, FONT, PALETTE,
+    clean, finite_points, line, mesh, num, panel, param_value, select_rows, side_legend, span,
+    DrawResult, Figure, Key, SweepAxis, DESC, FONT, PALETTE,
 };
 use adsm_core::sweep::{SweepParam, SweepResult};
 use anyhow::Result;
@@ -97,24 +97,12 @@ impl Figure for OptimaFigure {
         title_area.titled(&clean(&self.title), (FONT, DESC))?;
         let (plot, side) = body.split_horizontally(900);
         // the x axis as in the summary figure (alpha on a log axis, 0 at a tick of its own)
-        let axis = SummaryFigure {
-            title: String::new(),
+        let axis = SweepAxis {
             param: self.param,
-            values: self.values.clone(),
-            r: vec![],
-            j_w: vec![],
-            t_stance: vec![],
-            peak_vgrf: vec![],
-            success: vec![],
+            values: &self.values,
         };
         let (xs, zero) = axis.x_positions();
-        let log_x = axis.log_x();
-        let x = if log_x {
-            let r = span(xs.iter().copied(), 0.0);
-            (r.start.floor() - 0.15)..(r.end.ceil() + 0.15)
-        } else {
-            span(xs.iter().copied(), 0.05)
-        };
+        let x = axis.x_range(&xs);
         let dots: Vec<(f64, f64)> = xs
             .iter()
             .zip(&self.optima)
@@ -125,25 +113,10 @@ impl Figure for OptimaFigure {
         let kept: Vec<f64> = self.kept.iter().map(|&j| self.y(j)).collect();
         let y = span(dots.iter().map(|d| d.1).chain(kept.iter().copied()), 0.06);
         let mut chart = panel(&plot, "", x, y)?;
-        let fmt_log = move |v: &f64| -> String {
-            let rounded = v.round();
-            if (v - rounded).abs() > 1e-6 {
-                String::new()
-            } else if zero.is_some_and(|z| (z - rounded).abs() < 1e-6) {
-                "0".into()
-            } else {
-                format!("1e{}", rounded as i64)
-            }
-        };
-        let fmt_lin = |v: &f64| num(*v);
-        let fmt: &dyn Fn(&f64) -> String = if log_x { &fmt_log } else { &fmt_lin };
-        let x_desc = if log_x {
-            "α (log scale; α = 0 drawn at the tick labelled 0)".to_string()
-        } else {
-            format!("{} ({})", param_label(self.param), self.param.unit())
-        };
+        let fmt = axis.tick_format(zero);
+        let x_desc = axis.x_desc(zero);
         let y_desc = if self.log_j { "log10 J (J)" } else { "J (J)" };
-        mesh(&mut chart, &x_desc, y_desc, Some(fmt))?;
+        mesh(&mut chart, &x_desc, y_desc, Some(&*fmt))?;
         let grey = PALETTE[0].mix(0.55);
         chart.draw_series(
             dots.iter()
