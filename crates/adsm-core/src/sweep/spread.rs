@@ -151,6 +151,24 @@ mod tests {
     use crate::sweep::rows::{Attempt, Retry};
     use crate::sweep::spec::{SweepParam, SweepSpec};
 
+    /// The cold solves of the weight sweep's k = 5e4, c = 100 at each of `alphas`, on
+    /// the mesh (`n_ds`, 2·`n_ds`).
+    fn solve_each(alphas: &[f64], n_ds: usize, st: &Settings) -> Vec<Solution> {
+        alphas
+            .iter()
+            .map(|&a| {
+                let p = Params::builder()
+                    .k(5e4)
+                    .c(100.0)
+                    .alpha(a)
+                    .mesh(n_ds, 2 * n_ds)
+                    .build()
+                    .unwrap();
+                crate::solve(&p, st, None).unwrap()
+            })
+            .collect()
+    }
+
     /// A row holding `sol` with J raised by `extra` (a stand-in for a worse optimum).
     fn row(value: f64, sol: &Solution, extra: f64) -> SweepRow {
         let mut s = sol.clone();
@@ -180,19 +198,7 @@ mod tests {
     fn a_shared_solution_spreads_while_it_improves() {
         let alphas = [0.0, 1e-6, 2e-6, 3e-6];
         let st = Settings::default();
-        let sols: Vec<Solution> = alphas
-            .iter()
-            .map(|&a| {
-                let p = Params::builder()
-                    .k(5e4)
-                    .c(100.0)
-                    .alpha(a)
-                    .mesh(10, 20)
-                    .build()
-                    .unwrap();
-                crate::solve(&p, &st, None).unwrap()
-            })
-            .collect();
+        let sols = solve_each(&alphas, 10, &st);
         assert!(sols.iter().all(|s| s.status.is_success()));
         // rows 1 and 2 hold J raised by 1 (the re-solves land lower), row 3 J lowered
         // by 1 (no re-solve can beat it)
@@ -247,19 +253,7 @@ mod tests {
     fn the_rows_a_spread_changed_hop_where_multimodal() {
         let alphas = [0.0, 1e-6];
         let st = Settings::default();
-        let sols: Vec<Solution> = alphas
-            .iter()
-            .map(|&a| {
-                let p = Params::builder()
-                    .k(5e4)
-                    .c(100.0)
-                    .alpha(a)
-                    .mesh(5, 10)
-                    .build()
-                    .unwrap();
-                crate::solve(&p, &st, None).unwrap()
-            })
-            .collect();
+        let sols = solve_each(&alphas, 5, &st);
         let mut spec = SweepSpec::table1(SweepParam::Alpha, Mesh { n_ds: 5, n_ss: 10 }).unwrap();
         spec.values = alphas.to_vec();
         spec.starts = 2;
