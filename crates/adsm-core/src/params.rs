@@ -94,6 +94,42 @@ impl Params {
         self.mass * self.gravity
     }
 
+    /// The relative change from `self` to `other` of each parameter a sweep, a fit or
+    /// a grid varies: k, c, alpha, speed and step length, each |b − a|/|a| (a
+    /// parameter at 0 has changed by 0 where it stays there, else by infinity).
+    pub fn relative_changes(&self, other: &Params) -> [(&'static str, f64); 5] {
+        let change = |a: f64, b: f64| {
+            if a == 0.0 {
+                if b == 0.0 {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                (b - a).abs() / a.abs()
+            }
+        };
+        [
+            ("k", change(self.k, other.k)),
+            ("c", change(self.c, other.c)),
+            ("alpha", change(self.alpha, other.alpha)),
+            ("speed", change(self.speed, other.speed)),
+            ("step_length", change(self.step_length, other.step_length)),
+        ]
+    }
+
+    /// Whether `other` is the same problem as `self` but for the parameters of
+    /// [`Params::relative_changes`]: the same model, mesh and physical constants.
+    pub fn same_but_varied(&self, other: &Params) -> bool {
+        self.model == other.model
+            && self.mesh == other.mesh
+            && self.mass == other.mass
+            && self.gravity == other.gravity
+            && self.l_max == other.l_max
+            && self.b_pos == other.b_pos
+            && self.b_neg == other.b_neg
+    }
+
     /// Check every field; the error names the field, its value and the allowed range.
     pub fn validate(&self) -> Result<(), AdsmError> {
         let pos = Range::Positive;

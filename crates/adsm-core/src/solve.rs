@@ -7,7 +7,7 @@
 
 use crate::error::AdsmError;
 use crate::guess::{default_guess, warm_start};
-use crate::ipm::Ipm;
+use crate::ipm::{warm_push, Ipm, WARM_BOUND_PUSH};
 use crate::model::WalkingModel;
 use crate::nlp::{Method, Predictor, Settings, SolveInfo, Status, Stop};
 use crate::params::Params;
@@ -174,7 +174,10 @@ fn run_from(
     // limits (its counters then add to the interior point's).
     let mut before: Option<SolveInfo> = None;
     if settings.method == Method::InteriorPoint {
-        let out = Ipm::new(&tr, settings).run(tr.scale(x0), lam0.clone());
+        let push = init.map_or(WARM_BOUND_PUSH, |s| warm_push(&s.params, &tr.params));
+        let out = Ipm::new(&tr, settings)
+            .with_warm_push(push)
+            .run(tr.scale(x0), lam0.clone());
         let limit = matches!(out.stop.status(), Status::MaxIterations | Status::MaxTime);
         if out.stop.status().is_success() || limit {
             let x = tr.unscale(&out.xs);

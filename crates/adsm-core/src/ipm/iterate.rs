@@ -10,12 +10,35 @@ use crate::nlp::ConstraintEval;
 /// `bound_push`, `bound_frac`, `slack_bound_push`).
 const BOUND_PUSH: f64 = 1e-2;
 /// Bound push of a warm start (IPOPT's `warm_start_bound_push`, `warm_start_bound_frac`,
-/// `warm_start_slack_bound_push`): a warm start is a neighbour's solution, and the less
+/// `warm_start_slack_bound_push`), and the floor of its bound and slack multipliers
+/// (`warm_start_mult_bound_push`): a warm start is a neighbour's solution, and the less
 /// it is moved off its active bounds the closer the run stays to that optimum's branch.
-const WARM_BOUND_PUSH: f64 = 1e-3;
-/// Smallest bound and slack multiplier of a warm start (IPOPT's
-/// `warm_start_mult_bound_push`).
-const WARM_MULT_PUSH: f64 = 1e-3;
+pub(crate) const WARM_BOUND_PUSH: f64 = 1e-3;
+/// The push of a close warm start (every varied parameter within [`CLOSE_REACH`]
+/// relative of the start's, the rest of the problem the same): its solution is near
+/// the new one, and a push of 1e-3 only moves it away. Over 41 small changes (k, c,
+/// alpha × 1.01 and speed + 0.01 at the three Fig. 4 cases, at alpha = 0, 1e-5, 1e-3,
+/// 0.1 and at c = 1e3, 1e4) pushes of 1e-3 / 1e-4 / 1e-5 / 1e-6 / 1e-7 took 402 / 344
+/// / 310 / 316 / 296 iterations in all, every one to the same optimum; for the larger
+/// steps of the Table 1 sweeps 1e-7 is slower (`docs/solver.md`, the interior
+/// point's start).
+pub(crate) const CLOSE_WARM_PUSH: f64 = 1e-7;
+/// The largest relative change of a parameter for which a warm start is close.
+pub(crate) const CLOSE_REACH: f64 = 0.02;
+
+/// The push of a warm start from a solution at `from` for the problem `to`.
+pub(crate) fn warm_push(from: &crate::params::Params, to: &crate::params::Params) -> f64 {
+    let close = from.same_but_varied(to)
+        && from
+            .relative_changes(to)
+            .iter()
+            .all(|&(_, change)| change <= CLOSE_REACH);
+    if close {
+        CLOSE_WARM_PUSH
+    } else {
+        WARM_BOUND_PUSH
+    }
+}
 /// Bound multipliers kept within [μ/(κ_Σ·gap), κ_Σ·μ/gap].
 const KAPPA_SIGMA: f64 = 1e10;
 
@@ -92,7 +115,7 @@ impl Ipm<'_> {
     ) -> Point {
         let n = x.len();
         let push_rel = if warm.is_some() {
-            WARM_BOUND_PUSH
+            self.warm_push
         } else {
             BOUND_PUSH
         };
@@ -120,7 +143,7 @@ impl Ipm<'_> {
                 let zl = (0..n)
                     .map(|i| {
                         if self.finite_lo(i) {
-                            (-zb[i]).max(WARM_MULT_PUSH)
+                            (-zb[i]).max(self.warm_push)
                         } else {
                             0.0
                         }
@@ -129,7 +152,7 @@ impl Ipm<'_> {
                 let zu = (0..n)
                     .map(|i| {
                         if self.finite_hi(i) {
-                            zb[i].max(WARM_MULT_PUSH)
+                            zb[i].max(self.warm_push)
                         } else {
                             0.0
                         }
@@ -144,7 +167,7 @@ impl Ipm<'_> {
             ),
         };
         let v = match warm {
-            Some((lam, _)) => lam[ne..].iter().map(|l| l.max(WARM_MULT_PUSH)).collect(),
+            Some((lam, _)) => lam[ne..].iter().map(|l| l.max(self.warm_push)).collect(),
             None => vec![1.0; s.len()],
         };
         Point {

@@ -31,6 +31,7 @@ mod newton;
 mod scatter;
 mod state;
 
+pub(crate) use iterate::{warm_push, WARM_BOUND_PUSH};
 pub(crate) use newton::{Diagonals, Newton};
 
 use crate::nlp::{ConstraintEval, Method, NlpOutput, ScaledProblem, Settings, Status, Stop};
@@ -41,6 +42,8 @@ pub(crate) struct Ipm<'a> {
     /// The scaled problem, with the run's counters.
     nlp: ScaledProblem<'a>,
     settings: &'a Settings,
+    /// A warm start's bound push and multiplier floor ([`iterate::warm_push`]).
+    warm_push: f64,
 }
 
 impl<'a> Ipm<'a> {
@@ -48,7 +51,14 @@ impl<'a> Ipm<'a> {
         Ipm {
             nlp: ScaledProblem::new(tr, settings, Method::InteriorPoint),
             settings,
+            warm_push: iterate::WARM_BOUND_PUSH,
         }
+    }
+
+    /// The same run with a warm start's push `push` ([`iterate::warm_push`]).
+    pub(crate) fn with_warm_push(mut self, push: f64) -> Ipm<'a> {
+        self.warm_push = push;
+        self
     }
 
     /// Run from the scaled point `xs` (multipliers from `warm`: rows, net bounds).

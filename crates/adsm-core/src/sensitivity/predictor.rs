@@ -48,24 +48,11 @@ pub(crate) fn not_eligible(s: &Solution, p: &Params, tr: &Transcription) -> Opti
     if p.model != ModelKind::Adsm || q.model != ModelKind::Adsm || !tr.fast {
         return Some("no sensitivities for this model".into());
     }
-    let same = q.mesh == p.mesh
-        && q.mass == p.mass
-        && q.gravity == p.gravity
-        && q.l_max == p.l_max
-        && q.b_pos == p.b_pos
-        && q.b_neg == p.b_neg;
-    if !same {
+    if !q.same_but_varied(p) {
         return Some("another mesh or physical constant".into());
     }
-    let pairs = [
-        ("k", q.k, p.k),
-        ("c", q.c, p.c),
-        ("alpha", q.alpha, p.alpha),
-        ("speed", q.speed, p.speed),
-        ("step_length", q.step_length, p.step_length),
-    ];
-    for (name, a, b) in pairs {
-        if (b - a).abs() > PREDICTOR_REACH * a.abs() {
+    for (name, change) in q.relative_changes(p) {
+        if change > PREDICTOR_REACH {
             return Some(format!(
                 "{name} moved by more than {PREDICTOR_REACH} relative"
             ));
