@@ -343,4 +343,31 @@ mod tests {
             "{m}"
         );
     }
+
+    #[test]
+    fn relative_changes_are_per_parameter_and_a_zero_must_stay_zero() {
+        let p = Params::builder()
+            .k(5e4)
+            .c(0.0)
+            .alpha(2.2e-4)
+            .build()
+            .unwrap();
+        let mut q = p.clone();
+        q.k *= 1.01;
+        q.speed = 1.3;
+        let ch = p.relative_changes(&q);
+        assert_eq!(ch[0].0, "k");
+        assert!((ch[0].1 - 0.01).abs() < 1e-12);
+        assert_eq!(ch[1], ("c", 0.0));
+        assert_eq!(ch[2], ("alpha", 0.0));
+        assert!((ch[3].1 - 0.05 / 1.25).abs() < 1e-12);
+        q.c = 1.0;
+        assert_eq!(p.relative_changes(&q)[1], ("c", f64::INFINITY));
+        assert!(p.same_but_varied(&q));
+        q.mesh = Mesh { n_ds: 10, n_ss: 40 };
+        assert!(!p.same_but_varied(&q));
+        let mut r = p.clone();
+        r.model = ModelKind::MinimalBiped;
+        assert!(!p.same_but_varied(&r));
+    }
 }

@@ -174,7 +174,9 @@ fn run_from(
     // limits (its counters then add to the interior point's).
     let mut before: Option<SolveInfo> = None;
     if settings.method == Method::InteriorPoint {
-        let push = init.map_or(WARM_BOUND_PUSH, |s| warm_push(&s.params, &tr.params));
+        let push = init.map_or(WARM_BOUND_PUSH, |s| {
+            warm_push(&s.params, s.status.is_success(), &tr.params)
+        });
         let out = Ipm::new(&tr, settings)
             .with_warm_push(push)
             .run(tr.scale(x0), lam0.clone());

@@ -14,8 +14,9 @@ const BOUND_PUSH: f64 = 1e-2;
 /// (`warm_start_mult_bound_push`): a warm start is a neighbour's solution, and the less
 /// it is moved off its active bounds the closer the run stays to that optimum's branch.
 pub(crate) const WARM_BOUND_PUSH: f64 = 1e-3;
-/// The push of a close warm start (every varied parameter within [`CLOSE_REACH`]
-/// relative of the start's, the rest of the problem the same): its solution is near
+/// The push of a close warm start (from a converged solution, every varied parameter
+/// within [`CLOSE_REACH`] relative of the start's, the rest of the problem the same):
+/// its solution is near
 /// the new one, and a push of 1e-3 only moves it away. Over 41 small changes (k, c,
 /// alpha × 1.01 and speed + 0.01 at the three Fig. 4 cases, at alpha = 0, 1e-5, 1e-3,
 /// 0.1 and at c = 1e3, 1e4) pushes of 1e-3 / 1e-4 / 1e-5 / 1e-6 / 1e-7 took 402 / 344
@@ -26,9 +27,15 @@ pub(crate) const CLOSE_WARM_PUSH: f64 = 1e-7;
 /// The largest relative change of a parameter for which a warm start is close.
 pub(crate) const CLOSE_REACH: f64 = 0.02;
 
-/// The push of a warm start from a solution at `from` for the problem `to`.
-pub(crate) fn warm_push(from: &crate::params::Params, to: &crate::params::Params) -> f64 {
-    let close = from.same_but_varied(to)
+/// The push of a warm start from a solution at `from` (`converged`: it passed the
+/// KKT test) for the problem `to`.
+pub(crate) fn warm_push(
+    from: &crate::params::Params,
+    converged: bool,
+    to: &crate::params::Params,
+) -> f64 {
+    let close = converged
+        && from.same_but_varied(to)
         && from
             .relative_changes(to)
             .iter()
@@ -39,6 +46,7 @@ pub(crate) fn warm_push(from: &crate::params::Params, to: &crate::params::Params
         WARM_BOUND_PUSH
     }
 }
+
 /// Bound multipliers kept within [μ/(κ_Σ·gap), κ_Σ·μ/gap].
 const KAPPA_SIGMA: f64 = 1e10;
 
@@ -376,5 +384,34 @@ impl Ipm<'_> {
         for (v, s) in p.v.iter_mut().zip(&p.s) {
             *v = clamp(*v, *s);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    /// Only a converged start within the reach of every varied parameter, on the same
+    /// problem otherwise, is a close one.
+    #[test]
+    fn a_close_warm_start_is_converged_near_and_of_the_same_problem() {
+        let p = Params::builder()
+            .k(5e4)
+            .c(2e4)
+            .alpha(2.2e-4)
+            .build()
+            .unwrap();
+        let mut q = p.clone();
+        q.k *= 1.01;
+        q.alpha *= 0.99;
+        assert_eq!(warm_push(&p, true, &q), CLOSE_WARM_PUSH);
+        assert_eq!(warm_push(&p, false, &q), WARM_BOUND_PUSH);
+        q.c *= 1.0 + 1.5 * CLOSE_REACH;
+        assert_eq!(warm_push(&p, true, &q), WARM_BOUND_PUSH);
+        let mut r = p.clone();
+        r.mass *= 1.001;
+        assert_eq!(warm_push(&p, true, &r), WARM_BOUND_PUSH);
+        assert_eq!(warm_push(&p, true, &p), CLOSE_WARM_PUSH);
     }
 }
