@@ -16,13 +16,12 @@ const BOUND_PUSH: f64 = 1e-2;
 pub(crate) const WARM_BOUND_PUSH: f64 = 1e-3;
 /// The push of a close warm start (from a converged solution, every varied parameter
 /// within [`CLOSE_REACH`] relative of the start's, the rest of the problem the same):
-/// its solution is near
-/// the new one, and a push of 1e-3 only moves it away. Over 41 small changes (k, c,
-/// alpha × 1.01 and speed + 0.01 at the three Fig. 4 cases, at alpha = 0, 1e-5, 1e-3,
-/// 0.1 and at c = 1e3, 1e4) pushes of 1e-3 / 1e-4 / 1e-5 / 1e-6 / 1e-7 took 402 / 344
-/// / 310 / 316 / 296 iterations in all, every one to the same optimum; for the larger
-/// steps of the Table 1 sweeps 1e-7 is slower (`docs/solver.md`, the interior
-/// point's start).
+/// its solution is near the new one, and a push of 1e-3 only moves it away. Over 41
+/// small changes (k, c, alpha × 1.01 and speed + 0.01 at the three Fig. 4 cases, at
+/// alpha = 0, 1e-5, 1e-3, 0.1 and at c = 1e3, 1e4) pushes of 1e-3 / 1e-4 / 1e-5 / 1e-6
+/// / 1e-7 took 402 / 344 / 310 / 316 / 296 iterations in all, every one to the same
+/// optimum; for the larger steps of the Table 1 sweeps 1e-7 is slower
+/// (`docs/solver.md`, the interior point's start).
 pub(crate) const CLOSE_WARM_PUSH: f64 = 1e-7;
 /// The largest relative change of a parameter for which a warm start is close.
 pub(crate) const CLOSE_REACH: f64 = 0.02;
