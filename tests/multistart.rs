@@ -6,8 +6,8 @@ use adsm::check::recheck;
 use adsm::multistart::{solve_starts, DISTINCT_REL, RECHECK_TOL};
 use adsm::sweep::{
     no_progress, optima_csv, optima_spread, run_sweep, summary_csv, with_threads, Start,
-    SweepParam, SweepResult, SweepSpec, BACKWARD_GAIN, FAR_MIN_DISTANCE, FAR_STAGES, OPTIMA_HEADER,
-    PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
+    SweepParam, SweepResult, SweepSpec, BACKWARD_GAIN, FAR_MIN_DISTANCE, FAR_STAGES,
+    LATER_PERTURBATIONS, OPTIMA_HEADER, PERTURBATIONS, PERTURB_MIN_OPTIMA, PERTURB_STAGES,
 };
 use adsm::{AdsmError, Params, Settings, Solution};
 
@@ -177,8 +177,9 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
         );
         assert!(recheck(&row.solution).max_scaled <= RECHECK_TOL);
     }
-    // the smoothing pass's perturbation stage: each point with enough optima found is
-    // re-solved from PERTURBATIONS perturbations by both methods, per stage
+    // the smoothing pass's perturbation stages: each point with enough optima found is
+    // re-solved from PERTURBATIONS perturbations by both methods in the first stage,
+    // from LATER_PERTURBATIONS in each later one
     let perturbed: Vec<usize> = a
         .rows
         .iter()
@@ -190,8 +191,12 @@ fn a_multistart_sweep_is_the_same_on_one_and_two_threads() {
         })
         .collect();
     for (row, &n) in a.rows.iter().zip(&perturbed) {
-        assert_eq!(n % (2 * PERTURBATIONS as usize), 0, "{n}");
-        assert!(n <= 2 * PERTURBATIONS as usize * PERTURB_STAGES);
+        let (first, later) = (2 * PERTURBATIONS as usize, 2 * LATER_PERTURBATIONS as usize);
+        // the first stage (or not), then some of the later ones
+        let stages = |a: usize| {
+            (0..PERTURB_STAGES).any(|b| a + b <= PERTURB_STAGES && n == a * first + b * later)
+        };
+        assert!(stages(0) || stages(1), "{n}");
         assert!(n == 0 || row.optima.len() >= PERTURB_MIN_OPTIMA);
     }
     assert!(perturbed.iter().any(|&n| n > 0), "{perturbed:?}");

@@ -42,8 +42,38 @@ pub fn jump(prev: &Solution, s: &Solution) -> Option<String> {
     None
 }
 
-/// A point's cold solve: the best of its `starts` start family (start 0, the default
-/// guess, alone when `starts` = 1; from cell `shared` where given, and its
+/// Least alpha of a point that a multi-start sweep takes as unimodal: its forward
+/// pass solves only the first [`UNIMODAL_STARTS`] starts of the point's family. On
+/// `adsm sweep --table1 --starts 8` every solve of the weight sweep's alpha ≥ 2.5e-4
+/// reached one optimum (J within 1e-6 relative), in every run measured; see
+/// `docs/multistart.md`.
+pub const UNIMODAL_MIN_ALPHA: f64 = 2.5e-4;
+
+/// Least damping c (N·s/m²) of a point that a multi-start sweep takes as unimodal
+/// ([`UNIMODAL_MIN_ALPHA`]): on `adsm sweep --table1 --starts 8` no start of the
+/// family, nor any stage after the forward pass, found an optimum lower than the
+/// warm solve's by more than 1e-6 relative at the damping sweep's c ≥ 7500, in every
+/// run measured.
+pub const UNIMODAL_MIN_C: f64 = 7500.0;
+
+/// Starts of the family a multi-start forward pass solves at a unimodal point
+/// ([`UNIMODAL_MIN_ALPHA`], [`UNIMODAL_MIN_C`]): the default guess, a homotopy, and
+/// the other method's solve of the default guess, the first and last of which the
+/// single-start chains beside the forward pass share.
+pub const UNIMODAL_STARTS: usize = 3;
+
+/// The number of starts of `p`'s family in the forward pass of a sweep of `starts`
+/// starts: `starts`, or at most [`UNIMODAL_STARTS`] at a unimodal point.
+pub fn family_size(p: &Params, starts: usize) -> usize {
+    if p.alpha >= UNIMODAL_MIN_ALPHA || p.c >= UNIMODAL_MIN_C {
+        starts.min(UNIMODAL_STARTS)
+    } else {
+        starts
+    }
+}
+
+/// A point's cold solve: the best of its start family of [`family_size`] starts
+/// (start 0, the default guess, alone when `starts` = 1; from cell `shared` where given, and its
 /// other-method start from the same cell of `ctx.other_defaults`), every start's
 /// attempt, and the optima found.
 pub(super) fn cold_solve(
@@ -70,7 +100,7 @@ pub(super) fn cold_solve(
             _ => None,
         }
     };
-    let fam = solve_family_with(p, ctx.settings, ctx.spec.starts, &known)?;
+    let fam = solve_family_with(p, ctx.settings, family_size(p, ctx.spec.starts), &known)?;
     let optima = fam.optima();
     let attempts = fam
         .solves

@@ -87,7 +87,9 @@ mod spec;
 mod spread;
 
 pub use bookkeeping::BACKWARD_GAIN;
-pub use chain::{jump, J_JUMP_REL, TIME_JUMP_S};
+pub use chain::{
+    family_size, jump, J_JUMP_REL, TIME_JUMP_S, UNIMODAL_MIN_ALPHA, UNIMODAL_MIN_C, UNIMODAL_STARTS,
+};
 pub use checkpoint::Checkpoint;
 pub use far::{FAR_MAX_ALPHA, FAR_MAX_ITER, FAR_MIN_DISTANCE};
 pub use optima_report::{is_kept, optima_csv, optima_spread, OPTIMA_HEADER};
@@ -98,8 +100,8 @@ pub use output::{
 pub use rows::{no_progress, Attempt, PointEvent, Progress, Retry, Start, SweepResult, SweepRow};
 pub use run::{run_sweep, run_sweeps, run_sweeps_checkpointed, with_threads};
 pub use smooth::{
-    BEAM_WIDTH, FAR_STAGES, MAX_SMOOTH_ROUNDS, PERTURBATIONS, PERTURB_MAX_ALPHA,
-    PERTURB_MIN_OPTIMA, PERTURB_STAGES, STATE_PERTURBATIONS,
+    BEAM_WIDTH, FAR_STAGES, LATER_PERTURBATIONS, MAX_SMOOTH_ROUNDS, PERTURBATIONS,
+    PERTURB_MAX_ALPHA, PERTURB_MIN_OPTIMA, PERTURB_STAGES, STATE_PERTURBATIONS,
 };
 pub use spec::{
     table1_base, table1_held, table1_values, Guard, SweepParam, SweepSpec, FIG4_CASES,
@@ -126,6 +128,31 @@ mod tests {
         assert_eq!(&c[16..], &[3.75e4, 4e4, 5e4, 6e4]);
         let a = table1_values(SweepParam::Alpha);
         assert_eq!((a[0], a[8], a[19]), (0.0, 2.5e-4, 1.0));
+    }
+
+    #[test]
+    fn unimodal_points_take_a_smaller_family() {
+        let m = Mesh { n_ds: 3, n_ss: 4 };
+        let at = |param, i| {
+            let s = SweepSpec::table1(param, m).unwrap();
+            family_size(&s.point_params(i).unwrap(), 8)
+        };
+        // the stiffness sweep, the damping sweep's c < 7500, the weight sweep's
+        // alpha < 2.5e-4: every start
+        assert!((0..20).all(|i| at(SweepParam::K, i) == 8));
+        assert_eq!((0..20).filter(|&i| at(SweepParam::C, i) == 8).count(), 4);
+        assert_eq!(
+            (0..20).filter(|&i| at(SweepParam::Alpha, i) == 8).count(),
+            8
+        );
+        assert_eq!(at(SweepParam::C, 4), UNIMODAL_STARTS);
+        assert_eq!(at(SweepParam::Alpha, 8), UNIMODAL_STARTS);
+        let p = SweepSpec::table1(SweepParam::Alpha, m)
+            .unwrap()
+            .point_params(19)
+            .unwrap();
+        assert_eq!(family_size(&p, 1), 1, "a single start stays one");
+        assert_eq!(family_size(&p, 2), 2);
     }
 
     #[test]

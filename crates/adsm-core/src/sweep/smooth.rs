@@ -24,9 +24,9 @@
 //! starts near; the SQP's boxed steps leave its basin. On `adsm sweep --table1
 //! --starts 8` the stage lowered the stiffness sum from 18.3793 to 17.9954 (k = 1e5:
 //! 1.5247 to 1.3967). The stages take the points at alpha ≤ [`PERTURB_MAX_ALPHA`].
-//! After the first stage (and [`FAR_STAGES`] after as many stages) a far stage
-//! (`far.rs`) and its rounds; each later stage perturbs only the points whose kept
-//! solution changed since they were last perturbed.
+//! After each of the first [`FAR_STAGES`] stages a far stage (`far.rs`) and its
+//! rounds; each later stage perturbs only the points whose kept solution changed
+//! since they were last perturbed, from [`LATER_PERTURBATIONS`] perturbations.
 //!
 //! Why a beam: at alpha = 0 a neighbour's second- or third-best optimum often leads to
 //! a point's best. On `adsm sweep --table1 --starts 8` a beam of 3 in place of the
@@ -67,15 +67,20 @@ pub const BEAM_WIDTH: usize = 3;
 /// [`FAR_STAGES`]) only those whose kept solution changed since they were last
 /// perturbed (or that the first did not take), with new seeds. On `adsm sweep
 /// --table1 --starts 8` the second stage lowered the stiffness sum from 17.5117 to
-/// 16.8625 (k = 6e4 … 1e5; 7e4, 8e4 … 9.5e4 onto the best-known optima); see
-/// `docs/multistart.md`.
-pub const PERTURB_STAGES: usize = 2;
+/// 16.8625 (k = 6e4 … 1e5; 7e4, 8e4 … 9.5e4 onto the best-known optima), and a third
+/// one, after a second far stage, to 16.4123 (k = 1e5: 1.1569 to 0.9817, carried
+/// down to 8e4); see `docs/multistart.md`.
+pub const PERTURB_STAGES: usize = 3;
 
 /// Far stages (`far.rs`) of the smoothing pass: after perturbation stage s (s <
 /// `FAR_STAGES`) and its neighbour rounds, every multimodal point is re-solved from
 /// the kept solutions of the points of its chain that are not its neighbours (only
-/// the pairs not solved before).
-pub const FAR_STAGES: usize = 1;
+/// the pairs not solved before: the second stage solves a point from the far points
+/// whose kept solution changed since the first, and the points that became
+/// multimodal since from all of them). On `adsm sweep --table1 --starts 8` the second
+/// far stage and the third perturbation stage after it (of 6 perturbations) moved
+/// k = 7.5e4 and 1e5 onto the optima then best known.
+pub const FAR_STAGES: usize = 2;
 
 /// Largest alpha of a point that the perturbation stages take. At alpha = 0 the
 /// SQP's perturbation solves are cheap and find new optima; at the weight sweep's
@@ -84,8 +89,16 @@ pub const FAR_STAGES: usize = 1;
 /// shared point, whose rows are re-solved from perturbations then, `spread.rs`).
 pub const PERTURB_MAX_ALPHA: f64 = 0.0;
 
-/// Seeded perturbations per point and stage (each solved by both methods).
+/// Seeded perturbations per point in the first perturbation stage and in the hops
+/// after the spread of shared points (each solved by both methods).
 pub const PERTURBATIONS: u64 = 6;
+
+/// Seeded perturbations per point in each later perturbation stage (each solved by
+/// both methods): the [`PERTURBATIONS`] and, after them, control-only ones. On `adsm
+/// sweep --table1 --starts 8` two more in the second and third stages moved the
+/// stiffness sweep's k = 8e4 … 1e5 onto a lower branch (k = 1e5: 0.9817, against
+/// 1.0383 with 6), from one of the two; see `docs/multistart.md`.
+pub const LATER_PERTURBATIONS: u64 = 8;
 
 /// Of a point's [`PERTURBATIONS`], how many (the last ones) move the states as well
 /// as the controls ([`crate::perturb::perturbed_states`]).
@@ -197,7 +210,19 @@ pub(super) fn smooth_pass(
         for &i in &targets {
             perturbed_at[i] = Some(rows[i].summary.j.to_bits());
         }
-        if perturb_stage(rows, &mut beams, &targets, stage, settings, reference)? {
+        let count = if stage == 0 {
+            PERTURBATIONS
+        } else {
+            LATER_PERTURBATIONS
+        };
+        if perturb_stage(
+            rows,
+            &mut beams,
+            &targets,
+            (stage, count),
+            settings,
+            reference,
+        )? {
             neighbour_rounds(rows, &mut beams, settings, reference)?;
         }
         if stage < FAR_STAGES && far_stage(rows, &mut beams, settings, reference)? {
@@ -262,7 +287,7 @@ fn perturb_stage(
     rows: &mut [SweepRow],
     beams: &mut Beams,
     targets: &[usize],
-    stage: usize,
+    stage: (usize, u64),
     settings: &Settings,
     reference: Option<&Reference>,
 ) -> Result<bool, AdsmError> {
@@ -276,20 +301,22 @@ fn perturb_stage(
 /// A re-solve with its wall time (s), or the error of invalid input.
 pub(super) type TimedSolve = Result<(Solution, f64), AdsmError>;
 
-/// The re-solves of the points `targets` of `rows` from [`PERTURBATIONS`] seeded
-/// perturbations of their kept solutions ([`crate::perturb`]) in `stage`, each by
-/// both methods, all in parallel, in point, seed and method order.
+/// The re-solves of the points `targets` of `rows` from `count` seeded perturbations
+/// of their kept solutions ([`crate::perturb`]) in stage `stage` (`(stage, count)`),
+/// each by both methods, all in parallel, in point, seed and method order. Of the
+/// first [`PERTURBATIONS`], the last [`STATE_PERTURBATIONS`] move the states as well;
+/// the ones after them only the controls.
 pub(super) fn perturbed_solves(
     rows: &[SweepRow],
     targets: &[usize],
-    stage: usize,
+    (stage, count): (usize, u64),
     settings: &Settings,
 ) -> Vec<(usize, TimedSolve)> {
     let other = settings.with_other_method();
     let methods = [settings, &other];
     let jobs: Vec<(usize, u64, &Settings)> = targets
         .iter()
-        .flat_map(|&i| (0..PERTURBATIONS).flat_map(move |k| methods.map(|st| (i, k, st))))
+        .flat_map(|&i| (0..count).flat_map(move |k| methods.map(|st| (i, k, st))))
         .collect();
     let kept: &[SweepRow] = rows;
     let solved: Vec<Result<(Solution, f64), AdsmError>> = jobs
@@ -299,7 +326,7 @@ pub(super) fn perturbed_solves(
             let p = &kept[i].solution.params;
             let seed = perturb_seed(stage, i, k);
             let (tr, traj) = (Transcription::new(p), &kept[i].solution.trajectory);
-            let x0 = if k + STATE_PERTURBATIONS >= PERTURBATIONS {
+            let x0 = if (PERTURBATIONS - STATE_PERTURBATIONS..PERTURBATIONS).contains(&k) {
                 perturbed_states_start(&tr, traj, seed)
             } else {
                 perturbed_start(&tr, traj, seed)

@@ -26,7 +26,7 @@
 use super::bookkeeping::replaces;
 use super::bookkeeping::{take_resolve, timed_solve};
 use super::rows::{Start, SweepResult, SweepRow};
-use super::smooth::{is_multimodal, perturbed_solves};
+use super::smooth::{is_multimodal, perturbed_solves, PERTURBATIONS};
 use crate::error::AdsmError;
 use crate::reference::Reference;
 use crate::solution::Solution;
@@ -126,7 +126,8 @@ pub(super) fn hop_spread(
             }
             // seeds apart from the smoothing pass's stages
             let stage = HOP_STAGE_BASE + round;
-            for (i, r) in perturbed_solves(&result.rows, &targets, stage, settings) {
+            for (i, r) in perturbed_solves(&result.rows, &targets, (stage, PERTURBATIONS), settings)
+            {
                 let (b, tb) = r?;
                 if take_resolve(&mut result.rows[i], b, tb, Start::Perturbed, refs[j]) {
                     improved.push((j, i));
