@@ -53,7 +53,9 @@ pub const UNIMODAL_MIN_ALPHA: f64 = 2.5e-4;
 /// ([`UNIMODAL_MIN_ALPHA`]): on `adsm sweep --table1 --starts 8` no start of the
 /// family, nor any stage after the forward pass, found an optimum lower than the
 /// warm solve's by more than 1e-6 relative at the damping sweep's c ≥ 7500, in every
-/// run measured.
+/// run measured. Both thresholds are measured on Table 1's sweeps only (alpha at
+/// k = 5e4, c = 100; c at k = 2e4, alpha = 0); elsewhere they are an assumption
+/// (`adsm solve --starts N` solves every start).
 pub const UNIMODAL_MIN_C: f64 = 7500.0;
 
 /// Starts of the family a multi-start forward pass solves at a unimodal point
