@@ -75,9 +75,9 @@ pub fn family_size(p: &Params, starts: usize) -> usize {
 }
 
 /// A point's cold solve: the best of its start family of [`family_size`] starts
-/// (start 0, the default guess, alone when `starts` = 1; from cell `shared` where given, and its
-/// other-method start from the same cell of `ctx.other_defaults`), every start's
-/// attempt, and the optima found.
+/// (start 0, the default guess, alone when `starts` = 1; from cell `shared` where
+/// given, and its other-method start from the same cell of `ctx.other_defaults`),
+/// every start's attempt, and the optima found.
 pub(super) fn cold_solve(
     ctx: Ctx,
     p: &Params,
