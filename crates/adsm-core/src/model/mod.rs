@@ -9,6 +9,7 @@ mod kelvin_voigt;
 mod leg_law;
 mod minimal_biped;
 mod scalar;
+mod second_order;
 mod slip;
 mod walking;
 
@@ -18,6 +19,7 @@ pub use kelvin_voigt::KelvinVoigt;
 pub use leg_law::LegLaw;
 pub use minimal_biped::MinimalBiped;
 pub use scalar::{Param, Scalar, ScalarOver};
+pub use second_order::{Jet, LawJet};
 pub use slip::Slip;
 pub use walking::{
     BoundaryRow, Contact, Equations, EquationsIn, Free, GenericEquations, LegAt, LegVar,

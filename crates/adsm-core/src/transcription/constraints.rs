@@ -62,7 +62,9 @@ impl Transcription {
             out.jac.start();
         }
         for p in &self.elements {
-            if self.fast {
+            if self.fast && want_jac {
+                self.put_element_jacobian(&x, p, out);
+            } else if self.fast {
                 self.put_element(&x, p, want_jac, out);
             } else {
                 let (val, jac) = self.generic_values(&x, p, want_jac);

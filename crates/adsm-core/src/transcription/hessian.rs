@@ -2,11 +2,10 @@
 //! model.
 
 use super::element_list::{Element, Placed};
-use super::elements::{gather, to_arr};
+use super::elements::gather;
 use super::problem::Transcription;
 use crate::linalg::Entries;
-use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
-use num_dual::hessian;
+use nalgebra::{DMatrix, SMatrix, SymmetricEigen};
 
 impl Transcription {
     /// Block-convexified Hessian of the scaled Lagrangian
@@ -77,7 +76,8 @@ impl Transcription {
 
     /// One element's multiplier-weighted Hessian `Σ_k λ_k ∇²c_k`, pushed in place: the
     /// defects by their node terms (`node_hessian.rs`), the midpoint powers by the chain
-    /// rule (`mid_hessian.rs`), the rest by num-dual; the periodicity is linear.
+    /// rule (`mid_hessian.rs`), the node powers, leg lengths and forces by their
+    /// hand-derived jets (`model/second_order.rs`); the periodicity is linear.
     fn element_hessian(
         &self,
         x: &[f64],
@@ -115,9 +115,14 @@ impl Transcription {
                 let mu = lp(0);
                 if point % 2 == 0 {
                     let idx: [usize; 6] = v[..6].try_into().expect("node power arity");
-                    let foot = model.foot_x(leg);
-                    let (idx, h) = element_hessian!(x, idx, |v| self.power_node(v, foot) * mu);
-                    self.push_psd(out, &idx, h);
+                    let w = gather(x, &idx);
+                    let jet = model.leg_power_jet(
+                        &[w[0], w[1], w[2], w[3]],
+                        w[4],
+                        w[5],
+                        model.foot_x(leg),
+                    );
+                    self.push_psd(out, &idx, jet.hess * mu);
                 } else if point / 2 < l.n_ds {
                     let idx: [usize; 17] = v[..17].try_into().expect("DS midpoint arity");
                     let h = self.power_mid_ds_hessian(&gather(x, &idx), leg) * mu;
@@ -129,17 +134,17 @@ impl Transcription {
                 }
             }
             Element::LegLength { leg, .. } => {
-                let (mu, foot, lmax) = (lp(0), model.foot_x(leg), self.params.l_max);
+                // (L − L_max)·μ: the constant has no curvature
+                let (mu, foot) = (lp(0), model.foot_x(leg));
                 let idx: [usize; 2] = v[..].try_into().expect("leg length arity");
-                let (idx, h) =
-                    element_hessian!(x, idx, |v| (model.leg_length(v[0], v[1], foot) - lmax) * mu);
-                self.push_psd(out, &idx, h);
+                let jet = model.leg_length_jet(x[idx[0]], x[idx[1]], foot);
+                self.push_psd(out, &idx, jet.hess * mu);
             }
             Element::LegForce { .. } => {
                 let mu = lp(0);
                 let idx: [usize; 2] = v[..].try_into().expect("leg force arity");
-                let (idx, h) = element_hessian!(x, idx, |v| -model.leg_force(v[0], v[1]) * mu);
-                self.push_psd(out, &idx, h);
+                let jet = model.law.jet(x[idx[0]], x[idx[1]]);
+                self.push_psd(out, &idx, jet.hess * -mu);
             }
             Element::Boundary { .. } => unreachable!("the paper's model has no boundary rows"),
         }
@@ -179,8 +184,8 @@ impl Transcription {
             if self.fast {
                 let idx: [usize; 7] = el.vars[..].try_into().expect("J_f residual arity");
                 let (g0, g1) = el.gaps;
-                let (idx, h) = element_hessian!(x, idx, |v| self.jf_residual(v, g0, g1) * wgt);
-                self.push_psd(out, &idx, h);
+                let h = self.physics().jf_residual_hessian(&gather(x, &idx), g0, g1);
+                self.push_psd(out, &idx, h * wgt);
             } else {
                 let h = self.generic_jf_hessian(x, el, wgt);
                 self.push_psd_dyn(out, &el.vars, h);

@@ -10,7 +10,7 @@
 //! ∇²P = J_mᵀ ∇²P̂ J_m + Σ_k ∂P̂/∂m_k · ∇²m_k
 //! ```
 //!
-//! with ∇²P̂ from dual numbers over the six m, and m's first and second derivatives
+//! with ∇²P̂ from the power's hand-derived jet ([`crate::model::Model::leg_power_jet`]), and m's first and second derivatives
 //! from two passes, one per node (over its state and T_DS). Two passes suffice because
 //! the interpolant is a sum of one part per node,
 //! `(a + b)/2 + h(T_DS)·(ḟ(z_a) − ḟ(z_b))/8`: no second derivative couples z_a and z_b.
@@ -18,16 +18,23 @@
 //! ∂m/∂T_DS and ∂²m/∂T_DS² are taken from the first one. Within a pass m is linear in
 //! the node's state and rate given h, which is linear in T_DS; only the CoM
 //! acceleration is nonlinear, and each leg's share of it sees only (x, y, s, ṡ), so a
-//! pass needs dual numbers over those four per leg (over all 9 (7) of the node's
+//! pass needs the derivatives over those four per leg, from the force components' jets
+//! ([`crate::model::Model::leg_force_xy_jet`]; dual numbers over all 9 (7) of the node's
 //! variables it took 8 % of a damping-sweep solve; the Hessian phase of the
 //! cost-model set fell 786 → 589 ms with this).
 
 use super::elements::Physics;
 use super::layout::Phase;
 use super::problem::Transcription;
-use crate::model::{leg_state, ScalarOver};
-use nalgebra::{Const, SMatrix};
-use num_dual::Dual2SVec64;
+use super::rate_derivatives::{com_rates, ComRates};
+use crate::model::{leg_state, Jet, ScalarOver};
+use nalgebra::{SMatrix, SVector};
+
+/// [`Physics::mid_power`]'s jet: leg `leg`'s power at the midpoint values m.
+fn mid_power_jet(ph: &Physics<f64>, m: &[f64; 6], leg: usize) -> Jet<6> {
+    ph.model
+        .leg_power_jet(&[m[0], m[1], m[2], m[3]], m[4], m[5], ph.model.foot_x(leg))
+}
 
 /// The midpoint map of one interval kind (`NS` state variables per node) and the
 /// leg's power of it.
@@ -41,7 +48,8 @@ trait MidMap<const NS: usize> {
     fn legs(&self) -> &'static [usize];
     /// The power's leg.
     fn power_leg(&self) -> usize;
-    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D;
+    /// The power's value, gradient and Hessian over the midpoint values.
+    fn power_jet(&self, m: &[f64; 6]) -> Jet<6>;
 }
 
 /// Leg `leg`'s midpoint in a double-support interval.
@@ -68,8 +76,8 @@ impl MidMap<8> for DsMid<'_> {
     fn power_leg(&self) -> usize {
         self.1
     }
-    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
-        self.0.mid_power(m, self.0.model.foot_x(self.1))
+    fn power_jet(&self, m: &[f64; 6]) -> Jet<6> {
+        mid_power_jet(self.0, m, self.1)
     }
 }
 
@@ -92,159 +100,190 @@ impl MidMap<6> for SsMid<'_> {
     fn power_leg(&self) -> usize {
         1
     }
-    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
-        self.0.mid_power(m, self.0.model.foot_x(1))
+    fn power_jet(&self, m: &[f64; 6]) -> Jet<6> {
+        mid_power_jet(self.0, m, 1)
     }
 }
 
 impl Transcription {
     /// Exact Hessian of [`Physics::power_mid_ds`] at v = (z_j(8), z_{j+1}(8), T_DS).
     pub(super) fn power_mid_ds_hessian(&self, v: &[f64; 17], leg: usize) -> SMatrix<f64, 17, 17> {
-        mid_power_hessian::<_, 8, 9, 17>(&DsMid(&self.physics(), leg), v)
+        mid_power_hessian::<_, 8, 17>(&DsMid(&self.physics(), leg), v)
     }
 
     /// Exact Hessian of [`Physics::power_mid_ss`] at v = (z_j(6), z_{j+1}(6), T_DS).
     pub(super) fn power_mid_ss_hessian(&self, v: &[f64; 13]) -> SMatrix<f64, 13, 13> {
-        mid_power_hessian::<_, 6, 7, 13>(&SsMid(&self.physics()), v)
+        mid_power_hessian::<_, 6, 13>(&SsMid(&self.physics()), v)
+    }
+
+    /// The gradient of [`Physics::power_mid_ds`] at v = (z_j(8), z_{j+1}(8), T_DS).
+    pub(super) fn power_mid_ds_gradient(&self, v: &[f64; 17], leg: usize) -> SVector<f64, 17> {
+        mid_power_gradient::<_, 8, 17>(&DsMid(&self.physics(), leg), v)
+    }
+
+    /// The gradient of [`Physics::power_mid_ss`] at v = (z_j(6), z_{j+1}(6), T_DS).
+    pub(super) fn power_mid_ss_gradient(&self, v: &[f64; 13]) -> SVector<f64, 13> {
+        mid_power_gradient::<_, 6, 13>(&SsMid(&self.physics()), v)
     }
 }
 
-/// First and second derivatives of m over one node's state and T_DS (`NV` = NS + 1
-/// variables, T_DS last), the other node's state held at its value.
+/// What one node contributes to m's derivatives (over its state and T_DS, the other
+/// node's state held at its value).
 ///
 /// With h = h(T_DS) (linear, slope h′) and the node's rate f(z) = (ẋ, ẏ, ẍ, ÿ, …),
 /// m_k = (z_a,k + z_b,k)/2 + h·(f_k(z_a) − f_k(z_b))/8 for the CoM (k < 4), the
 /// leg's s the same with ṡ as its rate, and ṡ's midpoint the mean. Only ẍ and ÿ are
-/// nonlinear, and each leg's share of them sees only (x, y, s, ṡ): their derivatives
-/// come from dual numbers over those four per leg.
-fn mid_pass<M: MidMap<NS>, const NS: usize, const NV: usize>(
+/// nonlinear ([`com_rates`]).
+struct NodePass<const NS: usize> {
+    /// The CoM rates' Jacobian over the node's state.
+    jf: [[f64; NS]; 4],
+    /// ẍ's and ÿ's Hessians over the node's state.
+    hf: [SMatrix<f64, NS, NS>; 2],
+    /// The sign of the node's rate in the interpolant (+1 for node a, −1 for node b).
+    sign: f64,
+    /// h and h′.
+    h: f64,
+    dh: f64,
+}
+
+impl<const NS: usize> NodePass<NS> {
+    fn new<M: MidMap<NS>>(map: &M, z: &[f64; NS], tds: f64, node_b: bool) -> Self {
+        let ph = map.physics();
+        let h = ph.h_of(map.phase(), tds);
+        let dh = match map.phase() {
+            Phase::Ds => 1.0 / ph.n_ds as f64,
+            Phase::Ss => -1.0 / ph.n_ss as f64,
+        };
+        let sign = if node_b { -1.0 } else { 1.0 };
+        let ComRates { jf, hf } = com_rates(ph, z, map.legs());
+        NodePass {
+            jf,
+            hf,
+            sign,
+            h,
+            dh,
+        }
+    }
+
+    /// ∂m_k/∂(the node's state variable i) (i < NS).
+    fn dm(&self, k: usize, i: usize, power_leg: (usize, usize)) -> f64 {
+        let (is, isd) = power_leg;
+        match k {
+            0..=3 => {
+                let base = if i == k { 0.5 } else { 0.0 };
+                base + self.sign * self.h * 0.125 * self.jf[k][i]
+            }
+            4 if i == is => 0.5,
+            4 if i == isd => self.sign * self.h * 0.125,
+            5 if i == isd => 0.5,
+            _ => 0.0,
+        }
+    }
+
+    /// Adds Σ_k g_k ∂²m_k over the node's variables to `out` at columns `col(i)`
+    /// (T_DS at `t`), in k order; the (T_DS, T_DS) entry is zero.
+    fn add_second<const N: usize>(
+        &self,
+        g: &SVector<f64, 6>,
+        power_leg: (usize, usize),
+        col: impl Fn(usize) -> usize,
+        t: usize,
+        out: &mut SMatrix<f64, N, N>,
+    ) {
+        for k in 0..6 {
+            let gk = g[k];
+            if gk == 0.0 {
+                continue;
+            }
+            match k {
+                0..=3 => {
+                    for i in 0..NS {
+                        let cross = gk * (self.sign * self.dh * 0.125 * self.jf[k][i]);
+                        out[(col(i), t)] += cross;
+                        out[(t, col(i))] += cross;
+                    }
+                    if k >= 2 {
+                        for i in 0..NS {
+                            for j in 0..NS {
+                                out[(col(i), col(j))] +=
+                                    gk * (self.sign * self.h * 0.125 * self.hf[k - 2][(i, j)]);
+                            }
+                        }
+                    }
+                }
+                4 => {
+                    let cross = gk * (self.sign * self.dh * 0.125);
+                    out[(col(power_leg.1), t)] += cross;
+                    out[(t, col(power_leg.1))] += cross;
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// m's Jacobian over v = (z_a, z_b, T_DS) from both nodes' passes.
+fn mid_jacobian<M: MidMap<NS>, const NS: usize, const N: usize>(
     map: &M,
     za: &[f64; NS],
     zb: &[f64; NS],
-    tds: f64,
-    node_b: bool,
-) -> [(SMatrix<f64, 1, NV>, SMatrix<f64, NV, NV>); 6] {
-    let ph = map.physics();
-    let h = ph.h_of(map.phase(), tds);
-    let dh = match map.phase() {
-        Phase::Ds => 1.0 / ph.n_ds as f64,
-        Phase::Ss => -1.0 / ph.n_ss as f64,
-    };
+    pa: &NodePass<NS>,
+    pb: &NodePass<NS>,
+) -> SMatrix<f64, 6, N> {
     let (fa, fb) = (map.rate(za), map.rate(zb));
-    // the seeded node, and the sign of its rate in the interpolant
-    let (z, sign) = if node_b { (zb, -1.0) } else { (za, 1.0) };
-    // the CoM rates' Jacobian over the node's state, and ẍ's and ÿ's Hessians
-    let mut jf = [[0.0; NS]; 4];
-    jf[0][2] = 1.0;
-    jf[1][3] = 1.0;
-    let mut hf = [SMatrix::<f64, NS, NS>::zeros(); 2];
-    for &leg in map.legs() {
-        let (is, isd) = leg_state(leg);
-        let idx = [0, 1, is, isd];
-        let w: [Dual2SVec64<4>; 4] =
-            std::array::from_fn(|a| Dual2SVec64::<4>::from_re(z[idx[a]]).derivative(a));
-        let (fx, fy) = ph
-            .model
-            .leg_force_xy(w[0], w[1], w[2], w[3], ph.model.foot_x(leg));
-        for (r, f) in [fx, fy].into_iter().enumerate() {
-            let f = f / ph.model.mass;
-            let g = f.v1.unwrap_generic(Const::<1>, Const::<4>);
-            let hh = f.v2.unwrap_generic(Const::<4>, Const::<4>);
-            for a in 0..4 {
-                jf[2 + r][idx[a]] += g[a];
-                for b in 0..4 {
-                    hf[r][(idx[a], idx[b])] += hh[(a, b)];
-                }
-            }
-        }
-    }
-    let t = NS;
-    let mut out = [(
-        SMatrix::<f64, 1, NV>::zeros(),
-        SMatrix::<f64, NV, NV>::zeros(),
-    ); 6];
-    for (k, (g, hs)) in out.iter_mut().enumerate().take(4) {
-        g[k] += 0.5;
+    let leg = leg_state(map.power_leg());
+    let dh = pa.dh;
+    let mut jm = SMatrix::<f64, 6, N>::zeros();
+    for k in 0..6 {
         for i in 0..NS {
-            g[i] += sign * h * 0.125 * jf[k][i];
-            let cross = sign * dh * 0.125 * jf[k][i];
-            hs[(i, t)] = cross;
-            hs[(t, i)] = cross;
+            jm[(k, i)] = pa.dm(k, i, leg);
+            jm[(k, NS + i)] = pb.dm(k, i, leg);
         }
-        g[t] = dh * 0.125 * (fa[k] - fb[k]);
-        if k >= 2 {
-            for i in 0..NS {
-                for j in 0..NS {
-                    hs[(i, j)] = sign * h * 0.125 * hf[k - 2][(i, j)];
-                }
-            }
-        }
+        jm[(k, N - 1)] = match k {
+            0..=3 => dh * 0.125 * (fa[k] - fb[k]),
+            4 => dh * 0.125 * (za[leg.1] - zb[leg.1]),
+            _ => 0.0,
+        };
     }
-    let (is, isd) = leg_state(map.power_leg());
-    let (g, hs) = &mut out[4];
-    g[is] = 0.5;
-    g[isd] = sign * h * 0.125;
-    g[t] = dh * 0.125 * (za[isd] - zb[isd]);
-    hs[(isd, t)] = sign * dh * 0.125;
-    hs[(t, isd)] = sign * dh * 0.125;
-    out[5].0[isd] = 0.5;
-    out
+    jm
+}
+
+/// The gradient J_mᵀ∇P̂ of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
+fn mid_power_gradient<M: MidMap<NS>, const NS: usize, const N: usize>(
+    map: &M,
+    v: &[f64; N],
+) -> SVector<f64, N> {
+    let za: [f64; NS] = std::array::from_fn(|i| v[i]);
+    let zb: [f64; NS] = std::array::from_fn(|i| v[NS + i]);
+    let tds = v[N - 1];
+    let p = map.power_jet(&map.mid(&za, &zb, tds));
+    let pa = NodePass::new(map, &za, tds, false);
+    let pb = NodePass::new(map, &zb, tds, true);
+    mid_jacobian::<M, NS, N>(map, &za, &zb, &pa, &pb).transpose() * p.grad
 }
 
 /// The Hessian of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
-fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const NV: usize, const N: usize>(
+fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const N: usize>(
     map: &M,
     v: &[f64; N],
 ) -> SMatrix<f64, N, N> {
-    debug_assert!(NV == NS + 1 && N == 2 * NS + 1);
+    debug_assert!(N == 2 * NS + 1);
     let za: [f64; NS] = std::array::from_fn(|i| v[i]);
     let zb: [f64; NS] = std::array::from_fn(|i| v[NS + i]);
     let tds = v[N - 1];
     // P̂'s gradient and Hessian at m
     let m = map.mid(&za, &zb, tds);
-    let md: [Dual2SVec64<6>; 6] =
-        std::array::from_fn(|k| Dual2SVec64::<6>::from_re(m[k]).derivative(k));
-    let p = map.power(&md);
-    let g = p.v1.unwrap_generic(Const::<1>, Const::<6>);
-    let hp = p.v2.unwrap_generic(Const::<6>, Const::<6>);
-    let pa = mid_pass::<M, NS, NV>(map, &za, &zb, tds, false);
-    let pb = mid_pass::<M, NS, NV>(map, &za, &zb, tds, true);
-    // J_m over v: node a's columns and T_DS's from pass a, node b's from pass b
-    let mut jm = SMatrix::<f64, 6, N>::zeros();
-    for k in 0..6 {
-        for i in 0..NS {
-            jm[(k, i)] = pa[k].0[i];
-            jm[(k, NS + i)] = pb[k].0[i];
-        }
-        jm[(k, N - 1)] = pa[k].0[NS];
-    }
+    let p = map.power_jet(&m);
+    let (g, hp) = (p.grad, p.hess);
+    let pa = NodePass::new(map, &za, tds, false);
+    let pb = NodePass::new(map, &zb, tds, true);
+    let jm = mid_jacobian::<M, NS, N>(map, &za, &zb, &pa, &pb);
     let mut h = jm.transpose() * hp * jm;
-    // Σ_k g_k ∇²m_k: the (z_a, T_DS) block from pass a, the (z_b, T_DS) block from
-    // pass b without its (T_DS, T_DS) entry, which is pass a's again
-    let col = |i: usize, b: bool| {
-        if i == NS {
-            N - 1
-        } else if b {
-            NS + i
-        } else {
-            i
-        }
-    };
-    for k in 0..6 {
-        let gk = g[k];
-        if gk == 0.0 {
-            continue;
-        }
-        for (second, b) in [(&pa[k].1, false), (&pb[k].1, true)] {
-            for i in 0..NV {
-                for j in 0..NV {
-                    if !(b && i == NS && j == NS) {
-                        h[(col(i, b), col(j, b))] += gk * second[(i, j)];
-                    }
-                }
-            }
-        }
-    }
+    // Σ_k g_k ∇²m_k: no second derivative couples z_a and z_b, and only node a's pass
+    // is counted in the (T_DS, T_DS) entry (zero in both)
+    let leg = leg_state(map.power_leg());
+    pa.add_second(&g, leg, |i| i, N - 1, &mut h);
+    pb.add_second(&g, leg, |i| NS + i, N - 1, &mut h);
     h
 }
 

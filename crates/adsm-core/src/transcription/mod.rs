@@ -26,7 +26,8 @@
 //! `layout.rs` (variable index map, row kinds), `scaling.rs`, `elements.rs` (the
 //! element functions), `constraints.rs`, `objective.rs` (J_w, J_f and J_f's norm
 //! model), `hessian.rs` (the Lagrangian Hessian and its clipped variant), `mid_hessian.rs`
-//! (the midpoint powers' Hessians by the chain rule), `parametric.rs` (derivatives
+//! (the midpoint powers' Hessians by the chain rule), `node_hessian.rs` (the defects'
+//! node terms'), `jf_residual_hessian.rs` (J_f's residuals'), `parametric.rs` (derivatives
 //! with respect to the parameters k, c, T, L_step and alpha, for sensitivities).
 
 /// Evaluate an element's values and, in Jacobian mode, its dense local Jacobian,
@@ -53,34 +54,20 @@ macro_rules! element {
     }};
 }
 
-/// Exact Hessian of a scalar element from one generic body; `$v: &[D; M]`.
-macro_rules! element_hessian {
-    ($x:expr, $idx:expr, |$v:ident| $body:expr) => {{
-        let idx = $idx;
-        let xl = gather(&$x, &idx);
-        let (_, _, h) = hessian(
-            |sv| {
-                let a = to_arr(&sv);
-                let $v = &a;
-                $body
-            },
-            &SVector::from(xl),
-        );
-        (idx, h)
-    }};
-}
-
 mod constraints;
+mod element_jacobian;
 mod element_list;
 mod elements;
 mod generic;
 mod hessian;
+mod jf_residual_hessian;
 mod layout;
 mod mid_hessian;
 mod node_hessian;
 mod objective;
 mod parametric;
 mod problem;
+mod rate_derivatives;
 mod scaling;
 mod shape;
 #[cfg(test)]

@@ -12,21 +12,15 @@
 //! ∇²φ over (z, u) = −(h/2)·Σ_legs ∇²g_leg,   ∂²φ/∂T_DS ∂v = −(h′/2)·∂G/∂v,   ∂²φ/∂T_DS² = 0
 //! ```
 //!
-//! (h is linear in T_DS), with each g_leg's gradient and Hessian from dual numbers over
-//! its four variables.
+//! (h is linear in T_DS), with each g_leg's gradient and Hessian over its four
+//! variables from the force components' hand-derived jets
+//! ([`crate::model::Model::leg_force_xy_jet`]).
 
 use super::elements::Physics;
 use super::layout::Phase;
 use super::problem::Transcription;
-use crate::model::{leg_state, ScalarOver};
-use nalgebra::{SMatrix, SVector};
-use num_dual::hessian;
-
-/// One leg's share of λ_ẍ·ẍ + λ_ÿ·ÿ at w = (x, y, s, ṡ).
-fn leg_share<D: ScalarOver<f64>>(ph: &Physics<f64>, w: &[D; 4], foot: f64, lx: f64, ly: f64) -> D {
-    let (fx, fy) = ph.model.leg_force_xy(w[0], w[1], w[2], w[3], foot);
-    (fx * lx + fy * ly) / ph.model.mass
-}
+use crate::model::leg_state;
+use nalgebra::SMatrix;
 
 /// The Hessian of φ over v (`N` variables, T_DS last) for the dynamics' linear part
 /// `lin` ((variable, λ_k) pairs: f_k = v_variable) and its legs ((s, ṡ) variables and
@@ -47,19 +41,9 @@ fn node_hessian<const N: usize>(
     }
     for &((is, isd), foot) in legs {
         let idx = [0, 1, is, isd];
-        let w = SVector::from(idx.map(|i| v[i]));
-        let (_, g, h) = hessian(
-            |sv: SVector<_, 4>| {
-                leg_share(
-                    ph,
-                    &std::array::from_fn(|i| sv[i]),
-                    foot,
-                    lam_acc.0,
-                    lam_acc.1,
-                )
-            },
-            &w,
-        );
+        let [jx, jy] = ph.model.leg_force_xy_jet(v[0], v[1], v[is], v[isd], foot);
+        let g = (jx.grad * lam_acc.0 + jy.grad * lam_acc.1) / ph.model.mass;
+        let h = (jx.hess * lam_acc.0 + jy.hess * lam_acc.1) / ph.model.mass;
         for (a, &ia) in idx.iter().enumerate() {
             grad[ia] += g[a];
             for (b, &ib) in idx.iter().enumerate() {
@@ -122,6 +106,8 @@ mod tests {
     use super::*;
     use crate::params::Params;
     use crate::transcription::testing::{assert_same, uniform};
+    use nalgebra::SVector;
+    use num_dual::hessian;
 
     /// Both structured Hessians equal num-dual's over all of the element's variables,
     /// at states off the trajectory (legs compressed and extended, either sign of ṡ)
