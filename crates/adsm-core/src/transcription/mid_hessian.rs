@@ -10,7 +10,7 @@
 //! ∇²P = J_mᵀ ∇²P̂ J_m + Σ_k ∂P̂/∂m_k · ∇²m_k
 //! ```
 //!
-//! with ∇²P̂ from dual numbers over the six m, and m's first and second derivatives
+//! with ∇²P̂ from the power's hand-derived jet ([`crate::model::Model::leg_power_jet`]), and m's first and second derivatives
 //! from two passes, one per node (over its state and T_DS). Two passes suffice because
 //! the interpolant is a sum of one part per node,
 //! `(a + b)/2 + h(T_DS)·(ḟ(z_a) − ḟ(z_b))/8`: no second derivative couples z_a and z_b.
@@ -18,16 +18,23 @@
 //! ∂m/∂T_DS and ∂²m/∂T_DS² are taken from the first one. Within a pass m is linear in
 //! the node's state and rate given h, which is linear in T_DS; only the CoM
 //! acceleration is nonlinear, and each leg's share of it sees only (x, y, s, ṡ), so a
-//! pass needs dual numbers over those four per leg (over all 9 (7) of the node's
+//! pass needs the derivatives over those four per leg, from the force components' jets
+//! ([`crate::model::Model::leg_force_xy_jet`]; dual numbers over all 9 (7) of the node's
 //! variables it took 8 % of a damping-sweep solve; the Hessian phase of the
 //! cost-model set fell 786 → 589 ms with this).
 
 use super::elements::Physics;
 use super::layout::Phase;
 use super::problem::Transcription;
-use crate::model::{leg_state, ScalarOver};
-use nalgebra::{Const, SMatrix, SVector};
-use num_dual::Dual2SVec64;
+use super::rate_derivatives::{com_rates, ComRates};
+use crate::model::{leg_state, Jet, ScalarOver};
+use nalgebra::{SMatrix, SVector};
+
+/// [`Physics::mid_power`]'s jet: leg `leg`'s power at the midpoint values m.
+fn mid_power_jet(ph: &Physics<f64>, m: &[f64; 6], leg: usize) -> Jet<6> {
+    ph.model
+        .leg_power_jet(&[m[0], m[1], m[2], m[3]], m[4], m[5], ph.model.foot_x(leg))
+}
 
 /// The midpoint map of one interval kind (`NS` state variables per node) and the
 /// leg's power of it.
@@ -41,7 +48,8 @@ trait MidMap<const NS: usize> {
     fn legs(&self) -> &'static [usize];
     /// The power's leg.
     fn power_leg(&self) -> usize;
-    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D;
+    /// The power's value, gradient and Hessian over the midpoint values.
+    fn power_jet(&self, m: &[f64; 6]) -> Jet<6>;
 }
 
 /// Leg `leg`'s midpoint in a double-support interval.
@@ -68,8 +76,8 @@ impl MidMap<8> for DsMid<'_> {
     fn power_leg(&self) -> usize {
         self.1
     }
-    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
-        self.0.mid_power(m, self.0.model.foot_x(self.1))
+    fn power_jet(&self, m: &[f64; 6]) -> Jet<6> {
+        mid_power_jet(self.0, m, self.1)
     }
 }
 
@@ -92,8 +100,8 @@ impl MidMap<6> for SsMid<'_> {
     fn power_leg(&self) -> usize {
         1
     }
-    fn power<D: ScalarOver<f64>>(&self, m: &[D; 6]) -> D {
-        self.0.mid_power(m, self.0.model.foot_x(1))
+    fn power_jet(&self, m: &[f64; 6]) -> Jet<6> {
+        mid_power_jet(self.0, m, 1)
     }
 }
 
@@ -107,6 +115,16 @@ impl Transcription {
     pub(super) fn power_mid_ss_hessian(&self, v: &[f64; 13]) -> SMatrix<f64, 13, 13> {
         mid_power_hessian::<_, 6, 13>(&SsMid(&self.physics()), v)
     }
+
+    /// The gradient of [`Physics::power_mid_ds`] at v = (z_j(8), z_{j+1}(8), T_DS).
+    pub(super) fn power_mid_ds_gradient(&self, v: &[f64; 17], leg: usize) -> SVector<f64, 17> {
+        mid_power_gradient::<_, 8, 17>(&DsMid(&self.physics(), leg), v)
+    }
+
+    /// The gradient of [`Physics::power_mid_ss`] at v = (z_j(6), z_{j+1}(6), T_DS).
+    pub(super) fn power_mid_ss_gradient(&self, v: &[f64; 13]) -> SVector<f64, 13> {
+        mid_power_gradient::<_, 6, 13>(&SsMid(&self.physics()), v)
+    }
 }
 
 /// What one node contributes to m's derivatives (over its state and T_DS, the other
@@ -115,8 +133,7 @@ impl Transcription {
 /// With h = h(T_DS) (linear, slope h′) and the node's rate f(z) = (ẋ, ẏ, ẍ, ÿ, …),
 /// m_k = (z_a,k + z_b,k)/2 + h·(f_k(z_a) − f_k(z_b))/8 for the CoM (k < 4), the
 /// leg's s the same with ṡ as its rate, and ṡ's midpoint the mean. Only ẍ and ÿ are
-/// nonlinear, and each leg's share of them sees only (x, y, s, ṡ): their derivatives
-/// come from dual numbers over those four per leg.
+/// nonlinear ([`com_rates`]).
 struct NodePass<const NS: usize> {
     /// The CoM rates' Jacobian over the node's state.
     jf: [[f64; NS]; 4],
@@ -138,31 +155,7 @@ impl<const NS: usize> NodePass<NS> {
             Phase::Ss => -1.0 / ph.n_ss as f64,
         };
         let sign = if node_b { -1.0 } else { 1.0 };
-        // the CoM rates' Jacobian over the node's state, and ẍ's and ÿ's Hessians
-        let mut jf = [[0.0; NS]; 4];
-        jf[0][2] = 1.0;
-        jf[1][3] = 1.0;
-        let mut hf = [SMatrix::<f64, NS, NS>::zeros(); 2];
-        for &leg in map.legs() {
-            let (is, isd) = leg_state(leg);
-            let idx = [0, 1, is, isd];
-            let w: [Dual2SVec64<4>; 4] =
-                std::array::from_fn(|a| Dual2SVec64::<4>::from_re(z[idx[a]]).derivative(a));
-            let (fx, fy) = ph
-                .model
-                .leg_force_xy(w[0], w[1], w[2], w[3], ph.model.foot_x(leg));
-            for (r, f) in [fx, fy].into_iter().enumerate() {
-                let f = f / ph.model.mass;
-                let g = f.v1.unwrap_generic(Const::<1>, Const::<4>);
-                let hh = f.v2.unwrap_generic(Const::<4>, Const::<4>);
-                for a in 0..4 {
-                    jf[2 + r][idx[a]] += g[a];
-                    for b in 0..4 {
-                        hf[r][(idx[a], idx[b])] += hh[(a, b)];
-                    }
-                }
-            }
-        }
+        let ComRates { jf, hf } = com_rates(ph, z, map.legs());
         NodePass {
             jf,
             hf,
@@ -255,6 +248,20 @@ fn mid_jacobian<M: MidMap<NS>, const NS: usize, const N: usize>(
     jm
 }
 
+/// The gradient J_mᵀ∇P̂ of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
+fn mid_power_gradient<M: MidMap<NS>, const NS: usize, const N: usize>(
+    map: &M,
+    v: &[f64; N],
+) -> SVector<f64, N> {
+    let za: [f64; NS] = std::array::from_fn(|i| v[i]);
+    let zb: [f64; NS] = std::array::from_fn(|i| v[NS + i]);
+    let tds = v[N - 1];
+    let p = map.power_jet(&map.mid(&za, &zb, tds));
+    let pa = NodePass::new(map, &za, tds, false);
+    let pb = NodePass::new(map, &zb, tds, true);
+    mid_jacobian::<M, NS, N>(map, &za, &zb, &pa, &pb).transpose() * p.grad
+}
+
 /// The Hessian of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
 fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const N: usize>(
     map: &M,
@@ -266,11 +273,8 @@ fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const N: usize>(
     let tds = v[N - 1];
     // P̂'s gradient and Hessian at m
     let m = map.mid(&za, &zb, tds);
-    let md: [Dual2SVec64<6>; 6] =
-        std::array::from_fn(|k| Dual2SVec64::<6>::from_re(m[k]).derivative(k));
-    let p = map.power(&md);
-    let g = p.v1.unwrap_generic(Const::<1>, Const::<6>).transpose();
-    let hp = p.v2.unwrap_generic(Const::<6>, Const::<6>);
+    let p = map.power_jet(&m);
+    let (g, hp) = (p.grad, p.hess);
     let pa = NodePass::new(map, &za, tds, false);
     let pb = NodePass::new(map, &zb, tds, true);
     let jm = mid_jacobian::<M, NS, N>(map, &za, &zb, &pa, &pb);
