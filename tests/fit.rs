@@ -107,14 +107,18 @@ fn bundled_stance_times_are_read() {
         reference_stance_time_of(&datasets::wbds(1.0).unwrap().source),
         Some(0.616)
     );
-    let path = std::env::temp_dir().join(format!("adsm-stance-{}.csv", std::process::id()));
+    // in a scratch directory removed when dropped, also when the test fails
+    let tmp = tempfile::Builder::new()
+        .prefix("adsm-stance-")
+        .tempdir()
+        .unwrap();
+    let path = tmp.path().join("stance.csv");
     std::fs::write(
         &path,
         "# stance_time_s mean=0.7 sd=0.02\nstance_pct,mean_bw\n0,1\n",
     )
     .unwrap();
     assert_eq!(reference_stance_time_of(path.to_str().unwrap()), Some(0.7));
-    std::fs::remove_file(&path).unwrap();
     assert_eq!(reference_stance_time_of("/no/such/file.csv"), None);
     assert_eq!(reference_stance_time_of("wbds:2.0"), None);
     assert_eq!(

@@ -143,8 +143,12 @@ fn resampling_a_coarse_reference_is_linear() {
 
 #[test]
 fn malformed_files_are_rejected_with_line_and_reason() {
-    let dir = std::env::temp_dir().join(format!("adsm-ref-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    // removed when dropped, also when the test fails
+    let tmp = tempfile::Builder::new()
+        .prefix("adsm-ref-test-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path();
     // A real file with the value at 50 % stance corrupted: its line number counts
     // the comment lines.
     let real = std::fs::read_to_string(reference_file("1.25")).unwrap();
@@ -280,7 +284,6 @@ fn malformed_files_are_rejected_with_line_and_reason() {
         load_reference(dir.join("does_not_exist.csv")),
         Err(AdsmError::Io { .. })
     ));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The paper's three Fig. 4 cases (on a tiny mesh, so the test is fast): the r the

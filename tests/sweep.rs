@@ -213,8 +213,13 @@ fn outputs_are_written_atomically_and_parse_back() {
         &no_progress,
     )
     .unwrap();
-    let dir = std::env::temp_dir().join(format!("adsm-sweep-test-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    // a directory not there yet, inside a scratch directory removed when dropped (also
+    // when the test fails)
+    let tmp = tempfile::Builder::new()
+        .prefix("adsm-sweep-test-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path().join("out");
     let files = write_outputs(&dir, std::slice::from_ref(&res), &settings).unwrap();
     assert_eq!(files.len(), 5);
     let mut names: Vec<String> = std::fs::read_dir(&dir)
@@ -290,7 +295,6 @@ fn outputs_are_written_atomically_and_parse_back() {
         assert_eq!(sol.j, row.summary.j);
         assert_eq!(sol.vgrf_101, row.solution.vgrf_101);
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// `Guard::Always`: every warm point is also solved cold and the row keeps the lower

@@ -1,7 +1,7 @@
 //! End-to-end tests of the `adsm` binary: exit codes, error messages, `--out`.
 
-use std::path::PathBuf;
 use std::process::{Command, Output};
+use tempfile::TempDir;
 
 fn adsm(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_adsm"))
@@ -14,12 +14,13 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("adsm-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh scratch directory for one test, under the system temp directory; removed
+/// when dropped, also when the test fails.
+fn scratch(name: &str) -> TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("adsm-cli-test-{name}-"))
+        .tempdir()
+        .unwrap()
 }
 
 #[test]
@@ -83,7 +84,8 @@ fn invalid_settings_exit_2() {
 
 #[test]
 fn bad_init_file_exits_2() {
-    let d = scratch("bad-init");
+    let tmp = scratch("bad-init");
+    let d = tmp.path();
     let f = d.join("init.json");
     std::fs::write(&f, "this is not JSON").unwrap();
     let out = adsm(&["solve", "--init", f.to_str().unwrap()]);
@@ -94,7 +96,6 @@ fn bad_init_file_exits_2() {
     let missing = d.join("missing.json");
     let out = adsm(&["solve", "--init", missing.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
@@ -107,7 +108,8 @@ fn usage_error_exits_2() {
 
 #[test]
 fn tiny_solve_writes_json_and_csv() {
-    let d = scratch("tiny");
+    let tmp = scratch("tiny");
+    let d = tmp.path();
     let json = d.join("sub/solution.json");
     let tiny = ["solve", "--n-ds", "3", "--n-ss", "4", "--max-iter", "3"];
     let mut args = tiny.to_vec();
@@ -162,7 +164,6 @@ fn tiny_solve_writes_json_and_csv() {
         body.starts_with("stance_pct,time_s,vgrf_bw,hgrf_bw\n"),
         "{body}"
     );
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// A solution written with `--out` must be accepted back by `--init`.
@@ -172,7 +173,8 @@ fn tiny_solve_writes_json_and_csv() {
 /// Un-ignore once adsm-core's solution JSON round-trips.
 #[test]
 fn written_solution_is_a_valid_warm_start() {
-    let d = scratch("roundtrip");
+    let tmp = scratch("roundtrip");
+    let d = tmp.path();
     let json = d.join("solution.json");
     let tiny = ["solve", "--n-ds", "3", "--n-ss", "4", "--max-iter", "3"];
     let mut args = tiny.to_vec();
@@ -184,7 +186,6 @@ fn written_solution_is_a_valid_warm_start() {
     let out = adsm(&args);
     let code = out.status.code();
     assert!(code == Some(0) || code == Some(3), "{}", text(&out.stderr));
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
@@ -219,7 +220,8 @@ fn the_interior_point_method_solves_and_says_so() {
 fn a_closed_stdout_ends_quietly() {
     use std::io::{BufRead, BufReader};
     use std::process::Stdio;
-    let dir = scratch("closed-stdout");
+    let tmp = scratch("closed-stdout");
+    let dir = tmp.path();
     let file = dir.join("sol.json");
     let run = |lines: usize| {
         let mut child = Command::new(env!("CARGO_BIN_EXE_adsm"))

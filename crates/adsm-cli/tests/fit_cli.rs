@@ -32,8 +32,12 @@ fn bad_fit_input_exits_2_naming_it() {
     refused(&with(&["--starts", "3"]), "--fit-starts 3");
     refused(&with(&["--starts", "1"]), "--fit-starts");
     refused(&with(&["--method", "newton"]), "interior-point");
-    let dir = std::env::temp_dir().join(format!("adsm-fit-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    // removed when dropped, also when the test fails
+    let tmp = tempfile::Builder::new()
+        .prefix("adsm-fit-cli-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path();
     let short = dir.join("short.csv");
     std::fs::write(&short, "stance_pct,mean_bw\n0,0\n50,1\n100,0\n").unwrap();
     let flat = dir.join("flat.csv");
@@ -67,8 +71,13 @@ fn bad_fit_input_exits_2_naming_it() {
 
 #[test]
 fn a_one_parameter_fit_writes_its_files() {
-    let dir = std::env::temp_dir().join(format!("adsm-fit-cli-out-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    // `--out` a directory not there yet, inside a scratch directory removed when
+    // dropped (also when the test fails)
+    let tmp = tempfile::Builder::new()
+        .prefix("adsm-fit-cli-out-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path().join("out");
     let o = adsm(&[
         "fit",
         "--reference",

@@ -6,6 +6,7 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
+use tempfile::TempDir;
 
 /// A 2 × 2 × 3 grid: four chains of three points.
 const GRID: &[&str] = &[
@@ -42,10 +43,15 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("adsm-grid-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+/// A directory for one test's `--out`, not there yet, inside a scratch directory under
+/// the system temp directory that is removed when dropped (also when the test fails).
+fn scratch(name: &str) -> (TempDir, PathBuf) {
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!("adsm-grid-test-{name}-"))
+        .tempdir()
+        .unwrap();
+    let d = tmp.path().join("out");
+    (tmp, d)
 }
 
 fn ok(o: &Output) {
@@ -105,7 +111,7 @@ fn parts(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn bad_input_exits_2_naming_the_value() {
-    let d = scratch("bad");
+    let (_tmp, d) = scratch("bad");
     let dir = d.to_str().unwrap();
     let cases: &[(&[&str], &str)] = &[
         (&["--k", ""], "--k"),
@@ -143,12 +149,11 @@ fn bad_input_exits_2_naming_the_value() {
         assert!(err.contains(needle), "{extra:?}: no {needle} in {err}");
     }
     assert!(parts(&d).is_empty());
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
 fn shards_merge_to_the_single_run_and_incomplete_sets_are_refused() {
-    let whole = scratch("whole");
+    let (_whole_tmp, whole) = scratch("whole");
     ok(&grid(&whole, &[]));
     let m = adsm(&["merge", whole.to_str().unwrap()]);
     assert_eq!(m.status.code(), Some(0), "{}", text(&m.stderr));
@@ -158,7 +163,7 @@ fn shards_merge_to_the_single_run_and_incomplete_sets_are_refused() {
         (0..12).collect::<Vec<_>>()
     );
 
-    let sharded = scratch("sharded");
+    let (_sharded_tmp, sharded) = scratch("sharded");
     for s in ["1/3", "2/3", "3/3"] {
         ok(&grid(&sharded, &["--shard", s, "--threads", "1"]));
     }
@@ -176,7 +181,7 @@ fn shards_merge_to_the_single_run_and_incomplete_sets_are_refused() {
     }
 
     // a missing shard: 2/3 holds chain 1 only
-    let missing = scratch("missing");
+    let (_missing_tmp, missing) = scratch("missing");
     for s in ["1/3", "3/3"] {
         ok(&grid(&missing, &["--shard", s]));
     }
@@ -208,14 +213,11 @@ fn shards_merge_to_the_single_run_and_incomplete_sets_are_refused() {
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("settings.tol"), "{err}");
-    for d in [whole, sharded, missing] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
 fn killed_shard_resumes_from_its_finished_chains() {
-    let dir = scratch("killed");
+    let (_tmp, dir) = scratch("killed");
     let mut args: Vec<&str> = GRID.to_vec();
     args.extend_from_slice(&["--out", dir.to_str().unwrap(), "--threads", "1"]);
     let mut child = Command::new(env!("CARGO_BIN_EXE_adsm"))
@@ -263,7 +265,7 @@ fn killed_shard_resumes_from_its_finished_chains() {
         Some(0)
     );
     let resumed = rows(&dir.join("grid.parquet"));
-    let fresh = scratch("fresh");
+    let (_fresh_tmp, fresh) = scratch("fresh");
     ok(&grid(&fresh, &[]));
     assert_eq!(
         adsm(&["merge", fresh.to_str().unwrap()]).status.code(),
@@ -274,9 +276,6 @@ fn killed_shard_resumes_from_its_finished_chains() {
     for (a, b) in resumed.iter().zip(&fresh_rows) {
         assert_eq!((a.0, a.1.to_bits()), (b.0, b.1.to_bits()));
     }
-    for d in [dir, fresh] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 /// `--model`: a grid over the model's own parameters (the minimal biped without --k and
@@ -284,7 +283,7 @@ fn killed_shard_resumes_from_its_finished_chains() {
 /// refused by name, axes it reads required.
 #[test]
 fn a_grid_of_another_model_is_over_its_own_parameters() {
-    let d = scratch("models");
+    let (_tmp, d) = scratch("models");
     let run = |args: &[&str]| {
         let mut a = vec!["grid", "--n-ds", "3", "--n-ss", "4", "--max-iter", "60"];
         a.extend_from_slice(args);
@@ -338,5 +337,4 @@ fn a_grid_of_another_model_is_over_its_own_parameters() {
     assert_eq!(c.value(0), 0.0, "the minimal biped's rows hold c = 0");
     let manifest = std::fs::read_to_string(d.join("grid.json")).unwrap();
     assert!(manifest.contains("\"minimal-biped\""));
-    let _ = std::fs::remove_dir_all(&d);
 }

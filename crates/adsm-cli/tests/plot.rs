@@ -12,6 +12,7 @@ use adsm_core::{solve, Params, Settings, Solution};
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
+use tempfile::TempDir;
 
 fn settings() -> Settings {
     Settings::builder().max_iter(15).build().unwrap()
@@ -36,11 +37,13 @@ fn sweep() -> &'static SweepResult {
     })
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("adsm-plot-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh scratch directory for one test, under the system temp directory; removed
+/// when dropped, also when the test fails.
+fn scratch(name: &str) -> TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("adsm-plot-test-{name}-"))
+        .tempdir()
+        .unwrap()
 }
 
 /// Coloured polylines (series); black ones are axes and ticks.
@@ -184,7 +187,8 @@ fn sweep_optima_every_distinct_optimum_and_the_kept_branch() {
 
 #[test]
 fn write_figure_writes_svg_and_png() {
-    let d = scratch("write");
+    let tmp = scratch("write");
+    let d = tmp.path();
     let [svg, png] = write_figure(&GrfFigure::new(solution(), None), &d.join("fig.v1")).unwrap();
     assert_eq!(svg, d.join("fig.v1.svg"));
     assert_eq!(png, d.join("fig.v1.png"));
@@ -201,7 +205,8 @@ fn adsm(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn cli_plot_every_kind() {
-    let d = scratch("cli");
+    let tmp = scratch("cli");
+    let d = tmp.path();
     let sol = d.join("sol.json");
     std::fs::write(&sol, solution().to_json()).unwrap();
     write_outputs(&d.join("sw"), std::slice::from_ref(sweep()), &settings()).unwrap();

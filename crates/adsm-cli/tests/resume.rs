@@ -75,8 +75,13 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn killed_sweep_resumes_without_recomputing() {
-    let dir = std::env::temp_dir().join(format!("adsm-resume-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    // `--out` a directory not there yet, inside a scratch directory removed when
+    // dropped (also when the test fails)
+    let tmp = tempfile::Builder::new()
+        .prefix("adsm-resume-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path().join("out");
     let mut child = sweep(&dir, false)
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -137,5 +142,4 @@ fn killed_sweep_resumes_without_recomputing() {
             "point {value} was recomputed"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -5,8 +5,12 @@ use std::process::Command;
 
 #[test]
 fn solve_with_sensitivities_writes_and_prints_them() {
-    let dir = std::env::temp_dir().join(format!("adsm-sens-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    // removed when dropped, also when the test fails
+    let tmp = tempfile::Builder::new()
+        .prefix("adsm-sens-cli-")
+        .tempdir()
+        .unwrap();
+    let dir = tmp.path();
     let run = |flag: Option<&str>, name: &str| {
         let out = dir.join(name);
         let mut args = vec![

@@ -66,7 +66,13 @@ mod tests {
 
     #[test]
     fn writes_replaces_and_leaves_no_temp() {
-        let dir = std::env::temp_dir().join(format!("adsm-io-{}", std::process::id()));
+        // a directory not there yet, inside a scratch directory removed when dropped
+        // (also when the test fails)
+        let tmp = tempfile::Builder::new()
+            .prefix("adsm-io-")
+            .tempdir()
+            .unwrap();
+        let dir = tmp.path().join("io");
         let p = dir.join("sub").join("a.txt");
         write_atomic(&p, b"one").unwrap();
         write_atomic(&p, b"two").unwrap();
@@ -77,6 +83,5 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         assert!(write_atomic(&dir, b"x").is_err() || dir.is_file());
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }
