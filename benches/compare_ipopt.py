@@ -664,7 +664,14 @@ def adsm_fresh(binary: str, case: Case, n_ds: int, n_ss: int, method: str, tmpdi
 
 # ----- the timed comparison -----
 def run_compare(args) -> int:
+    """The timed comparison, in a scratch directory (the fresh-process solves' output)
+    that is removed when it ends, also on an error."""
     import tempfile
+    with tempfile.TemporaryDirectory(prefix="adsm-fresh-") as tmpdir:
+        return _run_compare(args, tmpdir)
+
+
+def _run_compare(args, tmpdir: str) -> int:
     pushes = [float(x) for x in args.warm_push.split(",") if x.strip()]
     set_variants(pushes)
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
@@ -688,7 +695,6 @@ def run_compare(args) -> int:
           f"{ver['mumps']}; mesh ({args.n_ds}, {args.n_ss}); {len(cases)} cases, modes {modes}, "
           f"{args.rounds} rounds, adsm method {args.method}; IPOPT variants cold {COLD_VARIANTS}, "
           f"warm {WARM_VARIANTS}", flush=True)
-    tmpdir = tempfile.mkdtemp(prefix="adsm-fresh-")
     # runs[(mode, case)] -> {"adsm": [...], "fresh": [...], variant: [...]}, one entry per round
     runs: Dict[Tuple[str, str], Dict[str, list]] = {}
     meta: Dict[Tuple[str, str], Tuple[Case, Case]] = {}

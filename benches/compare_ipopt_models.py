@@ -1157,10 +1157,12 @@ def main() -> int:
     print(f"# casadi {ver['casadi']}, IPOPT {ver['ipopt']}, MUMPS {ver['mumps']}; mesh "
           f"({args.n_ds}, {args.n_ss}); adsm by {args.bin}", flush=True)
     nlps = Nlps(args.n_ds, args.n_ss, ipopt_options(args.max_wall))
-    tmpdir = tempfile.mkdtemp(prefix="adsm-models-")
     rows: List[dict] = []
     if "agreement" in parts:
-        rows += run_agreement(args, nlps, tmpdir)
+        # the solver's JSON files, in a scratch directory removed when done (also on an
+        # error)
+        with tempfile.TemporaryDirectory(prefix="adsm-models-") as tmpdir:
+            rows += run_agreement(args, nlps, tmpdir)
         if args.out:
             write_csv(args.out, rows)
     if "speed" in parts:
