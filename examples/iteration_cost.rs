@@ -5,8 +5,10 @@
 //! Hessian, Newton system, line search, total), and the best total over the repeats.
 //!
 //! Run: `cargo run --release --example iteration_cost -- [--mesh N | --fig4]
-//! [--repeat R]` (default: `--mesh 20 --repeat 5`). The first solve of a process
-//! also orders and analyses the Newton system; later ones reuse that analysis.
+//! [--repeat R] [--warm]` (default: `--mesh 20 --repeat 5`). With `--warm` each case
+//! is solved cold once and then, repeated, re-solved warm from that solution after
+//! k × 1.01 (the benchmarks' warm case). The first solve of a process also orders and
+//! analyses the Newton system; later ones reuse that analysis.
 
 use adsm::{solve, Params, Settings, Solution};
 
@@ -61,9 +63,18 @@ fn main() {
         vec![(format!("mesh ({n}, {})", 2 * n), params(1.25, k, c, a, n))]
     };
     let st = Settings::default();
+    let warm = args.iter().any(|a| a == "--warm");
     for (name, p) in &cases {
+        let (p, init) = if warm {
+            let from = solve(p, &st, None).expect("valid");
+            let mut q = p.clone();
+            q.k *= 1.01;
+            (q, Some(from))
+        } else {
+            (p.clone(), None)
+        };
         let best = (0..repeat)
-            .map(|_| line(name, &solve(p, &st, None).expect("valid")))
+            .map(|_| line(name, &solve(&p, &st, init.as_ref()).expect("valid")))
             .fold(f64::INFINITY, f64::min);
         println!("{name:<22} best total {:.2} ms", 1e3 * best);
     }
