@@ -65,7 +65,7 @@ impl Transcription {
             if self.fast && want_jac {
                 self.put_element_jacobian(&x, p, out);
             } else if self.fast {
-                self.put_element(&x, p, want_jac, out);
+                self.put_element_values(&x, p, out);
             } else {
                 let (val, jac) = self.generic_values(&x, p, want_jac);
                 let jac_slice = jac.as_ref().map(|m| m.as_slice());
@@ -74,14 +74,15 @@ impl Transcription {
         }
     }
 
-    /// One element's rows: its function's values (and local Jacobian) pushed in place.
-    fn put_element(&self, x: &[f64], p: &Placed, want_jac: bool, out: &mut ConstraintEval) {
+    /// One element's rows, values only (the fast path's Jacobian mode is
+    /// [`Transcription::put_element_jacobian`]), pushed in place.
+    fn put_element_values(&self, x: &[f64], p: &Placed, out: &mut ConstraintEval) {
         let mut row = p.row;
         macro_rules! put {
             ($n:literal, |$v:ident| $body:expr) => {{
                 let idx: [usize; $n] = p.vars[..].try_into().expect("element arity");
                 let nout = p.n_rows();
-                put_rows!(self, out, row, element!(x, idx, want_jac, |$v| $body), nout)
+                put_rows!(self, out, row, element!(x, idx, false, |$v| $body), nout)
             }};
         }
         let model = &self.model;

@@ -205,36 +205,9 @@ impl Transcription {
 mod tests {
     use super::*;
     use crate::params::Params;
-    use crate::transcription::testing::uniform;
+    use crate::transcription::testing::{assert_same, ds_node_state, uniform};
     use nalgebra::SVector;
     use num_dual::{gradient, jacobian};
-
-    fn assert_close<const R: usize, const C: usize>(
-        what: &str,
-        a: &SMatrix<f64, R, C>,
-        b: &SMatrix<f64, R, C>,
-    ) {
-        let scale = b.amax().max(1.0);
-        let err = (a - b).amax();
-        assert!(
-            err <= 1e-12 * scale,
-            "{what}: |Δ| {err:e} against {scale:e}"
-        );
-    }
-
-    /// A node state off the trajectory: legs compressed and extended, either sign of ṡ.
-    fn state(rnd: &mut impl FnMut() -> f64) -> [f64; 8] {
-        [
-            0.1 * rnd(),
-            0.95 + 0.05 * rnd(),
-            1.2 + 0.5 * rnd(),
-            0.3 * rnd(),
-            -0.02 + 0.04 * rnd(),
-            0.6 * rnd(),
-            -0.02 + 0.04 * rnd(),
-            0.6 * rnd(),
-        ]
-    }
 
     /// Every hand-derived local Jacobian equals num-dual's on the element function.
     #[test]
@@ -244,7 +217,7 @@ mod tests {
         let ph = tr.physics();
         let mut rnd = uniform(29);
         for _ in 0..20 {
-            let (a, b) = (state(&mut rnd), state(&mut rnd));
+            let (a, b) = (ds_node_state(&mut rnd), ds_node_state(&mut rnd));
             let (u1, u2, tds) = (20.0 * rnd(), 20.0 * rnd(), 0.1 + 0.05 * rnd());
             let v: [f64; 19] = std::array::from_fn(|i| match i {
                 0..=7 => a[i],
@@ -260,7 +233,7 @@ mod tests {
                 &SVector::from(v),
             );
             let got = defect_jacobian(&ph, Phase::Ds, &v, &fa, &fb, &[1, 2], &[5, 7]);
-            assert_close("DS defect", &got, &want);
+            assert_same("DS defect", &got, &want);
             let w: [f64; 14] = std::array::from_fn(|i| match i {
                 0..=5 => a[i],
                 6..=11 => b[i - 6],
@@ -274,7 +247,7 @@ mod tests {
                 |sv: SVector<_, 14>| SVector::from(tr.defect_ss(&std::array::from_fn(|i| sv[i]))),
                 &SVector::from(w),
             );
-            assert_close(
+            assert_same(
                 "SS defect",
                 &defect_jacobian(&ph, Phase::Ss, &w, &fa, &fb, &[1], &[5]),
                 &want,
@@ -286,14 +259,14 @@ mod tests {
                     &SVector::from(core),
                 );
                 let got = tr.power_mid_ds_gradient(&core, leg);
-                assert_close("DS midpoint power", &got.transpose(), &want.transpose());
+                assert_same("DS midpoint power", &got.transpose(), &want.transpose());
             }
             let core: [f64; 13] = std::array::from_fn(|i| w[if i == 12 { 13 } else { i }]);
             let (_, want) = gradient(
                 |sv: SVector<_, 13>| tr.power_mid_ss(&std::array::from_fn(|i| sv[i])),
                 &SVector::from(core),
             );
-            assert_close(
+            assert_same(
                 "SS midpoint power",
                 &tr.power_mid_ss_gradient(&core).transpose(),
                 &want.transpose(),

@@ -248,18 +248,36 @@ fn mid_jacobian<M: MidMap<NS>, const NS: usize, const N: usize>(
     jm
 }
 
+/// What both derivatives of P(v) = P̂(m(v)) at v = (z_a, z_b, T_DS) are made of:
+/// P̂'s jet at m, both nodes' passes and m's Jacobian J_m.
+struct MidChain<const NS: usize, const N: usize> {
+    p: Jet<6>,
+    pa: NodePass<NS>,
+    pb: NodePass<NS>,
+    jm: SMatrix<f64, 6, N>,
+}
+
+impl<const NS: usize, const N: usize> MidChain<NS, N> {
+    fn at<M: MidMap<NS>>(map: &M, v: &[f64; N]) -> Self {
+        debug_assert!(N == 2 * NS + 1);
+        let za: [f64; NS] = std::array::from_fn(|i| v[i]);
+        let zb: [f64; NS] = std::array::from_fn(|i| v[NS + i]);
+        let tds = v[N - 1];
+        let p = map.power_jet(&map.mid(&za, &zb, tds));
+        let pa = NodePass::new(map, &za, tds, false);
+        let pb = NodePass::new(map, &zb, tds, true);
+        let jm = mid_jacobian::<M, NS, N>(map, &za, &zb, &pa, &pb);
+        MidChain { p, pa, pb, jm }
+    }
+}
+
 /// The gradient J_mᵀ∇P̂ of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
 fn mid_power_gradient<M: MidMap<NS>, const NS: usize, const N: usize>(
     map: &M,
     v: &[f64; N],
 ) -> SVector<f64, N> {
-    let za: [f64; NS] = std::array::from_fn(|i| v[i]);
-    let zb: [f64; NS] = std::array::from_fn(|i| v[NS + i]);
-    let tds = v[N - 1];
-    let p = map.power_jet(&map.mid(&za, &zb, tds));
-    let pa = NodePass::new(map, &za, tds, false);
-    let pb = NodePass::new(map, &zb, tds, true);
-    mid_jacobian::<M, NS, N>(map, &za, &zb, &pa, &pb).transpose() * p.grad
+    let c = MidChain::<NS, N>::at(map, v);
+    c.jm.transpose() * c.p.grad
 }
 
 /// The Hessian of P(v) = P̂(m(v)) over v = (z_a, z_b, T_DS), `N` = 2·NS + 1.
@@ -267,23 +285,13 @@ fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const N: usize>(
     map: &M,
     v: &[f64; N],
 ) -> SMatrix<f64, N, N> {
-    debug_assert!(N == 2 * NS + 1);
-    let za: [f64; NS] = std::array::from_fn(|i| v[i]);
-    let zb: [f64; NS] = std::array::from_fn(|i| v[NS + i]);
-    let tds = v[N - 1];
-    // P̂'s gradient and Hessian at m
-    let m = map.mid(&za, &zb, tds);
-    let p = map.power_jet(&m);
-    let (g, hp) = (p.grad, p.hess);
-    let pa = NodePass::new(map, &za, tds, false);
-    let pb = NodePass::new(map, &zb, tds, true);
-    let jm = mid_jacobian::<M, NS, N>(map, &za, &zb, &pa, &pb);
-    let mut h = jm.transpose() * hp * jm;
+    let c = MidChain::<NS, N>::at(map, v);
+    let mut h = c.jm.transpose() * c.p.hess * c.jm;
     // Σ_k g_k ∇²m_k: no second derivative couples z_a and z_b, and only node a's pass
     // is counted in the (T_DS, T_DS) entry (zero in both)
     let leg = leg_state(map.power_leg());
-    pa.add_second(&g, leg, |i| i, N - 1, &mut h);
-    pb.add_second(&g, leg, |i| NS + i, N - 1, &mut h);
+    c.pa.add_second(&c.p.grad, leg, |i| i, N - 1, &mut h);
+    c.pb.add_second(&c.p.grad, leg, |i| NS + i, N - 1, &mut h);
     h
 }
 
@@ -291,7 +299,7 @@ fn mid_power_hessian<M: MidMap<NS>, const NS: usize, const N: usize>(
 mod tests {
     use super::*;
     use crate::params::Params;
-    use crate::transcription::testing::{assert_same, uniform};
+    use crate::transcription::testing::{assert_same, ds_node_state, uniform};
     use nalgebra::SVector;
     use num_dual::hessian;
 
@@ -314,19 +322,7 @@ mod tests {
         let ph = tr.physics();
         let mut rnd = uniform(7);
         for _ in 0..20 {
-            let node = |r: &mut dyn FnMut() -> f64| -> [f64; 8] {
-                [
-                    0.1 * r(),
-                    0.95 + 0.05 * r(),
-                    1.2 + 0.5 * r(),
-                    0.3 * r(),
-                    -0.02 + 0.04 * r(),
-                    0.6 * r(),
-                    -0.02 + 0.04 * r(),
-                    0.6 * r(),
-                ]
-            };
-            let (a, b) = (node(&mut rnd), node(&mut rnd));
+            let (a, b) = (ds_node_state(&mut rnd), ds_node_state(&mut rnd));
             let tds = 0.1 + 0.05 * rnd();
             let v: [f64; 17] = element(&a, &b, tds);
             for leg in [1, 2] {

@@ -105,7 +105,7 @@ impl Transcription {
 mod tests {
     use super::*;
     use crate::params::Params;
-    use crate::transcription::testing::{assert_same, uniform};
+    use crate::transcription::testing::{assert_same, ds_node_state, uniform};
     use nalgebra::SVector;
     use num_dual::hessian;
 
@@ -119,19 +119,9 @@ mod tests {
         let ph = tr.physics();
         let mut rnd = uniform(11);
         for _ in 0..20 {
-            let v: [f64; 11] = [
-                0.1 * rnd(),
-                0.95 + 0.05 * rnd(),
-                1.2 + 0.5 * rnd(),
-                0.3 * rnd(),
-                -0.02 + 0.04 * rnd(),
-                0.6 * rnd(),
-                -0.02 + 0.04 * rnd(),
-                0.6 * rnd(),
-                20.0 * rnd(),
-                20.0 * rnd(),
-                0.1 + 0.05 * rnd(),
-            ];
+            let z = ds_node_state(&mut rnd);
+            let (u1, u2, tds) = (20.0 * rnd(), 20.0 * rnd(), 0.1 + 0.05 * rnd());
+            let v: [f64; 11] = [z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7], u1, u2, tds];
             let lam: [f64; 8] = std::array::from_fn(|_| 100.0 * rnd());
             let (_, _, want) = hessian(
                 |sv: SVector<_, 11>| ph.defect_ds_node_phi(&std::array::from_fn(|i| sv[i]), &lam),
